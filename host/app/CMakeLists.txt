@@ -1,0 +1,9 @@
+# grasp-host executable: CLI verbs + (issue 6) the link server.
+find_package(CLI11 REQUIRED)
+add_executable(grasp-host
+  main.cpp
+  cmd_detect.cpp   # issue 4 (perception)
+  cmd_plan.cpp     # issue 5 (planner)
+)
+target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)

@@ -1,0 +1,13 @@
+# grasp_proto: wire protocol + scene vocabulary shared by firmware and host.
+# Depends only on nlohmann-json and OpenSSL libcrypto so it cross-builds cleanly.
+add_library(grasp_proto
+  src/result.cpp
+  src/scene.cpp
+  # -- goal state (issue 5) --
+  src/goal.cpp
+  # -- framing, codec, messages (issue 2) --
+)
+target_include_directories(grasp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_proto PUBLIC nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
+target_compile_definitions(grasp_proto PUBLIC
+  GRASP_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schema")

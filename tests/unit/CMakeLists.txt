@@ -1,0 +1,13 @@
+# Mirrors the source tree: tests/unit/<component path>/ tests <component path>/.
+set(_dirs proto)
+if(GRASP_BUILD_FIRMWARE)
+  list(APPEND _dirs firmware/control firmware/hal firmware/sim firmware/app)
+endif()
+if(GRASP_BUILD_HOST)
+  list(APPEND _dirs host/perception host/planner host/render host/app)
+endif()
+foreach(dir ${_dirs})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir} ${CMAKE_CURRENT_BINARY_DIR}/${dir})
+  endif()
+endforeach()

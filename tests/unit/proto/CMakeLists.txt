@@ -1,0 +1,1 @@
+grasp_add_test(proto_result_test SOURCES result_test.cpp LIBS grasp_proto)
