@@ -1,0 +1,206 @@
+#pragma once
+// The task state machine and the one pure step function the RT loop calls:
+//
+//   TaskController ctl(cfg);                       // start-up (copies config)
+//   ctl.start(task, now_us);                       // when a task arrives (RT-safe)
+//   each tick: TickOutput out = ctl.step(in);      // RT-safe, no allocation, no clock
+//             servo.write(out.pulses_us, out.actuator_count);
+//
+// Time is an input (TickInput::now_us); the controller never reads a clock. The
+// controller steps once per *new* detection frame (capture_us newer than the last one
+// processed), while the slew-limited joint command is advanced every tick, so the loop
+// rate and the detection rate are independent.
+//
+// States and transitions (see README.md for the full table):
+//   IDLE -start-> SEARCH -seen-> ALIGN -aligned-> APPROACH -close-> GRASP -> LIFT -> PLACE
+//   -> RELEASE -> SEARCH (groups left) | DONE.
+//   SEARCH/ALIGN/APPROACH -> DONE when S >= tau_S, or (SEARCH) after N frames without any
+//   object of interest. Any active state -> HOLD in the same tick when detections are
+//   older than stale_after or the link is down; HOLD -> safe pose after hold_timeout;
+//   fresh data resumes. Any state -> FAULT on a fault input (safe pose); clear_fault -> IDLE.
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "grasp/control/arm.hpp"
+#include "grasp/control/controller.hpp"
+#include "grasp/control/selection.hpp"
+#include "grasp/control/types.hpp"
+
+namespace grasp::control {
+
+enum class TaskState : std::uint8_t {
+  kIdle = 0, kSearch, kAlign, kApproach, kGrasp, kLift, kPlace, kRelease, kDone, kHold, kFault,
+};
+inline constexpr std::size_t kNumTaskStates = 11;
+std::string_view to_string(TaskState s) noexcept;  // "IDLE", "SEARCH", ...
+
+enum class FaultCode : std::uint8_t {
+  kNone = 0,
+  kServo,          // servo backend reported an error
+  kCamera,         // effector camera failed
+  kEmergencyStop,  // operator e-stop
+  kShutdown,       // daemon shutting down: go to the safe pose
+  kOther,
+};
+std::string_view to_string(FaultCode f) noexcept;
+
+// What the gripper reports, if the backend can tell (most hobby servos cannot: kUnknown).
+enum class GripperState : std::uint8_t { kUnknown = 0, kOpen, kHolding, kClosedEmpty };
+
+struct FsmConfig {
+  std::int64_t stale_after_us = 1'000'000;   // detections older than this -> HOLD
+  std::int64_t hold_timeout_us = 3'000'000;  // in HOLD this long -> safe pose
+  double tau_similarity = 0.8;               // τ_S: S >= τ_S ends the task
+  int terminate_missed_frames = 20;          // N: frames with no object of interest -> DONE
+  int lost_frames = 5;                       // ALIGN/APPROACH frames without target -> SEARCH
+  int align_frames = 2;                      // consecutive in-deadband frames to finish ALIGN
+  bool open_loop = false;                    // ablation: adjust once, then approach + grasp
+  double tau_close = 0.2;                    // τ_close on A(B) = w·h (normalized)
+  std::int64_t grasp_us = 800'000;           // claw closing time when the gripper cannot report
+  std::int64_t release_us = 600'000;         // claw opening time
+  std::int64_t settle_us = 200'000;          // dwell after a gantry move reaches its target
+  bool safe_pose_keeps_claw = true;          // do not drop a carried object when going safe
+  // SEARCH scan: yaw sweeps a triangle wave over [yaw_min, yaw_max] at a fixed pitch,
+  // with the gantry at the search position.
+  double search_yaw_min_deg = -60.0;
+  double search_yaw_max_deg = 60.0;
+  std::int64_t search_period_us = 8'000'000;
+  double search_pitch_deg = -30.0;
+  GantryTarget search_position{0.30, 0.20, 0.25};
+  // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
+  // (signed, in that joint's unit); LIFT moves it back to `lift_to`.
+  Joint approach_axis = Joint::kGantryZ;
+  double approach_step_per_frame = -0.01;
+  double lift_to = 0.25;
+};
+
+// One group of the task: where its objects go, and how many to place (0 = until no
+// more are seen).
+struct GroupTask {
+  GantryTarget place_target;
+  std::uint16_t max_objects = 0;
+};
+
+struct Task {
+  std::uint32_t group_count = 0;            // 1..kMaxGroups
+  std::array<GroupTask, kMaxGroups> groups{};
+};
+
+struct TickInput {
+  std::int64_t now_us = 0;          // loop clock (monotonic, µs)
+  DetectionFrame detections;        // latest effector-camera detections (latest wins)
+  bool link_up = false;             // host link alive (heartbeats)
+  bool has_similarity = false;      // host's goal similarity S for the shelf view
+  double similarity = 0.0;
+  std::int64_t similarity_us = -1;  // when S was measured (loop clock)
+  bool has_feedback = false;        // servo position feedback, if the backend has it;
+  JointVector feedback = JointVector::Zero();  // used to seed the first command
+  GripperState gripper = GripperState::kUnknown;
+  FaultCode fault = FaultCode::kNone;  // anything but kNone forces FAULT
+};
+
+// Bit flags in TickOutput::flags.
+enum TickFlag : std::uint32_t {
+  kFlagNewFrame = 1u << 0,               // a new detection frame was processed
+  kFlagStale = 1u << 1,                  // detections older than stale_after (or none)
+  kFlagLinkDown = 1u << 2,
+  kFlagSafePose = 1u << 3,               // commanding the safe pose
+  kFlagClose = 1u << 4,                  // A(target) >= tau_close
+  kFlagSlewLimited = 1u << 5,            // some joint's step was cut by the slew limit
+  kFlagJointLimited = 1u << 6,           // some target was clamped to a joint limit
+  kFlagRejectedObservation = 1u << 7,    // an invalid (NaN/out-of-image/bad group) observation was ignored
+  kFlagTargetSwitched = 1u << 8,
+  kFlagTerminatedBySimilarity = 1u << 9,
+  kFlagTerminatedByMissedFrames = 1u << 10,
+  kFlagApproachExhausted = 1u << 11,     // approach axis hit its limit before "close"
+  kFlagGraspMissed = 1u << 12,           // gripper closed on nothing
+  kFlagLocked = 1u << 13,                // the selector holds a target lock
+};
+
+struct TickOutput {
+  JointVector joints = JointVector::Zero();  // commanded, always within limits and slew
+  PulseArray pulses_us{};                     // joints mixed to actuator pulses, clamped
+  std::uint32_t actuator_count = 0;
+  TaskState state = TaskState::kIdle;
+  TaskState resume_state = TaskState::kIdle;  // what HOLD will resume
+  FaultCode fault = FaultCode::kNone;
+  bool has_target = false;
+  Observation target{};                       // valid when has_target
+  RpyIncrement increment{};                   // last controller step (this tick, if any)
+  std::uint32_t flags = 0;
+  std::uint32_t missed_frames = 0;            // consecutive frames without an object of interest
+  std::uint32_t placed_total = 0;             // objects released at a place target this task
+  [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
+};
+
+struct ControlConfig;  // config.hpp
+
+class TaskController {
+ public:
+  explicit TaskController(const ControlConfig& cfg);
+
+  // RT-safe. Begin `task` (from IDLE or DONE, or replacing a running task). Refused
+  // (false) in FAULT, or when group_count is 0 or > kMaxGroups.
+  bool start(const Task& task, std::int64_t now_us) noexcept;
+
+  // RT-safe. Abandon the task: IDLE, command the home pose.
+  void stop() noexcept;
+
+  // RT-safe. Leave FAULT for IDLE. Refused (false) if not in FAULT or if the last
+  // tick still reported a fault.
+  bool clear_fault() noexcept;
+
+  // RT-safe. One tick: read the inputs, run the FSM, produce the command.
+  TickOutput step(const TickInput& in) noexcept;
+
+  [[nodiscard]] TaskState state() const noexcept { return state_; }
+  [[nodiscard]] const ArmModel& arm() const noexcept { return arm_; }
+  [[nodiscard]] const FsmConfig& fsm_config() const noexcept { return fsm_; }
+  [[nodiscard]] const JointVector& commanded() const noexcept { return commanded_; }
+
+ private:
+  void enter(TaskState s, std::int64_t now_us) noexcept;
+  void enter_search(std::int64_t now_us) noexcept;
+  bool any_unresolved() const noexcept;
+  GroupMask eligible_groups() const noexcept;
+  bool reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept;
+  void apply_increment(const RpyIncrement& inc) noexcept;
+  void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
+  void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
+
+  FsmConfig fsm_;
+  ArmModel arm_;
+  RpyController controller_;
+  TargetSelector selector_;
+
+  TaskState state_ = TaskState::kIdle;
+  TaskState resume_state_ = TaskState::kIdle;
+  FaultCode fault_ = FaultCode::kNone;
+  bool fault_input_ = false;
+  std::int64_t state_entered_us_ = 0;
+  std::int64_t task_started_us_ = 0;
+  std::int64_t last_frame_us_ = -1;
+  std::int64_t phase_started_us_ = -1;  // dwell timer inside a state (-1 = not started)
+  int phase_ = 0;                       // sub-step inside PLACE / RELEASE
+  bool initialized_ = false;
+  bool hold_safe_ = false;
+  bool carrying_ = false;
+  bool open_loop_adjusted_ = false;
+  int missed_frames_ = 0;
+  int aligned_frames_ = 0;
+  int lost_frames_ = 0;
+  std::uint32_t placed_total_ = 0;
+  int active_group_ = -1;
+  Task task_{};
+  std::array<std::uint16_t, kMaxGroups> placed_{};
+  GroupMask resolved_ = 0;
+  JointVector commanded_ = JointVector::Zero();
+  JointVector target_ = JointVector::Zero();
+  bool has_target_ = false;
+  Observation target_obs_{};
+  RpyIncrement last_increment_{};
+};
+
+}  // namespace grasp::control
