@@ -60,6 +60,10 @@ class ArmModel {
   // slew_per_tick per joint, then clamp to limits. `previous` is assumed inside limits
   // (the output of an earlier call), so the result is within both limits and slew.
   [[nodiscard]] JointVector slew_toward(const JointVector& previous, const JointVector& target) const noexcept;
+  // RT-safe. Same, and reports whether any joint was cut by its slew limit or had its
+  // target clamped to a joint limit (or replaced because it was non-finite).
+  [[nodiscard]] JointVector slew_toward(const JointVector& previous, const JointVector& target,
+                                        bool& slew_limited, bool& joint_limited) const noexcept;
 
   // RT-safe. a = M · q.
   [[nodiscard]] Eigen::Matrix<double, static_cast<int>(kMaxActuators), 1> joints_to_actuators(const JointVector& q) const noexcept;

@@ -1,0 +1,441 @@
+#include "grasp/control/task_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "grasp/control/config.hpp"
+
+namespace grasp::control {
+namespace {
+
+constexpr double kClawOpen = 0.0;
+constexpr double kClawClosed = 1.0;
+constexpr double kReachTolerance = 1e-9;
+
+bool is_active(TaskState s) noexcept {
+  switch (s) {
+    case TaskState::kSearch:
+    case TaskState::kAlign:
+    case TaskState::kApproach:
+    case TaskState::kGrasp:
+    case TaskState::kLift:
+    case TaskState::kPlace:
+    case TaskState::kRelease:
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool is_seeking(TaskState s) noexcept {
+  return s == TaskState::kSearch || s == TaskState::kAlign || s == TaskState::kApproach;
+}
+
+// Triangle wave in [0,1] with period 1; phase 0.25 gives 0.5 so a scan starts mid-sweep.
+double triangle(double phase) noexcept {
+  double p = phase - std::floor(phase);
+  return p < 0.5 ? 2.0 * p : 2.0 - 2.0 * p;
+}
+
+}  // namespace
+
+std::string_view to_string(TaskState s) noexcept {
+  switch (s) {
+    case TaskState::kIdle: return "IDLE";
+    case TaskState::kSearch: return "SEARCH";
+    case TaskState::kAlign: return "ALIGN";
+    case TaskState::kApproach: return "APPROACH";
+    case TaskState::kGrasp: return "GRASP";
+    case TaskState::kLift: return "LIFT";
+    case TaskState::kPlace: return "PLACE";
+    case TaskState::kRelease: return "RELEASE";
+    case TaskState::kDone: return "DONE";
+    case TaskState::kHold: return "HOLD";
+    case TaskState::kFault: return "FAULT";
+  }
+  return "?";
+}
+
+std::string_view to_string(FaultCode f) noexcept {
+  switch (f) {
+    case FaultCode::kNone: return "none";
+    case FaultCode::kServo: return "servo";
+    case FaultCode::kCamera: return "camera";
+    case FaultCode::kEmergencyStop: return "emergency_stop";
+    case FaultCode::kShutdown: return "shutdown";
+    case FaultCode::kOther: return "other";
+  }
+  return "?";
+}
+
+TaskController::TaskController(const ControlConfig& cfg)
+    : fsm_(cfg.fsm), arm_(cfg.arm), controller_(cfg.controller), selector_(cfg.selection) {
+  commanded_ = arm_.home_pose();
+  target_ = commanded_;
+}
+
+bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
+  if (state_ == TaskState::kFault || task.group_count == 0 || task.group_count > kMaxGroups) return false;
+  task_ = task;
+  placed_.fill(0);
+  resolved_ = 0;
+  placed_total_ = 0;
+  missed_frames_ = 0;
+  carrying_ = false;
+  hold_safe_ = false;
+  active_group_ = -1;
+  task_started_us_ = now_us;
+  enter_search(now_us);
+  return true;
+}
+
+void TaskController::stop() noexcept {
+  state_ = TaskState::kIdle;
+  resume_state_ = TaskState::kIdle;
+  target_ = arm_.home_pose();
+  has_target_ = false;
+  carrying_ = false;
+  hold_safe_ = false;
+  selector_.reset();
+}
+
+bool TaskController::clear_fault() noexcept {
+  if (state_ != TaskState::kFault || fault_input_) return false;
+  state_ = TaskState::kIdle;
+  fault_ = FaultCode::kNone;
+  target_ = commanded_;  // stay at the safe pose until told otherwise
+  return true;
+}
+
+void TaskController::enter(TaskState s, std::int64_t now_us) noexcept {
+  state_ = s;
+  state_entered_us_ = now_us;
+  phase_ = 0;
+  phase_started_us_ = -1;
+}
+
+void TaskController::enter_search(std::int64_t now_us) noexcept {
+  enter(TaskState::kSearch, now_us);
+  selector_.reset();
+  controller_.reset();
+  has_target_ = false;
+  lost_frames_ = 0;
+  aligned_frames_ = 0;
+}
+
+GroupMask TaskController::eligible_groups() const noexcept {
+  const GroupMask all = task_.group_count >= 32 ? ~GroupMask{0} : ((GroupMask{1} << task_.group_count) - 1);
+  return all & ~resolved_;
+}
+
+bool TaskController::any_unresolved() const noexcept { return eligible_groups() != 0; }
+
+bool TaskController::reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept {
+  for (Joint j : joints) {
+    if (std::fabs(commanded_[idx(j)] - target[idx(j)]) > kReachTolerance) return false;
+  }
+  return true;
+}
+
+void TaskController::apply_increment(const RpyIncrement& inc) noexcept {
+  target_[idx(Joint::kYaw)] += inc.d_yaw_deg;
+  target_[idx(Joint::kPitch)] += inc.d_pitch_deg;
+  // Clamp the setpoint itself so it cannot wind up beyond a joint limit.
+  target_ = arm_.clamp_to_limits(target_, commanded_);
+}
+
+void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexcept {
+  (void)out;
+  if (carrying_ && active_group_ >= 0) {
+    const auto g = static_cast<std::size_t>(active_group_);
+    ++placed_[g];
+    ++placed_total_;
+    const std::uint16_t max = task_.groups[g].max_objects;
+    if (max > 0 && placed_[g] >= max) resolved_ |= GroupMask{1} << g;
+  }
+  carrying_ = false;
+  active_group_ = -1;
+  missed_frames_ = 0;
+  if (!any_unresolved()) {
+    enter(TaskState::kDone, now_us);
+    has_target_ = false;
+  } else {
+    enter_search(now_us);
+  }
+}
+
+void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept {
+  const std::int64_t now = in.now_us;
+  std::optional<Selection> sel;
+  if (new_frame) {
+    last_frame_us_ = in.detections.capture_us;
+    out.flags |= kFlagNewFrame;
+    const std::uint32_t n = std::min<std::uint32_t>(in.detections.count, kMaxObservations);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const Observation& o = in.detections.items[i];
+      if (!is_valid_observation(o) || o.group >= task_.group_count) out.flags |= kFlagRejectedObservation;
+    }
+    if (is_seeking(state_)) {
+      sel = selector_.select(in.detections, eligible_groups());
+      if (sel) {
+        missed_frames_ = 0;
+        has_target_ = true;
+        target_obs_ = sel->target;
+        if (sel->switched) out.flags |= kFlagTargetSwitched;
+      } else {
+        ++missed_frames_;
+        has_target_ = false;
+      }
+    }
+  }
+
+  // Paper: the task ends when the host's similarity reaches τ_S. Only an S measured
+  // after this task started counts, and never while an object is in the claw.
+  if (is_seeking(state_) && in.has_similarity && std::isfinite(in.similarity) &&
+      in.similarity_us >= task_started_us_ && in.similarity >= fsm_.tau_similarity) {
+    out.flags |= kFlagTerminatedBySimilarity;
+    enter(TaskState::kDone, now);
+    has_target_ = false;
+    return;
+  }
+
+  // Dwell helper: true once `ok` has held for settle_us.
+  auto settled = [&](bool ok, std::int64_t dwell_us) {
+    if (!ok) {
+      phase_started_us_ = -1;
+      return false;
+    }
+    if (phase_started_us_ < 0) phase_started_us_ = now;
+    return now - phase_started_us_ >= dwell_us;
+  };
+  const int axis = idx(fsm_.approach_axis);
+
+  if (state_ == TaskState::kSearch) {
+    const double t_us = static_cast<double>(std::max<std::int64_t>(0, now - state_entered_us_));
+    const double tri = triangle(t_us / static_cast<double>(fsm_.search_period_us) + 0.25);
+    target_[idx(Joint::kYaw)] = fsm_.search_yaw_min_deg + (fsm_.search_yaw_max_deg - fsm_.search_yaw_min_deg) * tri;
+    target_[idx(Joint::kPitch)] = fsm_.search_pitch_deg;
+    target_[idx(Joint::kGantryX)] = fsm_.search_position.x_m;
+    target_[idx(Joint::kGantryY)] = fsm_.search_position.y_m;
+    target_[idx(Joint::kGantryZ)] = fsm_.search_position.z_m;
+    target_[idx(Joint::kClaw)] = kClawOpen;
+    if (new_frame) {
+      if (sel) {
+        // Stop the scan where the camera is now: the box was measured from there.
+        enter(TaskState::kAlign, now);
+        target_ = commanded_;
+        controller_.reset();
+        aligned_frames_ = 0;
+        lost_frames_ = 0;
+        open_loop_adjusted_ = false;
+      } else if (missed_frames_ >= fsm_.terminate_missed_frames) {
+        out.flags |= kFlagTerminatedByMissedFrames;
+        enter(TaskState::kDone, now);
+        return;
+      }
+    }
+    if (state_ == TaskState::kSearch) return;
+  }
+
+  if (state_ == TaskState::kAlign) {
+    if (!new_frame) return;
+    if (!sel) {
+      if (++lost_frames_ >= fsm_.lost_frames) enter_search(now);
+      return;
+    }
+    lost_frames_ = 0;
+    if (fsm_.open_loop) {
+      if (!open_loop_adjusted_) {
+        out.increment = controller_.one_shot(sel->target.box.cx, sel->target.box.cy);
+        apply_increment(out.increment);
+        open_loop_adjusted_ = true;
+      }
+      enter(TaskState::kApproach, now);
+      return;
+    }
+    out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
+    apply_increment(out.increment);
+    aligned_frames_ = out.increment.inside_deadband() ? aligned_frames_ + 1 : 0;
+    if (aligned_frames_ >= fsm_.align_frames) enter(TaskState::kApproach, now);
+    return;
+  }
+
+  if (state_ == TaskState::kApproach) {
+    if (!new_frame) return;
+    if (!sel) {
+      if (++lost_frames_ >= fsm_.lost_frames) enter_search(now);
+      return;
+    }
+    lost_frames_ = 0;
+    if (!fsm_.open_loop) {
+      out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
+      apply_increment(out.increment);
+    }
+    if (is_close(sel->target.box, fsm_.tau_close)) {
+      out.flags |= kFlagClose;
+      active_group_ = sel->target.group;
+      enter(TaskState::kGrasp, now);
+      return;
+    }
+    const JointLimits& l = arm_.limits(fsm_.approach_axis);
+    const double want = target_[axis] + fsm_.approach_step_per_frame;
+    if (want < l.min || want > l.max) {
+      // The axis is at its end of travel: grasp from as close as we can get.
+      const double end = want < l.min ? l.min : l.max;
+      target_[axis] = end;
+      if (std::fabs(commanded_[axis] - end) <= kReachTolerance) {
+        out.flags |= kFlagApproachExhausted;
+        active_group_ = sel->target.group;
+        enter(TaskState::kGrasp, now);
+      }
+    } else {
+      target_[axis] = want;
+    }
+    return;
+  }
+
+  if (state_ == TaskState::kGrasp) {
+    target_[idx(Joint::kClaw)] = kClawClosed;
+    if (in.gripper == GripperState::kClosedEmpty) {
+      out.flags |= kFlagGraspMissed;
+      carrying_ = false;
+      enter(TaskState::kRelease, now);
+    } else if (in.gripper == GripperState::kHolding) {
+      carrying_ = true;
+      enter(TaskState::kLift, now);
+    } else if (now - state_entered_us_ >= fsm_.grasp_us) {
+      carrying_ = true;
+      enter(TaskState::kLift, now);
+    }
+    return;
+  }
+
+  if (state_ == TaskState::kLift) {
+    target_[axis] = fsm_.lift_to;
+    target_ = arm_.clamp_to_limits(target_, commanded_);
+    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) enter(TaskState::kPlace, now);
+    return;
+  }
+
+  if (state_ == TaskState::kPlace) {
+    const GantryTarget& pt = task_.groups[static_cast<std::size_t>(std::max(0, active_group_))].place_target;
+    if (phase_ == 0) {
+      // Travel at lift height first so the carried object clears the table.
+      target_[idx(Joint::kGantryX)] = pt.x_m;
+      target_[idx(Joint::kGantryY)] = pt.y_m;
+      target_ = arm_.clamp_to_limits(target_, commanded_);
+      if (settled(reached(target_, {Joint::kGantryX, Joint::kGantryY}), fsm_.settle_us)) {
+        phase_ = 1;
+        phase_started_us_ = -1;
+      }
+      return;
+    }
+    target_[idx(Joint::kGantryZ)] = pt.z_m;
+    target_ = arm_.clamp_to_limits(target_, commanded_);
+    if (settled(reached(target_, {Joint::kGantryZ}), fsm_.settle_us)) enter(TaskState::kRelease, now);
+    return;
+  }
+
+  if (state_ == TaskState::kRelease) {
+    if (phase_ == 0) {
+      target_[idx(Joint::kClaw)] = kClawOpen;
+      target_ = arm_.clamp_to_limits(target_, commanded_);
+      if (settled(reached(target_, {Joint::kClaw}), fsm_.release_us)) {
+        phase_ = 1;
+        phase_started_us_ = -1;
+      }
+      return;
+    }
+    target_[axis] = fsm_.lift_to;
+    target_ = arm_.clamp_to_limits(target_, commanded_);
+    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) finish_release(now, out);
+    return;
+  }
+}
+
+TickOutput TaskController::step(const TickInput& in) noexcept {
+  TickOutput out;
+  const std::int64_t now = in.now_us;
+  if (!initialized_) {
+    // Start from where the servos are, if the backend can tell, so the first moves obey
+    // the slew limit relative to the real pose.
+    commanded_ = in.has_feedback ? arm_.clamp_to_limits(in.feedback, arm_.home_pose()) : arm_.home_pose();
+    if (state_ == TaskState::kIdle) target_ = commanded_;
+    initialized_ = true;
+  }
+
+  fault_input_ = in.fault != FaultCode::kNone;
+  if (fault_input_ && state_ != TaskState::kFault) {
+    fault_ = in.fault;
+    enter(TaskState::kFault, now);
+    has_target_ = false;
+    carrying_ = false;
+    hold_safe_ = false;
+    selector_.reset();
+  }
+
+  // A capture time in the future means the clocks disagree: trust nothing from it.
+  const std::int64_t age_us = in.detections.has_frame() ? now - in.detections.capture_us : -1;
+  const bool stale = !in.detections.has_frame() || age_us < 0 || age_us > fsm_.stale_after_us;
+  const bool link_down = !in.link_up;
+  if (stale) out.flags |= kFlagStale;
+  if (link_down) out.flags |= kFlagLinkDown;
+  const bool new_frame = !stale && in.detections.capture_us > last_frame_us_;
+
+  if (is_active(state_) && (stale || link_down)) {
+    resume_state_ = state_;
+    enter(TaskState::kHold, now);
+    hold_safe_ = false;
+    target_ = commanded_;  // stop where we are
+  }
+
+  if (state_ == TaskState::kHold) {
+    if (!stale && !link_down) {
+      TaskState s = resume_state_;
+      // After the safe pose the image no longer matches the aligned pose: look again.
+      if (hold_safe_ && (s == TaskState::kAlign || s == TaskState::kApproach)) s = TaskState::kSearch;
+      hold_safe_ = false;
+      if (s == TaskState::kSearch) {
+        enter_search(now);
+      } else {
+        enter(s, now);
+      }
+    } else if (now - state_entered_us_ >= fsm_.hold_timeout_us) {
+      hold_safe_ = true;
+      const double claw = commanded_[idx(Joint::kClaw)];
+      target_ = arm_.safe_pose();
+      if (fsm_.safe_pose_keeps_claw) target_[idx(Joint::kClaw)] = claw;
+    }
+  }
+
+  if (is_active(state_)) run_active(in, new_frame, out);
+
+  if (state_ == TaskState::kFault) {
+    const double claw = commanded_[idx(Joint::kClaw)];
+    target_ = arm_.safe_pose();
+    if (fsm_.safe_pose_keeps_claw) target_[idx(Joint::kClaw)] = claw;
+  } else if (state_ == TaskState::kDone) {
+    target_ = arm_.home_pose();
+  }
+
+  bool slew_limited = false, joint_limited = false;
+  commanded_ = arm_.slew_toward(commanded_, target_, slew_limited, joint_limited);
+  if (slew_limited) out.flags |= kFlagSlewLimited;
+  if (joint_limited) out.flags |= kFlagJointLimited;
+  if (state_ == TaskState::kFault || (state_ == TaskState::kHold && hold_safe_)) out.flags |= kFlagSafePose;
+  if (selector_.locked()) out.flags |= kFlagLocked;
+
+  out.joints = commanded_;
+  out.pulses_us = arm_.joints_to_pulses_us(commanded_);
+  out.actuator_count = arm_.actuator_count();
+  out.state = state_;
+  out.resume_state = resume_state_;
+  out.fault = fault_;
+  out.has_target = has_target_;
+  out.target = target_obs_;
+  out.missed_frames = static_cast<std::uint32_t>(missed_frames_);
+  out.placed_total = placed_total_;
+  return out;
+}
+
+}  // namespace grasp::control
