@@ -1,0 +1,1 @@
+grasp_add_test(calib_test SOURCES homography_test.cpp LIBS grasp_calib)
