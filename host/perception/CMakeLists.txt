@@ -1,0 +1,43 @@
+# grasp_perception: detectors (embedded colour detector, GroundingDINO text side and
+# post-processing), JPEG decoding, goal similarity, scene-state JSON. No Torch.
+# grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found.
+find_package(spdlog REQUIRED)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+
+add_library(grasp_perception
+  src/detector.cpp
+  src/embedded_detector.cpp
+  src/gdino_config.cpp
+  src/gdino_text.cpp
+  src/jpeg.cpp
+  src/scene_state.cpp
+  src/similarity.cpp
+  src/tokenizer.cpp
+)
+target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_perception
+  PUBLIC grasp_proto nlohmann_json::nlohmann_json
+  PRIVATE grasp::opencv PkgConfig::TURBOJPEG spdlog::spdlog)
+
+# GRASP_WITH_TORCH (root cache var): ON = required, OFF = skip, AUTO = if found.
+string(TOUPPER "${GRASP_WITH_TORCH}" _grasp_torch)
+if(_grasp_torch STREQUAL "ON")
+  find_package(Torch REQUIRED)
+elseif(_grasp_torch STREQUAL "AUTO")
+  find_package(Torch QUIET)
+elseif(NOT _grasp_torch STREQUAL "OFF")
+  message(FATAL_ERROR "GRASP_WITH_TORCH must be ON, OFF or AUTO, got '${GRASP_WITH_TORCH}'")
+endif()
+
+if(Torch_FOUND OR TORCH_FOUND)
+  add_library(grasp_gdino src/gdino.cpp)
+  target_link_libraries(grasp_gdino PUBLIC grasp_perception PRIVATE grasp::opencv ${TORCH_LIBRARIES})
+  target_compile_options(grasp_gdino PRIVATE ${TORCH_CXX_FLAGS})
+  # Torch's headers are noisy under -Wpedantic.
+  target_compile_options(grasp_gdino PRIVATE -Wno-pedantic -Wno-unused-parameter)
+  # Consumers (the CLI, tests) compile their GroundingDINO paths on this definition.
+  target_compile_definitions(grasp_gdino INTERFACE GRASP_HAVE_TORCH=1)
+  message(STATUS "GroundingDINO backend: libtorch ${Torch_VERSION} (grasp_gdino)")
+else()
+  message(STATUS "GroundingDINO backend: off (Torch not found or GRASP_WITH_TORCH=OFF)")
+endif()

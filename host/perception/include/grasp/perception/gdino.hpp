@@ -1,0 +1,64 @@
+#pragma once
+// GroundingDINO detector on libtorch (TorchScript). Lives in the separate target grasp_gdino
+// so the rest of the host builds without Torch; this header has no Torch types.
+//
+// The model file is a TorchScript export (tools/export_groundingdino.py) whose forward is
+//   forward(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+//     img             [1,3,H,W] float32, RGB, ImageNet mean/std, H x W from config
+//     input_ids       [1,L] int64     attention_mask  [1,L] bool
+//     position_ids    [1,L] int64     token_type_ids  [1,L] int64 (zeros)
+//     text_token_mask [1,L,L] bool    (see gdino_text.hpp for how they are built)
+//   -> (logits [1,900,256], boxes [1,900,4])  (a tuple, or a dict with pred_logits/pred_boxes)
+//
+// Lifecycle: create() (loads vocab + model, checks the forward schema and, unless disabled,
+// runs one dry forward to check the output shapes) -> detect() per frame -> destroy.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "grasp/perception/detector.hpp"
+#include "grasp/perception/gdino_text.hpp"
+
+namespace grasp::perception {
+
+struct GdinoConfig {
+  std::filesystem::path model;        // TorchScript file
+  std::filesystem::path vocab;        // bert-base-uncased vocab.txt
+  std::string device = "cpu";         // "cpu" or "cuda" (or "cuda:N")
+  int input_width = 1200;             // img W (the C++ ports' fixed 1200x800)
+  int input_height = 800;             // img H
+  std::size_t text_length = 0;        // 0: L = caption tokens; else pad to this fixed L
+  PostprocessOptions post;            // thresholds 0.35 / 0.25, NMS off
+  bool dry_run_on_load = true;        // one forward at create() to check output shapes
+};
+
+// Parses the "gdino" object of the host config; errors name the key and the allowed range.
+// Keys: model, vocab (strings, required), device, input_width, input_height, text_length,
+// box_threshold, text_threshold, nms_iou, max_detections, dry_run_on_load.
+Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j);
+
+class GdinoDetector final : public Detector {
+ public:
+  static Result<std::unique_ptr<GdinoDetector>> create(const GdinoConfig& config);
+  ~GdinoDetector() override;
+
+  Result<std::vector<Detection>> detect(const RgbImage& image, std::span<const std::string> queries) override;
+  [[nodiscard]] std::string_view name() const noexcept override { return "gdino"; }
+
+  // Timing of the last detect(), for benchmarks and the host's per-frame timings.
+  struct Timings {
+    double preprocess_us = 0, forward_us = 0, postprocess_us = 0;
+  };
+  [[nodiscard]] const Timings& last_timings() const noexcept { return timings_; }
+
+ private:
+  struct Impl;
+  explicit GdinoDetector(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  Timings timings_;
+};
+
+}  // namespace grasp::perception

@@ -1,0 +1,237 @@
+#include "grasp/perception/embedded_detector.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "grasp/perception/jpeg.hpp"
+#include "synth.hpp"
+
+namespace grasp::perception {
+namespace {
+
+using testing::lighting_and_noise;
+using testing::shaded_ball;
+using testing::table;
+using testing::to_rgb_image;
+
+struct Fixture {
+  std::vector<std::string> warnings;
+  std::unique_ptr<EmbeddedDetector> det;
+  explicit Fixture(EmbeddedDetectorConfig cfg = {}) {
+    cfg.on_warning = [this](std::string_view w) { warnings.emplace_back(w); };
+    det = EmbeddedDetector::create(cfg).value();
+  }
+  std::vector<Detection> run(const RgbImage& img, std::vector<std::string> q) {
+    auto r = det->detect(img, q);
+    EXPECT_TRUE(r.ok());
+    return r.ok() ? std::move(r).value() : std::vector<Detection>{};
+  }
+};
+
+// The simulator's kind of frame: a red cube, a blue ball, a green bottle, a small yellow
+// cube on a grey table, with a left-to-right lighting gradient and sensor noise.
+RgbImage sim_frame(std::uint32_t seed, double noise = 6.0) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(100, 300, 80, 80), {200, 30, 30}, cv::FILLED);      // red cube
+  cv::circle(m, {400, 340}, 45, {30, 60, 200}, cv::FILLED, cv::LINE_AA);        // blue ball
+  cv::rectangle(m, cv::Rect(520, 180, 40, 120), {40, 170, 60}, cv::FILLED);     // green bottle
+  cv::rectangle(m, cv::Rect(250, 120, 24, 24), {230, 210, 40}, cv::FILLED);     // small yellow cube
+  lighting_and_noise(m, noise, seed);
+  return to_rgb_image(m);
+}
+
+void expect_box_near(const Box& b, double cx, double cy, double w, double h, double tol = 0.02) {
+  EXPECT_NEAR(b.cx, cx, tol);
+  EXPECT_NEAR(b.cy, cy, tol);
+  EXPECT_NEAR(b.w, w, tol + 0.01);
+  EXPECT_NEAR(b.h, h, tol + 0.01);
+}
+
+TEST(EmbeddedDetector, FindsColouredPrimitivesOnANoisyTable) {
+  Fixture f;
+  const auto d = f.run(sim_frame(1), {"red cube", "blue ball", "green bottle"});
+  ASSERT_EQ(d.size(), 3U);
+  for (const auto& x : d) {
+    EXPECT_GE(x.logit, 0.0);
+    EXPECT_LE(x.logit, 1.0);
+    if (x.label == "red cube") expect_box_near(x.box, 140.0 / 640, 340.0 / 480, 80.0 / 640, 80.0 / 480);
+    else if (x.label == "blue ball") expect_box_near(x.box, 400.0 / 640, 340.0 / 480, 90.0 / 640, 90.0 / 480);
+    else if (x.label == "green bottle") expect_box_near(x.box, 540.0 / 640, 240.0 / 480, 40.0 / 640, 120.0 / 480);
+    else ADD_FAILURE() << "label outside the query set: " << x.label;
+  }
+  EXPECT_TRUE(f.warnings.empty());
+}
+
+TEST(EmbeddedDetector, DetectionsAreSortedByLogit) {
+  Fixture f;
+  const auto d = f.run(sim_frame(2), {"red", "blue", "green", "yellow"});
+  ASSERT_EQ(d.size(), 4U);
+  for (std::size_t i = 1; i < d.size(); ++i) EXPECT_GE(d[i - 1].logit, d[i].logit);
+}
+
+TEST(EmbeddedDetector, LabelsAreExactlyTheQueryStrings) {
+  Fixture f;
+  const auto d = f.run(sim_frame(3), {"  Blue Objects!"});
+  ASSERT_EQ(d.size(), 1U);
+  EXPECT_EQ(d[0].label, "  Blue Objects!");
+}
+
+TEST(EmbeddedDetector, UngroundableQueryWarnsOncePerQueryAndDetectsNothing) {
+  Fixture f;
+  for (std::uint32_t i = 0; i < 3; ++i) {
+    const auto d = f.run(sim_frame(10 + i), {"metal things", "blue objects", "bubble wrap"});
+    ASSERT_EQ(d.size(), 1U);
+    EXPECT_EQ(d[0].label, "blue objects");
+  }
+  ASSERT_EQ(f.warnings.size(), 2U);
+  EXPECT_NE(f.warnings[0].find("metal things"), std::string::npos);
+  EXPECT_NE(f.warnings[0].find("GroundingDINO"), std::string::npos);
+  EXPECT_NE(f.warnings[1].find("bubble wrap"), std::string::npos);
+}
+
+TEST(EmbeddedDetector, ShapeWordsFilterByGeometry) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(80, 200, 90, 90), {200, 30, 30}, cv::FILLED);   // red block
+  cv::circle(m, {330, 245}, 45, {200, 30, 30}, cv::FILLED, cv::LINE_AA);    // red ball
+  cv::rectangle(m, cv::Rect(500, 150, 40, 150), {200, 30, 30}, cv::FILLED); // red bottle
+  lighting_and_noise(m, 5.0, 4);
+  const auto img = to_rgb_image(m);
+  Fixture f;
+  auto only = [&](const std::string& q) {
+    const auto d = f.run(img, {q});
+    EXPECT_EQ(d.size(), 1U) << q;
+    return d.empty() ? 0.0 : d[0].box.cx;
+  };
+  EXPECT_NEAR(only("red blocks"), 125.0 / 640, 0.02);
+  EXPECT_NEAR(only("red ball"), 330.0 / 640, 0.02);
+  EXPECT_NEAR(only("red bottle"), 520.0 / 640, 0.02);
+  EXPECT_EQ(f.run(img, {"red things"}).size(), 3U);
+}
+
+TEST(EmbeddedDetector, SizeWordsFilterByArea) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(60, 60, 30, 30), {30, 60, 200}, cv::FILLED);     // 0.3 % of the frame
+  cv::rectangle(m, cv::Rect(300, 200, 200, 160), {30, 60, 200}, cv::FILLED); // 10 %
+  lighting_and_noise(m, 5.0, 5);
+  const auto img = to_rgb_image(m);
+  Fixture f;
+  const auto small = f.run(img, {"small blue block"});
+  ASSERT_EQ(small.size(), 1U);
+  EXPECT_LT(small[0].box.area(), 0.01);
+  const auto large = f.run(img, {"big blue block"});
+  ASSERT_EQ(large.size(), 1U);
+  EXPECT_GT(large[0].box.area(), 0.05);
+}
+
+TEST(EmbeddedDetector, SeveralColoursInOneQueryAreAUnion) {
+  Fixture f;
+  const auto d = f.run(sim_frame(6), {"red or blue toys"});
+  EXPECT_EQ(d.size(), 2U);
+}
+
+TEST(EmbeddedDetector, HeavyNoiseAndDimLightStillFindTheObjects) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(100, 300, 80, 80), {200, 30, 30}, cv::FILLED);
+  cv::circle(m, {400, 340}, 45, {30, 60, 200}, cv::FILLED, cv::LINE_AA);
+  lighting_and_noise(m, 14.0, 7, 0.5, 0.8);  // dim, noisy
+  Fixture f;
+  const auto d = f.run(to_rgb_image(m), {"red cube", "blue ball"});
+  EXPECT_EQ(d.size(), 2U);
+}
+
+// A photo-like scene: wall and table, a shaded glossy pink bottle with a highlight, a yellow
+// tape roll (an annulus), a brown box, clutter of grey objects, blur and JPEG q75.
+RgbImage photo_scene() {
+  cv::Mat m(480, 640, CV_8UC3);
+  cv::rectangle(m, cv::Rect(0, 0, 640, 200), {215, 218, 222}, cv::FILLED);  // wall
+  cv::rectangle(m, cv::Rect(0, 200, 640, 280), {120, 118, 115}, cv::FILLED); // table
+  // Pink bottle: body + neck, shaded left to right, with a specular stripe.
+  for (int x = 0; x < 60; ++x) {
+    const double s = 0.75 + 0.35 * std::sin(3.14159 * x / 60.0);
+    cv::line(m, {150 + x, 220}, {150 + x, 380}, cv::Scalar(240, 120, 170) * s);
+  }
+  cv::rectangle(m, cv::Rect(168, 190, 24, 30), {230, 115, 165}, cv::FILLED);
+  cv::line(m, {165, 230}, {165, 370}, {250, 235, 240}, 3);
+  // Yellow tape roll: annulus.
+  cv::circle(m, {380, 320}, 50, {235, 200, 30}, 22);
+  // Brown cardboard box.
+  cv::rectangle(m, cv::Rect(480, 240, 110, 90), {140, 95, 55}, cv::FILLED);
+  // Grey clutter: a mug and a can.
+  cv::circle(m, {300, 420}, 25, {90, 90, 92}, cv::FILLED);
+  cv::rectangle(m, cv::Rect(40, 330, 40, 70), {170, 172, 175}, cv::FILLED);
+  lighting_and_noise(m, 4.0, 11, 0.85, 1.05);
+  cv::GaussianBlur(m, m, {5, 5}, 1.2);
+  const auto jpg = encode_jpeg(to_rgb_image(m), 75).value();
+  auto dec = JpegDecoder::create().value();
+  RgbImage out;
+  EXPECT_TRUE(dec.decode(jpg, out).ok());
+  return out;
+}
+
+TEST(EmbeddedDetector, GroundsColouredObjectsInAPhotoLikeScene) {
+  const auto img = photo_scene();
+  Fixture f;
+  const auto d = f.run(img, {"pink bottle", "yellow tape", "brown box"});
+  int pink = 0, yellow = 0, brown = 0;
+  for (const auto& x : d) {
+    if (x.label == "pink bottle") {
+      ++pink;
+      EXPECT_NEAR(x.box.cx, 180.0 / 640, 0.03);
+      EXPECT_NEAR(x.box.cy, 285.0 / 480, 0.04);
+    } else if (x.label == "yellow tape") {
+      ++yellow;
+      EXPECT_NEAR(x.box.cx, 380.0 / 640, 0.03);
+      EXPECT_NEAR(x.box.w, 122.0 / 640, 0.03);
+    } else if (x.label == "brown box") {
+      ++brown;
+      EXPECT_NEAR(x.box.cx, 535.0 / 640, 0.03);
+    }
+  }
+  EXPECT_EQ(pink, 1);
+  EXPECT_EQ(yellow, 1);
+  EXPECT_EQ(brown, 1);
+}
+
+TEST(EmbeddedDetector, NeutralSceneYieldsNoColourDetections) {
+  cv::Mat m = table(640, 480);
+  cv::circle(m, {300, 240}, 40, {90, 90, 92}, cv::FILLED);
+  lighting_and_noise(m, 8.0, 12);
+  Fixture f;
+  EXPECT_TRUE(f.run(to_rgb_image(m), {"red", "blue", "green", "yellow", "pink", "purple", "orange"}).empty());
+}
+
+TEST(EmbeddedDetector, InvalidImageIsAnError) {
+  Fixture f;
+  RgbImage bad;
+  bad.width = 10;
+  bad.height = 10;  // no pixels
+  const std::vector<std::string> q = {"red"};
+  EXPECT_FALSE(f.det->detect(bad, q).ok());
+}
+
+TEST(EmbeddedDetector, TinyImagesWork) {
+  cv::Mat m = table(32, 24);
+  cv::rectangle(m, cv::Rect(8, 8, 10, 10), {200, 30, 30}, cv::FILLED);
+  Fixture f;
+  EXPECT_EQ(f.run(to_rgb_image(m), {"red"}).size(), 1U);
+}
+
+TEST(EmbeddedDetector, ParsesColourShapeAndSizeWords) {
+  const auto p = parse_query("Small red BALLS");
+  EXPECT_TRUE(p.groundable);
+  EXPECT_EQ(p.colours.size(), 1U);
+  EXPECT_EQ(p.shape, QueryPlan::Shape::kRound);
+  EXPECT_EQ(p.size, QueryPlan::Size::kSmall);
+  EXPECT_FALSE(parse_query("metal things").groundable);
+  EXPECT_FALSE(parse_query("letter T").groundable);
+}
+
+TEST(EmbeddedDetector, BadConfigIsRejected) {
+  EmbeddedDetectorConfig c;
+  c.work_width = 4;
+  EXPECT_FALSE(EmbeddedDetector::create(c).ok());
+}
+
+}  // namespace
+}  // namespace grasp::perception
