@@ -92,15 +92,16 @@ JointVector ArmModel::slew_toward(const JointVector& previous, const JointVector
       t = std::clamp(t, l.min, l.max);
       joint_limited = true;
     }
-    double d = t - prev;
+    const double d = t - prev;
+    double next = t;  // within one step: land exactly on the target
     if (d > l.slew_per_tick) {
-      d = l.slew_per_tick;
+      next = prev + l.slew_per_tick;
       slew_limited = true;
     } else if (d < -l.slew_per_tick) {
-      d = -l.slew_per_tick;
+      next = prev - l.slew_per_tick;
       slew_limited = true;
     }
-    out[k] = std::clamp(prev + d, l.min, l.max);
+    out[k] = std::clamp(next, l.min, l.max);
   }
   return out;
 }

@@ -296,6 +296,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
 
   if (state_ == TaskState::kGrasp) {
     target_[idx(Joint::kClaw)] = kClawClosed;
+    target_ = arm_.clamp_to_limits(target_, commanded_);
     if (in.gripper == GripperState::kClosedEmpty) {
       out.flags |= kFlagGraspMissed;
       carrying_ = false;
@@ -303,7 +304,8 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     } else if (in.gripper == GripperState::kHolding) {
       carrying_ = true;
       enter(TaskState::kLift, now);
-    } else if (now - state_entered_us_ >= fsm_.grasp_us) {
+    } else if (now - state_entered_us_ >= fsm_.grasp_us && reached(target_, {Joint::kClaw})) {
+      // Without gripper feedback: the claw is commanded shut and has had grasp_ms.
       carrying_ = true;
       enter(TaskState::kLift, now);
     }
