@@ -1,0 +1,57 @@
+# Installation layout + CPack DEB packages:
+#   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- built by the aarch64 preset
+#   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- built by the host preset
+include(GNUInstallDirs)
+
+set(_components "")
+if(TARGET grasp-fw AND CMAKE_CROSSCOMPILING)
+  install(TARGETS grasp-fw RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT firmware)
+  install(FILES systemd/grasp-fw.service DESTINATION lib/systemd/system COMPONENT firmware)
+  install(FILES config/firmware.json DESTINATION /etc/grasp COMPONENT firmware)
+  install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/../grasp-firmware COMPONENT firmware)
+  list(APPEND _components firmware)
+endif()
+if(TARGET grasp-host)
+  install(TARGETS grasp-host RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT host)
+  install(FILES systemd/grasp-host.service DESTINATION lib/systemd/system COMPONENT host)
+  install(FILES config/host.json DESTINATION /etc/grasp COMPONENT host)
+  install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/../grasp-host COMPONENT host)
+  list(APPEND _components host)
+endif()
+if(NOT _components)
+  return()
+endif()
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME grasp)
+set(CPACK_PACKAGE_VENDOR "GRASP")
+set(CPACK_PACKAGE_CONTACT "GRASP developers <grasp@localhost>")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_PACKAGE_DIRECTORY ${CMAKE_BINARY_DIR}/packages)
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL ${_components})
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+if(CMAKE_CROSSCOMPILING)
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+else()
+  execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE _arch OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${_arch})
+endif()
+# dpkg-shlibdeps resolves the shared-library dependencies from the installed (multiarch) packages.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME grasp-firmware)
+set(CPACK_DEBIAN_HOST_PACKAGE_NAME grasp-host)
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
+set(CPACK_COMPONENT_FIRMWARE_DESCRIPTION "GRASP firmware daemon for the Raspberry Pi 4B arm (real-time control loop, camera streaming)")
+set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (GroundingDINO perception, goal planner, robot link server)")
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postinst
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/conffiles)
+set(CPACK_DEBIAN_HOST_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/postinst
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/conffiles)
+include(CPack)
