@@ -7,3 +7,4 @@ add_executable(grasp-host
 )
 target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)
+target_link_libraries(grasp-host PRIVATE grasp_planner grasp_render)  # issue 5 (plan verb)

@@ -1,0 +1,173 @@
+#include "grasp/planner/validate.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace grasp::planner {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kTolerance = 1e-6;
+constexpr int kMaxSchemaDepth = 32;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+Error schema_error(const std::string& path, const std::string& what) {
+  return make_error(ErrorCode::kInvalidArgument, (path.empty() ? std::string("reply") : path) + ": " + what);
+}
+
+bool type_matches(const std::string& type, const json& v) {
+  if (type == "object") return v.is_object();
+  if (type == "array") return v.is_array();
+  if (type == "string") return v.is_string();
+  if (type == "number") return v.is_number();
+  if (type == "integer") return v.is_number_integer() || v.is_number_unsigned();
+  if (type == "boolean") return v.is_boolean();
+  if (type == "null") return v.is_null();
+  return false;
+}
+
+Status check(const json& root, const json& s0, const json& v, const std::string& path, int depth) {
+  if (depth > kMaxSchemaDepth) return schema_error(path, "nested too deeply");
+  const json* s = &s0;
+  if (s->contains("$ref")) {
+    const std::string ref = (*s)["$ref"].get<std::string>();
+    const std::string prefix = "#/$defs/";
+    if (!ref.starts_with(prefix) || !root.contains("$defs") || !root["$defs"].contains(ref.substr(prefix.size()))) {
+      return make_error(ErrorCode::kInternal, "schema: unresolvable $ref " + ref);
+    }
+    s = &root["$defs"][ref.substr(prefix.size())];
+  }
+  if (s->contains("type")) {
+    const json& t = (*s)["type"];
+    bool ok = false;
+    if (t.is_string()) ok = type_matches(t.get<std::string>(), v);
+    else if (t.is_array()) ok = std::any_of(t.begin(), t.end(), [&](const json& x) { return type_matches(x.get<std::string>(), v); });
+    if (!ok) return schema_error(path, "must be of type " + t.dump() + ", got " + v.type_name());
+  }
+  if (s->contains("enum")) {
+    const json& e = (*s)["enum"];
+    if (std::find(e.begin(), e.end(), v) == e.end()) return schema_error(path, "must be one of " + e.dump());
+  }
+  if (v.is_object()) {
+    const json empty = json::object();
+    const json& props = s->contains("properties") ? (*s)["properties"] : empty;
+    if (s->contains("required")) {
+      for (const auto& k : (*s)["required"]) {
+        if (!v.contains(k.get<std::string>())) return schema_error(path.empty() ? k.get<std::string>() : path + "." + k.get<std::string>(), "missing");
+      }
+    }
+    const bool closed = s->contains("additionalProperties") && (*s)["additionalProperties"] == false;
+    for (const auto& [k, item] : v.items()) {
+      const std::string p = path.empty() ? k : path + "." + k;
+      if (props.contains(k)) {
+        if (auto st = check(root, props[k], item, p, depth + 1); !st.ok()) return st;
+      } else if (closed) {
+        return schema_error(p, "unknown field");
+      }
+    }
+  }
+  if (v.is_array() && s->contains("items")) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (auto st = check(root, (*s)["items"], v[i], path + "[" + std::to_string(i) + "]", depth + 1); !st.ok()) return st;
+    }
+  }
+  return {};
+}
+
+// Paper, Method B.2, on the raw reply: boxes in pixels are rescaled before range checks.
+void normalize_reply(json& j) {
+  std::vector<json*> boxes;
+  std::vector<json*> bounds;
+  for (auto& g : j["groups"]) {
+    for (auto& b : g["region"]["boxes"]) {
+      if (b.is_array() && b.size() == 4 && std::all_of(b.begin(), b.end(), [](const json& x) { return x.is_number(); })) {
+        boxes.push_back(&b);
+      }
+    }
+    bounds.push_back(&g["region"]["bounds"]);
+  }
+  std::vector<Box> plain;
+  for (auto* b : boxes) plain.push_back(Box{(*b)[0], (*b)[1], (*b)[2], (*b)[3]});
+  double max_x = 0.0;
+  double max_y = 0.0;
+  for (const auto& b : plain) {
+    max_x = std::max({max_x, b.x_min(), b.x_max()});
+    max_y = std::max({max_y, b.y_min(), b.y_max()});
+  }
+  if (!normalize_boxes(plain)) return;
+  for (std::size_t i = 0; i < boxes.size(); ++i) *boxes[i] = json::array({plain[i].cx, plain[i].cy, plain[i].w, plain[i].h});
+  for (auto* bd : bounds) {
+    for (const char* k : {"x_min", "x_max"}) (*bd)[k] = (*bd)[k].get<double>() / max_x;
+    for (const char* k : {"y_min", "y_max"}) (*bd)[k] = (*bd)[k].get<double>() / max_y;
+  }
+}
+
+}  // namespace
+
+const nlohmann::json& goal_schema() {
+  static const json schema = json::parse(goal_schema_text());
+  return schema;
+}
+
+Status check_schema(const nlohmann::json& schema, const nlohmann::json& value) {
+  return check(schema, schema, value, "", 0);
+}
+
+Status validate_goal(const GoalState& goal, const WorkspaceLayout& layout) {
+  if (goal.groups.empty()) return make_error(ErrorCode::kInvalidArgument, "groups: must name at least one group");
+  if (layout.shelves.empty()) return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: no shelves");
+  const double y_top = layout.shelves.front().y_min;
+  const double y_bottom = layout.shelves.back().y_max;
+  for (std::size_t i = 0; i < goal.groups.size(); ++i) {
+    const Group& g = goal.groups[i];
+    const std::string gp = "groups[" + std::to_string(i) + "]";
+    for (std::size_t k = 0; k < i; ++k) {
+      if (goal.groups[k].query == g.query) {
+        return make_error(ErrorCode::kInvalidArgument, gp + ".query: \"" + g.query + "\" repeats groups[" +
+                                                           std::to_string(k) + "]; merge their regions");
+      }
+    }
+    for (std::size_t b = 0; b < g.region.boxes.size(); ++b) {
+      const Box& box = g.region.boxes[b];
+      const std::string bp = gp + ".region.boxes[" + std::to_string(b) + "]";
+      if (box.x_min() < layout.x_min - kTolerance || box.x_max() > layout.x_max + kTolerance ||
+          box.y_min() < y_top - kTolerance || box.y_max() > y_bottom + kTolerance) {
+        return make_error(ErrorCode::kInvalidArgument,
+                          bp + ": outside the shelf unit x [" + num(layout.x_min) + "," + num(layout.x_max) + "] y [" +
+                              num(y_top) + "," + num(y_bottom) + "]: spans x [" + num(box.x_min()) + "," +
+                              num(box.x_max()) + "] y [" + num(box.y_min()) + "," + num(box.y_max()) + "]");
+      }
+      const Bounds& bd = g.region.bounds;
+      if (!Bounds{bd.x_min - kTolerance, bd.x_max + kTolerance, bd.y_min - kTolerance, bd.y_max + kTolerance}.contains(box.cx, box.cy)) {
+        return make_error(ErrorCode::kInvalidArgument, bp + ": centre (" + num(box.cx) + "," + num(box.cy) +
+                                                           ") is outside the group's bounds");
+      }
+    }
+  }
+  return {};
+}
+
+Result<GoalState> goal_from_reply(std::string_view content, std::string_view instruction,
+                                  const WorkspaceLayout& layout) {
+  json j = json::parse(content.begin(), content.end(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) {
+    std::string head(content.substr(0, 80));
+    return make_error(ErrorCode::kBadJson, "reply is not JSON: \"" + head + (content.size() > 80 ? "...\"" : "\""));
+  }
+  if (auto st = check_schema(goal_schema(), j); !st.ok()) return st.error();
+  normalize_reply(j);
+  j["instruction"] = std::string(instruction);
+  j["workspace"] = to_json(GoalState{"", layout, {}})["workspace"];
+  auto goal = goal_state_from_json(j);
+  if (!goal.ok()) return goal.error();
+  if (auto st = validate_goal(*goal, layout); !st.ok()) return st.error();
+  return goal;
+}
+
+}  // namespace grasp::planner
