@@ -101,6 +101,9 @@ JointVector ArmModel::slew_toward(const JointVector& previous, const JointVector
       next = prev - l.slew_per_tick;
       slew_limited = true;
     }
+    // prev ± slew rounds; step back by ulps so the measured step never exceeds the
+    // limit even in floating point (at most a couple of iterations).
+    while (std::fabs(next - prev) > l.slew_per_tick) next = std::nextafter(next, prev);
     out[k] = std::clamp(next, l.min, l.max);
   }
   return out;

@@ -76,6 +76,10 @@ TaskController::TaskController(const ControlConfig& cfg)
 
 bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   if (state_ == TaskState::kFault || task.group_count == 0 || task.group_count > kMaxGroups) return false;
+  for (std::uint32_t g = 0; g < task.group_count; ++g) {
+    const GantryTarget& p = task.groups[g].place_target;
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m)) return false;
+  }
   task_ = task;
   placed_.fill(0);
   resolved_ = 0;

@@ -142,7 +142,8 @@ class TaskController {
   explicit TaskController(const ControlConfig& cfg);
 
   // RT-safe. Begin `task` (from IDLE or DONE, or replacing a running task). Refused
-  // (false) in FAULT, or when group_count is 0 or > kMaxGroups.
+  // (false) in FAULT, when group_count is 0 or > kMaxGroups, or when a place target is
+  // non-finite. Place targets outside the gantry's limits are clamped to them.
   bool start(const Task& task, std::int64_t now_us) noexcept;
 
   // RT-safe. Abandon the task: IDLE, command the home pose.
