@@ -1,0 +1,32 @@
+# grasp_fw_app: the daemon's pieces (RT loop, control glue, config, backend factory, bench)
+# and the grasp-fw executable. Uses hal/ interfaces and control/'s pure API.
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 QUIET CONFIG)
+
+add_library(grasp_fw_app
+  src/histogram.cpp
+  src/rt_loop.cpp
+  src/control_tick.cpp
+  src/config.cpp
+  src/backends.cpp
+  src/bench_loop.cpp
+)
+target_include_directories(grasp_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_fw_app PUBLIC grasp_hal grasp_control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
+                      Threads::Threads)
+if(TARGET grasp_hal_gpiod)
+  target_link_libraries(grasp_fw_app PRIVATE grasp_hal_gpiod)
+  target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_GPIOD=1)
+endif()
+if(TARGET grasp_hal_libcamera)
+  target_link_libraries(grasp_fw_app PRIVATE grasp_hal_libcamera)
+  target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_LIBCAMERA=1)
+endif()
+
+add_executable(grasp-fw src/main.cpp)
+target_link_libraries(grasp-fw PRIVATE grasp_fw_app)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
+endif()
+target_compile_definitions(grasp-fw PRIVATE GRASP_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,78 @@
+#include "grasp/app/backends.hpp"
+
+#include "grasp/hal/pca9685.hpp"
+#include "grasp/hal/replay_camera.hpp"
+#include "grasp/hal/sysfs_pwm.hpp"
+#if GRASP_HAVE_GPIOD
+#include "grasp/hal/gpiod_servo.hpp"
+#endif
+#if GRASP_HAVE_LIBCAMERA
+#include "grasp/hal/libcamera_camera.hpp"
+#endif
+
+namespace grasp::app {
+
+Result<std::unique_ptr<hal::ServoOutput>> make_hardware_servo(const ServoSettings& s, hal::Clock& clock) {
+  switch (s.backend) {
+    case ServoBackend::kGpiod: {
+#if GRASP_HAVE_GPIOD
+      hal::GpiodServoOptions o;
+      o.chip = s.gpiod_chip;
+      o.line_offsets = s.gpiod_lines;
+      o.pwm.rt_priority = s.gpiod_rt_priority;
+      return hal::create_gpiod_servo(clock, o);
+#else
+      return make_error(ErrorCode::kUnsupported, "servo.backend gpiod: this grasp-fw was built without libgpiod");
+#endif
+    }
+    case ServoBackend::kSysfsPwm: {
+      hal::SysfsPwmOptions o;
+      o.root = s.sysfs_root;
+      o.channels = s.sysfs_channels;
+      auto r = hal::SysfsPwmServo::create(clock, o);
+      if (!r) return r.error();
+      return std::unique_ptr<hal::ServoOutput>(std::move(*r));
+    }
+    case ServoBackend::kPca9685: {
+      auto dev = hal::open_linux_i2c(s.pca9685_bus, s.pca9685_address);
+      if (!dev) return dev.error();
+      hal::Pca9685Options o;
+      o.channels = s.pca9685_channels;
+      o.osc_hz = s.pca9685_osc_hz;
+      o.pwm_hz = s.pca9685_pwm_hz;
+      auto r = hal::Pca9685Servo::create(clock, std::move(*dev), o);
+      if (!r) return r.error();
+      return std::unique_ptr<hal::ServoOutput>(std::move(*r));
+    }
+    case ServoBackend::kSim: break;
+  }
+  return make_error(ErrorCode::kInvalidArgument, "servo.backend sim: no hardware to open; the simulator provides it");
+}
+
+Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& s, hal::Clock& clock) {
+  switch (s.backend) {
+    case CameraBackend::kLibcamera: {
+#if GRASP_HAVE_LIBCAMERA
+      hal::LibcameraOptions o;
+      o.camera_id = s.camera_id;
+      o.rotate_180 = s.rotate_180;
+      return hal::create_libcamera_camera(o);
+#else
+      return make_error(ErrorCode::kUnsupported, "camera backend libcamera: this grasp-fw was built without libcamera");
+#endif
+    }
+    case CameraBackend::kReplay: {
+      hal::ReplayOptions o;
+      o.folder = s.replay_dir;
+      auto r = hal::ReplayCamera::create(clock, o);
+      if (!r) return r.error();
+      return std::unique_ptr<hal::Camera>(std::move(*r));
+    }
+    case CameraBackend::kSim:
+      return make_error(ErrorCode::kInvalidArgument, "camera backend sim: no hardware to open; the simulator provides it");
+    case CameraBackend::kNone: break;
+  }
+  return make_error(ErrorCode::kInvalidArgument, "camera backend none: this camera is disabled");
+}
+
+}  // namespace grasp::app

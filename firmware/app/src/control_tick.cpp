@@ -1,0 +1,70 @@
+#include "grasp/app/control_tick.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace grasp::app {
+
+std::uint16_t to_pulse_us(double pulse_us) noexcept {
+  if (!std::isfinite(pulse_us)) return 0;
+  const double c = std::clamp(pulse_us, static_cast<double>(hal::kMinPulseUs), static_cast<double>(hal::kMaxPulseUs));
+  return static_cast<std::uint16_t>(std::lround(c));
+}
+
+Result<std::unique_ptr<ControlTick>> ControlTick::create(control::TaskController& controller, hal::ServoOutput& servo,
+                                                         ControlIo& io) {
+  const auto actuators = controller.arm().actuator_count();
+  if (servo.channel_count() != actuators) {
+    return make_error(ErrorCode::kInvalidArgument, "control tick: the arm has " + std::to_string(actuators) +
+                                                       " actuators but the servo backend has " +
+                                                       std::to_string(servo.channel_count()) + " channels");
+  }
+  return std::unique_ptr<ControlTick>(new ControlTick(controller, servo, io));
+}
+
+void ControlTick::read(const TickInfo& info) noexcept {
+  in_.now_us = info.wake_us;
+  if (io_.detections.refresh()) in_.detections = io_.detections.latest();
+  if (io_.similarity.refresh()) {
+    const SimilarityReading& s = io_.similarity.latest();
+    in_.has_similarity = s.measured_us >= 0;
+    in_.similarity = s.value;
+    in_.similarity_us = s.measured_us;
+  }
+  in_.link_up = io_.link_up.load(std::memory_order_relaxed);
+  const auto ext = static_cast<control::FaultCode>(io_.external_fault.load(std::memory_order_relaxed));
+  in_.fault = ext != control::FaultCode::kNone ? ext : (servo_fault_ ? control::FaultCode::kServo : control::FaultCode::kNone);
+
+  if (io_.commands.refresh()) {
+    const TaskCommand& cmd = io_.commands.latest();
+    if (cmd.seq != applied_command_seq_) {
+      applied_command_seq_ = cmd.seq;
+      switch (cmd.kind) {
+        case TaskCommand::Kind::kStart: (void)controller_.start(cmd.task, info.wake_us); break;
+        case TaskCommand::Kind::kStop: controller_.stop(); break;
+        case TaskCommand::Kind::kClearFault:
+          servo_fault_ = false;
+          in_.fault = ext;
+          (void)controller_.clear_fault();
+          break;
+        case TaskCommand::Kind::kNone: break;
+      }
+    }
+  }
+}
+
+void ControlTick::update(const TickInfo&) noexcept { out_ = controller_.step(in_); }
+
+void ControlTick::write(const TickInfo&) noexcept {
+  const std::size_t n = std::min<std::size_t>(out_.actuator_count, pulses_.size());
+  for (std::size_t i = 0; i < n; ++i) pulses_[i] = to_pulse_us(out_.pulses_us[i]);
+  const ErrorCode rc = servo_.write_pulses_us(std::span<const std::uint16_t>(pulses_.data(), n));
+  if (rc != ErrorCode::kOk) {
+    ++servo_errors_;
+    servo_fault_ = true;
+  }
+  io_.telemetry.back() = out_;
+  io_.telemetry.publish();
+}
+
+}  // namespace grasp::app

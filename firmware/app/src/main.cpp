@@ -1,0 +1,106 @@
+// grasp-fw: the Pi daemon's command line. Verbs here: bench-loop, check-config, probe.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "grasp/app/backends.hpp"
+#include "grasp/app/bench_loop.hpp"
+#include "grasp/app/config.hpp"
+
+#ifndef GRASP_VERSION
+#define GRASP_VERSION "0.0.0"
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"grasp-fw: GRASP Raspberry Pi firmware daemon"};
+  app.set_version_flag("--version", std::string("grasp-fw ") + GRASP_VERSION);
+  app.require_subcommand(1);
+
+  grasp::app::BenchLoopOptions bench;
+  std::string png;
+  auto* bl = app.add_subcommand("bench-loop", "measure the RT loop's wake-up latency against cyclictest");
+  bl->add_option("--rate", bench.rate_hz, "loop rate in Hz")->check(CLI::Range(1.0, 1000.0));
+  bl->add_option("--seconds", bench.seconds, "duration in seconds")->check(CLI::Range(1.0, 3600.0));
+  bl->add_option("--priority", bench.priority, "SCHED_FIFO priority for both")->check(CLI::Range(1, 99));
+  bl->add_flag("--load", bench.load, "run CPU + memory load threads meanwhile");
+  bl->add_option("--png", png, "write the histogram chart to this PNG");
+  bl->add_option("--cyclictest", bench.cyclictest, "path to cyclictest");
+  bool no_cyclic = false;
+  bl->add_flag("--no-cyclictest", no_cyclic, "do not run cyclictest");
+  bl->add_option("--histogram-max-us", bench.histogram_max_us, "histogram range (1 us buckets)")
+      ->check(CLI::Range(100, 100000));
+
+  std::string config_path;
+  auto* cc = app.add_subcommand("check-config", "validate a config file and print the effective config");
+  cc->add_option("file", config_path, "JSON config")->required();
+
+  std::string probe_path;
+  auto* pr = app.add_subcommand("probe", "open the servo and cameras a config names and report");
+  pr->add_option("file", probe_path, "JSON config")->required();
+
+  CLI11_PARSE(app, argc, argv);
+
+  if (*bl) {
+    bench.run_cyclictest = !no_cyclic;
+    if (!png.empty()) bench.png = png;
+    auto r = grasp::app::run_bench_loop(bench);
+    if (!r) {
+      spdlog::error("{}", r.error().message);
+      return 1;
+    }
+    std::fputs(r->text(bench).c_str(), stdout);
+    if (bench.png) {
+      std::printf("  chart: %s (blue grasp-fw, orange cyclictest; log count; x ticks every 10 bars)\n", png.c_str());
+    }
+    return 0;
+  }
+  if (*cc) {
+    auto cfg = grasp::app::load_fw_config(config_path);
+    if (!cfg) {
+      spdlog::error("{}", cfg.error().message);
+      return 2;
+    }
+    std::cout << grasp::app::to_json(*cfg).dump(2) << "\n";
+    return 0;
+  }
+  if (*pr) {
+    auto cfg = grasp::app::load_fw_config(probe_path);
+    if (!cfg) {
+      spdlog::error("{}", cfg.error().message);
+      return 2;
+    }
+    grasp::hal::SteadyClock clock;
+    int failures = 0;
+    auto servo = grasp::app::make_hardware_servo(cfg->servo, clock);
+    if (servo) {
+      std::printf("servo: ok, %zu channels\n", (*servo)->channel_count());
+    } else {
+      std::printf("servo: %s\n", servo.error().message.c_str());
+      ++failures;
+    }
+    for (const auto* cam : {&cfg->effector_camera, &cfg->shelf_camera}) {
+      const char* name = cam == &cfg->effector_camera ? "effector" : "shelf";
+      if (cam->backend == grasp::app::CameraBackend::kNone) continue;
+      auto c = grasp::app::make_hardware_camera(*cam, clock);
+      if (!c) {
+        std::printf("camera %s: %s\n", name, c.error().message.c_str());
+        ++failures;
+        continue;
+      }
+      auto applied = (*c)->configure(cam->capture);
+      if (applied) {
+        std::printf("camera %s: ok, %ux%u %s\n", name, applied->width, applied->height,
+                    std::string(grasp::hal::to_string(applied->format)).c_str());
+      } else {
+        std::printf("camera %s: %s\n", name, applied.error().message.c_str());
+        ++failures;
+      }
+    }
+    return failures == 0 ? 0 : 3;
+  }
+  return 0;
+}
