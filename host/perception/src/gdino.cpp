@@ -106,10 +106,12 @@ struct GdinoDetector::Impl {
     const int W = config.input_width;
     const int H = config.input_height;
     const cv::Mat src(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
-    if (image.width == W && image.height == H) {
-      resized = src;
-    } else {
+    // Never alias `resized` to the caller's pixels: a later resize into a same-sized header
+    // would write into memory the caller has since freed.
+    const cv::Mat* in = &src;
+    if (image.width != W || image.height != H) {
       cv::resize(src, resized, {W, H}, 0, 0, cv::INTER_LINEAR);
+      in = &resized;
     }
     static constexpr float kMean[3] = {0.485F, 0.456F, 0.406F};
     static constexpr float kStd[3] = {0.229F, 0.224F, 0.225F};
@@ -124,7 +126,7 @@ struct GdinoDetector::Impl {
     float* g = r + plane;
     float* b = g + plane;
     for (int y = 0; y < H; ++y) {
-      const std::uint8_t* px = resized.ptr<std::uint8_t>(y);
+      const std::uint8_t* px = in->ptr<std::uint8_t>(y);
       const std::size_t row = static_cast<std::size_t>(y) * W;
       for (int x = 0; x < W; ++x) {
         r[row + x] = px[3 * x] * scale[0] + offset[0];

@@ -7,3 +7,27 @@ grasp_add_test(perception_test
           scene_state_test.cpp embedded_detector_test.cpp
   LIBS grasp_perception grasp::opencv PkgConfig::TURBOJPEG)
 target_include_directories(perception_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The libtorch backend is tested against a tiny TorchScript model generated at build time
+# with Debian's python3-torch (explicitly /usr/bin/python3, not whatever python3 is on PATH).
+if(TARGET grasp_gdino)
+  set(GRASP_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with torch, for the tiny test model")
+  execute_process(COMMAND ${GRASP_SYSTEM_PYTHON} -c "import torch"
+                  RESULT_VARIABLE _py_torch OUTPUT_QUIET ERROR_QUIET)
+  if(_py_torch EQUAL 0)
+    set(_tiny_dir ${CMAKE_CURRENT_BINARY_DIR}/tiny_gdino)
+    set(_tiny_outputs ${_tiny_dir}/tiny_gdino.pt ${_tiny_dir}/tiny_gdino_missing_input.pt
+                      ${_tiny_dir}/tiny_gdino_wrong_outputs.pt ${_tiny_dir}/vocab.txt ${_tiny_dir}/vocab_no_cls.txt)
+    add_custom_command(OUTPUT ${_tiny_outputs}
+      COMMAND ${GRASP_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_gdino.py --out-dir ${_tiny_dir}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_gdino.py
+      COMMENT "Generating the tiny TorchScript GroundingDINO stand-in")
+    add_custom_target(perception_tiny_gdino DEPENDS ${_tiny_outputs})
+    set(GRASP_TINY_GDINO_DIR ${_tiny_dir} CACHE INTERNAL "tiny GroundingDINO fixtures (bench uses them too)")
+    grasp_add_test(perception_gdino_test SOURCES gdino_test.cpp LIBS grasp_gdino)
+    target_compile_definitions(perception_gdino_test PRIVATE GRASP_TINY_GDINO_DIR="${_tiny_dir}")
+    add_dependencies(perception_gdino_test perception_tiny_gdino)
+  else()
+    message(WARNING "${GRASP_SYSTEM_PYTHON} cannot import torch: perception_gdino_test is not built")
+  endif()
+endif()

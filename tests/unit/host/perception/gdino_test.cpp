@@ -1,0 +1,231 @@
+// The libtorch backend against the tiny TorchScript model written by make_tiny_gdino.py (see
+// its docstring for how outputs follow inputs). Built only when Torch is found.
+#include "grasp/perception/gdino.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace grasp::perception {
+namespace {
+
+const std::filesystem::path kDir = GRASP_TINY_GDINO_DIR;
+
+GdinoConfig tiny_config() {
+  GdinoConfig c;
+  c.model = kDir / "tiny_gdino.pt";
+  c.vocab = kDir / "vocab.txt";
+  c.input_width = 64;
+  c.input_height = 48;
+  return c;
+}
+
+RgbImage solid(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+  RgbImage img;
+  img.resize(w, h);
+  for (std::size_t i = 0; i < img.pixels.size(); i += 3) {
+    img.pixels[i] = r;
+    img.pixels[i + 1] = g;
+    img.pixels[i + 2] = b;
+  }
+  return img;
+}
+
+double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+std::vector<Detection> with_label(const std::vector<Detection>& d, const std::string& label) {
+  std::vector<Detection> out;
+  for (const auto& x : d)
+    if (x.label == label) out.push_back(x);
+  std::sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.box.cx < b.box.cx; });
+  return out;
+}
+
+class Gdino : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto d = GdinoDetector::create(tiny_config());
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    det_ = std::move(d).value().release();
+  }
+  static void TearDownTestSuite() {
+    delete det_;
+    det_ = nullptr;
+  }
+  static GdinoDetector* det_;
+};
+GdinoDetector* Gdino::det_ = nullptr;
+
+// Caption "dim cube . bright ball ." -> [CLS] dim cube . bright ball . [SEP].
+// Each phrase's 3 slots (2 words + its ".") see their own block: dim cube's max is its "."
+// (0.5; "dim" 0.3 counts, "cube" 0.05 does not), bright ball's max is "bright" (0.9).
+TEST_F(Gdino, PhrasesMapToTheirQueriesWithPerPhrasePositionIds) {
+  const std::vector<std::string> q = {"dim cube", "bright ball"};
+  auto r = det_->detect(solid(64, 48, 0, 0, 0), q);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->size(), 6U);
+  EXPECT_EQ((*r)[0].label, "bright ball");  // sorted by logit
+  for (const auto& label : q) {
+    const auto d = with_label(*r, label);
+    ASSERT_EQ(d.size(), 3U) << label;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(d[k].box.cx, 0.05 + 0.1 * k, 1e-6) << label;  // position ids 0,1,2 in each phrase
+      EXPECT_NEAR(d[k].logit, label == "dim cube" ? 0.5 : 0.9, 1e-6);
+    }
+  }
+}
+
+TEST_F(Gdino, ImageIsResizedToTheConfiguredSizeAndNormalizedAsRgb) {
+  const std::vector<std::string> q = {"bright ball"};
+  auto r = det_->detect(solid(640, 480, 255, 10, 128), q);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_FALSE(r->empty());
+  const Box& b = (*r)[0].box;
+  EXPECT_NEAR(b.cy, 48.0 / (48.0 + 64.0), 1e-6);                       // H / (H + W) of the model input
+  EXPECT_NEAR(b.h, sigmoid((255 / 255.0 - 0.485) / 0.229), 1e-5);      // R channel, ImageNet mean/std
+  EXPECT_NEAR(b.w, sigmoid((128 / 255.0 - 0.406) / 0.225), 1e-5);      // B channel
+}
+
+TEST_F(Gdino, PhrasesBelowTextThresholdAreDroppedEvenWhenTheBoxIsKept) {
+  // "faint cube": faint 0.2 and cube 0.05 are under text_threshold 0.25; only the "." (0.5)
+  // is above box_threshold, and a "." belongs to no phrase's words.
+  const std::vector<std::string> q = {"faint cube", "bright ball"};
+  auto r = det_->detect(solid(64, 48, 0, 0, 0), q);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(with_label(*r, "faint cube").empty());
+  EXPECT_EQ(with_label(*r, "bright ball").size(), 3U);
+}
+
+TEST(GdinoThresholds, LowerTextThresholdLetsFaintPhrasesThrough) {
+  auto cfg = tiny_config();
+  cfg.post.text_threshold = 0.15;
+  auto d = GdinoDetector::create(cfg).value();
+  const std::vector<std::string> q = {"faint cube"};
+  auto r = d->detect(solid(64, 48, 0, 0, 0), q);
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r->size(), 3U);
+  EXPECT_NEAR((*r)[0].logit, 0.5, 1e-6);
+}
+
+TEST(GdinoThresholds, BoxThresholdAboveEveryTokenDropsEverything) {
+  auto cfg = tiny_config();
+  cfg.post.box_threshold = 0.95;
+  auto d = GdinoDetector::create(cfg).value();
+  const std::vector<std::string> q = {"bright ball"};
+  auto r = d->detect(solid(64, 48, 0, 0, 0), q);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->empty());
+}
+
+TEST(GdinoThresholds, FixedTextLengthPadsWithoutChangingResults) {
+  auto cfg = tiny_config();
+  cfg.text_length = 32;
+  auto padded = GdinoDetector::create(cfg).value();
+  auto plain = GdinoDetector::create(tiny_config()).value();
+  const std::vector<std::string> q = {"dim cube", "bright ball"};
+  const auto img = solid(64, 48, 0, 0, 0);
+  auto a = padded->detect(img, q);
+  auto b = plain->detect(img, q);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(*a, *b);
+}
+
+TEST(GdinoThresholds, PerLabelNmsMergesOverlappingSlots) {
+  auto cfg = tiny_config();
+  cfg.post.nms_iou = 0.5;
+  auto d = GdinoDetector::create(cfg).value();
+  const std::vector<std::string> q = {"dim cube", "bright ball"};
+  // A white image makes every box ~0.93 wide: the 3 slots of a phrase overlap heavily.
+  auto r = d->detect(solid(64, 48, 255, 255, 255), q);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(with_label(*r, "dim cube").size(), 1U);
+  EXPECT_EQ(with_label(*r, "bright ball").size(), 1U);
+}
+
+TEST(GdinoLoad, MissingModelFileIsNamed) {
+  auto cfg = tiny_config();
+  cfg.model = kDir / "no_such_model.pt";
+  auto d = GdinoDetector::create(cfg);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.error().code, ErrorCode::kNotFound);
+  EXPECT_NE(d.error().message.find("no_such_model.pt"), std::string::npos);
+}
+
+TEST(GdinoLoad, CorruptModelFileIsNamed) {
+  const auto path = std::filesystem::temp_directory_path() / "grasp_corrupt_model.pt";
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "PK\x03\x04 this is not a TorchScript archive";
+  }
+  auto cfg = tiny_config();
+  cfg.model = path;
+  auto d = GdinoDetector::create(cfg);
+  std::filesystem::remove(path);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("grasp_corrupt_model.pt"), std::string::npos);
+  EXPECT_NE(d.error().message.find("TorchScript"), std::string::npos);
+}
+
+TEST(GdinoLoad, MissingInputIsAWrongSignature) {
+  auto cfg = tiny_config();
+  cfg.model = kDir / "tiny_gdino_missing_input.pt";
+  auto d = GdinoDetector::create(cfg);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("wrong signature"), std::string::npos);
+  EXPECT_NE(d.error().message.find("text_token_mask"), std::string::npos);
+}
+
+TEST(GdinoLoad, WrongOutputShapeIsCaughtByTheDryRun) {
+  auto cfg = tiny_config();
+  cfg.model = kDir / "tiny_gdino_wrong_outputs.pt";
+  auto d = GdinoDetector::create(cfg);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("wrong signature"), std::string::npos);
+  EXPECT_NE(d.error().message.find("[1,900,3]"), std::string::npos);
+}
+
+TEST(GdinoLoad, VocabWithoutClsIsNamed) {
+  auto cfg = tiny_config();
+  cfg.vocab = kDir / "vocab_no_cls.txt";
+  auto d = GdinoDetector::create(cfg);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("vocab_no_cls.txt"), std::string::npos);
+  EXPECT_NE(d.error().message.find("[CLS]"), std::string::npos);
+}
+
+TEST(GdinoLoad, CudaWithoutCudaIsAClearError) {
+  auto cfg = tiny_config();
+  cfg.device = "cuda";
+  auto d = GdinoDetector::create(cfg);
+  if (d.ok()) return;  // a machine with CUDA: loading on it is the correct behaviour
+  EXPECT_NE(d.error().message.find("cuda"), std::string::npos);
+}
+
+TEST(GdinoConfig, ParsesAndValidatesKeys) {
+  auto c = gdino_config_from_json(nlohmann::json::parse(
+      R"({"model":"m.pt","vocab":"v.txt","device":"cuda","box_threshold":0.4,"text_length":64})"));
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->device, "cuda");
+  EXPECT_DOUBLE_EQ(c->post.box_threshold, 0.4);
+  EXPECT_EQ(c->text_length, 64U);
+  auto bad = gdino_config_from_json(nlohmann::json::parse(R"({"model":"m.pt","vocab":"v.txt","box_threshold":2})"));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("gdino.box_threshold"), std::string::npos);
+  auto unknown = gdino_config_from_json(nlohmann::json::parse(R"({"model":"m.pt","vocab":"v.txt","devcie":"cpu"})"));
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("devcie"), std::string::npos);
+  EXPECT_FALSE(gdino_config_from_json(nlohmann::json::parse(R"({"vocab":"v.txt"})")).ok());
+}
+
+TEST_F(Gdino, TooManyQueriesForTheTextLengthIsAnError) {
+  std::vector<std::string> q(140, "bright ball");  // 140 * 3 + 2 tokens > 256
+  auto r = det_->detect(solid(64, 48, 0, 0, 0), q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("at most 256"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace grasp::perception

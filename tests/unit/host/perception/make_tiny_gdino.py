@@ -1,0 +1,143 @@
+#!/usr/bin/python3
+"""Writes a tiny TorchScript stand-in for GroundingDINO plus vocab files, for the C++ tests.
+
+Run by the test build with Debian's /usr/bin/python3 (python3-torch):
+    /usr/bin/python3 make_tiny_gdino.py --out-dir DIR
+
+The model has exactly the exported GroundingDINO signature
+    forward(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+      -> (logits [1,900,256], boxes [1,900,4])
+and its outputs are a deterministic function of its inputs, so the C++ side can be checked
+exactly (tokenization, masks, position ids, thresholds, label mapping, image normalization):
+  * query slot k < L "looks at" token k. Its logit for token t is level[input_ids[t]] when
+    text_token_mask[k, t] and attention_mask[t], else -20. level[] is a per-token table (see
+    LEVELS): a wrong mask, wrong ids or unmasked padding change which tokens light up.
+  * box of slot k: cx = 0.05 + 0.1 * position_ids[k]   (position ids must restart per phrase)
+                   cy = H / (H + W) + 0.3 * token_type_ids[k]   (image size; type ids zero)
+                   w  = sigmoid(img[0, 2, 0, 0])   (blue of the top-left pixel, normalized)
+                   h  = sigmoid(img[0, 0, 0, 0])   (red of the top-left pixel, normalized)
+  * it raises on wrong dtypes or ranks, like a traced model would fail on them.
+Also written: models with a wrong signature and a vocab without [CLS].
+"""
+import argparse
+import math
+import os
+
+import torch
+
+# TorchScript cannot close over globals, so the forwards spell out 900 queries x 256 tokens.
+
+
+def logit(p):
+    return math.log(p / (1.0 - p))
+
+
+# Probability each token lights up with, when it is visible to the slot.
+LEVELS = {
+    ".": 0.5,
+    "bright": 0.9,
+    "dim": 0.3,
+    "faint": 0.2,
+}
+DEFAULT_LEVEL = 0.05  # words not listed (nouns, colours) barely light up
+SPECIAL_LEVEL = 0.01  # [CLS], [SEP], [PAD], [UNK]
+
+WORDS = ["bright", "dim", "faint", "red", "blue", "green", "pink", "yellow", "cube", "ball",
+         "bottle", "objects", "things", "metal", "object", "un", "##aff", "##able", "##s"]
+
+
+def vocab_lines():
+    # BERT-uncased layout for the ids that matter: [PAD]=0 [UNK]=100 [CLS]=101 [SEP]=102
+    # [MASK]=103 "."=1012 "?"=1029.
+    lines = ["[PAD]"] + [f"[unused{i}]" for i in range(99)] + ["[UNK]", "[CLS]", "[SEP]", "[MASK]"]
+    lines += WORDS
+    while len(lines) < 1012:
+        lines.append(f"[unused{len(lines)}]")
+    lines.append(".")
+    while len(lines) < 1029:
+        lines.append(f"[unused{len(lines)}]")
+    lines.append("?")
+    return lines
+
+
+def level_table(lines):
+    lv = torch.full((len(lines),), logit(DEFAULT_LEVEL), dtype=torch.float32)
+    for i, tok in enumerate(lines):
+        if tok.startswith("[") and tok.endswith("]"):
+            lv[i] = logit(SPECIAL_LEVEL)
+        elif tok in LEVELS:
+            lv[i] = logit(LEVELS[tok])
+    return lv
+
+
+def check_inputs(img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
+                 position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
+    if img.dtype != torch.float32 or img.dim() != 4 or img.size(0) != 1 or img.size(1) != 3:
+        raise RuntimeError("img must be float32 [1,3,H,W]")
+    if input_ids.dtype != torch.int64 or position_ids.dtype != torch.int64 or token_type_ids.dtype != torch.int64:
+        raise RuntimeError("input_ids, position_ids, token_type_ids must be int64")
+    if attention_mask.dtype != torch.bool or text_token_mask.dtype != torch.bool:
+        raise RuntimeError("attention_mask and text_token_mask must be bool")
+    L = input_ids.size(1)
+    if input_ids.dim() != 2 or attention_mask.size(1) != L or position_ids.size(1) != L or token_type_ids.size(1) != L:
+        raise RuntimeError("text inputs must be [1,L]")
+    if text_token_mask.dim() != 3 or text_token_mask.size(1) != L or text_token_mask.size(2) != L:
+        raise RuntimeError("text_token_mask must be [1,L,L]")
+    if L > 256:
+        raise RuntimeError("L > 256")
+
+
+class TinyGdino(torch.nn.Module):
+    def __init__(self, level):
+        super().__init__()
+        self.register_buffer("level", level)
+
+    def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
+                position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
+        check_inputs(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+        L = input_ids.size(1)
+        lev = self.level[input_ids[0]]                                    # [L]
+        visible = text_token_mask[0] & attention_mask[0].unsqueeze(0)      # [k, t]
+        raw = torch.where(visible, lev.unsqueeze(0).expand(L, L), torch.full([L, L], -20.0))
+        raw = torch.where(attention_mask[0].unsqueeze(1), raw, torch.full([L, L], -20.0))  # padded slots
+        logits = torch.full([1, 900, 256], -20.0)
+        logits[0, :L, :L] = raw
+        H = float(img.size(2))
+        W = float(img.size(3))
+        boxes = torch.zeros([1, 900, 4])
+        boxes[0, :L, 0] = 0.05 + 0.1 * position_ids[0].to(torch.float32)
+        boxes[0, :L, 1] = H / (H + W) + 0.3 * token_type_ids[0].to(torch.float32)
+        boxes[0, :L, 2] = torch.sigmoid(img[0, 2, 0, 0])
+        boxes[0, :L, 3] = torch.sigmoid(img[0, 0, 0, 0])
+        return logits, boxes
+
+
+class MissingInput(torch.nn.Module):
+    def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
+                position_ids: torch.Tensor, token_type_ids: torch.Tensor):
+        return torch.zeros([1, 900, 256]), torch.zeros([1, 900, 4])
+
+
+class WrongOutputs(torch.nn.Module):
+    def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
+                position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
+        return torch.zeros([1, 900, 256]), torch.zeros([1, 900, 3])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out-dir", required=True)
+    args = ap.parse_args()
+    os.makedirs(args.out_dir, exist_ok=True)
+    lines = vocab_lines()
+    with open(os.path.join(args.out_dir, "vocab.txt"), "w", encoding="utf-8") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(args.out_dir, "vocab_no_cls.txt"), "w", encoding="utf-8") as f:
+        f.write("\n".join(t if t != "[CLS]" else "[unused_cls]" for t in lines) + "\n")
+    torch.jit.script(TinyGdino(level_table(lines))).save(os.path.join(args.out_dir, "tiny_gdino.pt"))
+    torch.jit.script(MissingInput()).save(os.path.join(args.out_dir, "tiny_gdino_missing_input.pt"))
+    torch.jit.script(WrongOutputs()).save(os.path.join(args.out_dir, "tiny_gdino_wrong_outputs.pt"))
+
+
+if __name__ == "__main__":
+    main()
