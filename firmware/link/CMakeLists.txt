@@ -1,0 +1,17 @@
+# grasp_link_handshake: the handshake rules both ends share (pure; proto + libcrypto).
+# grasp_fw_link: the firmware's link client (Boost.Asio, header-only; its own thread).
+find_package(Boost 1.74 REQUIRED)
+find_package(spdlog REQUIRED)
+
+add_library(grasp_link_handshake src/handshake.cpp)
+target_include_directories(grasp_link_handshake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_link_handshake PUBLIC grasp_proto PRIVATE OpenSSL::Crypto)
+
+add_library(grasp_fw_link
+  src/backoff.cpp
+  src/client.cpp
+)
+target_include_directories(grasp_fw_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_fw_link PUBLIC grasp_proto grasp_hal grasp_link_handshake Boost::headers Threads::Threads
+                      PRIVATE spdlog::spdlog)
+target_compile_definitions(grasp_fw_link PRIVATE BOOST_ASIO_NO_DEPRECATED)

@@ -1,0 +1,129 @@
+#pragma once
+// The firmware's link to grasp-host: one TCP connection, kept alive and re-established.
+//
+// Lifecycle: create(config) -> start() (spawns the link thread, which owns an io_context and
+// connects, handshakes, streams, heartbeats and reconnects by itself) -> stop() (closes the
+// socket and joins the thread; also done by the destructor). Not restartable after stop().
+//
+// Threads and what each may call:
+//   - the capture/encode thread (ONE producer): submit_frame(). It copies the JPEG into a
+//     per-camera latest-wins slot and returns; it never waits for the network. A frame still
+//     unsent when the next one for the same camera arrives is dropped and counted.
+//   - the RT loop thread (ONE reader): detections(cam).refresh()/latest(), tasks().refresh()/
+//     latest(), status(). All RT-safe: no allocation, no lock.
+//   - any thread: submit_telemetry() (latest wins; takes a short mutex, so not from the RT
+//     loop), stats().
+// The link thread never touches the RT loop's state; the two meet only in LatestBox mailboxes
+// and atomics.
+//
+// Times: capture_us, received_us and status().last_rx_us are on ClientConfig::now_us's
+// timeline (default CLOCK_MONOTONIC, the same as hal::SteadyClock), so the loop can compute
+// detection ages directly.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "grasp/hal/latest_box.hpp"
+#include "grasp/link/backoff.hpp"
+#include "grasp/link/watchdog.hpp"
+#include "grasp/proto/messages.hpp"
+#include "grasp/proto/result.hpp"
+
+namespace grasp::link {
+
+struct ClientConfig {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 7700;
+  std::string robot_name = "grasp-pi";
+  std::vector<std::uint8_t> psk;  // >= proto::kMinPskSize bytes; empty only with allow_unsigned
+  bool allow_unsigned = false;
+  std::vector<std::string> capabilities = {"frames.jpeg", "tasks", "telemetry"};
+  std::uint8_t link_id = 1;
+  HeartbeatConfig heartbeat;
+  BackoffConfig backoff;
+  std::int64_t connect_timeout_ms = 2'000;    // TCP connect
+  std::int64_t handshake_timeout_ms = 2'000;  // Hello sent -> HelloAck received
+  std::uint32_t max_payload = proto::kDefaultMaxPayload;
+  int max_errors_per_connection = 16;  // decode/auth errors before the client drops the connection
+  std::function<std::int64_t()> now_us;  // default: CLOCK_MONOTONIC in µs
+  std::function<double()> uniform01;     // jitter source in [0,1); default: a seeded mt19937
+};
+
+// Names the offending key, e.g. "link.port: must be in [1, 65535], got 0".
+Status validate(const ClientConfig& cfg);
+
+// Detections for one camera, as the RT loop reads them.
+struct DetectionUpdate {
+  std::int64_t capture_us = -1;   // capture time of the frame they were computed on; -1: unknown
+  std::int64_t received_us = -1;  // when the reply arrived
+  proto::DetectionsMsg msg;
+};
+
+struct TaskUpdate {
+  std::uint64_t generation = 0;  // increments per received Task (0: none yet)
+  proto::TaskMsg task;
+};
+
+struct LinkStatus {
+  bool up = false;               // handshake done and heartbeats arriving
+  std::int64_t last_rx_us = -1;  // last authenticated message; -1: never
+  std::uint64_t sessions = 0;    // completed handshakes so far (reconnects = sessions - 1)
+};
+
+struct ClientStats {
+  std::uint64_t connect_attempts = 0;
+  std::uint64_t connect_failures = 0;
+  std::uint64_t handshake_failures = 0;
+  std::uint64_t sessions = 0;
+  std::uint64_t disconnects = 0;
+  std::uint64_t heartbeat_timeouts = 0;
+  std::uint64_t frames_submitted = 0;
+  std::uint64_t frames_sent = 0;
+  std::uint64_t frames_dropped = 0;  // overwritten in the send slot before they could be sent
+  std::uint64_t detections_received = 0;
+  std::uint64_t tasks_received = 0;
+  std::uint64_t heartbeats_sent = 0;
+  std::uint64_t heartbeats_received = 0;
+  std::uint64_t errors_received = 0;   // Error messages from the host
+  std::uint64_t decode_errors = 0;     // framing/auth/replay/parse errors on received bytes
+  std::uint64_t bytes_sent = 0;
+  std::uint64_t bytes_received = 0;
+};
+
+class Client {
+ public:
+  static Result<std::unique_ptr<Client>> create(ClientConfig config);
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  void start();
+  void stop() noexcept;
+
+  // Producer thread. Copies `jpeg`; returns false when the link is down (the frame is not
+  // kept: frames are only useful fresh) or the arguments are invalid.
+  bool submit_frame(CameraId camera, std::int64_t capture_us, std::uint16_t width, std::uint16_t height,
+                    std::span<const std::uint8_t> jpeg);
+  // Any non-RT thread. Sent when the link is up; a newer one replaces an unsent one.
+  void submit_telemetry(const proto::TelemetryMsg& telemetry);
+
+  // RT reader.
+  hal::LatestBox<DetectionUpdate>& detections(CameraId camera) noexcept;
+  hal::LatestBox<TaskUpdate>& tasks() noexcept;
+  [[nodiscard]] LinkStatus status() const noexcept;
+
+  [[nodiscard]] ClientStats stats() const;
+  [[nodiscard]] const ClientConfig& config() const noexcept;
+
+ private:
+  struct Impl;
+  explicit Client(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace grasp::link

@@ -1,0 +1,65 @@
+#include "grasp/link/handshake.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
+
+namespace grasp::link {
+
+Result<std::vector<std::uint8_t>> derive_session_key(std::span<const std::uint8_t> psk,
+                                                     std::string_view initiator_nonce,
+                                                     std::string_view responder_nonce) {
+  if (initiator_nonce.empty() || responder_nonce.empty()) {
+    return make_error(ErrorCode::kInvalidArgument, "session key: both nonces must be non-empty");
+  }
+  if (psk.empty()) return std::vector<std::uint8_t>{};
+  std::string msg = "grasp-link-session-v1";
+  msg.push_back('\0');
+  msg.append(initiator_nonce);
+  msg.push_back('\0');
+  msg.append(responder_nonce);
+  std::vector<std::uint8_t> key(EVP_MAX_MD_SIZE);
+  unsigned int len = 0;
+  if (HMAC(EVP_sha256(), psk.data(), static_cast<int>(psk.size()), reinterpret_cast<const unsigned char*>(msg.data()),
+           msg.size(), key.data(), &len) == nullptr ||
+      len != kSessionKeySize) {
+    return make_error(ErrorCode::kInternal, "session key: HMAC-SHA256 failed");
+  }
+  key.resize(len);
+  return key;
+}
+
+Status check_hello(const proto::Hello& hello) {
+  if (hello.protocol_version != proto::kProtocolVersion) {
+    return make_error(ErrorCode::kBadVersion, "hello.protocol_version: expected " +
+                                                  std::to_string(proto::kProtocolVersion) + ", got " +
+                                                  std::to_string(hello.protocol_version));
+  }
+  if (hello.nonce.empty()) return make_error(ErrorCode::kInvalidArgument, "hello.nonce: must not be empty");
+  if (hello.robot_name.empty()) return make_error(ErrorCode::kInvalidArgument, "hello.robot_name: must not be empty");
+  return {};
+}
+
+Status check_hello_ack(const proto::HelloAck& ack, std::string_view our_nonce) {
+  if (ack.protocol_version != proto::kProtocolVersion) {
+    return make_error(ErrorCode::kBadVersion, "hello_ack.protocol_version: expected " +
+                                                  std::to_string(proto::kProtocolVersion) + ", got " +
+                                                  std::to_string(ack.protocol_version));
+  }
+  if (ack.role != proto::Role::kHost) {
+    return make_error(ErrorCode::kInvalidArgument, "hello_ack.role: expected \"host\"");
+  }
+  if (ack.peer_nonce != our_nonce) {
+    return make_error(ErrorCode::kReplay, "hello_ack.peer_nonce: does not echo our nonce (stale or replayed answer)");
+  }
+  if (ack.nonce.empty()) return make_error(ErrorCode::kInvalidArgument, "hello_ack.nonce: must not be empty");
+  return {};
+}
+
+bool has_capability(const std::vector<std::string>& caps, std::string_view cap) noexcept {
+  return std::any_of(caps.begin(), caps.end(), [&](const std::string& c) { return c == cap; });
+}
+
+}  // namespace grasp::link

@@ -1,0 +1,237 @@
+#include "grasp/link/client.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "fake_host.hpp"
+#include "wait.hpp"
+
+namespace grasp::link {
+namespace {
+
+using testing::FakeHost;
+using testing::wait_until;
+
+const std::vector<std::uint8_t> kPsk(32, 0x5a);
+const std::vector<std::uint8_t> kJpeg = {0xFF, 0xD8, 0xFF, 0xE0, 1, 2, 3, 4, 0xFF, 0xD9};
+
+ClientConfig test_config(std::uint16_t port, std::vector<std::uint8_t> psk = kPsk, std::int64_t heartbeat_ms = 50) {
+  ClientConfig c;
+  c.port = port;
+  c.robot_name = "pi-test";
+  c.psk = std::move(psk);
+  c.heartbeat = {heartbeat_ms, 3};  // 50 ms period: loss after 150 ms keeps the tests short
+  c.backoff = {5, 20, 2.0, 0.0};
+  c.connect_timeout_ms = 1000;
+  c.handshake_timeout_ms = 300;
+  return c;
+}
+
+TEST(LinkClient, ConfigValidationNamesTheKey) {
+  auto c = test_config(0);
+  auto r = Client::create(c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("link.port"), std::string::npos);
+  c = test_config(1000, {});
+  r = Client::create(c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("link.psk_hex"), std::string::npos);
+  c = test_config(1000, std::vector<std::uint8_t>(8, 1));
+  EXPECT_FALSE(Client::create(c).ok());
+}
+
+TEST(LinkClient, HandshakeBringsLinkUpAndTaskReachesTheMailbox) {
+  FakeHost host(kPsk);
+  ASSERT_TRUE(host.bound());
+  auto client = Client::create(test_config(host.port())).value();
+  EXPECT_FALSE(client->status().up);
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  EXPECT_EQ(host.hello().robot_name, "pi-test");
+  EXPECT_EQ(host.hello().role, proto::Role::kFirmware);
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+
+  proto::TaskMsg task;
+  task.task_id = 7;
+  task.goal.instruction = "put the blue objects on the top shelf";
+  task.goal.workspace = default_workspace();
+  Group g;
+  g.query = "blue objects";
+  g.region.name = "top shelf";
+  g.region.boxes = {Box{0.5, 0.17, 0.9, 0.3}};
+  g.region.bounds = Bounds{0.05, 0.95, 0.02, 0.32};
+  task.goal.groups.push_back(g);
+  ASSERT_TRUE(host.send(task));
+  ASSERT_TRUE(wait_until([&] { return client->tasks().refresh(); }));
+  EXPECT_EQ(client->tasks().latest().generation, 1u);
+  EXPECT_EQ(client->tasks().latest().task.task_id, 7u);
+  EXPECT_EQ(client->tasks().latest().task.goal.instruction, task.goal.instruction);
+  EXPECT_EQ(client->stats().sessions, 1u);
+}
+
+TEST(LinkClient, DetectionsCarryTheCaptureTimeOfTheFrameTheyAnswer) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port())).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+
+  ASSERT_TRUE(client->submit_frame(CameraId::kEffector, 123'456, 640, 480, kJpeg));
+  auto raw = host.recv_type(proto::MessageType::kFrame);
+  ASSERT_TRUE(raw);
+  auto frame = proto::parse_frame(raw->payload);
+  ASSERT_TRUE(frame);
+  EXPECT_EQ(frame->capture_time_us, 123'456u);
+  EXPECT_EQ(frame->width, 640);
+  EXPECT_EQ(frame->jpeg, kJpeg);
+
+  proto::DetectionsMsg det;
+  det.frame_sequence = raw->header.sequence;
+  det.camera = CameraId::kEffector;
+  det.detections.push_back({"blue objects", {0.4, 0.6, 0.1, 0.2}, 0.9});
+  ASSERT_TRUE(host.send(det));
+  auto& box = client->detections(CameraId::kEffector);
+  ASSERT_TRUE(wait_until([&] { return box.refresh(); }));
+  EXPECT_EQ(box.latest().capture_us, 123'456);
+  ASSERT_EQ(box.latest().msg.detections.size(), 1u);
+  EXPECT_EQ(box.latest().msg.detections[0].label, "blue objects");
+
+  // An answer to a frame this connection never sent has no known age: capture_us = -1 (stale).
+  det.frame_sequence = raw->header.sequence + 1000;
+  ASSERT_TRUE(host.send(det));
+  ASSERT_TRUE(wait_until([&] { return box.refresh(); }));
+  EXPECT_EQ(box.latest().capture_us, -1);
+}
+
+TEST(LinkClient, FramesAreRefusedWhileTheLinkIsDown) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port())).value();
+  EXPECT_FALSE(client->submit_frame(CameraId::kShelf, 1, 640, 480, kJpeg));
+  EXPECT_EQ(client->stats().frames_submitted, 0u);
+}
+
+TEST(LinkClient, NewestFrameWinsWhileTheSocketIsBusy) {
+  FakeHost host(kPsk);
+  // A long heartbeat period: this host does not answer heartbeats while the test floods it.
+  auto client = Client::create(test_config(host.port(), kPsk, 5'000)).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  // 2 MB frames into a host that does not read: the socket buffers fill, the link thread stays
+  // busy writing, and every later submit overwrites the unsent one. The producer never blocks.
+  std::vector<std::uint8_t> big(2 << 20, 0x11);
+  big[0] = 0xFF;
+  big[1] = 0xD8;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 50; ++i) client->submit_frame(CameraId::kEffector, i, 640, 480, big);
+  const auto elapsed = std::chrono::steady_clock::now() - t0;
+  EXPECT_LT(std::chrono::duration_cast<std::chrono::seconds>(elapsed).count(), 5);
+  // Now drain: the last frame sent must be the newest one submitted.
+  std::int64_t last_capture = -1;
+  while (auto raw = host.recv_type(proto::MessageType::kFrame, 1000)) {
+    last_capture = static_cast<std::int64_t>(proto::parse_frame(raw->payload)->capture_time_us);
+    if (last_capture == 49) break;
+  }
+  EXPECT_EQ(last_capture, 49);
+  const auto s = client->stats();
+  EXPECT_EQ(s.frames_submitted, 50u);
+  EXPECT_GT(s.frames_dropped, 0u);
+  EXPECT_EQ(s.frames_sent + s.frames_dropped, 50u);
+}
+
+TEST(LinkClient, SilentHostIsDeclaredLostAndTheClientReconnects) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port())).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  const std::int64_t last_rx = client->status().last_rx_us;
+  // The fake host sends nothing: after 3 x 50 ms the link must go down...
+  ASSERT_TRUE(wait_until([&] { return !client->status().up; }));
+  EXPECT_GE(client->stats().heartbeat_timeouts, 1u);
+  EXPECT_EQ(client->status().last_rx_us, last_rx);
+  // ...and come back by itself.
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  EXPECT_EQ(client->status().sessions, 2u);
+}
+
+TEST(LinkClient, HeartbeatsKeepTheLinkUp) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port(), kPsk, 100)).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  // Answer 10 of the client's heartbeats (at its 100 ms rate, 1 s: far beyond the 300 ms limit).
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_TRUE(host.recv_type(proto::MessageType::kHeartbeat, 1000));
+    ASSERT_TRUE(host.send(proto::HeartbeatMsg{static_cast<std::uint64_t>(i)}));
+  }
+  EXPECT_TRUE(client->status().up);
+  EXPECT_EQ(client->stats().heartbeat_timeouts, 0u);
+  EXPECT_GE(client->stats().heartbeats_received, 9u);
+}
+
+TEST(LinkClient, WrongKeyNeverBringsTheLinkUp) {
+  FakeHost host(std::vector<std::uint8_t>(32, 0x77));  // the host has another key
+  auto client = Client::create(test_config(host.port())).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  auto r = host.recv();  // the client's Hello fails authentication at the host
+  ASSERT_TRUE(r);
+  ASSERT_FALSE(r->ok());
+  EXPECT_EQ(r->error().code, ErrorCode::kBadAuth);
+  // A HelloAck signed with the wrong key fails at the client: it gives up on the connection.
+  proto::HelloAck ack;
+  ack.nonce = proto::make_nonce();
+  ack.peer_nonce = "00";
+  host.send(ack);
+  ASSERT_TRUE(wait_until([&] { return client->stats().handshake_failures >= 1; }));
+  EXPECT_FALSE(client->status().up);
+  EXPECT_EQ(client->stats().sessions, 0u);
+}
+
+TEST(LinkClient, ReplayedHelloAckIsRejected) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port())).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  EXPECT_FALSE(host.handshake(/*echo_nonce=*/false, 500));
+  ASSERT_TRUE(wait_until([&] { return client->stats().handshake_failures >= 1; }));
+  EXPECT_EQ(client->stats().sessions, 0u);
+  EXPECT_FALSE(client->status().up);
+}
+
+TEST(LinkClient, SilentPeerDuringHandshakeTimesOut) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port())).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.recv_type(proto::MessageType::kHello));
+  ASSERT_TRUE(wait_until([&] { return client->stats().handshake_failures >= 1; }));
+  EXPECT_TRUE(host.accept());  // and it tries again
+}
+
+TEST(LinkClient, StopIsPromptEvenWhileConnecting) {
+  // Nobody listens on this port: the client keeps backing off; stop() must still return.
+  std::uint16_t port = 0;
+  {
+    FakeHost probe(kPsk);
+    port = probe.port();
+  }
+  auto client = Client::create(test_config(port)).value();
+  client->start();
+  ASSERT_TRUE(wait_until([&] { return client->stats().connect_failures >= 2; }));
+  client->stop();
+  EXPECT_FALSE(client->status().up);
+}
+
+}  // namespace
+}  // namespace grasp::link

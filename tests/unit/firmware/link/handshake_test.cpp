@@ -1,0 +1,67 @@
+#include "grasp/link/handshake.hpp"
+
+#include <gtest/gtest.h>
+
+namespace grasp::link {
+namespace {
+
+const std::vector<std::uint8_t> kPsk(32, 0x42);
+
+TEST(Handshake, SessionKeyDependsOnBothNoncesAndTheKey) {
+  auto k1 = derive_session_key(kPsk, "aaaa", "bbbb");
+  auto k2 = derive_session_key(kPsk, "aaaa", "bbbc");
+  auto k3 = derive_session_key(kPsk, "aaab", "bbbb");
+  auto k4 = derive_session_key(std::vector<std::uint8_t>(32, 0x43), "aaaa", "bbbb");
+  ASSERT_TRUE(k1 && k2 && k3 && k4);
+  EXPECT_EQ(k1->size(), kSessionKeySize);
+  EXPECT_NE(*k1, *k2);
+  EXPECT_NE(*k1, *k3);
+  EXPECT_NE(*k1, *k4);
+  EXPECT_EQ(*k1, *derive_session_key(kPsk, "aaaa", "bbbb"));  // both ends derive the same key
+}
+
+TEST(Handshake, NonceBoundaryIsUnambiguous) {
+  // "ab"+"c" and "a"+"bc" must not collide (the separator byte).
+  EXPECT_NE(*derive_session_key(kPsk, "ab", "c"), *derive_session_key(kPsk, "a", "bc"));
+}
+
+TEST(Handshake, EmptyPskGivesAnUnsignedLinkAndEmptyNonceIsRefused) {
+  auto k = derive_session_key({}, "aa", "bb");
+  ASSERT_TRUE(k);
+  EXPECT_TRUE(k->empty());
+  EXPECT_FALSE(derive_session_key(kPsk, "", "bb").ok());
+}
+
+TEST(Handshake, AckMustEchoOurNonce) {
+  proto::HelloAck ack;
+  ack.role = proto::Role::kHost;
+  ack.nonce = "00112233445566778899aabbccddeeff";
+  ack.peer_nonce = "ffeeddccbbaa99887766554433221100";
+  auto s = check_hello_ack(ack, "0123456789abcdef0123456789abcdef");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kReplay);
+  ack.peer_nonce = "0123456789abcdef0123456789abcdef";
+  EXPECT_TRUE(check_hello_ack(ack, "0123456789abcdef0123456789abcdef").ok());
+  ack.role = proto::Role::kFirmware;
+  EXPECT_FALSE(check_hello_ack(ack, "0123456789abcdef0123456789abcdef").ok());
+}
+
+TEST(Handshake, HelloWithOtherProtocolVersionIsRefusedByName) {
+  proto::Hello h;
+  h.robot_name = "pi";
+  h.nonce = "0123456789abcdef";
+  EXPECT_TRUE(check_hello(h).ok());
+  h.protocol_version = proto::kProtocolVersion + 1;
+  auto s = check_hello(h);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kBadVersion);
+  EXPECT_NE(s.error().message.find("protocol_version"), std::string::npos);
+}
+
+TEST(Handshake, CapabilityLookup) {
+  EXPECT_TRUE(has_capability({"tasks", "operator"}, kCapabilityOperator));
+  EXPECT_FALSE(has_capability({"tasks"}, kCapabilityOperator));
+}
+
+}  // namespace
+}  // namespace grasp::link
