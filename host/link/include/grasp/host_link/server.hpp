@@ -1,0 +1,135 @@
+#pragma once
+// grasp-host's link server: many robots at once, one isolated session per connection.
+//
+// Lifecycle: create(config, detector_factory) -> start() (binds, listens, spawns the network
+// thread) -> ... -> stop() (closes every session, joins every thread; also the destructor).
+//
+// Threads: one network thread (an io_context) does all socket I/O, framing, authentication,
+// heartbeats and timeouts for every session. Each robot session has its own inference worker
+// thread with its own Detector (made by the factory), JPEG decoder and latest-frame slot: when
+// inference is slower than the frame rate the newest frame wins and the overwritten ones are
+// counted as dropped, and a slow robot never delays another. Operator connections (Hello with
+// role "host" and capability "operator") only carry Tasks to a named robot.
+//
+// Per frame (worker): decode the JPEG (bounded dimensions) -> detect with the session's current
+// queries (its task's group queries) -> for shelf frames, the goal similarity S against the
+// session's goal -> Detections{frame_sequence, detections, S, timings}. A corrupt JPEG gets an
+// Error reply and the session goes on.
+//
+// Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
+// error before its handshake completed, and after max_errors_per_session afterwards), a
+// handshake not completed within handshake_timeout_ms, a frame that started arriving but did not
+// complete within frame_timeout_ms (slow-loris), no message for heartbeat.miss_limit periods.
+// public methods are thread-safe.
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grasp/link/watchdog.hpp"
+#include "grasp/perception/detector.hpp"
+#include "grasp/perception/jpeg.hpp"
+#include "grasp/perception/similarity.hpp"
+#include "grasp/proto/messages.hpp"
+#include "grasp/proto/result.hpp"
+
+namespace grasp::host_link {
+
+class Session;  // server.cpp
+
+struct ServerConfig {
+  std::string bind_address = "0.0.0.0";
+  std::uint16_t port = 7700;  // 0: an ephemeral port (tests); see Server::port()
+  std::string name = "grasp-host";
+  std::vector<std::uint8_t> psk;  // >= proto::kMinPskSize bytes; empty only with allow_unsigned
+  bool allow_unsigned = false;
+  std::size_t max_sessions = 16;  // connections beyond this are refused with an Error
+  link::HeartbeatConfig heartbeat;
+  std::int64_t handshake_timeout_ms = 2'000;
+  std::int64_t frame_timeout_ms = 2'000;  // a started frame must complete within this
+  std::uint32_t max_payload = proto::kDefaultMaxPayload;
+  int max_errors_per_session = 8;
+  perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
+  perception::SimilarityConfig similarity;
+};
+
+// Names the offending key: "link.max_sessions: must be in [1, 1024], got 0".
+Status validate(const ServerConfig& cfg);
+
+// One Detector per robot session (Detectors are not thread-safe).
+using DetectorFactory = std::function<Result<std::unique_ptr<perception::Detector>>()>;
+
+struct ServerStats {
+  std::uint64_t connections_accepted = 0;
+  std::uint64_t connections_refused = 0;  // over max_sessions
+  std::uint64_t sessions_up = 0;          // handshakes completed (robots + operators)
+  std::uint64_t sessions_closed = 0;
+  std::uint64_t active_connections = 0;
+  std::uint64_t live_session_objects = 0;  // sessions not yet destroyed (memory bound check)
+  std::uint64_t handshake_failures = 0;
+  std::uint64_t handshake_timeouts = 0;
+  std::uint64_t slow_peer_timeouts = 0;
+  std::uint64_t heartbeat_timeouts = 0;
+  std::uint64_t protocol_errors = 0;  // all decode/auth/replay/parse errors
+  std::array<std::uint64_t, 32> errors_by_code{};
+  std::uint64_t frames_received = 0;
+  std::uint64_t frames_processed = 0;
+  std::uint64_t frames_dropped = 0;  // overwritten in a session's latest-frame slot
+  std::uint64_t jpeg_errors = 0;
+  std::uint64_t detector_errors = 0;
+  std::uint64_t detections_sent = 0;
+  std::uint64_t tasks_sent = 0;
+  std::uint64_t operator_tasks = 0;
+  std::uint64_t telemetry_received = 0;
+
+  [[nodiscard]] std::uint64_t errors(ErrorCode code) const noexcept {
+    const auto i = static_cast<std::size_t>(code);
+    return i < errors_by_code.size() ? errors_by_code[i] : 0;
+  }
+};
+
+struct SessionInfo {
+  std::string robot;
+  bool operator_connection = false;
+  bool up = false;
+  std::uint64_t frames_received = 0;
+  std::uint64_t frames_processed = 0;
+  std::uint64_t frames_dropped = 0;
+  std::uint64_t detections_sent = 0;
+  std::uint64_t errors = 0;
+  std::uint32_t task_id = 0;  // 0: no task
+  std::string fsm_state;      // from the robot's last Telemetry
+};
+
+class Server {
+ public:
+  static Result<std::unique_ptr<Server>> create(ServerConfig config, DetectorFactory detectors);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  Status start();
+  void stop() noexcept;
+  [[nodiscard]] std::uint16_t port() const noexcept;  // the bound port, after start()
+
+  // The task every robot gets when its session comes up (and now, if connected).
+  void set_default_task(proto::TaskMsg task);
+  // Sends `task` to robot `robot` (kNotFound when it is not connected) and keeps it as that
+  // robot's task for later reconnects.
+  std::future<Status> send_task(std::string robot, proto::TaskMsg task);
+
+  [[nodiscard]] ServerStats stats() const;
+  [[nodiscard]] std::vector<SessionInfo> sessions() const;
+
+ private:
+  friend class Session;
+  struct Impl;
+  explicit Server(std::unique_ptr<Impl> impl);
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace grasp::host_link

@@ -1,0 +1,257 @@
+#include "grasp/host_link/server.hpp"
+
+#include <gtest/gtest.h>
+
+#include "fake_detector.hpp"
+#include "grasp/perception/jpeg.hpp"
+#include "raw_peer.hpp"
+#include "wait.hpp"
+
+namespace grasp::host_link {
+namespace {
+
+using link::testing::FakeDetector;
+using link::testing::Gate;
+using link::testing::RawPeer;
+using link::testing::wait_until;
+
+const std::vector<std::uint8_t> kPsk(32, 0x33);
+constexpr Box kTopShelf{0.5, 0.17, 0.8, 0.3};
+
+std::vector<std::uint8_t> test_jpeg(int w = 64, int h = 48) {
+  perception::RgbImage img;
+  img.resize(w, h);
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 7);
+  return perception::encode_jpeg(img, 80).value();
+}
+
+proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {
+  proto::TaskMsg t;
+  t.task_id = id;
+  t.goal.instruction = "put the " + query + " on the top shelf";
+  t.goal.workspace = default_workspace();
+  Group g;
+  g.query = query;
+  g.region.name = "top shelf";
+  g.region.boxes = {kTopShelf};
+  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
+  t.goal.groups.push_back(g);
+  return t;
+}
+
+struct Fixture {
+  explicit Fixture(std::shared_ptr<Gate> gate = nullptr, ServerConfig cfg = {}) {
+    cfg.bind_address = "127.0.0.1";
+    cfg.port = 0;
+    cfg.psk = kPsk;
+    cfg.heartbeat = {100, 5};
+    cfg.handshake_timeout_ms = 1000;
+    server = Server::create(cfg, [gate]() -> Result<std::unique_ptr<perception::Detector>> {
+               return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(kTopShelf, gate));
+             }).value();
+    EXPECT_TRUE(server->start().ok());
+  }
+  std::unique_ptr<Server> server;
+};
+
+proto::DetectionsMsg parse_det(const proto::RawMessage& raw) { return proto::parse_detections(raw.payload).value(); }
+
+TEST(LinkServer, ConfigValidationNamesTheKey) {
+  ServerConfig c;
+  c.psk = kPsk;
+  c.max_sessions = 0;
+  auto r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("link.max_sessions"), std::string::npos);
+  c.max_sessions = 4;
+  c.psk = {};
+  r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("link.psk_hex"), std::string::npos);
+  c.psk = kPsk;
+  c.bind_address = "not-an-ip";
+  r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("link.bind"), std::string::npos);
+}
+
+TEST(LinkServer, RobotReceivesTheDefaultTaskWhenItsSessionComesUp) {
+  Fixture f;
+  f.server->set_default_task(task_for("red objects", 5));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
+  ASSERT_TRUE(robot.handshake("pi-1"));
+  auto raw = robot.recv_type(proto::MessageType::kTask);
+  ASSERT_TRUE(raw);
+  auto task = proto::parse_task(raw->payload);
+  ASSERT_TRUE(task);
+  EXPECT_EQ(task->task_id, 5u);
+  EXPECT_EQ(task->goal.groups.at(0).query, "red objects");
+  EXPECT_EQ(f.server->stats().tasks_sent, 1u);
+}
+
+TEST(LinkServer, ShelfFrameGetsDetectionsSimilarityAndTimings) {
+  Fixture f;
+  f.server->set_default_task(task_for("red objects"));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
+  ASSERT_TRUE(robot.handshake("pi-1"));
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
+  const auto jpeg = test_jpeg();
+
+  const auto seq = robot.send_frame(CameraId::kShelf, 1000, 64, 48, jpeg);
+  auto raw = robot.recv_type(proto::MessageType::kDetections);
+  ASSERT_TRUE(raw);
+  auto det = parse_det(*raw);
+  EXPECT_EQ(det.frame_sequence, seq);
+  EXPECT_EQ(det.camera, CameraId::kShelf);
+  ASSERT_EQ(det.detections.size(), 1u);
+  EXPECT_EQ(det.detections[0].label, "red objects");
+  // The fake detector reports the object exactly at the goal box: S = (IoU 1 + 1 - 0) / 2 = 1.
+  EXPECT_NEAR(det.goal_similarity, 1.0, 1e-9);
+  EXPECT_GT(det.timings.decode_us + det.timings.inference_us, 0u);
+
+  // Effector frames carry no similarity (S is a property of the shelf view).
+  robot.send_frame(CameraId::kEffector, 2000, 64, 48, jpeg);
+  raw = robot.recv_type(proto::MessageType::kDetections);
+  ASSERT_TRUE(raw);
+  det = parse_det(*raw);
+  EXPECT_EQ(det.camera, CameraId::kEffector);
+  EXPECT_EQ(det.goal_similarity, 0.0);
+  const auto s = f.server->stats();
+  EXPECT_EQ(s.frames_received, 2u);
+  EXPECT_EQ(s.detections_sent, 2u);
+}
+
+TEST(LinkServer, NewestFrameWinsWhenInferenceIsSlowerThanTheFrameRate) {
+  auto gate = std::make_shared<Gate>();
+  gate->close();
+  Fixture f(gate);
+  f.server->set_default_task(task_for("red objects"));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
+  ASSERT_TRUE(robot.handshake("pi-1"));
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
+  const auto jpeg = test_jpeg();
+  const auto first = robot.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
+  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 1; }));  // frame 1 is in inference
+  std::uint32_t last = 0;
+  for (int i = 0; i < 4; ++i) last = robot.send_frame(CameraId::kEffector, 2 + i, 64, 48, jpeg);
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().frames_received == 5; }));
+  gate->open();
+  auto a = robot.recv_type(proto::MessageType::kDetections);
+  auto b = robot.recv_type(proto::MessageType::kDetections);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(parse_det(*a).frame_sequence, first);
+  EXPECT_EQ(parse_det(*b).frame_sequence, last);  // frames 2..4 were overwritten
+  EXPECT_EQ(f.server->stats().frames_dropped, 3u);
+  EXPECT_FALSE(robot.recv_type(proto::MessageType::kDetections, 200));
+}
+
+TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {
+  Fixture f;
+  f.server->set_default_task(task_for("red objects"));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
+  ASSERT_TRUE(robot.handshake("pi-1"));
+  auto jpeg = test_jpeg();
+  auto broken = jpeg;
+  broken.resize(broken.size() / 2);  // truncated scan
+  robot.send_frame(CameraId::kEffector, 1, 64, 48, broken);
+  auto err = robot.recv_type(proto::MessageType::kError);
+  ASSERT_TRUE(err);
+  auto e = proto::parse_error(err->payload);
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->message.find("corrupt JPEG"), std::string::npos);
+  robot.send_frame(CameraId::kEffector, 2, 64, 48, jpeg);
+  EXPECT_TRUE(robot.recv_type(proto::MessageType::kDetections));
+  EXPECT_EQ(f.server->stats().jpeg_errors, 1u);
+}
+
+TEST(LinkServer, SessionsAreIsolatedEachDetectsItsOwnQueries) {
+  Fixture f;
+  RawPeer a, b;
+  ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
+  ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 2; }));
+  ASSERT_TRUE(f.server->send_task("pi-a", task_for("red objects")).get().ok());
+  ASSERT_TRUE(f.server->send_task("pi-b", task_for("blue objects")).get().ok());
+  ASSERT_TRUE(a.recv_type(proto::MessageType::kTask));
+  ASSERT_TRUE(b.recv_type(proto::MessageType::kTask));
+  const auto jpeg = test_jpeg();
+  a.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
+  b.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
+  auto da = a.recv_type(proto::MessageType::kDetections);
+  auto db = b.recv_type(proto::MessageType::kDetections);
+  ASSERT_TRUE(da && db);
+  EXPECT_EQ(parse_det(*da).detections.at(0).label, "red objects");
+  EXPECT_EQ(parse_det(*db).detections.at(0).label, "blue objects");
+  auto infos = f.server->sessions();
+  ASSERT_EQ(infos.size(), 2u);
+  for (const auto& i : infos) EXPECT_EQ(i.frames_received, 1u);
+}
+
+TEST(LinkServer, OperatorTaskReachesTheNamedRobotAndAnUnknownRobotIsNotFound) {
+  Fixture f;
+  RawPeer robot, op, op2;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
+  ASSERT_TRUE(op.connect(f.server->port(), kPsk) && op.handshake("pi-1", /*as_operator=*/true));
+  ASSERT_TRUE(op.send(task_for("green objects", 9)));
+  auto ack = op.recv_type(proto::MessageType::kError);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(proto::parse_error(ack->payload)->code, ErrorCode::kOk);
+  auto t = robot.recv_type(proto::MessageType::kTask);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(proto::parse_task(t->payload)->task_id, 9u);
+
+  ASSERT_TRUE(op2.connect(f.server->port(), kPsk) && op2.handshake("nobody", true));
+  ASSERT_TRUE(op2.send(task_for("green objects", 10)));
+  ack = op2.recv_type(proto::MessageType::kError);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(proto::parse_error(ack->payload)->code, ErrorCode::kNotFound);
+  EXPECT_EQ(f.server->stats().operator_tasks, 2u);
+  EXPECT_FALSE(f.server->send_task("nobody", task_for("x")).get().ok());
+}
+
+TEST(LinkServer, ReconnectingRobotReplacesItsOldSessionAndGetsItsTaskAgain) {
+  Fixture f;
+  RawPeer first;
+  ASSERT_TRUE(first.connect(f.server->port(), kPsk) && first.handshake("pi-1"));
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 1; }));
+  ASSERT_TRUE(f.server->send_task("pi-1", task_for("red objects", 3)).get().ok());
+  RawPeer second;
+  ASSERT_TRUE(second.connect(f.server->port(), kPsk) && second.handshake("pi-1"));
+  auto t = second.recv_type(proto::MessageType::kTask);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(proto::parse_task(t->payload)->task_id, 3u);
+  EXPECT_TRUE(first.wait_closed());
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().active_connections == 1; }));
+}
+
+TEST(LinkServer, TelemetryStateIsTrackedPerSession) {
+  Fixture f;
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
+  proto::TelemetryMsg tm;
+  tm.fsm_state = "APPROACH";
+  ASSERT_TRUE(robot.send(tm));
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().telemetry_received == 1; }));
+  auto infos = f.server->sessions();
+  ASSERT_EQ(infos.size(), 1u);
+  EXPECT_EQ(infos[0].fsm_state, "APPROACH");
+}
+
+TEST(LinkServer, StopClosesEverySessionAndFreesThem) {
+  Fixture f;
+  RawPeer a, b;
+  ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
+  ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 2; }));
+  f.server->stop();
+  EXPECT_TRUE(a.wait_closed());
+  EXPECT_TRUE(b.wait_closed());
+  EXPECT_EQ(f.server->stats().live_session_objects, 0u);
+}
+
+}  // namespace
+}  // namespace grasp::host_link
