@@ -856,7 +856,10 @@ Result<GoalState> compile_instruction(std::string_view instruction, const Worksp
       // Ellipsis: "red and blue cups" -> the noun of the next phrase that has one, else the
       // previous one, else the header's.
       const NounPhrase* donor = nullptr;
-      if (np.noun.empty() && !np.everything) {
+      if (np.noun.empty() && !np.everything && np.rest) {
+        // "the rest" is everything unclaimed; only a header narrows it ("sort the blocks: ...").
+        if (header) donor = &*header;
+      } else if (np.noun.empty() && !np.everything) {
         for (std::size_t j = k + 1; j < c.targets.size() && !donor; ++j) {
           if (!c.targets[j].noun.empty() && !c.targets[j].rest) donor = &c.targets[j];
         }
