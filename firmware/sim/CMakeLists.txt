@@ -1,0 +1,24 @@
+# grasp_sim: the simulated world (table, shelf, objects, arm, servo dynamics, cameras,
+# grasp model, scenarios, detector error injection) and its hal/ backends.
+# Pure C++ + Eigen: no OpenCV, so it cross-builds for aarch64 with the firmware.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_library(grasp_sim
+  src/servo.cpp
+  src/arm.cpp
+  src/objects.cpp
+  src/grasp_model.cpp
+  src/render.cpp
+  src/world.cpp
+  src/scenario.cpp
+  src/detection_noise.cpp
+)
+target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_sim PUBLIC grasp_proto Eigen3::Eigen Threads::Threads)
+
+# hal/ backends over the world (SimServoOutput, SimCamera); separate so grasp_sim itself
+# needs nothing but Eigen and proto.
+if(TARGET grasp_hal)
+  add_library(grasp_sim_hal src/sim_hal.cpp)
+  target_link_libraries(grasp_sim_hal PUBLIC grasp_sim grasp_hal)
+endif()

@@ -1,0 +1,438 @@
+#include "grasp/sim/render.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+
+namespace grasp::sim {
+
+std::uint64_t image_hash(const Image& img) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  auto mix = [&h](std::uint8_t b) {
+    h ^= b;
+    h *= 0x100000001b3ULL;
+  };
+  for (int i = 0; i < 4; ++i) mix(static_cast<std::uint8_t>(img.width >> (8 * i)));
+  for (int i = 0; i < 4; ++i) mix(static_cast<std::uint8_t>(img.height >> (8 * i)));
+  for (std::uint8_t b : img.rgb) mix(b);
+  return h;
+}
+
+CameraModel CameraModel::from_hfov(const Pose& pose, std::uint32_t width, std::uint32_t height, double hfov_deg) {
+  CameraModel c;
+  c.pose = pose;
+  c.width = width;
+  c.height = height;
+  c.fx = c.fy = 0.5 * width / std::tan(0.5 * deg_to_rad(hfov_deg));
+  c.cx = 0.5 * width;
+  c.cy = 0.5 * height;
+  return c;
+}
+
+bool CameraModel::project(const Eigen::Vector3d& world, Eigen::Vector2d& pixel) const {
+  const Eigen::Vector3d p = pose.inverse().apply(world);
+  if (p.z() < near_m) return false;
+  pixel = {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy};
+  return true;
+}
+
+Pose CameraModel::look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = z.cross(up).normalized();  // right
+  const Eigen::Vector3d y = z.cross(x);                // down
+  Pose p;
+  p.R.col(0) = x;
+  p.R.col(1) = y;
+  p.R.col(2) = z;
+  p.t = eye;
+  return p;
+}
+
+namespace {
+
+using V3 = Eigen::Vector3f;
+
+template <typename MeshT>
+void finish_mesh(MeshT& m) {
+  m.normals.clear();
+  for (auto& t : m.triangles) {
+    const V3& a = m.vertices[t[0]];
+    const V3& b = m.vertices[t[1]];
+    const V3& c = m.vertices[t[2]];
+    V3 n = (b - a).cross(c - a);
+    const V3 centroid = (a + b + c) / 3.0f;
+    if (n.dot(centroid) < 0.0f) {  // convex, centred meshes: outward means away from the origin
+      std::swap(t[1], t[2]);
+      n = -n;
+    }
+    m.normals.push_back(n.normalized());
+  }
+}
+
+template <typename MeshT>
+void make_box(MeshT& m) {
+  for (int i = 0; i < 8; ++i)
+    m.vertices.emplace_back((i & 1) ? 0.5f : -0.5f, (i & 2) ? 0.5f : -0.5f, (i & 4) ? 0.5f : -0.5f);
+  const int quads[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.triangles.push_back({static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[1]), static_cast<std::uint16_t>(q[2])});
+    m.triangles.push_back({static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[2]), static_cast<std::uint16_t>(q[3])});
+  }
+  finish_mesh(m);
+}
+
+template <typename MeshT>
+void make_cylinder(MeshT& m, int n) {
+  // 0 = bottom centre, 1 = top centre, then (bottom_i, top_i) pairs.
+  m.vertices.emplace_back(0.f, 0.f, -0.5f);
+  m.vertices.emplace_back(0.f, 0.f, 0.5f);
+  for (int i = 0; i < n; ++i) {
+    const float a = 6.2831853f * static_cast<float>(i) / static_cast<float>(n);
+    m.vertices.emplace_back(0.5f * std::cos(a), 0.5f * std::sin(a), -0.5f);
+    m.vertices.emplace_back(0.5f * std::cos(a), 0.5f * std::sin(a), 0.5f);
+  }
+  for (int i = 0; i < n; ++i) {
+    const auto b0 = static_cast<std::uint16_t>(2 + 2 * i), t0 = static_cast<std::uint16_t>(3 + 2 * i);
+    const auto b1 = static_cast<std::uint16_t>(2 + 2 * ((i + 1) % n)), t1 = static_cast<std::uint16_t>(3 + 2 * ((i + 1) % n));
+    m.triangles.push_back({b0, b1, t1});
+    m.triangles.push_back({b0, t1, t0});
+    m.triangles.push_back({0, b0, b1});
+    m.triangles.push_back({1, t0, t1});
+  }
+  finish_mesh(m);
+}
+
+template <typename MeshT>
+void make_sphere(MeshT& m, int stacks, int slices) {
+  m.vertices.emplace_back(0.f, 0.f, -0.5f);
+  for (int s = 1; s < stacks; ++s) {
+    const float phi = 3.14159265f * (static_cast<float>(s) / static_cast<float>(stacks) - 0.5f);
+    for (int i = 0; i < slices; ++i) {
+      const float a = 6.2831853f * static_cast<float>(i) / static_cast<float>(slices);
+      m.vertices.emplace_back(0.5f * std::cos(phi) * std::cos(a), 0.5f * std::cos(phi) * std::sin(a), 0.5f * std::sin(phi));
+    }
+  }
+  m.vertices.emplace_back(0.f, 0.f, 0.5f);
+  const auto top = static_cast<std::uint16_t>(m.vertices.size() - 1);
+  auto ring = [slices](int s, int i) { return static_cast<std::uint16_t>(1 + (s - 1) * slices + (i % slices)); };
+  for (int i = 0; i < slices; ++i) m.triangles.push_back({0, ring(1, i), ring(1, i + 1)});
+  for (int s = 1; s + 1 < stacks; ++s) {
+    for (int i = 0; i < slices; ++i) {
+      m.triangles.push_back({ring(s, i), ring(s, i + 1), ring(s + 1, i + 1)});
+      m.triangles.push_back({ring(s, i), ring(s + 1, i + 1), ring(s + 1, i)});
+    }
+  }
+  for (int i = 0; i < slices; ++i) m.triangles.push_back({top, ring(stacks - 1, i), ring(stacks - 1, i + 1)});
+  finish_mesh(m);
+}
+
+// Procedural textures as brightness multipliers of the part-local position (metres).
+struct TextureLut {
+  std::array<float, 256> sine{};
+  TextureLut() {
+    for (int i = 0; i < 256; ++i) sine[static_cast<std::size_t>(i)] = std::sin(6.2831853f * static_cast<float>(i) / 256.0f);
+  }
+};
+const TextureLut& lut() {
+  static const TextureLut l;
+  return l;
+}
+
+inline std::uint32_t hash32(std::int32_t x) noexcept {
+  auto h = static_cast<std::uint32_t>(x) * 0x9E3779B1u;
+  h ^= h >> 15;
+  h *= 0x85EBCA77u;
+  h ^= h >> 13;
+  return h;
+}
+
+inline float texture_gain(Texture t, const V3& p) noexcept {
+  const auto& s = lut().sine;
+  switch (t) {
+    case Texture::kPlain: return 1.0f;
+    case Texture::kWoodGrain: {
+      // Wavy grain lines across x: ~7 mm period, warped by a slow sine of y, over ~8 cm bands.
+      const int warp = static_cast<int>(p.y() * 180.0f) & 255;
+      const int fine = static_cast<int>(p.x() * 36000.0f + 900.0f * s[static_cast<std::size_t>(warp)] + 65536.0f) & 255;
+      const int coarse = static_cast<int>(p.x() * 3000.0f + 65536.0f) & 255;
+      return 0.95f + 0.04f * s[static_cast<std::size_t>(fine)] + 0.03f * s[static_cast<std::size_t>(coarse)];
+    }
+    case Texture::kBubbles: {
+      // Bright dots on a 1 cm grid.
+      const float gx = p.x() * 100.0f, gy = p.y() * 100.0f;
+      const float fx = gx - std::floor(gx) - 0.5f, fy = gy - std::floor(gy) - 0.5f;
+      return (fx * fx + fy * fy) < 0.09f ? 1.12f : 0.92f;
+    }
+    case Texture::kBrushedMetal: {
+      const auto h = hash32(static_cast<std::int32_t>(std::floor(p.y() * 4000.0f + p.z() * 4000.0f)));
+      return 0.90f + 0.16f * static_cast<float>(h & 255u) / 255.0f;
+    }
+  }
+  return 1.0f;
+}
+
+struct ClipVert {
+  V3 cam;    // camera coordinates
+  V3 local;  // scaled part-local coordinates (texture space)
+};
+
+// Clip a triangle to z >= near (Sutherland-Hodgman, one plane). Returns the vertex count (0, 3 or 4).
+int clip_near(const std::array<ClipVert, 3>& in, float near, std::array<ClipVert, 4>& out) {
+  int n = 0;
+  for (int i = 0; i < 3; ++i) {
+    const ClipVert& a = in[static_cast<std::size_t>(i)];
+    const ClipVert& b = in[static_cast<std::size_t>((i + 1) % 3)];
+    const bool ain = a.cam.z() >= near, bin = b.cam.z() >= near;
+    if (ain) out[static_cast<std::size_t>(n++)] = a;
+    if (ain != bin) {
+      const float t = (near - a.cam.z()) / (b.cam.z() - a.cam.z());
+      out[static_cast<std::size_t>(n++)] = ClipVert{a.cam + t * (b.cam - a.cam), a.local + t * (b.local - a.local)};
+    }
+  }
+  return n;
+}
+
+}  // namespace
+
+Renderer::Renderer() {
+  make_box(box_);
+  make_cylinder(cylinder_, 20);
+  make_sphere(sphere_, 8, 14);
+}
+
+RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel& camera, const Lighting& light,
+                             std::uint64_t noise_seed, Image& out, std::vector<GroundTruthBox>* gt) {
+  RenderStats stats;
+  const std::uint32_t W = camera.width, H = camera.height;
+  const std::size_t npx = static_cast<std::size_t>(W) * H;
+  out.resize(W, H);
+  if (inv_depth_.size() < npx) {
+    inv_depth_.resize(npx);
+    ids_.resize(npx);
+    stamp_.assign(npx, 0);
+  }
+  ids_.resize(npx);  // id_buffer() reports exactly this frame's size
+  std::fill(inv_depth_.begin(), inv_depth_.begin() + static_cast<std::ptrdiff_t>(npx), 0.0f);
+  std::fill(ids_.begin(), ids_.end(), DrawItem::kStaticId);
+  for (std::size_t i = 0; i < npx; ++i) {
+    out.rgb[3 * i] = light.background.r;
+    out.rgb[3 * i + 1] = light.background.g;
+    out.rgb[3 * i + 2] = light.background.b;
+  }
+  // Silhouette stamps: (frame << 16 | id); clearing on wrap keeps them exact forever.
+  stamp_counter_ = (stamp_counter_ + 1) & 0xFFFFu;
+  if (stamp_counter_ == 0) {
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    stamp_counter_ = 1;
+  }
+
+  std::uint16_t max_id = 0;
+  for (const DrawItem& it : items)
+    if (it.id != DrawItem::kStaticId) max_id = std::max(max_id, static_cast<std::uint16_t>(it.id + 1));
+  struct Acc {
+    std::uint32_t px = 0;
+    int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+    void add(int u, int v) {
+      ++px;
+      u0 = std::min(u0, u);
+      v0 = std::min(v0, v);
+      u1 = std::max(u1, u);
+      v1 = std::max(v1, v);
+    }
+  };
+  std::vector<Acc> full(gt ? max_id : 0);
+
+  const Pose world_to_cam = camera.pose.inverse();
+  const Eigen::Matrix3f Rwc = world_to_cam.R.cast<float>();
+  const V3 twc = world_to_cam.t.cast<float>();
+  const V3 cam_pos = camera.pose.t.cast<float>();
+  const V3 to_light = light.to_light.normalized().cast<float>();
+  const auto fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
+  const auto cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
+  const auto near = static_cast<float>(camera.near_m);
+  const auto inv_far = static_cast<float>(1.0 / camera.far_m);
+  const float tint[3] = {static_cast<float>(light.tint.x()), static_cast<float>(light.tint.y()),
+                         static_cast<float>(light.tint.z())};
+
+  for (const DrawItem& it : items) {
+    const Mesh& mesh = it.primitive == Primitive::kBox ? box_ : it.primitive == Primitive::kCylinder ? cylinder_ : sphere_;
+    const V3 scale = it.size_m.cast<float>();
+    const Eigen::Matrix3f Rw = it.pose.R.cast<float>();
+    const V3 tw = it.pose.t.cast<float>();
+    // Cheap whole-item cull: bounding sphere entirely behind the near plane.
+    {
+      const V3 c = Rwc * tw + twc;
+      if (c.z() + 0.5f * scale.norm() < near) continue;
+    }
+    cam_vertices_.resize(mesh.vertices.size());
+    local_vertices_.resize(mesh.vertices.size());
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+      const V3 l = mesh.vertices[i].cwiseProduct(scale);
+      local_vertices_[i] = l;
+      cam_vertices_[i] = Rwc * (Rw * l + tw) + twc;
+    }
+    const float albedo[3] = {static_cast<float>(it.colour.r), static_cast<float>(it.colour.g),
+                             static_cast<float>(it.colour.b)};
+    const bool is_object = it.id != DrawItem::kStaticId && gt != nullptr;
+    const std::uint32_t stamp = (stamp_counter_ << 16) | it.id;
+    Acc* acc = is_object ? &full[it.id] : nullptr;
+
+    for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+      const auto& tri = mesh.triangles[ti];
+      // World normal of a scaled part: R · (n / s).
+      const V3 nw = (Rw * mesh.normals[ti].cwiseQuotient(scale)).normalized();
+      const V3 p0w = Rw * local_vertices_[tri[0]] + tw;
+      if (nw.dot(p0w - cam_pos) >= 0.0f) continue;  // back face
+      const float lambert = std::max(0.0f, nw.dot(to_light));
+      const float shade = static_cast<float>(light.ambient) + static_cast<float>(light.diffuse) * lambert;
+      float col[3];
+      for (int k = 0; k < 3; ++k) col[k] = albedo[k] * shade * tint[k];
+
+      std::array<ClipVert, 3> in;
+      for (int k = 0; k < 3; ++k) in[static_cast<std::size_t>(k)] = {cam_vertices_[tri[static_cast<std::size_t>(k)]], local_vertices_[tri[static_cast<std::size_t>(k)]]};
+      std::array<ClipVert, 4> poly;
+      int n = 3;
+      if (in[0].cam.z() < near || in[1].cam.z() < near || in[2].cam.z() < near) {
+        n = clip_near(in, near, poly);
+        if (n < 3) continue;
+      } else {
+        poly[0] = in[0];
+        poly[1] = in[1];
+        poly[2] = in[2];
+      }
+      // Fan-triangulate the clipped polygon.
+      for (int f = 1; f + 1 < n; ++f) {
+        std::array<const ClipVert*, 3> v = {&poly[0], &poly[static_cast<std::size_t>(f)], &poly[static_cast<std::size_t>(f + 1)]};
+        float sx[3], sy[3], iz[3];
+        bool all_far = true;
+        for (int k = 0; k < 3; ++k) {
+          iz[k] = 1.0f / v[static_cast<std::size_t>(k)]->cam.z();
+          sx[k] = fx * v[static_cast<std::size_t>(k)]->cam.x() * iz[k] + cx;
+          sy[k] = fy * v[static_cast<std::size_t>(k)]->cam.y() * iz[k] + cy;
+          all_far = all_far && iz[k] < inv_far;
+        }
+        if (all_far) continue;
+        float area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]);
+        if (std::abs(area) < 1e-8f) continue;
+        if (area < 0.0f) {  // make the edge functions positive inside
+          std::swap(sx[1], sx[2]);
+          std::swap(sy[1], sy[2]);
+          std::swap(iz[1], iz[2]);
+          std::swap(v[1], v[2]);
+          area = -area;
+        }
+        const int u_lo = std::max(0, static_cast<int>(std::floor(std::min({sx[0], sx[1], sx[2]}))));
+        const int u_hi = std::min(static_cast<int>(W) - 1, static_cast<int>(std::ceil(std::max({sx[0], sx[1], sx[2]}))));
+        const int v_lo = std::max(0, static_cast<int>(std::floor(std::min({sy[0], sy[1], sy[2]}))));
+        const int v_hi = std::min(static_cast<int>(H) - 1, static_cast<int>(std::ceil(std::max({sy[0], sy[1], sy[2]}))));
+        if (u_lo > u_hi || v_lo > v_hi) continue;
+        ++stats.triangles_drawn;
+        const float inv_area = 1.0f / area;
+        // Edge function e_k(x, y) = A_k x + B_k y + C_k, for the edge opposite vertex k.
+        const float A0 = sy[1] - sy[2], B0 = sx[2] - sx[1], C0 = sx[1] * sy[2] - sx[2] * sy[1];
+        const float A1 = sy[2] - sy[0], B1 = sx[0] - sx[2], C1 = sx[2] * sy[0] - sx[0] * sy[2];
+        const float A2 = sy[0] - sy[1], B2 = sx[1] - sx[0], C2 = sx[0] * sy[1] - sx[1] * sy[0];
+        const bool textured = it.texture != Texture::kPlain;
+        V3 lz[3] = {V3::Zero(), V3::Zero(), V3::Zero()};
+        if (textured)
+          for (int k = 0; k < 3; ++k) lz[k] = v[static_cast<std::size_t>(k)]->local * iz[k];
+        for (int pv = v_lo; pv <= v_hi; ++pv) {
+          const float py = static_cast<float>(pv) + 0.5f;
+          // The row's exact span where all three edge functions are >= 0, so large
+          // triangles (table, floor) cost only the pixels they cover, not their bounding box.
+          float x_lo = static_cast<float>(u_lo) + 0.5f, x_hi = static_cast<float>(u_hi) + 0.5f;
+          bool empty = false;
+          const float As[3] = {A0, A1, A2}, Rs[3] = {B0 * py + C0, B1 * py + C1, B2 * py + C2};
+          for (int k = 0; k < 3; ++k) {
+            if (As[k] > 0.0f) x_lo = std::max(x_lo, -Rs[k] / As[k]);
+            else if (As[k] < 0.0f) x_hi = std::min(x_hi, -Rs[k] / As[k]);
+            else if (Rs[k] < 0.0f) empty = true;
+          }
+          if (empty || x_lo > x_hi) continue;
+          const int s_lo = std::max(u_lo, static_cast<int>(std::ceil(x_lo - 0.5f)));
+          const int s_hi = std::min(u_hi, static_cast<int>(std::floor(x_hi - 0.5f)));
+          if (s_lo > s_hi) continue;
+          const float px0 = static_cast<float>(s_lo) + 0.5f;
+          float e0 = A0 * px0 + Rs[0];
+          float e1 = A1 * px0 + Rs[1];
+          float e2 = A2 * px0 + Rs[2];
+          const std::size_t row = static_cast<std::size_t>(pv) * W;
+          for (int pu = s_lo; pu <= s_hi; ++pu, e0 += A0, e1 += A1, e2 += A2) {
+            const std::size_t p = row + static_cast<std::size_t>(pu);
+            if (acc != nullptr && stamp_[p] != stamp) {
+              stamp_[p] = stamp;
+              acc->add(pu, pv);
+            }
+            // Inside the span the edge values are >= 0 up to rounding; clamp, don't test.
+            const float b0 = std::max(0.0f, e0) * inv_area, b1 = std::max(0.0f, e1) * inv_area,
+                        b2 = std::max(0.0f, e2) * inv_area;
+            const float z_inv = b0 * iz[0] + b1 * iz[1] + b2 * iz[2];
+            if (z_inv <= inv_depth_[p]) continue;
+            inv_depth_[p] = z_inv;
+            ids_[p] = it.id;
+            float g = 1.0f;
+            if (textured) g = texture_gain(it.texture, (b0 * lz[0] + b1 * lz[1] + b2 * lz[2]) / z_inv);
+            std::uint8_t* o = out.rgb.data() + 3 * p;
+            for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k] * g));
+            ++stats.pixels_shaded;
+          }
+        }
+      }
+    }
+  }
+
+  // Sensor noise: uniform, zero-mean, standard deviation noise_sigma (a uniform byte has
+  // sd 73.9), 8 channel values per 64-bit draw of a seeded SplitMix64 stream.
+  if (light.noise_sigma > 0.0) {
+    std::array<std::int16_t, 256> nl{};
+    const double k = light.noise_sigma / 73.9;
+    for (int b = 0; b < 256; ++b) nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
+    std::uint64_t s = noise_seed;
+    const std::size_t nbytes = npx * 3;
+    std::uint8_t* px = out.rgb.data();
+    for (std::size_t i = 0; i < nbytes;) {
+      std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+      z ^= z >> 31;
+      for (int j = 0; j < 8 && i < nbytes; ++j, ++i) {
+        const int v = px[i] + nl[static_cast<std::size_t>(z & 255u)];
+        px[i] = static_cast<std::uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
+        z >>= 8;
+      }
+    }
+  }
+
+  if (gt != nullptr) {
+    gt->clear();
+    std::vector<Acc> vis(max_id);
+    for (std::uint32_t pv = 0; pv < H; ++pv) {
+      const std::uint16_t* row = ids_.data() + static_cast<std::size_t>(pv) * W;
+      for (std::uint32_t pu = 0; pu < W; ++pu)
+        if (row[pu] != DrawItem::kStaticId) vis[row[pu]].add(static_cast<int>(pu), static_cast<int>(pv));
+    }
+    auto to_box = [W, H](const Acc& a) {
+      Box b;
+      if (a.px == 0) return b;
+      b.w = static_cast<double>(a.u1 + 1 - a.u0) / W;
+      b.h = static_cast<double>(a.v1 + 1 - a.v0) / H;
+      b.cx = (a.u0 + 0.5 * (a.u1 + 1 - a.u0)) / W;
+      b.cy = (a.v0 + 0.5 * (a.v1 + 1 - a.v0)) / H;
+      return b;
+    };
+    for (std::uint16_t id = 0; id < max_id; ++id) {
+      if (full[id].px == 0) continue;
+      GroundTruthBox g;
+      g.id = id;
+      g.full_px = full[id].px;
+      g.full_box = to_box(full[id]);
+      g.visible_px = vis[id].px;
+      g.visible_box = to_box(vis[id]);
+      gt->push_back(g);
+    }
+  }
+  return stats;
+}
+
+}  // namespace grasp::sim
