@@ -8,3 +8,8 @@ add_executable(grasp-host
 target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)
 target_link_libraries(grasp-host PRIVATE grasp_planner grasp_render)  # issue 5 (plan verb)
+# issue 4 (detect verb): grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
+target_link_libraries(grasp-host PRIVATE grasp_perception grasp_render grasp::opencv)
+if(TARGET grasp_gdino)
+  target_link_libraries(grasp-host PRIVATE grasp_gdino)
+endif()

@@ -1,18 +1,170 @@
+// grasp-host detect IMAGE --query Q [--query ...] [--detector embedded|gdino --model FILE
+//                        --vocab FILE --device cpu|cuda] [--json] [--png OUT]
+// Runs one detector on one image. With --json, stdout is exactly
+// {"detections":[{"label":...,"box":[cx,cy,w,h],"logit":...}]} and nothing else; warnings and
+// errors go to stderr.
 #include <CLI/CLI.hpp>
 
+#include <fstream>
 #include <iostream>
+#include <iterator>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
+#include "grasp/perception/embedded_detector.hpp"
+#include "grasp/perception/jpeg.hpp"
+#include "grasp/perception/scene_state.hpp"
+#include "grasp/render/render.hpp"
+#ifdef GRASP_HAVE_TORCH
+#include "grasp/perception/gdino.hpp"
+#endif
 
 namespace grasp::host {
+namespace {
 
-// Placeholder until the detect verb lands; it exits non-zero so nothing mistakes it for working.
-CommandRunner add_detect_command(CLI::App& app) {
-  app.add_subcommand("detect", "(detect: not built yet)");
-  return [] {
-    std::cerr << "grasp-host detect: not built yet\n";
+namespace gp = grasp::perception;
+
+struct DetectArgs {
+  std::string image;
+  std::vector<std::string> queries;
+  std::string detector;  // "", "embedded" or "gdino"
+  std::string model;
+  std::string vocab;
+  std::string device = "cpu";
+  double box_threshold = 0.35;
+  double text_threshold = 0.25;
+  double nms_iou = 0.0;
+  bool json = false;
+  std::string png;
+};
+
+// JPEG goes through the hardened libjpeg-turbo path; other formats through OpenCV.
+Result<gp::RgbImage> load_image(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot open");
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  gp::RgbImage img;
+  if (bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) {
+    gp::JpegLimits lim;
+    lim.allow_progressive = true;  // a local file, not a network frame
+    auto dec = gp::JpegDecoder::create(lim);
+    if (!dec) return dec.error();
+    if (auto st = dec->decode(bytes, img); !st) return make_error(st.error().code, path + ": " + st.error().message);
+    return img;
+  }
+  auto bgr = render::read_image(path);
+  if (!bgr) return bgr.error();
+  cv::Mat rgb;
+  cv::cvtColor(*bgr, rgb, cv::COLOR_BGR2RGB);
+  img.resize(rgb.cols, rgb.rows);
+  for (int y = 0; y < rgb.rows; ++y)
+    std::memcpy(img.pixels.data() + static_cast<std::size_t>(y) * rgb.cols * 3, rgb.ptr(y),
+                static_cast<std::size_t>(rgb.cols) * 3);
+  return img;
+}
+
+Status write_annotated(const gp::RgbImage& img, const std::vector<Detection>& dets,
+                       const std::vector<std::string>& queries, const std::string& path) {
+  const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.pixels.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<render::LabeledBox> boxes;
+  for (const auto& d : dets) {
+    const auto qi = static_cast<std::size_t>(std::find(queries.begin(), queries.end(), d.label) - queries.begin());
+    boxes.push_back({d.box, d.label, render::group_colour(qi), d.logit});
+  }
+  render::draw_boxes(bgr, boxes);
+  return render::write_png(bgr, path);
+}
+
+Result<std::unique_ptr<gp::Detector>> make_detector(const DetectArgs& a) {
+  const std::string kind = a.detector.empty() ? (a.model.empty() ? "embedded" : "gdino") : a.detector;
+  if (kind == "embedded") {
+    gp::EmbeddedDetectorConfig cfg;
+    cfg.on_warning = [](std::string_view msg) { std::cerr << "warning: " << msg << '\n'; };
+    auto d = gp::EmbeddedDetector::create(cfg);
+    if (!d) return d.error();
+    return std::unique_ptr<gp::Detector>(std::move(d).value());
+  }
+#ifdef GRASP_HAVE_TORCH
+  if (a.model.empty()) return make_error(ErrorCode::kInvalidArgument, "--detector gdino needs --model FILE");
+  gp::GdinoConfig cfg;
+  cfg.model = a.model;
+  cfg.vocab = a.vocab.empty() ? std::filesystem::path(a.model).parent_path() / "vocab.txt"
+                              : std::filesystem::path(a.vocab);
+  cfg.device = a.device;
+  cfg.post.box_threshold = a.box_threshold;
+  cfg.post.text_threshold = a.text_threshold;
+  cfg.post.nms_iou = a.nms_iou;
+  cfg.dry_run_on_load = false;  // one image: the real forward checks the output shapes anyway
+  auto d = gp::GdinoDetector::create(cfg);
+  if (!d) return d.error();
+  return std::unique_ptr<gp::Detector>(std::move(d).value());
+#else
+  return make_error(ErrorCode::kUnsupported,
+                    "--detector gdino: this grasp-host was built without libtorch (GRASP_WITH_TORCH=OFF or Torch "
+                    "not found); use --detector embedded");
+#endif
+}
+
+int run_detect(const DetectArgs& a) {
+  auto det = make_detector(a);
+  if (!det) {
+    std::cerr << "grasp-host detect: " << det.error().message << '\n';
+    return det.error().code == ErrorCode::kInvalidArgument || det.error().code == ErrorCode::kUnsupported
+               ? kExitUsage
+               : kExitError;
+  }
+  auto img = load_image(a.image);
+  if (!img) {
+    std::cerr << "grasp-host detect: " << img.error().message << '\n';
     return kExitError;
-  };
+  }
+  auto dets = (*det)->detect(*img, a.queries);
+  if (!dets) {
+    std::cerr << "grasp-host detect: " << dets.error().message << '\n';
+    return kExitError;
+  }
+  if (a.json) {
+    std::cout << gp::detections_to_json(*dets).dump() << '\n';
+  } else {
+    std::cout << (*det)->name() << " detector, " << img->width << "x" << img->height << ", " << dets->size()
+              << " detection(s)\n";
+    for (const auto& d : *dets) {
+      std::cout << "  " << d.label << "  logit " << d.logit << "  box [" << d.box.cx << ", " << d.box.cy << ", "
+                << d.box.w << ", " << d.box.h << "]\n";
+    }
+  }
+  if (!a.png.empty()) {
+    if (auto st = write_annotated(*img, *dets, a.queries, a.png); !st) {
+      std::cerr << "grasp-host detect: " << st.error().message << '\n';
+      return kExitError;
+    }
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner add_detect_command(CLI::App& app) {
+  auto args = std::make_shared<DetectArgs>();
+  auto* sub = app.add_subcommand("detect", "Detect the queried objects in one image (JPEG, PNG, ...)");
+  sub->add_option("image", args->image, "Image file")->required();
+  sub->add_option("-q,--query", args->queries, "A query phrase, e.g. \"pink bottle\" (repeatable)")->required();
+  sub->add_option("--detector", args->detector, "embedded (default without --model) or gdino")
+      ->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
+  sub->add_option("--vocab", args->vocab, "bert-base-uncased vocab.txt (default: next to the model)");
+  sub->add_option("--device", args->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  sub->add_option("--box-threshold", args->box_threshold, "GroundingDINO box threshold")->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--text-threshold", args->text_threshold, "GroundingDINO text threshold")->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--nms", args->nms_iou, "Per-label NMS IoU (0 = off)")->check(CLI::Range(0.0, 1.0));
+  sub->add_flag("--json", args->json, "Print {\"detections\":[...]} only");
+  sub->add_option("--png", args->png, "Write the image with labelled boxes to this PNG");
+  return [args] { return run_detect(*args); };
 }
 
 }  // namespace grasp::host
