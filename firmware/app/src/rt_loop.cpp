@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 
 #include <cerrno>
 #include <cmath>
@@ -116,6 +117,8 @@ RealtimeReport make_thread_realtime(const LoopConfig& config, std::size_t prefau
     spdlog::warn("rt: SCHED_FIFO {} not permitted ({}); running SCHED_OTHER (needs CAP_SYS_NICE or RLIMIT_RTPRIO)",
                  config.rt_priority, std::strerror(rc));
   }
+  // Normal threads get 50 µs of timer slack; RT threads should get none whatever the kernel version.
+  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (config.cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);

@@ -1,0 +1,92 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "grasp/app/config.hpp"
+#include "../hal/temp_dir.hpp"
+
+using namespace grasp::app;
+using nlohmann::json;
+
+namespace {
+std::string error_of(const json& j) {
+  auto r = parse_fw_config(j);
+  return r.ok() ? std::string("(accepted)") : r.error().message;
+}
+}  // namespace
+
+TEST(FwConfig, EmptyObjectGivesTheDefaults) {
+  auto r = parse_fw_config(json::object());
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->loop.rate_hz, 50.0);
+  EXPECT_EQ(r->servo.backend, ServoBackend::kSim);
+  EXPECT_EQ(r->jpeg_quality, 80);
+}
+
+TEST(FwConfig, ValuesAreRead) {
+  auto r = parse_fw_config(json::parse(R"({
+    "loop": {"rate_hz": 250, "rt_priority": 70, "cpu": 1},
+    "servo": {"backend": "pca9685", "pca9685": {"bus": "/dev/i2c-3", "address": 65, "osc_hz": 26900000, "channels": 7}},
+    "cameras": {"effector": {"backend": "replay", "replay_dir": "/data/run1", "fps": 15, "format": "rgb24"}},
+    "jpeg": {"quality": 70}})"));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->loop.rate_hz, 250.0);
+  EXPECT_EQ(r->loop.cpu, 1);
+  EXPECT_EQ(r->servo.backend, ServoBackend::kPca9685);
+  EXPECT_EQ(r->servo.pca9685_bus, "/dev/i2c-3");
+  EXPECT_EQ(r->servo.pca9685_address, 65);
+  EXPECT_EQ(r->servo.pca9685_osc_hz, 26.9e6);
+  EXPECT_EQ(r->effector_camera.backend, CameraBackend::kReplay);
+  EXPECT_EQ(r->effector_camera.capture.format, grasp::hal::PixelFormat::kRgb24);
+  EXPECT_EQ(r->jpeg_quality, 70);
+}
+
+TEST(FwConfig, RejectionsNameTheKeyAndTheAllowedRange) {
+  EXPECT_EQ(error_of({{"loop", {{"rate_hz", 2000}}}}), "loop.rate_hz: must be in [1, 1000], got 2000");
+  EXPECT_EQ(error_of({{"loop", {{"rt_priority", "high"}}}}), "loop.rt_priority: must be an integer in [1, 99]");
+  EXPECT_EQ(error_of({{"servo", {{"backend", "pwm"}}}}),
+            "servo.backend: must be one of sim, gpiod, sysfs_pwm, pca9685, got \"pwm\"");
+  EXPECT_EQ(error_of({{"servo", {{"pca9685", {{"address", 200}}}}}}), "servo.pca9685.address: must be in [3, 119], got 200");
+  EXPECT_EQ(error_of({{"servo", {{"gpiod", {{"lines", {17, -1}}}}}}}), "servo.gpiod.lines[1]: must be an integer in [0, 511], got -1");
+  EXPECT_EQ(error_of({{"jpeg", {{"quality", 0}}}}), "jpeg.quality: must be in [1, 100], got 0");
+  EXPECT_EQ(error_of({{"cameras", {{"effector", {{"backend", "replay"}}}}}}),
+            "cameras.effector.replay_dir: required when backend is \"replay\"");
+  EXPECT_EQ(error_of({{"cameras", {{"shelf", {{"fps", 0.5}}}}}}), "cameras.shelf.fps: must be in [1, 120], got 0.5");
+}
+
+TEST(FwConfig, UnknownKeysAreErrorsSoTyposCannotPass) {
+  EXPECT_EQ(error_of({{"loop", {{"rate", 50}}}}), "loop.rate: unknown key");
+  EXPECT_EQ(error_of({{"servos", json::object()}}), "servos: unknown key");
+}
+
+TEST(FwConfig, ControlSectionErrorsArePrefixed) {
+  const std::string e = error_of({{"control", {{"controller", {{"alpha", 1.5}}}}}});
+  EXPECT_EQ(e.rfind("control.controller.alpha", 0), 0u) << e;
+}
+
+TEST(FwConfig, ToJsonRoundTrips) {
+  auto a = parse_fw_config(json::parse(R"({"loop": {"rate_hz": 100}, "servo": {"backend": "sysfs_pwm",
+      "sysfs_pwm": {"channels": [[0, 0], [1, 1]]}}})"));
+  ASSERT_TRUE(a.ok());
+  auto b = parse_fw_config(to_json(*a));
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_EQ(to_json(*a), to_json(*b));
+  EXPECT_EQ(b->servo.sysfs_channels.size(), 2u);
+  EXPECT_EQ(b->servo.sysfs_channels[1].chip, 1u);
+}
+
+TEST(FwConfig, LoadNamesTheFileOnErrors) {
+  grasp::hal::testing::TempDir d;
+  const auto bad = d.path() / "fw.json";
+  std::ofstream(bad) << R"({"loop": {"rate_hz": 0}})";
+  auto r = load_fw_config(bad);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(bad.string() + ": loop.rate_hz"), std::string::npos);
+  std::ofstream(d.path() / "broken.json") << "{ nope";
+  auto j = load_fw_config(d.path() / "broken.json");
+  ASSERT_FALSE(j.ok());
+  EXPECT_NE(j.error().message.find("not valid JSON"), std::string::npos);
+  EXPECT_FALSE(load_fw_config(d.path() / "absent.json").ok());
+}
