@@ -18,10 +18,6 @@ namespace {
 constexpr std::size_t kFeedSlack = 64 * 1024;
 constexpr std::uint32_t kMaxConfigurablePayload = 1u << 30;  // 1 GiB
 
-void put_u16(std::uint8_t* p, std::uint16_t v) noexcept {
-  p[0] = static_cast<std::uint8_t>(v);
-  p[1] = static_cast<std::uint8_t>(v >> 8);
-}
 void put_u32(std::uint8_t* p, std::uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
