@@ -89,11 +89,13 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   hold_safe_ = false;
   active_group_ = -1;
   task_started_us_ = now_us;
+  last_frame_us_ = -1;  // a restarted (e.g. simulated) clock must not hide new frames
   enter_search(now_us);
   return true;
 }
 
 void TaskController::stop() noexcept {
+  if (state_ == TaskState::kFault) return;  // only clear_fault() leaves FAULT
   state_ = TaskState::kIdle;
   resume_state_ = TaskState::kIdle;
   target_ = arm_.home_pose();
@@ -148,8 +150,7 @@ void TaskController::apply_increment(const RpyIncrement& inc) noexcept {
   target_ = arm_.clamp_to_limits(target_, commanded_);
 }
 
-void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexcept {
-  (void)out;
+void TaskController::finish_release(std::int64_t now_us) noexcept {
   if (carrying_ && active_group_ >= 0) {
     const auto g = static_cast<std::size_t>(active_group_);
     ++placed_[g];
@@ -354,7 +355,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
     target_[axis] = fsm_.lift_to;
     target_ = arm_.clamp_to_limits(target_, commanded_);
-    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) finish_release(now, out);
+    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) finish_release(now);
     return;
   }
 }

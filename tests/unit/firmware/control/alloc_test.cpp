@@ -14,6 +14,12 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// GCC inlines these replacements into callers and then mistakes the malloc/free pairing
+// for a new/free mismatch; the pairing is correct by construction here.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;

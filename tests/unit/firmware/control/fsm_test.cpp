@@ -134,11 +134,14 @@ TEST(TaskFsm, StartEntersSearch) {
   EXPECT_EQ(r.tick().state, TaskState::kSearch);
 }
 
-TEST(TaskFsm, StartRefusedForEmptyOrOversizedTask) {
+TEST(TaskFsm, StartRefusedForEmptyOversizedOrNonFiniteTask) {
   Rig r;
   EXPECT_FALSE(r.ctl.start(make_task(0), r.now));
   Task t = make_task(1);
   t.group_count = kMaxGroups + 1;
+  EXPECT_FALSE(r.ctl.start(t, r.now));
+  t = make_task(2);
+  t.groups[1].place_target.y_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(r.ctl.start(t, r.now));
   EXPECT_EQ(r.ctl.state(), TaskState::kIdle);
 }
@@ -536,6 +539,8 @@ TEST(TaskFsm, ClearFaultRefusedWhileAssertedThenIdle) {
   r.in.fault = FaultCode::kCamera;
   r.tick();
   EXPECT_FALSE(r.ctl.start(make_task(1), r.now));
+  r.ctl.stop();  // stop does not bypass the latch
+  EXPECT_EQ(r.ctl.state(), TaskState::kFault);
   EXPECT_FALSE(r.ctl.clear_fault());
   r.in.fault = FaultCode::kNone;
   EXPECT_EQ(r.tick().state, TaskState::kFault);  // FAULT latches

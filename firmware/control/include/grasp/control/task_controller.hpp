@@ -146,7 +146,7 @@ class TaskController {
   // non-finite. Place targets outside the gantry's limits are clamped to them.
   bool start(const Task& task, std::int64_t now_us) noexcept;
 
-  // RT-safe. Abandon the task: IDLE, command the home pose.
+  // RT-safe. Abandon the task: IDLE, command the home pose. No effect in FAULT.
   void stop() noexcept;
 
   // RT-safe. Leave FAULT for IDLE. Refused (false) if not in FAULT or if the last
@@ -169,7 +169,7 @@ class TaskController {
   bool reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept;
   void apply_increment(const RpyIncrement& inc) noexcept;
   void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
-  void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
+  void finish_release(std::int64_t now_us) noexcept;
 
   FsmConfig fsm_;
   ArmModel arm_;
