@@ -148,6 +148,14 @@ void for_each_basic_word(std::string_view text, Fn&& fn) {
   flush();
 }
 
+// Out of line: GCC 12 raises false -Wfree-nonheap-object warnings when this string building
+// is inlined into callers.
+[[gnu::noinline]] Error missing_token(std::string_view source, std::string_view tok) {
+  std::string msg = "vocab file ";
+  msg.append(source).append(": missing token \"").append(tok).append("\" (not a BERT uncased vocab.txt?)");
+  return make_error(ErrorCode::kInvalidArgument, std::move(msg));
+}
+
 }  // namespace
 
 Result<WordPieceTokenizer> WordPieceTokenizer::from_file(const std::filesystem::path& vocab_txt) {
@@ -178,9 +186,7 @@ Result<WordPieceTokenizer> WordPieceTokenizer::from_lines(std::vector<std::strin
   const std::int64_t pad = t.id_of("[PAD]");
   t.pad_ = pad >= 0 ? pad : 0;
   for (auto [tok, id] : {std::pair{"[UNK]", t.unk_}, {"[CLS]", t.cls_}, {"[SEP]", t.sep_}, {".", t.period_}}) {
-    if (id < 0)
-      return make_error(ErrorCode::kInvalidArgument, "vocab file " + std::string(source) + ": missing token \"" + tok +
-                                                         "\" (not a BERT uncased vocab.txt?)");
+    if (id < 0) return missing_token(source, tok);
   }
   return t;
 }
