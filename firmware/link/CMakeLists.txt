@@ -3,12 +3,13 @@
 find_package(Boost 1.74 REQUIRED)
 find_package(spdlog REQUIRED)
 
-add_library(grasp_link_handshake src/handshake.cpp)
+add_library(grasp_link_handshake src/handshake.cpp src/json_fields.cpp)
 target_include_directories(grasp_link_handshake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_link_handshake PUBLIC grasp_proto PRIVATE OpenSSL::Crypto)
+target_link_libraries(grasp_link_handshake PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 
 add_library(grasp_fw_link
   src/backoff.cpp
+  src/client_config.cpp
   src/client.cpp
 )
 target_include_directories(grasp_fw_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -4,12 +4,15 @@ find_package(spdlog REQUIRED)
 
 # The handshake rules are shared with the firmware client; a host-only build compiles them here.
 if(NOT TARGET grasp_link_handshake)
-  add_library(grasp_link_handshake ${PROJECT_SOURCE_DIR}/firmware/link/src/handshake.cpp)
+  add_library(grasp_link_handshake ${PROJECT_SOURCE_DIR}/firmware/link/src/handshake.cpp
+              ${PROJECT_SOURCE_DIR}/firmware/link/src/json_fields.cpp)
   target_include_directories(grasp_link_handshake PUBLIC ${PROJECT_SOURCE_DIR}/firmware/link/include)
-  target_link_libraries(grasp_link_handshake PUBLIC grasp_proto PRIVATE OpenSSL::Crypto)
+  target_link_libraries(grasp_link_handshake PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 endif()
 
 add_library(grasp_host_link
+  src/operator_client.cpp
+  src/serve_config.cpp
   src/server.cpp
 )
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

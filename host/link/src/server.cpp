@@ -298,8 +298,8 @@ class Session : public std::enable_shared_from_this<Session> {
     if (state_ != State::kUp || operator_) return;
     task_id_ = task.task_id;
     if (worker_) worker_->set_goal(task.goal);
-    send(proto::encode_message(encoder_, task));
     bump(c_->tasks_sent);
+    send(proto::encode_message(encoder_, task));
     spdlog::info("robot '{}': task {} sent: \"{}\" ({} groups)", robot_, task.task_id, task.goal.instruction,
                  task.goal.groups.size());
   }
@@ -308,9 +308,10 @@ class Session : public std::enable_shared_from_this<Session> {
     if (state_ != State::kUp) return;
     const std::int64_t t0 = now_us();
     if (auto* det = std::get_if<proto::DetectionsMsg>(&reply)) {
-      send(proto::encode_message(encoder_, *det), t0);
+      // Counted before the write starts: asio may complete it inline, and tests read the counter.
       bump(c_->detections_sent);
       ++detections_sent_;
+      send(proto::encode_message(encoder_, *det), t0);
     } else {
       ++errors_;
       send(proto::encode_message(encoder_, std::get<proto::ErrorMsg>(reply)));

@@ -1,0 +1,45 @@
+#pragma once
+// grasp-host's JSON config (the file `grasp-host serve --config` reads; default /etc/grasp/host.json):
+//   {
+//     "log_level": "info",                      trace|debug|info|warn|error|critical|off
+//     "stats_interval_s": 30,                   0: never log the counters
+//     "link": {"bind": "0.0.0.0", "port": 7700, "name": "grasp-host", "psk_hex": "" | "psk_file": "",
+//              "allow_unsigned": false, "max_sessions": 16, "heartbeat_period_ms": 200,
+//              "heartbeat_miss_limit": 3, "handshake_timeout_ms": 2000, "frame_timeout_ms": 2000,
+//              "max_payload": 4194304, "max_errors_per_session": 8,
+//              "max_image_width": 1920, "max_image_height": 1080},
+//     "detector": "embedded" | "gdino",
+//     "gdino": {...},                           perception::gdino_config_from_json (when detector is gdino)
+//     "similarity": {"tau": 0.5, "normalization": "divide_by_two" | "max_over_matched_pairs"},
+//     "task": {"instruction": "", "planner": "rules" | "llm", "fallback_rules": true},
+//     "planner": {...}                          planner::planner_config_from_json
+//   }
+// Every key is optional; unknown keys are errors; errors name the key and the allowed range.
+
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "grasp/host_link/server.hpp"
+
+namespace grasp::host_link {
+
+struct ServeConfig {
+  ServerConfig server;
+  std::string log_level = "info";
+  std::int64_t stats_interval_s = 30;
+  std::string detector = "embedded";
+  nlohmann::json gdino;  // null unless present; parsed by the perception library
+  std::string task_instruction;
+  std::string task_planner = "rules";
+  bool task_fallback_rules = true;
+};
+
+Result<ServeConfig> parse_serve_config(const nlohmann::json& j);
+Result<ServeConfig> load_serve_config(const std::string& path);
+
+// spdlog level names as accepted by --log-level and "log_level".
+bool is_log_level(const std::string& name) noexcept;
+
+}  // namespace grasp::host_link

@@ -1,0 +1,138 @@
+#include "grasp/host_link/operator_client.hpp"
+
+#include <chrono>
+
+#include <boost/asio.hpp>
+
+#include "grasp/link/handshake.hpp"
+
+namespace grasp::host_link {
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+
+namespace {
+
+// One blocking conversation with a deadline: every step is an async operation run on a private
+// io_context until it completes or the deadline passes (then the socket is closed).
+class Conversation {
+ public:
+  Conversation(std::int64_t timeout_ms, std::vector<std::uint8_t> psk)
+      : deadline_(std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms)) {
+    encoder_ = proto::Encoder::create({2, psk, 0, {}}).value();
+    decoder_ = proto::Decoder::create({proto::kDefaultMaxPayload, psk, nullptr}).value();
+  }
+
+  Status connect(const std::string& host, std::uint16_t port) {
+    boost::system::error_code ec;
+    auto endpoints = resolver_.resolve(host, std::to_string(port), ec);
+    if (ec) return make_error(ErrorCode::kIo, "resolve " + host + ": " + ec.message());
+    bool done = false;
+    asio::async_connect(socket_, endpoints, [&](boost::system::error_code e, const tcp::endpoint&) {
+      ec = e;
+      done = true;
+    });
+    if (!wait(done)) return timeout("connect to " + host + ":" + std::to_string(port));
+    if (ec) return make_error(ErrorCode::kIo, "connect to " + host + ":" + std::to_string(port) + ": " + ec.message());
+    return {};
+  }
+
+  Status send(const proto::Message& m) {
+    auto bytes = proto::encode_message(encoder_, m);
+    bool done = false;
+    boost::system::error_code ec;
+    asio::async_write(socket_, asio::buffer(bytes), [&](boost::system::error_code e, std::size_t) {
+      ec = e;
+      done = true;
+    });
+    if (!wait(done)) return timeout("send");
+    if (ec) return make_error(ErrorCode::kIo, "send: " + ec.message());
+    return {};
+  }
+
+  // The next message other than a Heartbeat.
+  Result<proto::Message> receive() {
+    for (;;) {
+      while (auto r = decoder_.next()) {
+        if (!r->ok()) return r->error();
+        auto m = proto::parse_message(r->value());
+        if (!m) return m.error();
+        if (!std::holds_alternative<proto::HeartbeatMsg>(*m)) return m;
+      }
+      bool done = false;
+      boost::system::error_code ec;
+      std::size_t n = 0;
+      socket_.async_read_some(asio::buffer(buf_), [&](boost::system::error_code e, std::size_t k) {
+        ec = e;
+        n = k;
+        done = true;
+      });
+      if (!wait(done)) return timeout("waiting for the server");
+      if (ec) return make_error(ErrorCode::kIo, ec == asio::error::eof ? "the server closed the connection" : ec.message());
+      decoder_.feed(buf_.data(), n);
+    }
+  }
+
+  void rekey(const std::vector<std::uint8_t>& key) {
+    encoder_ = proto::Encoder::create({2, key, 0, {}}).value();
+    decoder_ = proto::Decoder::create({proto::kDefaultMaxPayload, key, nullptr}).value();
+  }
+
+ private:
+  bool wait(bool& done) {
+    io_.restart();  // the previous step ran the context out of work, which stops it
+    while (!done) {
+      if (io_.run_one_until(deadline_) == 0 && !done) {
+        boost::system::error_code ignore;
+        socket_.close(ignore);
+        io_.restart();
+        io_.run();  // let the aborted handler run: it references this frame's locals
+        return false;
+      }
+    }
+    return true;
+  }
+  static Error timeout(const std::string& what) { return make_error(ErrorCode::kTimeout, what + ": timed out"); }
+
+  asio::io_context io_;
+  tcp::resolver resolver_{io_};
+  tcp::socket socket_{io_};
+  std::chrono::steady_clock::time_point deadline_;
+  proto::Encoder encoder_;
+  proto::Decoder decoder_;
+  std::array<std::uint8_t, 64 * 1024> buf_{};
+};
+
+}  // namespace
+
+Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task) {
+  if (o.robot.empty()) return make_error(ErrorCode::kInvalidArgument, "--robot: must name the robot");
+  Conversation c(o.timeout_ms, o.psk);
+  if (auto s = c.connect(o.host, o.port); !s) return s;
+  proto::Hello hello;
+  hello.role = proto::Role::kHost;
+  hello.robot_name = o.robot;
+  hello.capabilities = {std::string(link::kCapabilityOperator)};
+  hello.nonce = proto::make_nonce();
+  if (auto s = c.send(hello); !s) return s;
+  auto reply = c.receive();
+  if (!reply) return make_error(reply.error().code, "handshake: " + reply.error().message);
+  if (auto* err = std::get_if<proto::ErrorMsg>(&*reply)) {
+    return make_error(err->code, "server refused the connection: " + err->message);
+  }
+  auto* ack = std::get_if<proto::HelloAck>(&*reply);
+  if (!ack) return make_error(ErrorCode::kInvalidArgument, "handshake: expected hello_ack");
+  if (auto s = link::check_hello_ack(*ack, hello.nonce); !s) return s;
+  auto key = link::derive_session_key(o.psk, hello.nonce, ack->nonce);
+  if (!key) return key.error();
+  c.rekey(*key);
+  if (auto s = c.send(proto::HeartbeatMsg{}); !s) return s;
+  if (auto s = c.send(task); !s) return s;
+  auto answer = c.receive();
+  if (!answer) return answer.error();
+  auto* err = std::get_if<proto::ErrorMsg>(&*answer);
+  if (!err) return make_error(ErrorCode::kInvalidArgument, "expected the server's answer to the task");
+  if (err->code != ErrorCode::kOk) return make_error(err->code, err->message);
+  return {};
+}
+
+}  // namespace grasp::host_link

@@ -1,0 +1,105 @@
+#include "grasp/host_link/serve_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include "fake_detector.hpp"
+#include "grasp/host_link/operator_client.hpp"
+#include "raw_peer.hpp"
+#include "wait.hpp"
+
+namespace grasp::host_link {
+namespace {
+
+const std::string kHex = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff";
+
+std::string error_of(const nlohmann::json& j) {
+  auto r = parse_serve_config(j);
+  return r.ok() ? std::string() : r.error().message;
+}
+
+TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
+  auto r = parse_serve_config({{"log_level", "debug"},
+                               {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}}},
+                               {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
+                               {"task", {{"instruction", "put the red cups on the top shelf"}}},
+                               {"planner", nlohmann::json::object()}});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->log_level, "debug");
+  EXPECT_EQ(r->server.port, 7800);
+  EXPECT_EQ(r->server.max_sessions, 4u);
+  EXPECT_EQ(r->server.frame_timeout_ms, 500);
+  EXPECT_EQ(r->server.heartbeat.period_ms, 200);
+  EXPECT_EQ(r->server.psk.size(), 32u);
+  EXPECT_DOUBLE_EQ(r->server.similarity.tau, 0.3);
+  EXPECT_EQ(r->server.similarity.normalization, perception::Normalization::kMaxOverMatchedPairs);
+  EXPECT_EQ(r->task_instruction, "put the red cups on the top shelf");
+  EXPECT_EQ(r->detector, "embedded");
+}
+
+TEST(ServeConfig, ErrorsNameTheKey) {
+  EXPECT_NE(error_of({{"lnk", 1}}).find("config.lnk: unknown key"), std::string::npos);
+  EXPECT_NE(error_of({{"link", {{"max_sessions", 0}}}}).find("link.max_sessions"), std::string::npos);
+  EXPECT_NE(error_of({{"log_level", "loud"}}).find("log_level"), std::string::npos);
+  EXPECT_NE(error_of({{"detector", "yolo"}}).find("detector"), std::string::npos);
+  EXPECT_NE(error_of({{"task", {{"planner", "oracle"}}}}).find("task.planner"), std::string::npos);
+  EXPECT_NE(error_of({{"similarity", {{"tau", 3}}}}).find("similarity.tau"), std::string::npos);
+}
+
+TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
+  const std::vector<std::uint8_t> psk(32, 0x21);
+  ServerConfig cfg;
+  cfg.bind_address = "127.0.0.1";
+  cfg.port = 0;
+  cfg.psk = psk;
+  auto server = Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
+                  return std::unique_ptr<perception::Detector>(
+                      std::make_unique<link::testing::FakeDetector>(Box{}, nullptr));
+                }).value();
+  ASSERT_TRUE(server->start().ok());
+  link::testing::RawPeer robot;
+  ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-7"));
+  ASSERT_TRUE(link::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
+
+  proto::TaskMsg task;
+  task.task_id = 42;
+  task.goal.instruction = "sort";
+  task.goal.workspace = default_workspace();
+  Group g;
+  g.query = "red objects";
+  g.region.name = "top shelf";
+  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
+  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
+  task.goal.groups.push_back(g);
+  OperatorOptions o;
+  o.port = server->port();
+  o.robot = "pi-7";
+  o.psk = psk;
+  const Status sent = send_operator_task(o, task);
+  ASSERT_TRUE(sent.ok()) << sent.error().describe();
+  auto t = robot.recv_type(proto::MessageType::kTask);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(proto::parse_task(t->payload)->task_id, 42u);
+
+  o.robot = "pi-8";
+  auto s = send_operator_task(o, task);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kNotFound);
+
+  o.robot = "pi-7";
+  o.psk = std::vector<std::uint8_t>(32, 0x22);  // wrong key: refused, robot gets nothing
+  EXPECT_FALSE(send_operator_task(o, task).ok());
+  EXPECT_FALSE(robot.recv_type(proto::MessageType::kTask, 200));
+}
+
+TEST(OperatorClient, NoServerIsAnErrorNotAHang) {
+  OperatorOptions o;
+  o.port = 1;  // nothing listens on port 1 of loopback
+  o.robot = "pi";
+  o.psk = std::vector<std::uint8_t>(32, 1);
+  o.timeout_ms = 2000;
+  proto::TaskMsg t;
+  EXPECT_FALSE(send_operator_task(o, t).ok());
+}
+
+}  // namespace
+}  // namespace grasp::host_link
