@@ -133,8 +133,8 @@ std::string fmt_row(const char* name, double a, std::optional<double> b) {
 
 std::string BenchLoopReport::text(const BenchLoopOptions& o) const {
   std::string s;
-  s += fmt::format("bench-loop: {:.0f} Hz for {:.0f} s, priority {}, load {}, {}\n", o.rate_hz, o.seconds, o.priority,
-                   o.load ? "on" : "off", realtime);
+  s += fmt::format("bench-loop: {:.0f} Hz for {:.0f} s, priority {}, load {}, cyclictest {}, {}\n", o.rate_hz,
+                   o.seconds, o.priority, o.load ? "on" : "off", o.sequential ? "after" : "concurrent", realtime);
   s += fmt::format("  wake-up latency (us)  grasp-fw   cyclictest    ratio\n");
   const auto c = cyclictest;
   auto opt = [&](auto f) -> std::optional<double> { return c ? std::optional<double>(f(*c)) : std::nullopt; };
@@ -184,13 +184,15 @@ Result<BenchLoopReport> run_bench_loop(const BenchLoopOptions& o) {
   const std::int64_t interval_us = period_us(cfg);
   Result<std::string> cyclic_out = make_error(ErrorCode::kNotFound, "not run (--no-cyclictest)");
   std::thread cyclic;
+  std::string cyclic_cmd;
   if (o.run_cyclictest) {
     if (::access(o.cyclictest.c_str(), X_OK) != 0) {
       cyclic_out = make_error(ErrorCode::kNotFound, o.cyclictest + " not found (apt-get install rt-tests)");
     } else {
       const std::string cmd = fmt::format("{} -m -p {} -i {} -D {}s -h {} -q", o.cyclictest, o.priority, interval_us,
                                           static_cast<long>(std::lround(o.seconds)), o.histogram_max_us);
-      cyclic = std::thread([&cyclic_out, cmd] { cyclic_out = run_capture(cmd); });
+      if (!o.sequential) cyclic = std::thread([&cyclic_out, cmd] { cyclic_out = run_capture(cmd); });
+      cyclic_cmd = cmd;
     }
   }
 
@@ -204,6 +206,7 @@ Result<BenchLoopReport> run_bench_loop(const BenchLoopOptions& o) {
     loop.run(tick, never, static_cast<std::uint64_t>(std::llround(o.seconds * o.rate_hz)));
   });
   rt.join();
+  if (o.sequential && !cyclic_cmd.empty()) cyclic_out = run_capture(cyclic_cmd);
   if (cyclic.joinable()) cyclic.join();
   stop_load.store(true);
   for (auto& t : load) t.join();

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   bl->add_flag("--load", bench.load, "run CPU + memory load threads meanwhile");
   bl->add_option("--png", png, "write the histogram chart to this PNG");
   bl->add_option("--cyclictest", bench.cyclictest, "path to cyclictest");
+  bl->add_flag("--sequential", bench.sequential, "run cyclictest after the loop instead of concurrently");
   bool no_cyclic = false;
   bl->add_flag("--no-cyclictest", no_cyclic, "do not run cyclictest");
   bl->add_option("--histogram-max-us", bench.histogram_max_us, "histogram range (1 us buckets)")

@@ -90,3 +90,10 @@ TEST(FwConfig, LoadNamesTheFileOnErrors) {
   EXPECT_NE(j.error().message.find("not valid JSON"), std::string::npos);
   EXPECT_FALSE(load_fw_config(d.path() / "absent.json").ok());
 }
+
+TEST(FwConfig, ShippedExampleConfigParses) {
+  auto r = load_fw_config(GRASP_FW_EXAMPLE_CONFIG);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->servo.backend, ServoBackend::kPca9685);
+  EXPECT_EQ(r->servo.pca9685_channels, r->control.arm.actuator_count);
+}

@@ -1,7 +1,8 @@
 #pragma once
 // `grasp-fw bench-loop`: runs the firmware's own RtLoop (SteadyClock, SCHED_FIFO when
 // permitted) with an empty tick, and in the same run, concurrently, Debian's cyclictest at the
-// same interval and priority, so both see the same machine noise. Reports wake-up latency
+// same interval and priority (concurrently by default, so both see the same machine noise;
+// --sequential runs cyclictest right after the loop instead). Reports wake-up latency
 // percentiles side by side, as text and as a PNG histogram.
 
 #include <cstdint>
@@ -46,6 +47,9 @@ struct BenchLoopOptions {
   int priority = 80;
   bool load = false;
   bool run_cyclictest = true;
+  // false: cyclictest runs concurrently with the loop (same noise, but they interact: cyclictest
+  // sets /dev/cpu_dma_latency to 0 for its lifetime). true: cyclictest runs right after the loop.
+  bool sequential = false;
   std::string cyclictest = "/usr/bin/cyclictest";
   std::int64_t histogram_max_us = 10'000;
   std::optional<std::filesystem::path> png;
