@@ -50,6 +50,20 @@ Pose effector_camera_pose(const ArmGeometry& g, const JointState& q) {
   return claw * Pose{cam_in_claw, g.camera_offset_m};
 }
 
+JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg,
+                         double pitch_deg, double roll_deg, double claw) {
+  JointState q;
+  q.yaw_deg = yaw_deg;
+  q.pitch_deg = pitch_deg;
+  q.roll_deg = roll_deg;
+  q.claw = claw;
+  const Eigen::Vector3d pivot = jaw_midpoint_m - claw_rotation(q) * Eigen::Vector3d(0.0, g.wrist_to_jaw_m, 0.0);
+  q.gantry_x_m = pivot.x();
+  q.gantry_y_m = pivot.y();
+  q.gantry_z_m = pivot.z();
+  return q;
+}
+
 Status SimArmConfig::validate() const {
   std::array<int, 7> seen{};
   for (std::size_t i = 0; i < channels.size(); ++i) {
@@ -86,7 +100,7 @@ SimArmConfig default_sim_arm_config() {
       {Role::kWristB, wb},
       {Role::kGantryX, ActuatorSpec::gantry_axis("gantry_x", 0.0, 0.60, 0.15)},
       {Role::kGantryY, ActuatorSpec::gantry_axis("gantry_y", -0.10, 0.70, 0.15)},
-      {Role::kGantryZ, ActuatorSpec::gantry_axis("gantry_z", 0.0, 0.65, 0.15)},
+      {Role::kGantryZ, ActuatorSpec::gantry_axis("gantry_z", 0.0, 0.75, 0.15)},
       {Role::kClaw, ActuatorSpec::claw_servo("claw")},
   };
   return c;

@@ -69,6 +69,10 @@ struct ArmGeometry {
 Pose claw_pose(const ArmGeometry& g, const JointState& q);
 // Pose of the effector camera (OpenCV axes) in the world.
 Pose effector_camera_pose(const ArmGeometry& g, const JointState& q);
+// Inverse of claw_pose for the gantry: the joint state that puts the jaw midpoint at
+// `jaw_midpoint_m` with the given wrist angles (scripted grasps, tests, calibration).
+JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg,
+                         double pitch_deg, double roll_deg, double claw);
 
 enum class Role : std::uint8_t { kYaw, kWristA, kWristB, kGantryX, kGantryY, kGantryZ, kClaw };
 
@@ -87,7 +91,7 @@ struct SimArmConfig {
 };
 
 // Channels in control::Joint order: 0 yaw, 1 wrist A, 2 wrist B, 3 gantry x, 4 gantry y,
-// 5 gantry z, 6 claw. Gantry ranges: x [0, 0.60] m, y [-0.10, 0.70] m, z [0, 0.65] m, 0.15 m/s.
+// 5 gantry z, 6 claw. Gantry ranges: x [0, 0.60] m, y [-0.10, 0.70] m, z [0, 0.75] m, 0.15 m/s.
 SimArmConfig default_sim_arm_config();
 
 class SimArm {
