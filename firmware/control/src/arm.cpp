@@ -15,10 +15,11 @@ ArmConfig default_arm_config() {
   // ±45° each keeps the differential wrist's m1 = pitch + roll inside ±90°.
   set(Joint::kPitch, -45.0, 45.0, 3.0, 0.0, 0.0);
   set(Joint::kRoll, -45.0, 45.0, 3.0, 0.0, 0.0);
-  // Gantry (linear position servos): 2 mm/tick is 0.1 m/s at 50 Hz. Safe = fully raised.
+  // Gantry: 2 mm/tick is 0.1 m/s at 50 Hz. Ranges match sim/'s default gantry (table top at
+  // z = 0, shelf unit behind the table up to y = 0.65). Safe = raised well above the table.
   set(Joint::kGantryX, 0.0, 0.6, 0.002, 0.3, 0.3);
-  set(Joint::kGantryY, 0.0, 0.4, 0.002, 0.2, 0.2);
-  set(Joint::kGantryZ, 0.0, 0.3, 0.002, 0.25, 0.3);
+  set(Joint::kGantryY, -0.1, 0.7, 0.002, 0.2, 0.2);
+  set(Joint::kGantryZ, 0.0, 0.75, 0.002, 0.4, 0.6);
   set(Joint::kClaw, 0.0, 1.0, 0.05, 0.0, 0.0);
 
   auto act = [&](std::uint32_t i, const char* name, std::initializer_list<std::pair<Joint, double>> mix,
@@ -32,15 +33,16 @@ ArmConfig default_arm_config() {
     c.pulse_min_us = min_us;
     c.pulse_max_us = max_us;
   };
+  // Actuator channels follow Joint order, with the wrist pair in place of pitch/roll.
   constexpr double kServoUsPerDeg = 2000.0 / 180.0;  // 500..2500 µs over ±90°
   act(0, "base_yaw", {{Joint::kYaw, 1.0}}, 1500.0, kServoUsPerDeg, 500.0, 2500.0);
   act(1, "wrist_a", {{Joint::kPitch, 1.0}, {Joint::kRoll, 1.0}}, 1500.0, kServoUsPerDeg, 500.0, 2500.0);
   act(2, "wrist_b", {{Joint::kPitch, 1.0}, {Joint::kRoll, -1.0}}, 1500.0, kServoUsPerDeg, 500.0, 2500.0);
-  act(3, "claw", {{Joint::kClaw, 1.0}}, 1000.0, 1000.0, 1000.0, 2000.0);
-  // Linear position servos take 1000..2000 µs over their stroke.
-  act(4, "gantry_x", {{Joint::kGantryX, 1.0}}, 1000.0, 1000.0 / 0.6, 1000.0, 2000.0);
-  act(5, "gantry_y", {{Joint::kGantryY, 1.0}}, 1000.0, 1000.0 / 0.4, 1000.0, 2000.0);
-  act(6, "gantry_z", {{Joint::kGantryZ, 1.0}}, 1000.0, 1000.0 / 0.3, 1000.0, 2000.0);
+  // Gantry axes take 500..2500 µs over their travel (neutral_us = pulse at 0 m).
+  act(3, "gantry_x", {{Joint::kGantryX, 1.0}}, 500.0, 2000.0 / 0.6, 500.0, 2500.0);
+  act(4, "gantry_y", {{Joint::kGantryY, 1.0}}, 500.0 + 0.1 * 2000.0 / 0.8, 2000.0 / 0.8, 500.0, 2500.0);
+  act(5, "gantry_z", {{Joint::kGantryZ, 1.0}}, 500.0, 2000.0 / 0.75, 500.0, 2500.0);
+  act(6, "claw", {{Joint::kClaw, 1.0}}, 1000.0, 1000.0, 1000.0, 2000.0);
   a.actuator_count = 7;
   return a;
 }

@@ -22,8 +22,9 @@ TEST(ArmModel, DifferentialWristMixesPitchPlusAndMinusRoll) {
   EXPECT_NEAR(a[0], 10.0, kEps);  // base_yaw
   EXPECT_NEAR(a[1], 25.0, kEps);  // wrist_a: m1 = pitch + roll
   EXPECT_NEAR(a[2], 15.0, kEps);  // wrist_b: m2 = pitch - roll
-  EXPECT_NEAR(a[3], 0.5, kEps);   // claw
-  EXPECT_NEAR(a[6], 0.3, kEps);   // gantry_z
+  EXPECT_NEAR(a[3], 0.1, kEps);   // gantry_x
+  EXPECT_NEAR(a[5], 0.3, kEps);   // gantry_z
+  EXPECT_NEAR(a[6], 0.5, kEps);   // claw
   EXPECT_EQ(a[7], 0.0);           // unused row
 }
 
@@ -44,13 +45,14 @@ TEST(ArmModel, MixingMatrixRowsComeFromConfig) {
 
 TEST(ArmModel, PulsesScaleLinearlyAroundNeutral) {
   const ArmModel arm(default_arm_config());
-  const PulseArray p = arm.joints_to_pulses_us(pose(45.0, 9.0, -9.0, 0.3, 0.2, 0.15, 0.25));
+  const PulseArray p = arm.joints_to_pulses_us(pose(45.0, 9.0, -9.0, 0.3, 0.2, 0.375, 0.25));
   EXPECT_NEAR(p[0], 1500.0 + 45.0 * 2000.0 / 180.0, 1e-6);  // 2000 µs
   EXPECT_NEAR(p[1], 1500.0, 1e-6);                          // pitch + roll = 0
   EXPECT_NEAR(p[2], 1500.0 + 18.0 * 2000.0 / 180.0, 1e-6);  // pitch - roll = 18°
-  EXPECT_NEAR(p[3], 1250.0, 1e-6);
-  EXPECT_NEAR(p[4], 1500.0, 1e-6);
-  EXPECT_NEAR(p[6], 1500.0, 1e-6);
+  EXPECT_NEAR(p[3], 1500.0, 1e-6);                          // x = 0.3 m, mid-travel of [0, 0.6]
+  EXPECT_NEAR(p[4], 1250.0, 1e-6);                          // y = 0.2 m in [-0.1, 0.7]
+  EXPECT_NEAR(p[5], 1500.0, 1e-6);                          // z = 0.375 m, mid-travel of [0, 0.75]
+  EXPECT_NEAR(p[6], 1250.0, 1e-6);                          // claw a quarter closed
 }
 
 TEST(ArmModel, PulsesClampToEachActuatorRange) {

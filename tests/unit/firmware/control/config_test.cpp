@@ -141,8 +141,8 @@ TEST(ControlConfigRejects, CrossFieldRanges) {
             "arm.joints.pitch_deg.home: must be in [-45, 45], got 60");
   EXPECT_EQ(rejection({{"arm", {{"joints", {{"claw", {{"max", -0.5}}}}}}}}),
             "arm.joints.claw.max: must be > arm.joints.claw.min (0), got -0.5");
-  EXPECT_EQ(rejection({{"fsm", {{"approach", {{"lift_to", 0.5}}}}}}),
-            "fsm.approach.lift_to: must be in [0, 0.3] (arm.joints.gantry_z_m), got 0.5");
+  EXPECT_EQ(rejection({{"fsm", {{"approach", {{"lift_to", 0.9}}}}}}),
+            "fsm.approach.lift_to: must be in [0, 0.75] (arm.joints.gantry_z_m), got 0.9");
   EXPECT_EQ(rejection({{"fsm", {{"approach", {{"step_per_frame", 0}}}}}}),
             "fsm.approach.step_per_frame: must be non-zero in [-1, 1], got 0");
 }

@@ -68,12 +68,12 @@ struct FsmConfig {
   double search_yaw_max_deg = 60.0;
   std::int64_t search_period_us = 8'000'000;
   double search_pitch_deg = -30.0;
-  GantryTarget search_position{0.30, 0.20, 0.25};
+  GantryTarget search_position{0.30, 0.20, 0.35};
   // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
   // (signed, in that joint's unit); LIFT moves it back to `lift_to`.
   Joint approach_axis = Joint::kGantryZ;
   double approach_step_per_frame = -0.01;
-  double lift_to = 0.25;
+  double lift_to = 0.35;
 };
 
 // One group of the task: where its objects go, and how many to place (0 = until no
