@@ -1,5 +1,5 @@
 // grasp-host detect IMAGE --query Q [--query ...] [--detector embedded|gdino --model FILE
-//                        --vocab FILE --device cpu|cuda] [--json] [--png OUT]
+//                        --vocab FILE --device cpu|cuda --gdino-config FILE] [--json] [--png OUT]
 // Runs one detector on one image. With --json, stdout is exactly
 // {"detections":[{"label":...,"box":[cx,cy,w,h],"logit":...}]} and nothing else; warnings and
 // errors go to stderr.
@@ -9,6 +9,7 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
@@ -19,6 +20,8 @@
 #include "grasp/perception/scene_state.hpp"
 #include "grasp/render/render.hpp"
 #ifdef GRASP_HAVE_TORCH
+#include <nlohmann/json.hpp>
+
 #include "grasp/perception/gdino.hpp"
 #endif
 
@@ -33,10 +36,11 @@ struct DetectArgs {
   std::string detector;  // "", "embedded" or "gdino"
   std::string model;
   std::string vocab;
-  std::string device = "cpu";
-  double box_threshold = 0.35;
-  double text_threshold = 0.25;
-  double nms_iou = 0.0;
+  std::string device;  // empty: from gdino.json, else cpu
+  std::string gdino_json;
+  std::optional<double> box_threshold;  // unset: gdino.json's, else 0.35
+  std::optional<double> text_threshold;  // unset: gdino.json's, else 0.25
+  std::optional<double> nms_iou;
   bool json = false;
   std::string png;
 };
@@ -92,13 +96,29 @@ Result<std::unique_ptr<gp::Detector>> make_detector(const DetectArgs& a) {
 #ifdef GRASP_HAVE_TORCH
   if (a.model.empty()) return make_error(ErrorCode::kInvalidArgument, "--detector gdino needs --model FILE");
   gp::GdinoConfig cfg;
+  // The export writes gdino.json (fixed input size and text length) next to the model.
+  const auto json_path = a.gdino_json.empty() ? std::filesystem::path(a.model).parent_path() / "gdino.json"
+                                              : std::filesystem::path(a.gdino_json);
+  if (std::ifstream in(json_path); in) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      return make_error(ErrorCode::kBadJson, json_path.string() + ": " + e.what());
+    }
+    auto parsed = gp::gdino_config_from_json(j.contains("gdino") ? j["gdino"] : j);
+    if (!parsed) return make_error(parsed.error().code, json_path.string() + ": " + parsed.error().message);
+    cfg = std::move(parsed).value();
+  } else if (!a.gdino_json.empty()) {
+    return make_error(ErrorCode::kNotFound, json_path.string() + ": cannot open");
+  }
   cfg.model = a.model;
-  cfg.vocab = a.vocab.empty() ? std::filesystem::path(a.model).parent_path() / "vocab.txt"
-                              : std::filesystem::path(a.vocab);
-  cfg.device = a.device;
-  cfg.post.box_threshold = a.box_threshold;
-  cfg.post.text_threshold = a.text_threshold;
-  cfg.post.nms_iou = a.nms_iou;
+  if (!a.vocab.empty()) cfg.vocab = a.vocab;
+  else if (cfg.vocab.empty()) cfg.vocab = std::filesystem::path(a.model).parent_path() / "vocab.txt";
+  if (!a.device.empty()) cfg.device = a.device;
+  if (a.box_threshold) cfg.post.box_threshold = *a.box_threshold;
+  if (a.text_threshold) cfg.post.text_threshold = *a.text_threshold;
+  if (a.nms_iou) cfg.post.nms_iou = *a.nms_iou;
   cfg.dry_run_on_load = false;  // one image: the real forward checks the output shapes anyway
   auto d = gp::GdinoDetector::create(cfg);
   if (!d) return d.error();
@@ -158,7 +178,10 @@ CommandRunner add_detect_command(CLI::App& app) {
       ->check(CLI::IsMember({"embedded", "gdino"}));
   sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
   sub->add_option("--vocab", args->vocab, "bert-base-uncased vocab.txt (default: next to the model)");
-  sub->add_option("--device", args->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  sub->add_option("--device", args->device, "cpu or cuda (default: gdino.json's, else cpu)")
+      ->check(CLI::IsMember({"cpu", "cuda"}));
+  sub->add_option("--gdino-config", args->gdino_json,
+                  "gdino.json from tools/export_groundingdino.py (default: next to the model)");
   sub->add_option("--box-threshold", args->box_threshold, "GroundingDINO box threshold")->check(CLI::Range(0.0, 1.0));
   sub->add_option("--text-threshold", args->text_threshold, "GroundingDINO text threshold")->check(CLI::Range(0.0, 1.0));
   sub->add_option("--nms", args->nms_iou, "Per-label NMS IoU (0 = off)")->check(CLI::Range(0.0, 1.0));

@@ -1,0 +1,215 @@
+#!/usr/bin/env python3
+"""Export GroundingDINO to the TorchScript file grasp-host's libtorch backend loads.
+
+Run this where you have the GroundingDINO source and weights (it cannot run inside the GRASP
+build: it needs the model code, transformers and the checkpoint):
+
+    pip install -e /path/to/GroundingDINO        # IDEA-Research/GroundingDINO
+    python tools/export_groundingdino.py \
+        --config /path/to/GroundingDINO/groundingdino/config/GroundingDINO_SwinT_OGC.py \
+        --checkpoint groundingdino_swint_ogc.pth \
+        --out-dir models/gdino [--width 1200 --height 800 --text-length 64]
+
+It writes into --out-dir:
+    groundingdino.pt   TorchScript, forward(img, input_ids, attention_mask, position_ids,
+                       token_type_ids, text_token_mask) -> (logits [1,900,256], boxes [1,900,4])
+    vocab.txt          the bert-base-uncased vocabulary the C++ WordPiece tokenizer reads
+    gdino.json         the matching "gdino" config block for grasp-host
+Then: grasp-host detect photo.jpg --query "pink bottle" --model models/gdino/groundingdino.pt
+
+WHICH REVISION. Written against IDEA-Research/GroundingDINO main (v0.1.0-alpha2 era code):
+the GroundingDINO class whose forward(samples, targets=None, **kw) tokenizes captions itself,
+with members bert (BertModelWarper), feat_map, backbone, input_proj, transformer, bbox_embed,
+class_embed, and with bertwarper.generate_masks_with_special_tokens_and_transfer_map. The
+files read were groundingdino/models/GroundingDINO/groundingdino.py (stored version 16292e1)
+and ms_deform_attn.py (08bd3c2). It has NOT been run against real weights by the GRASP
+authors (no weights or network where GRASP is built); the C++ side is tested against a tiny
+stand-in with the same signature. If a later upstream revision renames those members, adapt
+ExportWrapper.forward, which is a copy of the upstream forward minus the tokenizer.
+
+PITFALLS this script handles (reported in upstream issues #46, #93, #363 and by the public
+ONNX ports, e.g. hpc203/GroundingDINO-onnxrun export_onnx.py):
+  * use_checkpoint=False and use_transformer_ckpt=False: torch.utils.checkpoint does not trace.
+  * The tokenizer and NestedTensor inside forward() break tracing, so the wrapper takes the
+    six tensors and builds the NestedTensor (all-valid mask) itself.
+  * The custom MultiScaleDeformableAttention CUDA op (groundingdino._C) cannot be serialized;
+    it is replaced by the pure-PyTorch grid_sample path on every device. Some revisions import
+    groundingdino._C unconditionally: then the extension must be built (pip install -e)
+    even though the export does not use it.
+  * Shapes are FIXED: the image is WIDTHxHEIGHT and the text is padded to --text-length tokens.
+    Python ints read from shapes (spatial shapes, level start indices) become constants in
+    the trace, so the C++ side must feed exactly these sizes (gdino.json carries them).
+  * Trace on the device you will run on (--device cuda for a CUDA libtorch): tensors created
+    inside forward get the tracing device baked in.
+"""
+import argparse
+import json
+import os
+import shutil
+import sys
+
+import torch
+
+
+def parse_args():
+    ap = argparse.ArgumentParser(description="Export GroundingDINO to TorchScript for grasp-host")
+    ap.add_argument("--config", required=True, help="GroundingDINO config .py (e.g. GroundingDINO_SwinT_OGC.py)")
+    ap.add_argument("--checkpoint", required=True, help="weights .pth (e.g. groundingdino_swint_ogc.pth)")
+    ap.add_argument("--out-dir", required=True)
+    ap.add_argument("--width", type=int, default=1200, help="model input width (C++ gdino.input_width)")
+    ap.add_argument("--height", type=int, default=800, help="model input height (C++ gdino.input_height)")
+    ap.add_argument("--text-length", type=int, default=64,
+                    help="fixed token count L, <= 256 (C++ gdino.text_length); captions are padded to it")
+    ap.add_argument("--device", default="cpu", help="cpu or cuda: trace on the device you will run on")
+    ap.add_argument("--caption", default="pink bottle . blue objects . metal things .",
+                    help="caption used for the example inputs and the eager-vs-traced check")
+    return ap.parse_args()
+
+
+def load_model(config_path, checkpoint_path, device):
+    from groundingdino.models import build_model
+    from groundingdino.util.slconfig import SLConfig
+    from groundingdino.util.utils import clean_state_dict
+
+    args = SLConfig.fromfile(config_path)
+    args.device = device
+    args.use_checkpoint = False
+    args.use_transformer_ckpt = False
+    model = build_model(args)
+    ckpt = torch.load(checkpoint_path, map_location="cpu")
+    missing, unexpected = model.load_state_dict(clean_state_dict(ckpt["model"]), strict=False)
+    if missing:
+        print(f"warning: {len(missing)} missing keys in the checkpoint, e.g. {missing[:3]}", file=sys.stderr)
+    return model.to(device).eval()
+
+
+def force_pytorch_deformable_attention():
+    """Route MultiScaleDeformableAttention through multi_scale_deformable_attn_pytorch."""
+    from groundingdino.models.GroundingDINO import ms_deform_attn as msda
+
+    class PurePyTorch:
+        @staticmethod
+        def apply(value, spatial_shapes, level_start_index, sampling_locations, attention_weights, im2col_step):
+            return msda.multi_scale_deformable_attn_pytorch(value, spatial_shapes, sampling_locations,
+                                                            attention_weights)
+
+    msda.MultiScaleDeformableAttnFunction = PurePyTorch
+
+
+class ExportWrapper(torch.nn.Module):
+    """The upstream GroundingDINO.forward without the tokenizer; tensors in, tensors out."""
+
+    def __init__(self, model):
+        super().__init__()
+        self.m = model
+
+    def forward(self, img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask):
+        from groundingdino.util.misc import NestedTensor, inverse_sigmoid
+        import torch.nn.functional as F
+
+        m = self.m
+        # Text: BERT sees the block-diagonal [L,L] mask (sub_sentence_present) and per-phrase
+        # position ids; the fusion layers and the contrastive head see the [L] padding mask.
+        bert_output = m.bert(input_ids=input_ids, attention_mask=text_token_mask,
+                             token_type_ids=token_type_ids, position_ids=position_ids)
+        encoded_text = m.feat_map(bert_output["last_hidden_state"])
+        text_dict = {
+            "encoded_text": encoded_text,
+            "text_token_mask": attention_mask,
+            "position_ids": position_ids,
+            "text_self_attention_masks": text_token_mask,
+        }
+        # Image: one unpadded image, so the NestedTensor mask is all False (all valid).
+        mask = torch.zeros((img.shape[0], img.shape[2], img.shape[3]), dtype=torch.bool, device=img.device)
+        samples = NestedTensor(img, mask)
+        features, poss = m.backbone(samples)
+        srcs, masks = [], []
+        for lvl, feat in enumerate(features):
+            src, msk = feat.decompose()
+            srcs.append(m.input_proj[lvl](src))
+            masks.append(msk)
+        if m.num_feature_levels > len(srcs):
+            n = len(srcs)
+            for lvl in range(n, m.num_feature_levels):
+                src = m.input_proj[lvl](features[-1].tensors) if lvl == n else m.input_proj[lvl](srcs[-1])
+                msk = F.interpolate(samples.mask[None].float(), size=src.shape[-2:]).to(torch.bool)[0]
+                pos_l = m.backbone[1](NestedTensor(src, msk)).to(src.dtype)
+                srcs.append(src)
+                masks.append(msk)
+                poss.append(pos_l)
+        hs, reference, _, _, _ = m.transformer(srcs, masks, None, poss, None, None, text_dict)
+        coords = []
+        for layer_ref_sig, layer_bbox_embed, layer_hs in zip(reference[:-1], m.bbox_embed, hs):
+            coords.append((layer_bbox_embed(layer_hs) + inverse_sigmoid(layer_ref_sig)).sigmoid())
+        logits = m.class_embed[-1](hs[-1], text_dict)  # [1,900,256], -inf beyond the text
+        return logits, coords[-1]
+
+
+def example_text(tokenizer, caption, length):
+    """The six text tensors, built the way grasp's C++ builds them (and checked against
+    upstream's own mask builder)."""
+    from groundingdino.models.GroundingDINO.bertwarper import generate_masks_with_special_tokens_and_transfer_map
+
+    tok = tokenizer([caption], padding="max_length", max_length=length, truncation=False, return_tensors="pt")
+    if tok["input_ids"].shape[1] != length:
+        sys.exit(f"caption needs {tok['input_ids'].shape[1]} tokens; raise --text-length")
+    specials = tokenizer.convert_tokens_to_ids(["[CLS]", "[SEP]", ".", "?"])
+    if specials[:3] != [101, 102, 1012]:
+        sys.exit(f"unexpected special token ids {specials}: not bert-base-uncased?")
+    text_mask, position_ids, _ = generate_masks_with_special_tokens_and_transfer_map(tok, specials, tokenizer)
+    return (tok["input_ids"], tok["attention_mask"].bool(), position_ids.long(), torch.zeros_like(tok["input_ids"]),
+            text_mask.bool())
+
+
+def main():
+    a = parse_args()
+    if not 1 <= a.text_length <= 256:
+        sys.exit("--text-length must be in [1, 256]")
+    os.makedirs(a.out_dir, exist_ok=True)
+    device = torch.device(a.device)
+    force_pytorch_deformable_attention()
+    model = load_model(a.config, a.checkpoint, a.device)
+    wrapper = ExportWrapper(model).eval()
+
+    input_ids, attn, pos, types, tmask = [t.to(device) for t in example_text(model.tokenizer, a.caption, a.text_length)]
+    mean = torch.tensor([0.485, 0.456, 0.406], device=device).view(1, 3, 1, 1)
+    std = torch.tensor([0.229, 0.224, 0.225], device=device).view(1, 3, 1, 1)
+    img = ((torch.rand(1, 3, a.height, a.width, device=device) - mean) / std).float()
+    inputs = (img, input_ids, attn, pos, types, tmask)
+
+    with torch.no_grad():
+        eager_logits, eager_boxes = wrapper(*inputs)
+        traced = torch.jit.trace(wrapper, inputs, check_trace=False)
+        # Check on a different image with the same shapes: constants baked from the first
+        # image would show up here.
+        img2 = ((torch.rand_like(img) - mean) / std).float()
+        e_l, e_b = wrapper(img2, *inputs[1:])
+        t_l, t_b = traced(img2, *inputs[1:])
+    finite = torch.isfinite(e_l)
+    err_l = (e_l[finite] - t_l[finite]).abs().max().item()
+    err_b = (e_b - t_b).abs().max().item()
+    print(f"logits {tuple(eager_logits.shape)} boxes {tuple(eager_boxes.shape)}; traced vs eager max |diff| "
+          f"logits {err_l:.2e} boxes {err_b:.2e}")
+    if tuple(eager_logits.shape) != (1, 900, 256) or tuple(eager_boxes.shape) != (1, 900, 4):
+        sys.exit("unexpected output shapes; grasp-host expects logits [1,900,256] and boxes [1,900,4]")
+    if err_l > 1e-2 or err_b > 1e-3:
+        sys.exit("the traced model disagrees with the eager one; do not use it")
+
+    model_path = os.path.join(a.out_dir, "groundingdino.pt")
+    traced.save(model_path)
+    saved = model.tokenizer.save_vocabulary(a.out_dir)
+    vocab_path = os.path.join(a.out_dir, "vocab.txt")
+    if not os.path.exists(vocab_path):
+        src = next((p for p in saved if p.endswith(".txt")), None)
+        if src is None:
+            sys.exit("the tokenizer did not write vocab.txt; copy bert-base-uncased's vocab.txt here by hand")
+        shutil.copy(src, vocab_path)
+    with open(os.path.join(a.out_dir, "gdino.json"), "w") as f:
+        json.dump({"gdino": {"model": model_path, "vocab": vocab_path, "device": a.device,
+                             "input_width": a.width, "input_height": a.height, "text_length": a.text_length,
+                             "box_threshold": 0.35, "text_threshold": 0.25}}, f, indent=2)
+    print(f"wrote {model_path}, {vocab_path} and gdino.json")
+
+
+if __name__ == "__main__":
+    main()
