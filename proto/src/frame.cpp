@@ -97,6 +97,22 @@ FrameHeader read_header(const std::uint8_t* in) noexcept {
   return h;
 }
 
+std::uint32_t detail::crc32_portable(std::span<const std::uint8_t> data, std::uint32_t crc) noexcept {
+  // Table-driven reflected CRC-32, polynomial 0xEDB88320 (the same values as zlib's crc32).
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = crc ^ 0xFFFFFFFFu;
+  for (std::uint8_t b : data) c = table[(c ^ b) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
 std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc) noexcept {
 #if GRASP_PROTO_HAVE_ZLIB
   const std::uint8_t* p = data.data();
@@ -110,19 +126,7 @@ std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc) noexc
   }
   return static_cast<std::uint32_t>(c);
 #else
-  // Table-driven reflected CRC-32, polynomial 0xEDB88320 (same values as zlib).
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  std::uint32_t c = crc ^ 0xFFFFFFFFu;
-  for (std::uint8_t b : data) c = table[(c ^ b) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
+  return detail::crc32_portable(data, crc);
 #endif
 }
 

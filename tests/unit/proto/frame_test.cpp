@@ -181,6 +181,17 @@ TEST(RuleF09, Crc32IsZlibCompatible) {
   EXPECT_EQ(crc32(s.subspan(10), crc32(s.first(10))), 0x414FA339u);
 }
 
+TEST(RuleF09, BuiltInFallbackMatchesCrc32) {
+  EXPECT_EQ(detail::crc32_portable(bytes("123456789")), 0xCBF43926u);
+  std::mt19937 rng(7);
+  for (std::size_t n : {0, 1, 3, 64, 1000, 65537}) {
+    std::vector<std::uint8_t> data(n);
+    for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+    EXPECT_EQ(detail::crc32_portable(data), crc32(data)) << n;
+    EXPECT_EQ(detail::crc32_portable(data, 0x12345678u), crc32(data, 0x12345678u)) << n;
+  }
+}
+
 TEST(RuleF09, CorruptedHeaderPayloadOrCrcIsRejectedAndTheNextFrameDelivered) {
   Encoder e = make_encoder();
   const auto good = e.encode(MessageType::kHeartbeat, heartbeat_payload());

@@ -100,6 +100,10 @@ FrameHeader read_header(const std::uint8_t* in) noexcept;  // caller checked the
 
 // zlib-compatible CRC-32 (check value crc32("123456789") == 0xCBF43926).
 std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc = 0) noexcept;
+namespace detail {
+// The built-in table implementation crc32() falls back to when zlib is absent (tested against it).
+std::uint32_t crc32_portable(std::span<const std::uint8_t> data, std::uint32_t crc = 0) noexcept;
+}  // namespace detail
 
 // Parse a pre-shared key given as hex (e.g. from a config file); >= kMinPskSize bytes.
 Result<std::vector<std::uint8_t>> parse_psk_hex(std::string_view hex);
