@@ -4,6 +4,8 @@ add_executable(grasp-host
   main.cpp
   cmd_detect.cpp   # issue 4 (perception)
   cmd_plan.cpp     # issue 5 (planner)
+  cmd_serve.cpp    # issue 6 (link)
+  cmd_task.cpp     # issue 6 (link)
 )
 target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)
@@ -13,3 +15,6 @@ target_link_libraries(grasp-host PRIVATE grasp_perception grasp_render grasp::op
 if(TARGET grasp_gdino)
   target_link_libraries(grasp-host PRIVATE grasp_gdino)
 endif()
+# issue 6 (serve + task verbs): the link server and the operator client.
+find_package(spdlog REQUIRED)
+target_link_libraries(grasp-host PRIVATE grasp_host_link spdlog::spdlog)

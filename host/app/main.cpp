@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   };
   add(&add_detect_command);
   add(&add_plan_command);
+  add(&add_serve_command);
+  add(&add_task_command);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,217 @@
+// grasp-host serve [--config FILE] [--task "<instruction>"] ...: the robot link server.
+// Runs until SIGINT/SIGTERM (exit 0). Exit 2: bad config/flags; exit 1: cannot start (port in use,
+// detector cannot load, the --task instruction does not plan).
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <boost/asio.hpp>
+#include <spdlog/spdlog.h>
+
+#include "commands.hpp"
+#include "grasp/host_link/serve_config.hpp"
+#include "grasp/host_link/server.hpp"
+#include "grasp/link/json_fields.hpp"
+#include "grasp/perception/embedded_detector.hpp"
+#include "grasp/perception/gdino.hpp"
+#include "grasp/planner/planner.hpp"
+
+namespace grasp::host {
+namespace {
+
+namespace hl = grasp::host_link;
+
+struct ServeArgs {
+  std::string config_path;
+  std::string bind;
+  int port = -1;
+  std::string psk_file;
+  std::string task;
+  std::string planner;
+  std::string detector;
+  std::string model;
+  std::string log_level;
+  std::string port_file;  // write the bound port here (useful with --port 0)
+  bool allow_unsigned = false;
+};
+
+hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& model_override) {
+  if (cfg.detector == "embedded") {
+    return []() -> Result<std::unique_ptr<perception::Detector>> {
+      auto d = perception::EmbeddedDetector::create();
+      if (!d) return d.error();
+      return std::unique_ptr<perception::Detector>(std::move(d).value());
+    };
+  }
+#ifdef GRASP_HAVE_TORCH
+  nlohmann::json gj = cfg.gdino.is_object() ? cfg.gdino : nlohmann::json::object();
+  if (!model_override.empty()) gj["model"] = model_override;
+  auto gcfg = perception::gdino_config_from_json(gj);
+  if (!gcfg) {
+    const Error e = gcfg.error();
+    return [e]() -> Result<std::unique_ptr<perception::Detector>> { return e; };
+  }
+  return [g = *gcfg]() -> Result<std::unique_ptr<perception::Detector>> {
+    auto d = perception::GdinoDetector::create(g);
+    if (!d) return d.error();
+    return std::unique_ptr<perception::Detector>(std::move(d).value());
+  };
+#else
+  (void)model_override;
+  return []() -> Result<std::unique_ptr<perception::Detector>> {
+    return make_error(ErrorCode::kUnsupported,
+                      "detector \"gdino\": this grasp-host was built without libtorch; use \"embedded\"");
+  };
+#endif
+}
+
+Result<proto::TaskMsg> plan_task(const std::string& instruction, const std::string& planner_kind, bool fallback,
+                                 const std::string& config_path, std::uint32_t task_id) {
+  planner::PlannerConfig pc;
+  if (!config_path.empty()) {
+    auto c = planner::load_planner_config(config_path);
+    if (!c) return c.error();
+    pc = std::move(*c);
+  }
+  planner::apply_env(pc.llm, [](const char* name) { return std::getenv(name); });
+  std::unique_ptr<planner::LlmPlanner> llm;
+  const bool use_llm = planner_kind == "llm";
+  if (use_llm) llm = std::make_unique<planner::LlmPlanner>(pc.llm, pc.workspace, planner::make_curl_client());
+  auto outcome = planner::plan(instruction, pc, use_llm ? planner::PlannerKind::kLlm : planner::PlannerKind::kRules,
+                               fallback, llm.get());
+  if (!outcome) return outcome.error();
+  if (outcome->llm_error) spdlog::warn("planner: LLM failed ({}); used the rule compiler", outcome->llm_error->message);
+  proto::TaskMsg t;
+  t.task_id = task_id;
+  t.goal = std::move(outcome->goal);
+  return t;
+}
+
+int run_serve(const ServeArgs& a) {
+  hl::ServeConfig cfg;
+  if (!a.config_path.empty()) {
+    auto c = hl::load_serve_config(a.config_path);
+    if (!c) {
+      std::cerr << "grasp-host serve: " << c.error().message << '\n';
+      return kExitUsage;
+    }
+    cfg = std::move(*c);
+  }
+  // Flags override the file.
+  if (!a.bind.empty()) cfg.server.bind_address = a.bind;
+  if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
+  if (a.allow_unsigned) cfg.server.allow_unsigned = true;
+  if (!a.psk_file.empty()) {
+    auto psk = link::resolve_psk("--psk-file", "", a.psk_file);
+    if (!psk) {
+      std::cerr << "grasp-host serve: " << psk.error().message << '\n';
+      return kExitUsage;
+    }
+    cfg.server.psk = std::move(*psk);
+  } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
+    auto psk = link::resolve_psk("GRASP_LINK_PSK", env, "");
+    if (!psk) {
+      std::cerr << "grasp-host serve: " << psk.error().message << '\n';
+      return kExitUsage;
+    }
+    cfg.server.psk = std::move(*psk);
+  }
+  if (!a.detector.empty()) cfg.detector = a.detector;
+  if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
+  if (!a.task.empty()) cfg.task_instruction = a.task;
+  if (!a.planner.empty()) cfg.task_planner = a.planner;
+  if (!a.log_level.empty()) cfg.log_level = a.log_level;
+  spdlog::set_level(spdlog::level::from_str(cfg.log_level));
+
+  if (auto s = hl::validate(cfg.server); !s) {
+    std::cerr << "grasp-host serve: " << s.error().message
+              << (cfg.server.psk.empty() ? " (generate one with: openssl rand -hex 32)" : "") << '\n';
+    return kExitUsage;
+  }
+  auto factory = make_factory(cfg, a.model);
+  // Load one detector now so a broken model is a start-up error, not a per-robot surprise.
+  if (auto probe = factory(); !probe) {
+    std::cerr << "grasp-host serve: detector: " << probe.error().message << '\n';
+    return kExitError;
+  }
+  std::optional<proto::TaskMsg> task;
+  if (!cfg.task_instruction.empty()) {
+    auto t = plan_task(cfg.task_instruction, cfg.task_planner, cfg.task_fallback_rules, a.config_path, 1);
+    if (!t) {
+      std::cerr << "grasp-host serve: --task: " << t.error().message << '\n';
+      return kExitError;
+    }
+    task = std::move(*t);
+    spdlog::info("task 1 planned: \"{}\"", task->goal.instruction);
+    for (const auto& g : task->goal.groups) spdlog::info("  query \"{}\" -> {}", g.query, g.region.name);
+  }
+
+  auto server = hl::Server::create(cfg.server, factory);
+  if (!server) {
+    std::cerr << "grasp-host serve: " << server.error().message << '\n';
+    return kExitUsage;
+  }
+  if (task) (*server)->set_default_task(*task);
+  if (auto s = (*server)->start(); !s) {
+    std::cerr << "grasp-host serve: " << s.error().message << '\n';
+    return kExitError;
+  }
+  if (!a.port_file.empty()) {
+    std::ofstream(a.port_file) << (*server)->port() << '\n';
+  }
+
+  boost::asio::io_context io;
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  int signal_number = 0;
+  signals.async_wait([&](const boost::system::error_code& ec, int sig) {
+    if (!ec) signal_number = sig;
+    io.stop();
+  });
+  boost::asio::steady_timer stats_timer(io);
+  std::function<void()> arm_stats = [&] {
+    if (cfg.stats_interval_s <= 0) return;
+    stats_timer.expires_after(std::chrono::seconds(cfg.stats_interval_s));
+    stats_timer.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      const auto s = (*server)->stats();
+      spdlog::info("stats: {} connections, {} frames in, {} processed, {} dropped, {} detections out, {} errors "
+                   "({} jpeg), timeouts: {} handshake / {} slow / {} heartbeat",
+                   s.active_connections, s.frames_received, s.frames_processed, s.frames_dropped, s.detections_sent,
+                   s.protocol_errors, s.jpeg_errors, s.handshake_timeouts, s.slow_peer_timeouts, s.heartbeat_timeouts);
+      arm_stats();
+    });
+  };
+  arm_stats();
+  io.run();
+  spdlog::info("signal {}: shutting down", signal_number);
+  (*server)->stop();
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner add_serve_command(CLI::App& app) {
+  auto args = std::make_shared<ServeArgs>();
+  CLI::App* sub = app.add_subcommand("serve", "Serve robots: frames in, detections + similarity out; send tasks");
+  sub->add_option("--config", args->config_path, "host JSON config (e.g. /etc/grasp/host.json)");
+  sub->add_option("--bind", args->bind, "listen address (default 0.0.0.0)");
+  sub->add_option("--port", args->port, "listen port (default 7700; 0 picks a free one)")->check(CLI::Range(0, 65535));
+  sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  sub->add_flag("--allow-unsigned", args->allow_unsigned, "run without a key (development only)");
+  sub->add_option("--task", args->task, "plan this instruction and send it to every robot that connects");
+  sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")->check(CLI::IsMember({"rules", "llm"}));
+  sub->add_option("--detector", args->detector, "embedded (default) or gdino")->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
+  sub->add_option("--log-level", args->log_level, "trace, debug, info, warn, error, critical, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  sub->add_option("--port-file", args->port_file, "write the bound port to this file once listening");
+  return [args] { return run_serve(*args); };
+}
+
+}  // namespace grasp::host
