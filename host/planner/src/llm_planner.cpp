@@ -195,6 +195,10 @@ Result<nlohmann::json> LlmPlanner::send(const nlohmann::json& messages) {
 
 Result<GoalState> LlmPlanner::plan(std::string_view instruction) {
   if (instruction.empty()) return make_error(ErrorCode::kInvalidArgument, "instruction: must not be empty");
+  if (instruction.size() > kMaxInstructionChars) {
+    return make_error(ErrorCode::kInvalidArgument, "instruction: must be at most " +
+                                                       std::to_string(kMaxInstructionChars) + " characters");
+  }
   json messages = json::array({json{{"role", "system"}, {"content", system_prompt(layout_)}},
                                json{{"role", "user"}, {"content", std::string(instruction)}}});
   for (int round = 0;; ++round) {
