@@ -128,6 +128,7 @@ struct EmbeddedDetector::Work {
   std::array<cv::Mat, kColours.size()> colour_masks;
   std::array<bool, kColours.size()> have_mask{};
   std::vector<double> sum_s, sum_v;
+  std::vector<cv::Point> points, hull, poly;
 };
 
 EmbeddedDetector::EmbeddedDetector(EmbeddedDetectorConfig config)
@@ -233,14 +234,37 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       const int area = w.stats.at<int>(l, cv::CC_STAT_AREA);
       const double frac = area / frame_px;
       if (frac < config_.min_area_fraction || frac > config_.max_area_fraction) continue;
-      const double fill = static_cast<double>(area) / (static_cast<double>(bw) * bh);
-      const double aspect = static_cast<double>(std::max(bw, bh)) / std::max(1, std::min(bw, bh));
+      const double box_fill = static_cast<double>(area) / (static_cast<double>(bw) * bh);
+      double fill = box_fill;
+      int corners = 0;
+      double aspect = static_cast<double>(std::max(bw, bh)) / std::max(1, std::min(bw, bh));
+      if (plan.shape != QueryPlan::Shape::kAny) {
+        // Shape words are judged on the blob's minimum-area rotated rectangle, so a block
+        // turned 30 degrees is still a block and a tilted bottle still elongated.
+        w.points.clear();
+        for (int y = by; y < by + bh; ++y) {
+          const int* lab = w.labels.ptr<int>(y);
+          for (int x = bx; x < bx + bw; ++x)
+            if (lab[x] == l) w.points.emplace_back(x, y);
+        }
+        const cv::RotatedRect rr = cv::minAreaRect(w.points);
+        const double rw = std::max(1.0, static_cast<double>(rr.size.width) + 1.0);  // pixel extents
+        const double rh = std::max(1.0, static_cast<double>(rr.size.height) + 1.0);
+        fill = std::min(1.0, area / (rw * rh));
+        aspect = std::max(rw, rh) / std::min(rw, rh);
+        // Corners tell a box (4-6 after perspective) from a ball (a smooth outline).
+        cv::convexHull(w.points, w.hull);
+        cv::approxPolyDP(w.hull, w.poly, 0.04 * cv::arcLength(w.hull, true), true);
+        corners = static_cast<int>(w.poly.size());
+      }
       switch (plan.shape) {
         case QueryPlan::Shape::kRound:
-          if (aspect > 1.35 || fill < 0.6 || fill > 0.92) continue;
+          if (aspect > 1.35 || fill < 0.6 || fill > 0.92 || corners <= 6) continue;
           break;
         case QueryPlan::Shape::kBoxy:
-          if (fill < 0.8 || aspect > 2.0) continue;  // longer than 2:1 reads as a bottle/bar
+          // fill >= 0.7 admits a cube's hexagonal silhouette in perspective; longer than
+          // 2:1 reads as a bottle or bar.
+          if (fill < 0.7 || aspect > 2.0 || corners > 6) continue;
           break;
         case QueryPlan::Shape::kElongated:
           if (aspect < 1.4) continue;
@@ -252,7 +276,7 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       const double mean_s = w.sum_s[static_cast<std::size_t>(l)] / area / 255.0;
       const double mean_v = w.sum_v[static_cast<std::size_t>(l)] / area / 255.0;
       const double strength = chromatic ? mean_s : (achromatic == Kind::kWhite ? mean_v : 1.0 - mean_v);
-      const double logit = std::clamp(0.2 + 0.45 * fill + 0.35 * strength, 0.0, 1.0);
+      const double logit = std::clamp(0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength, 0.0, 1.0);
       if (logit < config_.min_logit) continue;
       Detection d;
       d.label = query;

@@ -31,3 +31,8 @@ if(TARGET grasp_gdino)
     message(WARNING "${GRASP_SYSTEM_PYTHON} cannot import torch: perception_gdino_test is not built")
   endif()
 endif()
+
+# The embedded detector on the simulator's renders, when firmware/sim is in the build.
+if(TARGET grasp_sim)
+  grasp_add_test(perception_sim_frames_test SOURCES sim_frames_test.cpp LIBS grasp_perception grasp_sim)
+endif()

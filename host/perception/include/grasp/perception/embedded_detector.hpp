@@ -5,11 +5,14 @@
 //   colour words   red, orange, yellow, green, cyan (teal, turquoise), blue (navy), purple
 //                  (violet), pink (magenta), brown, white, black. Several colours in one
 //                  query ("red or blue blocks") are a union.
-//   shape words    (geometry of the blob's bounding box; fill = blob area / box area)
+//   shape words    (fill = blob area / rectangle area)
+//                  (fill and aspect of the blob's minimum-area rotated rectangle; corners =
+//                  vertices of its convex hull simplified to 4 % of the perimeter)
 //                  round (ball, sphere, circle, circular, disc, disk, orb): fill 0.6..0.92,
-//                    aspect <= 1.35
+//                    aspect <= 1.35, more than 6 corners
 //                  boxy (block, cube, box, square, rectangular, brick, prism, cuboid):
-//                    fill >= 0.8, aspect <= 2
+//                    fill >= 0.7, aspect <= 2, at most 6 corners (a cube in perspective is a
+//                    hexagon)
 //                  elongated (bottle, cylinder, can, tube, stick, rod, bar, tall): aspect >= 1.4
 //   size words     small (little, tiny, mini), large (big, huge, large)
 // A query must contain a colour word to be groundable. Other words are accepted as category
