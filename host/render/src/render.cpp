@@ -46,10 +46,11 @@ void draw_grid(cv::Mat& img, const WorkspaceLayout& l) {
     const int y0 = static_cast<int>(std::lround(sh.y_min * s.height));
     const int y1 = static_cast<int>(std::lround(sh.y_max * s.height)) - 1;
     cv::rectangle(img, cv::Point(x0, y0), cv::Point(x1, y1), kGridColour, 2);
+    // The shelf name sits in the margin strip under the target boxes, so it stays readable.
     int baseline = 0;
-    const double scale = text_scale(s);
+    const double scale = text_scale(s) * 0.75;
     const cv::Size ts = cv::getTextSize(sh.name, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
-    cv::putText(img, sh.name, cv::Point(x1 - ts.width - 6, y1 - 6), cv::FONT_HERSHEY_SIMPLEX, scale, kGridColour, 1,
+    cv::putText(img, sh.name, cv::Point(x1 - ts.width - 6, y1 - 3), cv::FONT_HERSHEY_SIMPLEX, scale, kGridColour, 1,
                 cv::LINE_AA);
   }
   if (l.shelves.empty()) return;
@@ -126,7 +127,10 @@ Result<cv::Mat> render_goal(const GoalState& goal, const GoalPictureOptions& o) 
     const auto stacked = std::count(label_anchors.begin(), label_anchors.end(), first);
     label_anchors.push_back(first);
     const int line_h = static_cast<int>(std::lround(30 * scale / 0.6));
-    label(img, g.query, cv::Point(first.x + 4, first.y + line_h * static_cast<int>(stacked + 1)), colour, scale);
+    std::string text = g.query;
+    for (std::size_t k = 0; k < g.exclude.size(); ++k) text += (k ? ", " : " except ") + g.exclude[k];
+    if (text.size() > 48) text = text.substr(0, 45) + "...";
+    label(img, text, cv::Point(first.x + 4, first.y + line_h * static_cast<int>(stacked + 1)), colour, scale);
   }
   return img;
 }
