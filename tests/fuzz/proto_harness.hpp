@@ -195,8 +195,8 @@ inline Seeds decoder_seeds() {
       add(all, frame);
     }
     seeds.emplace_back(std::string("valid_") + (sign ? "signed_" : "") + "stream", all);
-    all[0] |= 1 << 2;  // byte-at-a-time chunking
-    seeds.emplace_back(std::string("valid_") + (sign ? "signed_" : "") + "stream_chunk1", all);
+    all[0] |= 1 << 2;  // chunked pass in 2-byte pieces (mode bits 2-4 = 1)
+    seeds.emplace_back(std::string("valid_") + (sign ? "signed_" : "") + "stream_chunk2", all);
   }
   {  // garbage, a torn frame, a corrupted CRC, then good frames
     Encoder e = seed_encoder(false);
