@@ -61,6 +61,10 @@ struct WorldConfig {
   Eigen::Vector3d shelf_camera_target_m{0.30, 0.55, 0.40};
   Lighting lighting;                            // base lighting; each run varies it from the seed
   double lighting_variation = 1.0;              // 0 = exactly `lighting`, 1 = the default spread
+  // Table top surface. A colour detector cannot find brown objects on a brown table, so the
+  // experiments use a neutral one (experiments/); the default is the wood look.
+  Rgb table_colour{176, 128, 80};
+  Texture table_texture = Texture::kWoodGrain;
   std::int64_t max_substep_us = 2000;           // physics substep
 
   [[nodiscard]] Status validate() const;

@@ -1,0 +1,27 @@
+# grasp_experiments: the in-process lockstep episode runner (sim World + the real firmware
+# TaskController + the real host detector/similarity/planner), the paper's experiments, sim
+# calibration and the demo report. grasp-bench is its CLI. Native only: it needs both halves.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CLI11 QUIET)
+include(GraspOpenCV)  # target grasp::opencv (imported targets are directory-scoped)
+
+add_library(grasp_experiments
+  src/latency.cpp
+  src/stats.cpp
+  src/ground_truth.cpp
+  src/sim_config.cpp
+  src/scene_detector.cpp
+  src/calibrate.cpp
+  src/episode.cpp
+  src/suites.cpp
+)
+target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_experiments
+  PUBLIC grasp_sim grasp_control grasp_calib grasp_perception grasp_planner grasp_proto Eigen3::Eigen
+  PRIVATE grasp::opencv Threads::Threads)
+
+add_executable(grasp-bench app/main.cpp)
+target_link_libraries(grasp-bench PRIVATE grasp_experiments grasp::opencv Threads::Threads)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(grasp-bench PRIVATE CLI11::CLI11)
+endif()

@@ -1,0 +1,47 @@
+#pragma once
+// Calibration in the simulator: the shelf-image -> gantry homography fitted from rendered
+// markers, exactly as a user would on the real arm (docs/EXPERIMENTS.md, "Calibration"):
+//   1. for each calibration point, the gantry is at a known position (x, y_place, z) with the
+//      placing pitch and yaw 0; the marker sits at the jaw midpoint there (forward kinematics
+//      of the sim arm) -- on the real arm the user jogs the claw, holding a marker, to it;
+//   2. the shelf camera renders the scene with that one marker (the arm itself parked out of
+//      view, as the marker would hide behind the wrist otherwise);
+//   3. the marker is DETECTED in the shelf image by the embedded detector (query "red marker"),
+//      not read from ground truth;
+//   4. calib::fit_homography maps image (u, v) -> gantry (x, z) at gantry y = y_place.
+// The result reports the reprojection error of the fit (metres in the gantry plane) and,
+// because the sim knows the truth, the error at held-out check points.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "grasp/calib/homography.hpp"
+#include "grasp/experiments/episode.hpp"
+#include "grasp/sim/world.hpp"
+
+namespace grasp::experiments {
+
+struct SimCalibrationOptions {
+  double place_pitch_deg = 40.0;
+  double jaw_depth_m = 0.55;         // world y of the jaws when placing (middle of the shelf depth)
+  std::vector<double> gantry_x_m = {0.10, 0.22, 0.34, 0.46};
+  std::vector<double> gantry_z_m = {0.30, 0.42, 0.54, 0.65};
+  std::uint64_t seed = 7;
+};
+
+struct SimCalibrationResult {
+  PlaceCalibration calibration;
+  std::vector<calib::Correspondence> points;   // detected markers (image) <-> gantry (x, z)
+  std::size_t markers = 0;                     // rendered
+  double rms_error_m = 0.0;                    // reprojection error over the fitted points
+  double max_error_m = 0.0;
+  double holdout_rms_m = 0.0;                  // error at check points between the grid points
+};
+
+Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options = {});
+
+// The place target for a goal region: the centre of its first box through the homography.
+control::GantryTarget place_target_for(const PlaceCalibration& calibration, const Region& region);
+
+}  // namespace grasp::experiments

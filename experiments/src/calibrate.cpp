@@ -1,0 +1,130 @@
+#include "grasp/experiments/calibrate.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "grasp/perception/embedded_detector.hpp"
+#include "grasp/sim/arm.hpp"
+
+namespace grasp::experiments {
+namespace {
+
+constexpr sim::Rgb kMarkerColour{214, 30, 34};  // the embedded detector's "red"
+constexpr double kMarkerSize_m = 0.025;
+
+// The arm out of the shelf camera's view (front-left corner, low), so it hides no marker.
+sim::JointState parked_pose() {
+  sim::JointState q;
+  q.gantry_x_m = 0.0;
+  q.gantry_y_m = -0.10;
+  q.gantry_z_m = 0.0;
+  q.pitch_deg = 0.0;
+  return q;
+}
+
+struct MarkerShot {
+  bool found = false;
+  Eigen::Vector2d image = Eigen::Vector2d::Zero();
+};
+
+}  // namespace
+
+Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options) {
+  sim::Scenario empty;
+  empty.seed = options.seed;
+  empty.arm_start = parked_pose();
+  auto world = sim::World::create(cfg, empty);
+  if (!world) return world.error();
+  const sim::ArmGeometry& geo = cfg.arm.geometry;
+  // Gantry y that puts the jaws at jaw_depth_m with yaw 0 and the placing pitch.
+  sim::JointState probe;
+  probe.pitch_deg = options.place_pitch_deg;
+  const double jaw_ahead_m = sim::claw_pose(geo, probe).t.y();
+  const double gantry_y = options.jaw_depth_m - jaw_ahead_m;
+
+  auto det = perception::EmbeddedDetector::create();
+  if (!det) return det.error();
+  sim::Renderer renderer;
+  std::vector<sim::DrawItem> items;
+  sim::Image img;
+  perception::RgbImage rgb;
+  const std::vector<std::string> query{"red marker"};
+
+  auto shoot = [&](double gx, double gz) -> Result<MarkerShot> {
+    sim::JointState q;
+    q.gantry_x_m = gx;
+    q.gantry_y_m = gantry_y;
+    q.gantry_z_m = gz;
+    q.pitch_deg = options.place_pitch_deg;
+    const sim::Pose jaw = sim::claw_pose(geo, q);
+    world->draw_list(CameraId::kShelf, items);
+    sim::DrawItem marker;
+    marker.primitive = sim::Primitive::kBox;
+    marker.pose.t = jaw.t;
+    marker.size_m = Eigen::Vector3d::Constant(kMarkerSize_m);
+    marker.colour = kMarkerColour;
+    items.push_back(marker);
+    renderer.render(items, world->camera(CameraId::kShelf), world->lighting(), world->frame_seed(CameraId::kShelf), img);
+    rgb.resize(static_cast<int>(img.width), static_cast<int>(img.height));
+    std::copy(img.rgb.begin(), img.rgb.end(), rgb.pixels.begin());
+    auto d = (*det)->detect(rgb, query);
+    if (!d) return d.error();
+    MarkerShot s;
+    if (!d->empty()) {
+      s.found = true;
+      s.image = {d->front().box.cx, d->front().box.cy};
+    }
+    return s;
+  };
+
+  SimCalibrationResult r;
+  for (double gx : options.gantry_x_m) {
+    for (double gz : options.gantry_z_m) {
+      auto s = shoot(gx, gz);
+      if (!s) return s.error();
+      ++r.markers;
+      if (s->found) r.points.push_back({s->image, Eigen::Vector2d(gx, gz)});
+    }
+  }
+  auto fit = calib::fit_homography(r.points);
+  if (!fit) {
+    return make_error(fit.error().code, "sim calibration (" + std::to_string(r.points.size()) + " of " +
+                                            std::to_string(r.markers) + " markers detected): " + fit.error().message);
+  }
+  r.rms_error_m = fit->rms_error_m;
+  r.max_error_m = fit->max_error_m;
+  r.calibration.place_pitch_deg = options.place_pitch_deg;
+  r.calibration.shelf.shelf_to_gantry = fit->homography;
+  r.calibration.shelf.plane_axes = {"gantry_x_m", "gantry_z_m"};
+  r.calibration.shelf.fixed_axis = "gantry_y_m";
+  r.calibration.shelf.fixed_m = gantry_y;
+  r.calibration.shelf.rms_error_m = fit->rms_error_m;
+  r.calibration.shelf.points = r.points.size();
+
+  // Held-out check: points between the grid points, detected the same way.
+  std::vector<calib::Correspondence> check;
+  for (std::size_t i = 0; i + 1 < options.gantry_x_m.size(); ++i) {
+    for (std::size_t j = 0; j + 1 < options.gantry_z_m.size(); ++j) {
+      const double gx = 0.5 * (options.gantry_x_m[i] + options.gantry_x_m[i + 1]);
+      const double gz = 0.5 * (options.gantry_z_m[j] + options.gantry_z_m[j + 1]);
+      auto s = shoot(gx, gz);
+      if (!s) return s.error();
+      if (s->found) check.push_back({s->image, Eigen::Vector2d(gx, gz)});
+    }
+  }
+  r.holdout_rms_m = calib::reprojection_error(fit->homography, check).rms_m;
+  return r;
+}
+
+control::GantryTarget place_target_for(const PlaceCalibration& calibration, const Region& region) {
+  Eigen::Vector2d uv(0.5, 0.5);
+  if (!region.boxes.empty()) uv = {region.boxes.front().cx, region.boxes.front().cy};
+  const Eigen::Vector2d p = calibration.shelf.shelf_to_gantry.apply(uv);
+  control::GantryTarget t;
+  t.x_m = p.x();
+  t.y_m = calibration.shelf.fixed_m;
+  t.z_m = p.y();
+  return t;
+}
+
+}  // namespace grasp::experiments

@@ -1,0 +1,433 @@
+#include "grasp/experiments/episode.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <limits>
+#include <numeric>
+
+#include "grasp/control/task_controller.hpp"
+#include "grasp/experiments/calibrate.hpp"
+#include "grasp/experiments/ground_truth.hpp"
+#include "grasp/experiments/sim_config.hpp"
+#include "grasp/experiments/stats.hpp"
+#include "grasp/perception/similarity.hpp"
+#include "grasp/planner/rule_compiler.hpp"
+
+namespace grasp::experiments {
+namespace {
+
+using control::TaskState;
+
+Ablation make_ablation(std::string name) {
+  Ablation a;
+  a.name = std::move(name);
+  a.target_lock = false;  // the paper's system had no lock; only our full system keeps it
+  return a;
+}
+
+// One frame the host took, with what it will reply and when.
+struct InFlight {
+  Ticket ticket;
+  CameraId camera = CameraId::kEffector;
+  std::vector<Detection> detections;
+  std::vector<sim::GroundTruthBox> gt;
+  sim::Image image;  // only when recording
+  double similarity = 0.0;
+};
+
+std::uint64_t fold(std::uint64_t h, std::uint64_t v) noexcept {
+  h ^= v + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
+  return h;
+}
+
+// The ground-truth object whose visible box best overlaps `box` (IoU), or -1.
+int match_object(const Box& box, const std::vector<sim::GroundTruthBox>& gt) {
+  int best = -1;
+  double best_iou = 0.05;
+  for (const auto& g : gt) {
+    const double v = perception::iou(box, g.visible_box);
+    if (v > best_iou) {
+      best_iou = v;
+      best = g.id;
+    }
+  }
+  return best;
+}
+
+std::string level_name(sim::Level l) { return std::string(sim::to_string(l)); }
+
+}  // namespace
+
+Ablation ablation_full() {
+  Ablation a;
+  a.name = "full";
+  return a;
+}
+Ablation ablation_open_loop() {
+  Ablation a = make_ablation("open_loop");
+  a.open_loop = true;
+  return a;
+}
+Ablation ablation_no_smoothing_deadband() {
+  Ablation a = make_ablation("no_smoothing_deadband");
+  a.no_smoothing_no_deadband = true;
+  return a;
+}
+Ablation ablation_random_selection() {
+  Ablation a = make_ablation("random_selection");
+  a.selection = control::SelectionStrategy::kRandom;
+  return a;
+}
+Ablation ablation_first_selection() {
+  Ablation a = make_ablation("first_selection");
+  a.selection = control::SelectionStrategy::kFirst;
+  return a;
+}
+
+Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibration* calibration) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  EpisodeResult res;
+  res.seed = spec.seed;
+  res.level = level_name(spec.level);
+  res.config = spec.ablation.name;
+
+  // --- scene ---
+  Result<sim::Scenario> scenario = make_error(ErrorCode::kInternal, "unset");
+  if (spec.kind == EpisodeKind::kGraspLift) {
+    if (spec.target.empty()) return make_error(ErrorCode::kInvalidArgument, "grasp-lift episode: target is empty");
+    sim::ScenarioSpec ss;
+    ss.level = spec.level;
+    ss.target = spec.target;
+    ss.seed = spec.seed;
+    scenario = sim::generate_scenario(ss);
+  } else {
+    scenario = sim::sorting_scenario(spec.seed);
+  }
+  if (!scenario) return scenario.error();
+  // The arm starts at the FSM's search pose, as the firmware's home pose (sim_config.hpp).
+  scenario->arm_start = search_start_pose();
+  sim::WorldConfig wcfg = experiment_world_config();
+  auto world_r = sim::World::create(wcfg, *scenario);
+  if (!world_r) return world_r.error();
+  sim::World& world = *world_r;
+
+  // --- task ---
+  std::vector<std::string> queries;
+  control::Task task;
+  int target_index = -1;
+  if (spec.kind == EpisodeKind::kGraspLift) {
+    auto found = world.find(spec.target);
+    if (!found) return make_error(ErrorCode::kNotFound, "target '" + spec.target + "' is not in the scene");
+    target_index = static_cast<int>(*found);
+    res.target = world.objects()[*found].spec->name;
+    res.query = spec.query.empty() ? res.target : spec.query;
+    queries.push_back(res.query);
+    task.group_count = 1;
+    task.groups[0].max_objects = 1;
+    // Never reached: the trial ends when LIFT completes. A point above the table centre.
+    task.groups[0].place_target = {0.30, 0.20, 0.30};
+  } else {
+    res.query = spec.instruction;
+    auto goal = planner::compile_instruction(spec.instruction, world.workspace_layout());
+    if (!goal) return make_error(goal.error().code, "planning \"" + spec.instruction + "\": " + goal.error().message);
+    res.goal = *goal;
+    if (res.goal.groups.empty() || res.goal.groups.size() > control::kMaxGroups) {
+      return make_error(ErrorCode::kInvalidArgument, "goal state has no (or too many) groups");
+    }
+    PlaceCalibration local;
+    if (calibration == nullptr) {
+      auto c = calibrate_in_sim(wcfg);
+      if (!c) return c.error();
+      local = c->calibration;
+      calibration = &local;
+    }
+    task.group_count = static_cast<std::uint32_t>(res.goal.groups.size());
+    for (std::size_t g = 0; g < res.goal.groups.size(); ++g) {
+      queries.push_back(res.goal.groups[g].query);
+      task.groups[g].place_target = place_target_for(*calibration, res.goal.groups[g].region);
+      task.groups[g].max_objects = 0;  // until no more are seen: the robot does not know the count
+    }
+  }
+
+  // --- control (the real firmware code) ---
+  control::ControlConfig ccfg = control_config_for_sim(wcfg, spec.latency);
+  ccfg.fsm.open_loop = spec.ablation.open_loop;
+  if (spec.ablation.no_smoothing_no_deadband) {
+    ccfg.controller.alpha = 0.0;
+    ccfg.controller.deadband = 0.0;
+  }
+  ccfg.selection.strategy = spec.ablation.selection;
+  ccfg.selection.lock_enabled = spec.ablation.target_lock;
+  ccfg.selection.seed = spec.seed * 2654435761ULL + 17;
+  control::TaskController ctl(ccfg);
+
+  // --- host side ---
+  SceneDetectorConfig dcfg = spec.detector;
+  if (spec.noise_from_level) dcfg.noise_params = sim::DetectionNoiseParams::for_level(spec.level);
+  auto detector_r = SceneDetector::create(dcfg, spec.seed);
+  if (!detector_r) return detector_r.error();
+  SceneDetector& detector = **detector_r;
+  res.detector = std::string(to_string(dcfg.mode));
+  for (const auto& q : queries) {
+    if (dcfg.mode == DetectorMode::kHybrid && detector.uses_oracle(q)) res.detector += " (oracle: " + q + ")";
+  }
+  SceneDetectorConfig shelf_cfg = dcfg;  // the shelf view is scored with the same detector
+  auto shelf_detector_r = SceneDetector::create(shelf_cfg, spec.seed ^ 0x5348454C46ULL);
+  if (!shelf_detector_r) return shelf_detector_r.error();
+  SceneDetector& shelf_detector = **shelf_detector_r;
+  HostPipeline effector_pipe(spec.latency, spec.seed);
+  HostPipeline shelf_pipe(spec.latency, spec.seed ^ 0xABCDEFULL);
+  const auto shelf_period_us = static_cast<std::int64_t>(spec.shelf_period_s * 1e6);
+  std::int64_t next_shelf_us = shelf_period_us;
+  const std::vector<perception::LabeledBox> goal_boxes =
+      spec.kind == EpisodeKind::kSort ? perception::goal_boxes(res.goal) : std::vector<perception::LabeledBox>{};
+
+  sim::Renderer renderer;
+  sim::Renderer shelf_renderer;
+  sim::Image frame;
+  std::vector<sim::GroundTruthBox> gt;
+  std::deque<InFlight> in_flight;
+
+  control::TickInput in;
+  in.link_up = true;
+  std::vector<sim::GroundTruthBox> current_gt;  // ground truth of the frame the loop is acting on
+  std::vector<Detection> current_dets;
+  sim::Image current_image;
+  std::vector<double> rtt_ms, infer_ms, host_ms;
+  double latest_s = -1.0;
+
+  control::Task t0 = task;
+  if (!ctl.start(t0, 0)) return make_error(ErrorCode::kInternal, "TaskController refused the task");
+
+  const auto limit_us = static_cast<std::int64_t>(spec.time_limit_s * 1e6);
+  TaskState prev_state = TaskState::kIdle;
+  std::string prev_target;
+  int last_target_object = -1;
+  std::uint64_t hash = 0xCBF29CE484222325ULL;
+  bool stop = false;
+  std::int64_t now = 0;
+  std::size_t grasp_event_mark = 0;
+
+  auto progress = [&](const control::TickOutput& out) {
+    if (!spec.on_progress) return;
+    Progress p;
+    p.t_s = static_cast<double>(now) * 1e-6;
+    p.state = std::string(control::to_string(out.state));
+    if (out.has_target && out.target.group < queries.size()) {
+      p.target = queries[out.target.group];
+      p.target_logit = out.target.logit;
+    }
+    p.similarity = latest_s;
+    p.placed = out.placed_total;
+    spec.on_progress(p);
+  };
+  auto keep_frame = [&](const std::string& label, const control::TickOutput& out) {
+    if (!spec.record_frames || current_image.width == 0) return;
+    if (res.key_frames.size() >= 24) return;
+    KeyFrame k;
+    k.label = label;
+    k.t_s = static_cast<double>(now) * 1e-6;
+    k.image = current_image;
+    k.detections = current_dets;
+    k.has_target = out.has_target;
+    k.target = out.target.box;
+    k.state = std::string(control::to_string(out.state));
+    res.key_frames.push_back(std::move(k));
+  };
+
+  while (!stop && now < limit_us) {
+    now += kLoopPeriodUs;
+    world.step(kLoopPeriodUs);
+
+    // Pi -> host: the frames the host will actually process.
+    if (effector_pipe.capture_due(now)) {
+      world.render(CameraId::kEffector, renderer, frame, &gt);
+      auto d = detector.detect(frame, gt, world, queries);
+      if (!d) return d.error();
+      InFlight f;
+      f.ticket = effector_pipe.on_capture(now, d->host_ms);
+      f.detections = std::move(d->detections);
+      f.gt = gt;
+      if (spec.record_frames) f.image = frame;
+      host_ms.push_back(d->host_ms);
+      in_flight.push_back(std::move(f));
+    }
+    if (spec.kind == EpisodeKind::kSort && now >= next_shelf_us && shelf_pipe.capture_due(now)) {
+      next_shelf_us = now + shelf_period_us;
+      world.render(CameraId::kShelf, shelf_renderer, frame, &gt);
+      auto d = shelf_detector.detect(frame, gt, world, queries);
+      if (!d) return d.error();
+      InFlight f;
+      f.camera = CameraId::kShelf;
+      f.ticket = shelf_pipe.on_capture(now, d->host_ms);
+      f.similarity = perception::goal_similarity(goal_boxes, d->detections).score;
+      f.detections = std::move(d->detections);
+      in_flight.push_back(std::move(f));
+      ++res.shelf_frames;
+    }
+    // Host -> Pi: replies that have arrived (latest wins, as in the link's mailbox).
+    for (auto it = in_flight.begin(); it != in_flight.end();) {
+      if (it->ticket.reply_us > now) {
+        ++it;
+        continue;
+      }
+      if (it->camera == CameraId::kShelf) {
+        in.has_similarity = true;
+        in.similarity = it->similarity;
+        in.similarity_us = it->ticket.capture_us;
+        latest_s = it->similarity;
+      } else if (it->ticket.capture_us > in.detections.capture_us) {
+        in.detections.clear();
+        in.detections.capture_us = it->ticket.capture_us;
+        for (const auto& det : it->detections) {
+          const auto q = std::find(queries.begin(), queries.end(), det.label);
+          if (q == queries.end()) continue;
+          control::Observation o;
+          o.group = static_cast<std::uint8_t>(q - queries.begin());
+          o.box = det.box;
+          o.logit = det.logit;
+          in.detections.push(o);
+        }
+        rtt_ms.push_back(it->ticket.round_trip_ms());
+        infer_ms.push_back(it->ticket.inference_ms);
+        ++res.frames;
+        current_gt = std::move(it->gt);
+        current_dets = it->detections;
+        current_image = std::move(it->image);
+      }
+      it = in_flight.erase(it);
+    }
+
+    in.now_us = now;
+    const control::TickOutput out = ctl.step(in);
+    std::array<std::uint16_t, control::kMaxActuators> pulses{};
+    for (std::uint32_t i = 0; i < out.actuator_count; ++i) {
+      pulses[i] = static_cast<std::uint16_t>(std::lround(out.pulses_us[i]));
+    }
+    world.arm().command_pulses_us(std::span<const std::uint16_t>(pulses.data(), out.actuator_count));
+    hash = fold(hash, world.state_hash());
+
+    // --- bookkeeping ---
+    if (spec.on_frame && out.has(control::kFlagNewFrame)) {
+      KeyFrame k;
+      k.label = "frame";
+      k.t_s = static_cast<double>(now) * 1e-6;
+      k.image = current_image;
+      k.detections = current_dets;
+      k.has_target = out.has_target;
+      k.target = out.target.box;
+      k.state = std::string(control::to_string(out.state));
+      spec.on_frame(k);
+    }
+    if (out.has(control::kFlagNewFrame) && out.has_target) {
+      last_target_object = match_object(out.target.box, current_gt);
+      if (res.first_detection_s < 0.0) {
+        res.first_detection_s = static_cast<double>(now) * 1e-6;
+        keep_frame("first detection", out);
+      }
+    }
+    const std::string target_label =
+        out.has_target && out.target.group < queries.size() ? queries[out.target.group] : std::string();
+    if (out.state != prev_state || target_label != prev_target) progress(out);
+    if (out.state != prev_state) {
+      if (prev_state == TaskState::kAlign && out.state == TaskState::kApproach && res.aligned_s < 0.0) {
+        res.aligned_s = static_cast<double>(now) * 1e-6;
+      }
+      if (out.state == TaskState::kAlign || out.state == TaskState::kApproach || out.state == TaskState::kGrasp) {
+        keep_frame(std::string(control::to_string(out.state)), out);
+      }
+      if (out.state == TaskState::kGrasp && spec.kind == EpisodeKind::kGraspLift) {
+        res.detected = last_target_object == target_index;
+        grasp_event_mark = world.events().size();
+      }
+      if (spec.kind == EpisodeKind::kGraspLift && out.state == TaskState::kPlace) {
+        // LIFT completed: the trial's verdict.
+        const auto held = world.held_object();
+        res.lifted = held && static_cast<int>(*held) == target_index;
+        stop = true;
+      }
+      if (out.state == TaskState::kDone || out.state == TaskState::kFault) stop = true;
+      prev_state = out.state;
+    }
+    prev_target = target_label;
+  }
+  res.total_s = static_cast<double>(now) * 1e-6;
+  res.final_state = std::string(control::to_string(ctl.state()));
+  res.trajectory_hash = hash;
+
+  if (spec.kind == EpisodeKind::kGraspLift) {
+    // Grasp events since the last GRASP entry tell captured vs why not.
+    const auto ev = world.events();
+    for (std::size_t i = grasp_event_mark; i < ev.size(); ++i) {
+      if (ev[i].kind == sim::GraspEvent::Kind::kCaptured && ev[i].object == target_index) res.grasped = true;
+    }
+    std::optional<sim::CaptureResult> miss;
+    for (std::size_t i = grasp_event_mark; i < ev.size(); ++i) {
+      if (ev[i].kind == sim::GraspEvent::Kind::kMissed && ev[i].object == target_index) {
+        miss = ev[i].check.result;
+        if (std::getenv("GRASP_BENCH_DEBUG")) std::fprintf(stderr, "miss offset %.3f %.3f %.3f width %.3f\n", ev[i].check.offset_m.x(), ev[i].check.offset_m.y(), ev[i].check.offset_m.z(), ev[i].check.width_m);
+      }
+    }
+    res.aligned = res.grasped || (miss && (*miss == sim::CaptureResult::kTooLarge || *miss == sim::CaptureResult::kTooThin));
+    res.success = res.detected && res.grasped && res.lifted;
+    if (res.success) res.outcome = "success";
+    else if (prev_state != TaskState::kPlace && res.first_detection_s < 0.0) res.outcome = "no detection";
+    else if (prev_state != TaskState::kPlace && now >= limit_us) res.outcome = "timeout";
+    else if (prev_state != TaskState::kPlace) res.outcome = "gave up";
+    else if (!res.detected) res.outcome = "wrong object";
+    else if (!res.aligned) res.outcome = "misaligned (" + std::string(miss ? sim::to_string(*miss) : "no object near the jaws") + ")";
+    else if (!res.grasped) res.outcome = "grasp failed";
+    else res.outcome = "dropped";
+  } else {
+    // Ground truth: which objects belong to which group, where did they end up.
+    sim::Renderer gt_renderer;
+    const auto placed = world.placed_boxes(gt_renderer);
+    const auto objects = world.objects();
+    res.placed_by_fsm = 0;
+    bool all_ok = true;
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const sim::ObjectSpec& s = *objects[i].spec;
+      int group = -1;
+      for (std::size_t g = 0; g < res.goal.groups.size() && group < 0; ++g) {
+        if (object_matches_group(s, res.goal.groups[g].query, res.goal.groups[g].exclude)) group = static_cast<int>(g);
+      }
+      const auto pb = std::find_if(placed.begin(), placed.end(), [&](const auto& p) { return p.first == s.name; });
+      const bool on_shelf = objects[i].support == sim::Support::kShelf;
+      if (group >= 0) {
+        ++res.objects_of_interest;
+        const bool inside = on_shelf && pb != placed.end() &&
+                            res.goal.groups[static_cast<std::size_t>(group)].region.bounds.contains(pb->second.cx, pb->second.cy);
+        if (inside) ++res.placed_correctly;
+        else all_ok = false;
+        if (on_shelf && !inside) ++res.misplaced;
+      } else if (on_shelf || objects[i].support == sim::Support::kFloor) {
+        ++res.misplaced;
+        all_ok = false;
+      }
+    }
+    // What the host sees: the final shelf view through the same detector.
+    world.render(CameraId::kShelf, shelf_renderer, res.final_shelf, &gt);
+    auto d = shelf_detector.detect(res.final_shelf, gt, world, queries);
+    if (!d) return d.error();
+    res.final_shelf_detections = d->detections;
+    res.similarity_final = perception::goal_similarity(goal_boxes, res.final_shelf_detections).score;
+    const auto pr = perception::check_placement(res.goal, res.final_shelf_detections);
+    res.placement_check = pr.all_placed && pr.groups_without_detections.empty();
+    res.success = all_ok && res.objects_of_interest > 0;
+    res.outcome = res.success ? "success" : (now >= limit_us ? "timeout" : "incomplete");
+    res.detected = res.placed_correctly > 0;
+  }
+  res.network_mean_s = mean(rtt_ms) / 1000.0;
+  res.inference_p95_s = percentile(infer_ms, 0.95) / 1000.0;
+  res.inference_mean_s = mean(infer_ms) / 1000.0;
+  res.host_ms_mean = mean(host_ms);
+  res.host_ms_p95 = percentile(host_ms, 0.95);
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace grasp::experiments

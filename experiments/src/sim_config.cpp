@@ -1,0 +1,147 @@
+#include "grasp/experiments/sim_config.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace grasp::experiments {
+namespace {
+
+using control::Joint;
+using control::idx;
+
+control::ActuatorConfig actuator_from(const sim::ChannelSpec& ch, const Eigen::Matrix2d& wrist_mix) {
+  control::ActuatorConfig a;
+  a.name = ch.actuator.name;
+  a.mix.fill(0.0);
+  switch (ch.role) {
+    case sim::Role::kYaw: a.mix[idx(Joint::kYaw)] = 1.0; break;
+    case sim::Role::kWristA:
+      a.mix[idx(Joint::kPitch)] = wrist_mix(0, 0);
+      a.mix[idx(Joint::kRoll)] = wrist_mix(0, 1);
+      break;
+    case sim::Role::kWristB:
+      a.mix[idx(Joint::kPitch)] = wrist_mix(1, 0);
+      a.mix[idx(Joint::kRoll)] = wrist_mix(1, 1);
+      break;
+    case sim::Role::kGantryX: a.mix[idx(Joint::kGantryX)] = 1.0; break;
+    case sim::Role::kGantryY: a.mix[idx(Joint::kGantryY)] = 1.0; break;
+    case sim::Role::kGantryZ: a.mix[idx(Joint::kGantryZ)] = 1.0; break;
+    case sim::Role::kClaw: a.mix[idx(Joint::kClaw)] = 1.0; break;
+  }
+  // Same map both ways: the sim servo reads value = (pulse - neutral) / us_per_unit.
+  a.neutral_us = ch.actuator.neutral_us;
+  a.us_per_unit = ch.actuator.us_per_unit;
+  a.pulse_min_us = ch.actuator.pulse_min_us;
+  a.pulse_max_us = ch.actuator.pulse_max_us;
+  return a;
+}
+
+const sim::ActuatorSpec* spec_of(const sim::SimArmConfig& arm, sim::Role role) {
+  for (const auto& ch : arm.channels) {
+    if (ch.role == role) return &ch.actuator;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+sim::JointState search_start_pose() {
+  sim::JointState q;
+  q.gantry_x_m = 0.30;
+  q.gantry_y_m = 0.10;
+  q.gantry_z_m = 0.30;
+  q.pitch_deg = 55.0;
+  q.yaw_deg = 0.0;
+  q.claw = 0.0;
+  return q;
+}
+
+sim::WorldConfig experiment_world_config() {
+  sim::WorldConfig w;
+  w.table_colour = {150, 152, 150};
+  w.table_texture = sim::Texture::kPlain;
+  return w;
+}
+
+control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, const LatencyConfig& latency) {
+  control::ControlConfig c;
+  const sim::SimArmConfig& arm = world.arm;
+  const double loop_s = static_cast<double>(kLoopPeriodUs) * 1e-6;
+
+  c.arm.actuator_count = static_cast<std::uint32_t>(std::min<std::size_t>(arm.channels.size(), control::kMaxActuators));
+  for (std::uint32_t i = 0; i < c.arm.actuator_count; ++i) c.arm.actuators[i] = actuator_from(arm.channels[i], arm.wrist_mix);
+
+  const sim::JointState start = search_start_pose();
+  auto set_joint = [&](Joint j, double lo, double hi, double slew, double home) {
+    auto& l = c.arm.joints[static_cast<std::size_t>(idx(j))];
+    l.min = lo;
+    l.max = hi;
+    l.slew_per_tick = slew;
+    l.home = std::clamp(home, lo, hi);
+    l.safe = l.home;
+  };
+  // Servo joints: a slew limit below the servos' ~300 deg/s so the command never outruns them.
+  set_joint(Joint::kYaw, -90.0, 90.0, 150.0 * loop_s, start.yaw_deg);
+  // Pitch: the wrist servos are +-90 deg and a = pitch + roll; with roll held at 0 pitch may use
+  // the whole range, but looking up past 30 deg only sees the wall.
+  set_joint(Joint::kPitch, -30.0, 85.0, 150.0 * loop_s, start.pitch_deg);
+  set_joint(Joint::kRoll, -45.0, 45.0, 150.0 * loop_s, start.roll_deg);
+  auto gantry = [&](Joint j, sim::Role r, double home) {
+    const sim::ActuatorSpec* s = spec_of(arm, r);
+    const double lo = s ? s->value_min : 0.0;
+    const double hi = s ? s->value_max : 0.5;
+    const double speed = s ? s->max_speed : 0.1;
+    set_joint(j, lo, hi, 0.8 * speed * loop_s, home);
+  };
+  gantry(Joint::kGantryX, sim::Role::kGantryX, start.gantry_x_m);
+  gantry(Joint::kGantryY, sim::Role::kGantryY, start.gantry_y_m);
+  gantry(Joint::kGantryZ, sim::Role::kGantryZ, start.gantry_z_m);
+  set_joint(Joint::kClaw, 0.0, 1.0, 1.5 * loop_s, 0.0);
+
+  // Controller: the sim camera's axes (sim arm.hpp) need s_yaw = -1 (a box right of centre
+  // needs negative yaw) and s_pitch = +1 (a box below centre needs more pitch down). Gains: a
+  // box at the frame edge (e = 0.5) is 31 deg off axis horizontally, so k = 40 deg per unit
+  // error corrects ~2/3 of it per frame -- under-corrected on purpose, because the next box is
+  // measured on a frame captured before this correction took effect (latency).
+  c.controller.s_yaw = -1;
+  c.controller.s_pitch = 1;
+  c.controller.k_yaw_deg = 40.0;
+  c.controller.k_pitch_deg = 30.0;
+  c.controller.gain = 1.0;
+  c.controller.alpha = 0.5;
+  c.controller.deadband = 0.03;
+
+  // FSM geometry. Search from above the near half of the table, looking down and ahead, so a
+  // z-approach (descend while keeping the box centred) brings the jaws onto anything within
+  // reach (the jaws are wrist_to_jaw_m ahead of the pivot).
+  c.fsm.search_position = {start.gantry_x_m, start.gantry_y_m, start.gantry_z_m};
+  c.fsm.search_pitch_deg = start.pitch_deg;
+  c.fsm.search_yaw_min_deg = -50.0;
+  c.fsm.search_yaw_max_deg = 50.0;
+  c.fsm.approach_axis = Joint::kGantryZ;
+  c.fsm.approach_step_per_frame = -0.012;
+  c.fsm.lift_to = 0.30;
+  c.fsm.tau_close = 0.45;
+  c.fsm.align_frames = 1;
+  c.fsm.grasp_us = 900'000;
+  c.fsm.release_us = 700'000;
+  c.fsm.settle_us = 200'000;
+
+  // Detection timing. A reply describes a frame ~RTT old and the next one comes ~inference
+  // later, so the age seen by the loop peaks near RTT + inference: stale only beyond 2x that.
+  const double infer_ms = latency.measured_inference ? 30.0 : latency.inference_ms;
+  const double cycle_ms = latency.uplink_ms + latency.downlink_ms + infer_ms + 1000.0 / std::max(1.0, latency.camera_fps);
+  c.fsm.stale_after_us = static_cast<std::int64_t>(std::max(1000.0, 2.5 * cycle_ms) * 1000.0);
+  c.fsm.hold_timeout_us = c.fsm.stale_after_us + 3'000'000;
+  // The sweep must be slow enough that a detection still points at something in view when it
+  // arrives: a full sweep lasts at least 12 detection cycles.
+  c.fsm.search_period_us = static_cast<std::int64_t>(std::max(8000.0, 12.0 * cycle_ms) * 1000.0);
+  // "No object of interest for N frames": N frames must span more than a full sweep, or the
+  // task would end before the scan has looked everywhere.
+  c.fsm.terminate_missed_frames =
+      static_cast<int>(std::ceil(1.5 * static_cast<double>(c.fsm.search_period_us) / 1000.0 / cycle_ms));
+  c.fsm.lost_frames = std::max(3, static_cast<int>(std::ceil(1500.0 / cycle_ms)));
+  return c;
+}
+
+}  // namespace grasp::experiments
