@@ -24,4 +24,6 @@ set(PKG_CONFIG_EXECUTABLE pkg-config CACHE FILEPATH "pkg-config")
 # ctest runs aarch64 test binaries through qemu. -L / lets qemu find the multiarch
 # libraries (/lib/ld-linux-aarch64.so.1 and /usr/lib/aarch64-linux-gnu) that dpkg installed.
 find_program(GRASP_QEMU qemu-aarch64-static REQUIRED)
-set(CMAKE_CROSSCOMPILING_EMULATOR ${GRASP_QEMU};-L;/usr/${GRASP_TRIPLE})
+# -L / (not /usr/${GRASP_TRIPLE}): with the cross-toolchain sysroot, qemu 7.2 hangs in the first
+# pthread_create, so every threaded test timed out.
+set(CMAKE_CROSSCOMPILING_EMULATOR ${GRASP_QEMU};-L;/)
