@@ -287,7 +287,11 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
       const float lambert = std::max(0.0f, nw.dot(to_light));
       const float shade = static_cast<float>(light.ambient) + static_cast<float>(light.diffuse) * lambert;
       float col[3];
-      for (int k = 0; k < 3; ++k) col[k] = albedo[k] * shade * tint[k];
+      std::uint8_t col8[3];
+      for (int k = 0; k < 3; ++k) {
+        col[k] = albedo[k] * shade * tint[k];
+        col8[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k]));
+      }
 
       std::array<ClipVert, 3> in;
       for (int k = 0; k < 3; ++k) in[static_cast<std::size_t>(k)] = {cam_vertices_[tri[static_cast<std::size_t>(k)]], local_vertices_[tri[static_cast<std::size_t>(k)]]};
@@ -337,6 +341,8 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
         V3 lz[3] = {V3::Zero(), V3::Zero(), V3::Zero()};
         if (textured)
           for (int k = 0; k < 3; ++k) lz[k] = v[static_cast<std::size_t>(k)]->local * iz[k];
+        const float dz_dx = (A0 * iz[0] + A1 * iz[1] + A2 * iz[2]) * inv_area;
+        const V3 dl_dx = textured ? V3((A0 * lz[0] + A1 * lz[1] + A2 * lz[2]) * inv_area) : V3::Zero();
         for (int pv = v_lo; pv <= v_hi; ++pv) {
           const float py = static_cast<float>(pv) + 0.5f;
           // The row's exact span where all three edge functions are >= 0, so large
@@ -354,27 +360,31 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
           const int s_hi = std::min(u_hi, static_cast<int>(std::floor(x_hi - 0.5f)));
           if (s_lo > s_hi) continue;
           const float px0 = static_cast<float>(s_lo) + 0.5f;
-          float e0 = A0 * px0 + Rs[0];
-          float e1 = A1 * px0 + Rs[1];
-          float e2 = A2 * px0 + Rs[2];
+          // 1/z and the perspective-weighted texture coordinates are affine in screen x,
+          // so step them instead of recomputing barycentrics per pixel.
+          float z_inv = (A0 * iz[0] + A1 * iz[1] + A2 * iz[2]) * inv_area * px0 +
+                        (Rs[0] * iz[0] + Rs[1] * iz[1] + Rs[2] * iz[2]) * inv_area;
           const std::size_t row = static_cast<std::size_t>(pv) * W;
-          for (int pu = s_lo; pu <= s_hi; ++pu, e0 += A0, e1 += A1, e2 += A2) {
+          V3 lnum = V3::Zero();
+          if (textured) lnum = ((A0 * px0 + Rs[0]) * lz[0] + (A1 * px0 + Rs[1]) * lz[1] + (A2 * px0 + Rs[2]) * lz[2]) * inv_area;
+          for (int pu = s_lo; pu <= s_hi; ++pu, z_inv += dz_dx, lnum += dl_dx) {
             const std::size_t p = row + static_cast<std::size_t>(pu);
             if (acc != nullptr && stamp_[p] != stamp) {
               stamp_[p] = stamp;
               acc->add(pu, pv);
             }
-            // Inside the span the edge values are >= 0 up to rounding; clamp, don't test.
-            const float b0 = std::max(0.0f, e0) * inv_area, b1 = std::max(0.0f, e1) * inv_area,
-                        b2 = std::max(0.0f, e2) * inv_area;
-            const float z_inv = b0 * iz[0] + b1 * iz[1] + b2 * iz[2];
             if (z_inv <= inv_depth_[p]) continue;
             inv_depth_[p] = z_inv;
             ids_[p] = it.id;
-            float g = 1.0f;
-            if (textured) g = texture_gain(it.texture, (b0 * lz[0] + b1 * lz[1] + b2 * lz[2]) / z_inv);
             std::uint8_t* o = out.rgb.data() + 3 * p;
-            for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k] * g));
+            if (textured) {
+              const float g = texture_gain(it.texture, lnum / z_inv);
+              for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k] * g));
+            } else {
+              o[0] = col8[0];
+              o[1] = col8[1];
+              o[2] = col8[2];
+            }
             ++stats.pixels_shaded;
           }
         }
@@ -383,23 +393,35 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
   }
 
   // Sensor noise: uniform, zero-mean, standard deviation noise_sigma (a uniform byte has
-  // sd 73.9), 8 channel values per 64-bit draw of a seeded SplitMix64 stream.
+  // sd 73.9). A 64 KiB table of uniform bytes (fixed) is read from a seeded random offset
+  // per row, so the per-byte work is one saturating add the compiler vectorizes.
   if (light.noise_sigma > 0.0) {
     std::array<std::int16_t, 256> nl{};
     const double k = light.noise_sigma / 73.9;
     for (int b = 0; b < 256; ++b) nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
+    const std::size_t row_bytes = static_cast<std::size_t>(W) * 3;
+    if (noise_.size() != kNoiseTable + row_bytes || noise_sigma_ != light.noise_sigma) {
+      noise_.resize(kNoiseTable + row_bytes);
+      std::uint64_t s = 0x5EED5EED5EEDULL;
+      for (std::size_t i = 0; i < noise_.size(); ++i) {
+        std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        noise_[i] = nl[static_cast<std::size_t>((z ^ (z >> 31)) & 255u)];
+      }
+      noise_sigma_ = light.noise_sigma;
+    }
     std::uint64_t s = noise_seed;
-    const std::size_t nbytes = npx * 3;
-    std::uint8_t* px = out.rgb.data();
-    for (std::size_t i = 0; i < nbytes;) {
+    for (std::uint32_t pv = 0; pv < H; ++pv) {
       std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
       z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
       z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
       z ^= z >> 31;
-      for (int j = 0; j < 8 && i < nbytes; ++j, ++i) {
-        const int v = px[i] + nl[static_cast<std::size_t>(z & 255u)];
-        px[i] = static_cast<std::uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
-        z >>= 8;
+      const std::int16_t* n = noise_.data() + (z % kNoiseTable);
+      std::uint8_t* px = out.rgb.data() + static_cast<std::size_t>(pv) * row_bytes;
+      for (std::size_t i = 0; i < row_bytes; ++i) {
+        const int v = px[i] + n[i];
+        px[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
       }
     }
   }

@@ -125,8 +125,7 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
 
   // Static scenery: floor, table, shelf unit on a cabinet.
   const ShelfGeometry& s = cfg.shelf;
-  w.scenery_.push_back(scenery_box(-1.5, 2.1, -1.5, 1.3, kFloorZ - 0.02, kFloorZ, kFloorColour));
-  w.scenery_.push_back(scenery_box(0.0, 0.60, 0.0, 0.40, -0.03, 0.0, kTableColour, Texture::kWoodGrain));
+  w.scenery_.push_back(scenery_box(0.0, 0.60, 0.0, 0.40, -0.03, 0.0, cfg.table_colour, cfg.table_texture));
   const double t = s.board_thickness_m;
   w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, kFloorZ, s.bottom_z_m - t, kShelfBackColour));
   for (int k = 0; k < s.count; ++k) {
@@ -137,6 +136,7 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
   w.scenery_.push_back(scenery_box(s.x_min_m - t, s.x_min_m, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
   w.scenery_.push_back(scenery_box(s.x_max_m, s.x_max_m + t, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
   w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_back_m, s.y_back_m + t, s.bottom_z_m, s.roof_z(), kShelfBackColour));
+  w.scenery_.push_back(scenery_box(-1.5, 2.1, -1.5, 1.3, kFloorZ - 0.02, kFloorZ, kFloorColour));
   return w;
 }
 
@@ -278,8 +278,9 @@ CameraModel World::camera(CameraId id) const {
 }
 
 void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
+  // Nearest things first (objects, arm, then the big scenery quads), so the z-test rejects
+  // hidden table and floor pixels before they are shaded.
   items.clear();
-  items.insert(items.end(), scenery_.begin(), scenery_.end());
   for (std::size_t i = 0; i < objects_.size(); ++i) {
     const ObjectState& o = objects_[i];
     for (const Part& part : o.spec->parts) {
@@ -313,8 +314,8 @@ void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
       items.push_back(jaw);
     }
   }
+  items.insert(items.end(), scenery_.begin(), scenery_.end());
 }
-
 std::uint64_t World::frame_seed(CameraId id) const noexcept {
   std::uint64_t h = mix64(scenario_.seed, 0x4E4F495345ULL);  // "NOISE"
   h = mix64(h, static_cast<std::uint64_t>(id));

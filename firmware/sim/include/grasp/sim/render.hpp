@@ -11,9 +11,9 @@
 // pixel centres at +0.5. Normalized boxes divide by width/height ((0,0) top-left, (1,1)
 // bottom-right), as everywhere in GRASP.
 //
-// Lifecycle: construct once per camera (buffers are allocated for the largest size seen
-// and reused; steady-state rendering does not allocate). Not thread-safe: one Renderer
-// per rendering thread.
+// Lifecycle: construct once per camera (frame buffers are allocated for the largest size
+// seen and reused; with ground truth on, a render allocates only two small per-object
+// arrays). Not thread-safe: one Renderer per rendering thread.
 
 #include <cstddef>
 #include <cstdint>
@@ -128,6 +128,9 @@ class Renderer {
   std::uint32_t stamp_counter_ = 0;
   std::vector<Eigen::Vector3f> cam_vertices_;   // scratch, reused
   std::vector<Eigen::Vector3f> local_vertices_; // scratch (scaled part-local, for textures)
+  static constexpr std::size_t kNoiseTable = 65536;
+  std::vector<std::int16_t> noise_;              // uniform noise values, built once per sigma
+  double noise_sigma_ = -1.0;
 };
 
 }  // namespace grasp::sim

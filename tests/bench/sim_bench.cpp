@@ -1,0 +1,101 @@
+// Frames/s of the sim cameras and cost of a lockstep tick. Each render benchmark also
+// reports x_fill: its time per frame divided by the time to fill the same RGB frame once
+// (a same-process baseline, so the ratio is comparable across machines and load). fps is
+// per CPU second (Google Benchmark's rate counters use CPU time).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <vector>
+
+#include "grasp/sim/world.hpp"
+
+namespace grasp::sim {
+namespace {
+
+World make_world(Level level, std::uint32_t shelf_w, std::uint32_t shelf_h) {
+  auto sc = generate_scenario(ScenarioSpec{level, "pink bottle", {}, 7});
+  if (!sc) {
+    std::fprintf(stderr, "sim_bench: %s\n", sc.error().describe().c_str());
+    std::abort();
+  }
+  WorldConfig cfg;
+  cfg.shelf_camera = {shelf_w, shelf_h, 58.0};
+  auto w = World::create(cfg, *sc);
+  if (!w) {
+    std::fprintf(stderr, "sim_bench: %s\n", w.error().describe().c_str());
+    std::abort();
+  }
+  return std::move(*w);
+}
+
+// Thread CPU time: the machine is shared, so wall time would measure the neighbours.
+double cpu_now_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double fill_seconds(std::size_t bytes) {
+  std::vector<std::uint8_t> buf(bytes);
+  const int reps = 200;
+  const double t0 = cpu_now_s();
+  for (int i = 0; i < reps; ++i) {
+    std::memset(buf.data(), i & 0xFF, buf.size());
+    benchmark::DoNotOptimize(buf.data());
+    benchmark::ClobberMemory();
+  }
+  return (cpu_now_s() - t0) / reps;
+}
+
+void render_bench(benchmark::State& state, CameraId id, Level level, std::uint32_t w, std::uint32_t h) {
+  World world = make_world(level, w, h);
+  Renderer r;
+  Image img;
+  std::vector<GroundTruthBox> gt;
+  world.render(id, r, img, &gt);  // warm buffers
+  const double fill = fill_seconds(img.rgb.size());
+  std::uint64_t tris = 0;
+  const double t0 = cpu_now_s();
+  for (auto _ : state) {
+    const RenderStats s = world.render(id, r, img, &gt);
+    tris = s.triangles_drawn;
+    benchmark::DoNotOptimize(img.rgb.data());
+  }
+  const double per_frame = (cpu_now_s() - t0) / static_cast<double>(state.iterations());
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["x_fill"] = per_frame / fill;
+  state.counters["triangles"] = static_cast<double>(tris);
+}
+
+void BM_RenderEffector640x480Hard(benchmark::State& s) { render_bench(s, CameraId::kEffector, Level::kHard, 640, 480); }
+void BM_RenderEffector640x480Easy(benchmark::State& s) { render_bench(s, CameraId::kEffector, Level::kEasy, 640, 480); }
+void BM_RenderShelf640x480(benchmark::State& s) { render_bench(s, CameraId::kShelf, Level::kHard, 640, 480); }
+void BM_RenderShelf1280x720(benchmark::State& s) { render_bench(s, CameraId::kShelf, Level::kHard, 1280, 720); }
+
+void BM_WorldStep20ms(benchmark::State& state) {
+  World world = make_world(Level::kHard, 640, 480);
+  JointState q = world.joints();
+  int i = 0;
+  for (auto _ : state) {
+    q.yaw_deg = (i++ % 2) ? 20.0 : -20.0;
+    world.arm().command_joints(q);
+    world.step(20'000);
+    benchmark::DoNotOptimize(world.state_hash());
+  }
+  state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_RenderEffector640x480Hard)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderEffector640x480Easy)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderShelf640x480)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderShelf1280x720)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WorldStep20ms)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace grasp::sim
+
+BENCHMARK_MAIN();
