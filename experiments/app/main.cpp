@@ -1,73 +1,293 @@
+// grasp-bench: the paper's experiments, sim calibration and the demo report, in-process.
+//   grasp-bench experiment table1|table2|sorting|all [--trials N] [--seed S] [--out DIR] [--jobs 2]
+//   grasp-bench episode --target "pink bottle" --level easy [--config full] [--json]
+//   grasp-bench calibrate [--out FILE]
+//   grasp-bench demo ["instruction"] [--out DIR] [--seed S]
+// Exit codes: 0 ok, 1 run error, 2 usage error.
+
+#include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <mutex>
 #include <string>
 
 #include <CLI/CLI.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <nlohmann/json.hpp>
 
+#include "grasp/experiments/calibrate.hpp"
+#include "grasp/experiments/demo.hpp"
 #include "grasp/experiments/episode.hpp"
+#include "grasp/experiments/report.hpp"
+#include "grasp/experiments/sim_config.hpp"
+#include "grasp/experiments/suites.hpp"
 
 using namespace grasp;
 using namespace grasp::experiments;
+namespace fs = std::filesystem;
+
+namespace {
+
+int fail(const std::string& what) {
+  std::fprintf(stderr, "grasp-bench: %s\n", what.c_str());
+  return 1;
+}
+
+Result<Ablation> parse_ablation(const std::string& name) {
+  for (const auto& a : {ablation_full(), ablation_open_loop(), ablation_no_smoothing_deadband(),
+                        ablation_random_selection(), ablation_first_selection()}) {
+    if (a.name == name) return a;
+  }
+  return make_error(ErrorCode::kInvalidArgument,
+                    "--config: must be full, open_loop, no_smoothing_deadband, random_selection or first_selection");
+}
+
+nlohmann::json result_json(const EpisodeResult& r) {
+  return {{"seed", r.seed},          {"level", r.level},
+          {"target", r.target},      {"query", r.query},
+          {"config", r.config},      {"detector", r.detector},
+          {"success", r.success},    {"outcome", r.outcome},
+          {"detected", r.detected},  {"aligned", r.aligned},
+          {"grasped", r.grasped},    {"lifted", r.lifted},
+          {"final_state", r.final_state}, {"total_s", r.total_s},
+          {"first_detection_s", r.first_detection_s}, {"aligned_s", r.aligned_s},
+          {"network_mean_s", r.network_mean_s}, {"inference_p95_s", r.inference_p95_s},
+          {"host_ms_mean", r.host_ms_mean}, {"frames", r.frames},
+          {"objects_of_interest", r.objects_of_interest}, {"placed_correctly", r.placed_correctly},
+          {"misplaced", r.misplaced}, {"similarity_final", r.similarity_final},
+          {"placement_check", r.placement_check}, {"trajectory_hash", std::to_string(r.trajectory_hash)},
+          {"wall_s", r.wall_s}};
+}
+
+struct Common {
+  int trials = 10;
+  std::uint64_t seed = 1;
+  int jobs = 2;
+  std::string latency = "paper";
+  std::string detector = "hybrid";
+  bool jpeg = false;
+  bool no_noise = false;
+};
+
+Result<SuiteOptions> suite_options(const Common& c) {
+  SuiteOptions o;
+  o.trials = c.trials;
+  o.seed = c.seed;
+  o.jobs = c.jobs;
+  auto lat = latency_profile(c.latency);
+  if (!lat) return lat.error();
+  o.latency = *lat;
+  if (!parse_detector_mode(c.detector, o.detector.mode)) {
+    return make_error(ErrorCode::kInvalidArgument, "--detector: must be hybrid, embedded or oracle");
+  }
+  o.detector.jpeg_roundtrip = c.jpeg;
+  o.detector.noise = !c.no_noise;
+  return o;
+}
+
+int run_experiments(const std::string& which, const Common& c, const fs::path& out_dir) {
+  auto opts = suite_options(c);
+  if (!opts) return fail(opts.error().message);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return fail("cannot create " + out_dir.string() + ": " + ec.message());
+  const fs::path csv = out_dir / "results.csv";
+  fs::remove(csv, ec);
+
+  struct Suite {
+    std::string name;
+    std::vector<EpisodeSpec> specs;
+    std::vector<EpisodeResult> results;
+  };
+  std::vector<Suite> suites;
+  if (which == "table1" || which == "all") suites.push_back({"table1", table1_specs(*opts), {}});
+  if (which == "table2" || which == "all") suites.push_back({"table2", table2_specs(*opts), {}});
+  if (which == "sorting" || which == "all") suites.push_back({"sorting", sorting_specs(*opts), {}});
+  if (suites.empty()) {
+    std::fprintf(stderr, "grasp-bench experiment: unknown experiment '%s' (table1, table2, sorting, all)\n", which.c_str());
+    return 2;
+  }
+  std::size_t total = 0;
+  for (const auto& s : suites) total += s.specs.size();
+  std::size_t base = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool tty = isatty(fileno(stderr)) != 0;
+  for (auto& s : suites) {
+    auto r = run_suite(s.specs, opts->jobs, [&](std::size_t done, std::size_t, const EpisodeResult& e) {
+      const std::string note = s.name + " " + e.level + " " + (e.target.empty() ? e.query : e.target) + " [" +
+                               e.config + "]: " + e.outcome;
+      std::fprintf(stderr, "%s%s%s", tty ? "\r\033[K" : "", progress_bar(base + done, total, note).c_str(),
+                   tty ? "" : "\n");
+      std::fflush(stderr);
+    });
+    if (!r) return fail(s.name + ": " + r.error().describe());
+    s.results = std::move(*r);
+    base += s.specs.size();
+    if (auto st = write_csv(csv, s.name, s.results); !st) return fail(st.error().message);
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (tty) std::fprintf(stderr, "\n");
+
+  std::vector<EpisodeResult> t1, t2, so;
+  std::string md = "# GRASP experiments (simulated)\n\n";
+  md += "Latency profile `" + opts->latency.name + "`, detector `" + c.detector + "`" +
+        (c.jpeg ? " with JPEG round trip" : "") + (c.no_noise ? ", no error injection" : ", error injection per level") +
+        ", " + std::to_string(c.trials) + " trials per cell, seed " + std::to_string(c.seed) + ", " +
+        std::to_string(opts->jobs) + " jobs, " + std::to_string(static_cast<int>(wall_s)) + " s wall.\n\n";
+  for (auto& s : suites) {
+    if (s.name == "table1") {
+      t1 = s.results;
+      md += "## Table I: closed-loop grasping by difficulty\n\n" + table1_markdown(t1) + "\n";
+    } else if (s.name == "table2") {
+      t2 = s.results;
+      md += "## Table II: ablations (medium level)\n\n" + table2_markdown(t2) + "\n";
+    } else {
+      so = s.results;
+      md += "## Full sorting (the paper's future work)\n\n" + sorting_markdown(so) + "\n";
+    }
+  }
+  std::ofstream(out_dir / "results.md") << md;
+  if (auto st = write_chart_png(out_dir / "chart.png", t1, t2, so); !st) return fail(st.error().message);
+  std::cout << md;
+  std::fprintf(stderr, "grasp-bench: %zu episodes in %.1f s wall; wrote %s/{results.csv,results.md,chart.png}\n", total,
+               wall_s, out_dir.string().c_str());
+  return 0;
+}
+
+void print_progress(const Progress& p) {
+  std::fprintf(stderr, "[demo] t=%7.1fs  %-9s target=%-22s S=%s placed=%u\n", p.t_s, p.state.c_str(),
+               p.target.empty() ? "-" : p.target.c_str(),
+               p.similarity < 0 ? "  - " : (std::to_string(p.similarity).substr(0, 4)).c_str(), p.placed);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"grasp-bench"};
-  std::string target = "brown block", level = "easy", latency = "paper";
-  std::uint64_t seed = 1;
-  bool sort = false;
-  std::string dump;
-  app.add_option("--dump", dump);
-  app.add_option("--target", target);
-  std::string query; app.add_option("--query", query);
-  app.add_option("--level", level);
-  app.add_option("--seed", seed);
-  app.add_option("--latency", latency);
-  app.add_flag("--sort", sort);
-  int every_opt = 0; app.add_option("--every", every_opt);
+  CLI::App app{"grasp-bench: the paper's experiments, sim calibration and the demo report (in-process simulator)"};
+  app.require_subcommand(1);
+  Common common;
+  auto add_common = [&](CLI::App* sub) {
+    sub->add_option("--seed", common.seed, "base seed");
+    sub->add_option("--latency", common.latency, "latency profile: paper | lan | zero")->capture_default_str();
+    sub->add_option("--detector", common.detector, "hybrid | embedded | oracle")->capture_default_str();
+    sub->add_flag("--jpeg", common.jpeg, "JPEG-encode and decode every frame, as over the link");
+    sub->add_flag("--no-noise", common.no_noise, "no detector error injection");
+  };
+
+  auto* exp = app.add_subcommand("experiment", "run table1 | table2 | sorting | all");
+  std::string which;
+  std::string out = "experiments-out";
+  exp->add_option("which", which, "table1 | table2 | sorting | all")->required();
+  exp->add_option("--trials", common.trials, "trials per cell (paper: 10)")->check(CLI::Range(1, 1000));
+  exp->add_option("--out", out, "output folder")->capture_default_str();
+  exp->add_option("--jobs", common.jobs, "parallel episodes")->check(CLI::Range(1, 64))->capture_default_str();
+  add_common(exp);
+
+  auto* ep = app.add_subcommand("episode", "run one episode and print its metrics");
+  std::string target = "pink bottle", level = "easy", query, config = "full", instruction;
+  bool as_json = false, verbose = false;
+  double time_limit_s = 240.0;
+  ep->add_option("--target", target, "object to grasp (sim catalogue name)")->capture_default_str();
+  ep->add_option("--level", level, "easy | medium | hard")->capture_default_str();
+  ep->add_option("--query", query, "detector query (default: the target's name)");
+  ep->add_option("--config", config, "full | open_loop | no_smoothing_deadband | random_selection | first_selection")
+      ->capture_default_str();
+  ep->add_option("--sort", instruction, "run a sorting episode with this instruction instead");
+  ep->add_option("--time-limit", time_limit_s, "simulated seconds");
+  ep->add_flag("--json", as_json, "print the metrics as JSON");
+  ep->add_flag("-v,--verbose", verbose, "print state changes on stderr");
+  add_common(ep);
+
+  auto* cal = app.add_subcommand("calibrate", "fit the shelf-image -> gantry homography from rendered markers");
+  std::string cal_out;
+  cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
+
+  auto* demo = app.add_subcommand("demo", "run the paper's instruction (or yours) and write the demo report");
+  std::string demo_instruction = kPaperInstruction, demo_out;
+  demo->add_option("instruction", demo_instruction, "instruction")->capture_default_str();
+  demo->add_option("--out", demo_out, "report folder (default report/<timestamp>)");
+  add_common(demo);
+
   CLI11_PARSE(app, argc, argv);
-  EpisodeSpec spec;
-  spec.kind = sort ? EpisodeKind::kSort : EpisodeKind::kGraspLift;
-  spec.target = target;
-  spec.query = query;
-  sim::parse_level(level, spec.level);
-  spec.seed = seed;
-  spec.latency = *latency_profile(latency);
-  spec.on_progress = [](const Progress& p) {
-    std::fprintf(stderr, "t=%7.2f %-9s target=%s (%.2f) S=%.2f placed=%u\n", p.t_s, p.state.c_str(), p.target.c_str(),
-                 p.target_logit, p.similarity, p.placed);
-  };
-  spec.record_frames = !dump.empty();
-  int every = 0, fi = 0;
-  every = every_opt;
-  if (!dump.empty()) spec.on_frame = [&](const KeyFrame& f) {
-    if (every <= 0 || (fi++ % every) != 0) return;
-    cv::Mat m(f.image.height, f.image.width, CV_8UC3, const_cast<std::uint8_t*>(f.image.rgb.data()));
-    cv::Mat b; cv::cvtColor(m, b, cv::COLOR_RGB2BGR);
-    for (auto& d : f.detections) {
-      cv::rectangle(b, cv::Rect(int((d.box.cx - d.box.w/2)*b.cols), int((d.box.cy-d.box.h/2)*b.rows), int(d.box.w*b.cols), int(d.box.h*b.rows)), {0,255,0}, 2);
+
+  if (*exp) return run_experiments(which, common, out);
+
+  if (*ep) {
+    EpisodeSpec spec;
+    if (!instruction.empty()) {
+      spec.kind = EpisodeKind::kSort;
+      spec.instruction = instruction;
     }
-    if (f.has_target) cv::circle(b, {int(f.target.cx*b.cols), int(f.target.cy*b.rows)}, 5, {0,0,255}, -1);
-    cv::putText(b, f.state + " t=" + std::to_string(f.t_s), {5, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0,0,255});
-    cv::imwrite(dump + "/a" + std::to_string(100000 + fi) + ".png", b);
-  };
-  auto r = run_episode(spec);
-  if (!r) {
-    std::fprintf(stderr, "error: %s\n", r.error().describe().c_str());
-    return 1;
-  }
-  int k = 0;
-  for (auto& f : r->key_frames) {
-    cv::Mat m(f.image.height, f.image.width, CV_8UC3, f.image.rgb.data());
-    cv::Mat b; cv::cvtColor(m, b, cv::COLOR_RGB2BGR);
-    for (auto& d : f.detections) {
-      cv::rectangle(b, cv::Rect(int((d.box.cx - d.box.w/2)*b.cols), int((d.box.cy-d.box.h/2)*b.rows), int(d.box.w*b.cols), int(d.box.h*b.rows)), {0,255,0}, 2);
-      cv::putText(b, d.label + " " + std::to_string(d.logit).substr(0,4), {int((d.box.cx - d.box.w/2)*b.cols), int((d.box.cy-d.box.h/2)*b.rows)-3}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0,255,0});
+    spec.target = target;
+    spec.query = query;
+    if (!sim::parse_level(level, spec.level)) return fail("--level: must be easy, medium or hard");
+    auto ab = parse_ablation(config);
+    if (!ab) return fail(ab.error().message);
+    spec.ablation = *ab;
+    auto so = suite_options(common);
+    if (!so) return fail(so.error().message);
+    spec.seed = common.seed;
+    spec.latency = so->latency;
+    spec.detector = so->detector;
+    spec.time_limit_s = time_limit_s;
+    if (verbose) spec.on_progress = print_progress;
+    auto r = run_episode(spec);
+    if (!r) return fail(r.error().describe());
+    if (as_json) {
+      std::cout << result_json(*r).dump(2) << '\n';
+    } else {
+      std::printf("%s %s [%s]: %s  total %.1fs  network %.2fs  inference p95 %.2fs  frames %u  host %.1f ms  wall %.2fs\n",
+                  r->level.c_str(), r->target.empty() ? r->query.c_str() : r->target.c_str(), r->config.c_str(),
+                  r->outcome.c_str(), r->total_s, r->network_mean_s, r->inference_p95_s, r->frames, r->host_ms_mean,
+                  r->wall_s);
+      if (spec.kind == EpisodeKind::kSort) {
+        std::printf("  placed correctly %zu/%zu, misplaced %zu, S %.2f, placement check %s\n", r->placed_correctly,
+                    r->objects_of_interest, r->misplaced, r->similarity_final, r->placement_check ? "passed" : "failed");
+      }
     }
-    cv::putText(b, f.label + " " + f.state + " t=" + std::to_string(f.t_s), {5, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0,0,255});
-    cv::imwrite(dump + "/f" + std::to_string(k++) + ".png", b);
+    return 0;
   }
-  std::printf("%s %s: %s total=%.1fs rtt=%.2f inf95=%.2f frames=%u host=%.1fms wall=%.2fs det=%d al=%d gr=%d li=%d  placed=%zu/%zu S=%.2f\n",
-              r->level.c_str(), r->target.c_str(), r->outcome.c_str(), r->total_s, r->network_mean_s, r->inference_p95_s,
-              r->frames, r->host_ms_mean, r->wall_s, r->detected, r->aligned, r->grasped, r->lifted, r->placed_correctly,
-              r->objects_of_interest, r->similarity_final);
+
+  if (*cal) {
+    auto r = calibrate_in_sim(experiment_world_config());
+    if (!r) return fail(r.error().describe());
+    std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
+    std::printf("  reprojection error over the fitted points: rms %.2f mm, max %.2f mm\n", 1000.0 * r->rms_error_m,
+                1000.0 * r->max_error_m);
+    std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
+    const nlohmann::json section = {{"calibration", calib::to_json(r->calibration.shelf)}};
+    if (!cal_out.empty()) {
+      std::ofstream f(cal_out);
+      f << section.dump(2) << '\n';
+      if (!f) return fail("cannot write " + cal_out);
+      std::printf("  wrote %s\n", cal_out.c_str());
+    } else {
+      std::printf("%s\n", section.dump(2).c_str());
+    }
+    return 0;
+  }
+
+  if (*demo) {
+    DemoOptions o;
+    o.instruction = demo_instruction;
+    o.seed = common.seed;
+    o.out_dir = demo_out;
+    auto lat = latency_profile(common.latency);
+    if (!lat) return fail(lat.error().message);
+    o.latency = *lat;
+    std::fprintf(stderr, "[demo] in-process lockstep run: \"%s\"\n", o.instruction.c_str());
+    auto dir = run_demo(o, print_progress);
+    if (!dir) return fail(dir.error().describe());
+    std::ifstream mf(*dir / "metrics.json");
+    const auto m = nlohmann::json::parse(mf, nullptr, false);
+    if (!m.is_discarded()) {
+      std::fprintf(stderr, "[demo] %s: %d/%d objects placed correctly, S=%.2f, placement check %s, %.0f s simulated, %.1f s wall\n",
+                   m.value("outcome", "?").c_str(), m.value("placed_correctly", 0), m.value("objects_of_interest", 0),
+                   m.value("similarity_final", 0.0), m.value("placement_check", false) ? "passed" : "failed",
+                   m.value("sim_time_s", 0.0), m.value("wall_s", 0.0));
+    }
+    std::printf("%s\n", dir->string().c_str());
+    return 0;
+  }
+  return 2;
 }

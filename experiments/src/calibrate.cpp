@@ -10,7 +10,7 @@ namespace grasp::experiments {
 namespace {
 
 constexpr sim::Rgb kMarkerColour{214, 30, 34};  // the embedded detector's "red"
-constexpr double kMarkerSize_m = 0.025;
+constexpr double kMarkerSize_m = 0.06;  // ~30 px across in the 640 px shelf view at 1.1 m
 
 // The arm out of the shelf camera's view (front-left corner, low), so it hides no marker.
 sim::JointState parked_pose() {

@@ -227,7 +227,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   };
   auto keep_frame = [&](const std::string& label, const control::TickOutput& out) {
     if (!spec.record_frames || current_image.width == 0) return;
-    if (res.key_frames.size() >= 24) return;
+    if (res.key_frames.size() >= 19) return;  // a 4 x 5 contact sheet with the final shelf view
     KeyFrame k;
     k.label = label;
     k.t_s = static_cast<double>(now) * 1e-6;
@@ -337,7 +337,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       if (prev_state == TaskState::kAlign && out.state == TaskState::kApproach && res.aligned_s < 0.0) {
         res.aligned_s = static_cast<double>(now) * 1e-6;
       }
-      if (out.state == TaskState::kAlign || out.state == TaskState::kApproach || out.state == TaskState::kGrasp) {
+      if (out.state == TaskState::kAlign || out.state == TaskState::kGrasp || out.state == TaskState::kRelease) {
         keep_frame(std::string(control::to_string(out.state)), out);
       }
       if (out.state == TaskState::kGrasp && spec.kind == EpisodeKind::kGraspLift) {

@@ -1,0 +1,182 @@
+#include "grasp/experiments/demo.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "grasp/render/render.hpp"
+
+namespace grasp::experiments {
+namespace {
+
+cv::Mat to_bgr(const sim::Image& img) {
+  cv::Mat rgb(static_cast<int>(img.height), static_cast<int>(img.width), CV_8UC3,
+              const_cast<std::uint8_t*>(img.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+std::size_t group_of(const GoalState& goal, const std::string& label) {
+  for (std::size_t g = 0; g < goal.groups.size(); ++g) {
+    if (goal.groups[g].query == label) return g;
+  }
+  return 0;
+}
+
+cv::Mat annotate(const KeyFrame& k, const GoalState& goal) {
+  cv::Mat img = to_bgr(k.image);
+  std::vector<render::LabeledBox> boxes;
+  for (const auto& d : k.detections) {
+    boxes.push_back({d.box, d.label, render::group_colour(group_of(goal, d.label)), d.logit});
+  }
+  render::draw_boxes(img, boxes, 2);
+  if (k.has_target) {
+    const cv::Point c(static_cast<int>(k.target.cx * img.cols), static_cast<int>(k.target.cy * img.rows));
+    cv::drawMarker(img, c, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 24, 3);
+  }
+  // Image centre: where the paper's controller drives the target box.
+  cv::drawMarker(img, {img.cols / 2, img.rows / 2}, cv::Scalar(255, 255, 255), cv::MARKER_TILTED_CROSS, 14, 1);
+  char caption[160];
+  std::snprintf(caption, sizeof caption, "t=%.1fs %s (%s)", k.t_s, k.state.c_str(), k.label.c_str());
+  cv::rectangle(img, {0, 0}, {img.cols, 30}, cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::putText(img, caption, {8, 21}, cv::FONT_HERSHEY_SIMPLEX, 0.65, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  return img;
+}
+
+cv::Mat final_shelf_view(const EpisodeResult& r) {
+  cv::Mat shelf = to_bgr(r.final_shelf);
+  render::GoalPictureOptions opt;
+  opt.background = &shelf;
+  opt.fill_alpha = 0.25;
+  auto pic = render::render_goal(r.goal, opt);
+  cv::Mat out = pic ? *pic : shelf.clone();
+  std::vector<render::LabeledBox> boxes;
+  for (const auto& d : r.final_shelf_detections) {
+    boxes.push_back({d.box, d.label, render::group_colour(group_of(r.goal, d.label)), d.logit});
+  }
+  render::draw_boxes(out, boxes, 2);
+  char caption[160];
+  std::snprintf(caption, sizeof caption, "final shelf view: S=%.2f, placement check %s, %zu/%zu placed", r.similarity_final,
+                r.placement_check ? "passed" : "failed", r.placed_correctly, r.objects_of_interest);
+  cv::rectangle(out, {0, out.rows - 30}, {out.cols, out.rows}, cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::putText(out, caption, {8, out.rows - 9}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  return out;
+}
+
+cv::Mat contact_sheet(const EpisodeResult& r, const cv::Mat& final_view) {
+  constexpr int kTileW = 320, kTileH = 240, kCols = 4;
+  std::vector<cv::Mat> tiles;
+  for (const auto& k : r.key_frames) {
+    if (k.image.width == 0) continue;
+    cv::Mat t;
+    cv::resize(annotate(k, r.goal), t, {kTileW, kTileH}, 0, 0, cv::INTER_AREA);
+    tiles.push_back(t);
+  }
+  if (!final_view.empty()) {
+    cv::Mat t;
+    cv::resize(final_view, t, {kTileW, kTileH}, 0, 0, cv::INTER_AREA);
+    tiles.push_back(t);
+  }
+  const int n = std::max<int>(1, static_cast<int>(tiles.size()));
+  const int rows = (n + kCols - 1) / kCols;
+  cv::Mat sheet(rows * (kTileH + 4) + 4, kCols * (kTileW + 4) + 4, CV_8UC3, cv::Scalar(40, 40, 40));
+  for (int i = 0; i < static_cast<int>(tiles.size()); ++i) {
+    const int x = 4 + (i % kCols) * (kTileW + 4);
+    const int y = 4 + (i / kCols) * (kTileH + 4);
+    tiles[static_cast<std::size_t>(i)].copyTo(sheet(cv::Rect(x, y, kTileW, kTileH)));
+  }
+  return sheet;
+}
+
+nlohmann::json metrics_json(const EpisodeResult& r, const std::string& mode) {
+  nlohmann::json j;
+  j["mode"] = mode;
+  j["instruction"] = r.query;
+  j["seed"] = r.seed;
+  j["detector"] = r.detector;
+  j["success"] = r.success;
+  j["outcome"] = r.outcome;
+  j["final_state"] = r.final_state;
+  j["objects_of_interest"] = r.objects_of_interest;
+  j["placed_correctly"] = r.placed_correctly;
+  j["misplaced"] = r.misplaced;
+  j["placed_by_fsm"] = r.placed_by_fsm;
+  j["similarity_final"] = r.similarity_final;
+  j["placement_check"] = r.placement_check;
+  j["sim_time_s"] = r.total_s;
+  j["network_mean_s"] = r.network_mean_s;
+  j["inference_p95_s"] = r.inference_p95_s;
+  j["host_detector_ms_mean"] = r.host_ms_mean;
+  j["host_detector_ms_p95"] = r.host_ms_p95;
+  j["effector_frames"] = r.frames;
+  j["shelf_frames"] = r.shelf_frames;
+  j["wall_s"] = r.wall_s;
+  j["trajectory_hash"] = std::to_string(r.trajectory_hash);
+  j["goal"] = to_json(r.goal);
+  nlohmann::json dets = nlohmann::json::array();
+  for (const auto& d : r.final_shelf_detections) {
+    dets.push_back({{"label", d.label}, {"box", {d.box.cx, d.box.cy, d.box.w, d.box.h}}, {"logit", d.logit}});
+  }
+  j["final_shelf_detections"] = dets;
+  return j;
+}
+
+}  // namespace
+
+std::filesystem::path timestamped_report_dir(const std::filesystem::path& root) {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return root / "report" / buf;
+}
+
+Status write_demo_report(const EpisodeResult& r, const std::filesystem::path& dir, const std::string& mode) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return make_error(ErrorCode::kIo, "cannot create " + dir.string() + ": " + ec.message());
+  auto goal_pic = render::render_goal(r.goal);
+  if (!goal_pic) return goal_pic.error();
+  if (auto s = render::write_png(*goal_pic, (dir / "goal.png").string()); !s) return s;
+  cv::Mat final_view;
+  if (r.final_shelf.width > 0) {
+    final_view = final_shelf_view(r);
+    if (auto s = render::write_png(final_view, (dir / "final_shelf.png").string()); !s) return s;
+  }
+  if (auto s = render::write_png(contact_sheet(r, final_view), (dir / "contact_sheet.png").string()); !s) return s;
+  std::ofstream f(dir / "metrics.json");
+  f << metrics_json(r, mode).dump(2) << '\n';
+  if (!f) return make_error(ErrorCode::kIo, "cannot write " + (dir / "metrics.json").string());
+  return {};
+}
+
+Result<std::filesystem::path> run_demo(const DemoOptions& options, const std::function<void(const Progress&)>& progress) {
+  EpisodeSpec spec;
+  spec.kind = EpisodeKind::kSort;
+  spec.seed = options.seed;
+  spec.level = sim::Level::kMedium;
+  spec.instruction = options.instruction;
+  spec.latency = options.latency;
+  spec.time_limit_s = options.time_limit_s;
+  spec.record_frames = true;
+  spec.on_progress = progress;
+  auto r = run_episode(spec);
+  if (!r) return r.error();
+  const std::filesystem::path dir =
+      options.out_dir.empty() ? timestamped_report_dir(std::filesystem::current_path()) : options.out_dir;
+  if (auto s = write_demo_report(*r, dir, "in-process lockstep runner (grasp-bench demo): sim World + firmware "
+                                          "TaskController + host detector/similarity/planner, latency profile '" +
+                                              options.latency.name + "'");
+      !s) {
+    return s.error();
+  }
+  return dir;
+}
+
+}  // namespace grasp::experiments
