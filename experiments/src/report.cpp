@@ -105,13 +105,16 @@ std::string table1_markdown(const std::vector<EpisodeResult>& results) {
   o << "|---|---|---|---|---|---|\n";
   std::map<std::string, std::pair<int, int>> paper_level, ours_level;
   for (const auto& row : paper_table1()) {
+    // The paper's level figure is over its three objects, whichever of ours ran.
+    auto& pl = paper_level[row.level];
+    pl.first += row.successes;
+    pl.second += 10;
+  }
+  for (const auto& row : paper_table1()) {
     const auto rs = select(results, row.level, row.object, "");
     if (rs.empty()) continue;
     const int s = successes(rs);
     const int n = static_cast<int>(rs.size());
-    auto& pl = paper_level[row.level];
-    pl.first += row.successes;
-    pl.second += 10;
     auto& ol = ours_level[row.level];
     ol.first += s;
     ol.second += n;
@@ -119,7 +122,7 @@ std::string table1_markdown(const std::vector<EpisodeResult>& results) {
       << failure_summary(rs) << " | " << fmt(mean(field(rs, &EpisodeResult::total_s)), 1) << " |\n";
   }
   o << "\n| Difficulty | Paper | Ours |\n|---|---|---|\n";
-  int pt = 0, pn = 0, ot = 0, on = 0;
+  int pt = 0, pn = 0, ot = 0, on = 0;  // overall: over the levels that ran
   for (const char* lvl : {"easy", "medium", "hard"}) {
     if (!ours_level.count(lvl)) continue;
     const auto [ps, pc] = paper_level[lvl];

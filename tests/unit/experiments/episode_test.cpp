@@ -1,0 +1,85 @@
+#include "grasp/experiments/episode.hpp"
+
+#include <gtest/gtest.h>
+
+#include "grasp/experiments/calibrate.hpp"
+#include "grasp/experiments/sim_config.hpp"
+
+namespace grasp::experiments {
+namespace {
+
+EpisodeSpec easy_trial(std::uint64_t seed) {
+  EpisodeSpec s;
+  s.kind = EpisodeKind::kGraspLift;
+  s.level = sim::Level::kEasy;
+  s.target = "brown block";
+  s.seed = seed;
+  return s;
+}
+
+TEST(EpisodeRunner, SeededEasyTrialCompletesWithAGraspAndLift) {
+  auto r = run_episode(easy_trial(1));
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_TRUE(r->success) << r->outcome;
+  EXPECT_TRUE(r->detected);
+  EXPECT_TRUE(r->grasped);
+  EXPECT_TRUE(r->lifted);
+  EXPECT_EQ(r->final_state, "PLACE");  // the trial ends when LIFT completes
+  // Paper latency: one detection per ~3.5 s, and the measured columns show it.
+  EXPECT_GT(r->frames, 3u);
+  EXPECT_NEAR(r->network_mean_s, 3.54, 0.6);
+  // Lockstep: far faster than real time.
+  EXPECT_LT(r->wall_s, r->total_s / 10.0);
+}
+
+TEST(EpisodeRunner, SameSeedGivesTheSameEpisode) {
+  auto a = run_episode(easy_trial(4));
+  auto b = run_episode(easy_trial(4));
+  auto c = run_episode(easy_trial(5));
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  EXPECT_EQ(a->trajectory_hash, b->trajectory_hash);
+  EXPECT_EQ(a->outcome, b->outcome);
+  EXPECT_DOUBLE_EQ(a->total_s, b->total_s);
+  EXPECT_DOUBLE_EQ(a->network_mean_s, b->network_mean_s);
+  EXPECT_EQ(a->frames, b->frames);
+  EXPECT_NE(a->trajectory_hash, c->trajectory_hash);
+}
+
+TEST(EpisodeRunner, UnknownTargetIsAnErrorNamingIt) {
+  EpisodeSpec s = easy_trial(1);
+  s.target = "purple unicorn";
+  auto r = run_episode(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("purple unicorn"), std::string::npos);
+}
+
+TEST(SimCalibration, FitsFromDetectedMarkersWithCentimetreError) {
+  auto r = calibrate_in_sim(experiment_world_config());
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_GE(r->points.size(), 12u);
+  EXPECT_LT(r->rms_error_m, 0.02);
+  EXPECT_LT(r->holdout_rms_m, 0.03);
+  EXPECT_EQ(r->calibration.shelf.points, r->points.size());
+}
+
+TEST(SortingEpisode, ShortEndToEndSortRunsAndIsScoredAgainstGroundTruth) {
+  EpisodeSpec s;
+  s.kind = EpisodeKind::kSort;
+  s.seed = 3;
+  s.instruction = "Put the blue objects on the top shelf";
+  s.time_limit_s = 400.0;
+  auto r = run_episode(s);
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  ASSERT_EQ(r->goal.groups.size(), 1u);
+  EXPECT_EQ(r->goal.groups[0].query, "blue objects");
+  EXPECT_EQ(r->objects_of_interest, 3u);  // blue cup, blue block, blue ball
+  EXPECT_LE(r->placed_correctly, r->objects_of_interest);
+  EXPECT_GT(r->shelf_frames, 0u);
+  EXPECT_GE(r->similarity_final, 0.0);
+  EXPECT_LE(r->similarity_final, 1.0);
+  EXPECT_GT(r->final_shelf.width, 0u);
+  EXPECT_EQ(r->success, r->placed_correctly == r->objects_of_interest && r->misplaced == 0);
+}
+
+}  // namespace
+}  // namespace grasp::experiments

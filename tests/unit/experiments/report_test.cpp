@@ -1,0 +1,61 @@
+#include "grasp/experiments/report.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace grasp::experiments {
+namespace {
+
+EpisodeResult trial(const char* level, const char* target, bool ok, const char* config = "full") {
+  EpisodeResult r;
+  r.level = level;
+  r.target = target;
+  r.config = config;
+  r.success = ok;
+  r.outcome = ok ? "success" : "misaligned (lateral)";
+  r.total_s = 100.0;
+  r.network_mean_s = 3.5;
+  r.inference_p95_s = 3.4;
+  return r;
+}
+
+TEST(Report, TableOneShowsThePaperFigureBesideOurs) {
+  std::vector<EpisodeResult> rs = {trial("easy", "brown block", true), trial("easy", "brown block", false)};
+  const std::string md = table1_markdown(rs);
+  EXPECT_NE(md.find("| easy | Brown Block | 7/10 | 1/2 | misaligned x1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | 86.67% | 50.00% |"), std::string::npos) << md;
+}
+
+TEST(Report, TableTwoRowsCarryThePaperLatencies) {
+  std::vector<EpisodeResult> rs = {trial("medium", "yellow tape", true, "open_loop")};
+  const std::string md = table2_markdown(rs);
+  EXPECT_NE(md.find("| Open | yes | yes | Logit | 4/10 / 1/1 | 4.42 / 3.50 | 5.50 / 3.40 | 12.42 / 100.00 |"),
+            std::string::npos)
+      << md;
+}
+
+TEST(Report, CsvHasAHeaderAndOneRowPerEpisode) {
+  const auto dir = std::filesystem::temp_directory_path() / "grasp_report_test";
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "r.csv";
+  std::filesystem::remove(path);
+  ASSERT_TRUE(write_csv(path, "table1", {trial("easy", "pink bottle", true), trial("hard", "magenta marker", false)}).ok());
+  std::ifstream f(path);
+  std::string line;
+  int lines = 0;
+  while (std::getline(f, line)) ++lines;
+  EXPECT_EQ(lines, 3);
+  ASSERT_TRUE(write_chart_png(dir / "c.png", {trial("easy", "pink bottle", true)}, {}, {}).ok());
+  EXPECT_GT(std::filesystem::file_size(dir / "c.png"), 1000u);
+}
+
+TEST(Report, ProgressBarFillsInProportion) {
+  const std::string b = progress_bar(5, 10, "x", 10);
+  EXPECT_EQ(b.substr(0, 13), "[#####.....] ");
+}
+
+}  // namespace
+}  // namespace grasp::experiments
