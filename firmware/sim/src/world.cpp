@@ -12,7 +12,6 @@ namespace grasp::sim {
 namespace {
 
 constexpr std::size_t kMaxEvents = 4096;
-constexpr Rgb kTableColour{176, 128, 80};
 constexpr Rgb kShelfColour{226, 220, 206};
 constexpr Rgb kShelfBackColour{206, 198, 184};
 constexpr Rgb kFloorColour{110, 112, 118};
