@@ -26,6 +26,7 @@ endif()
 
 add_executable(grasp-fw src/main.cpp)
 target_link_libraries(grasp-fw PRIVATE grasp_fw_app)
+target_link_libraries(grasp-fw PRIVATE grasp_fw_daemon)  # run verb (issue 6, firmware/link)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
 endif()

@@ -1,4 +1,4 @@
-// grasp-fw: the Pi daemon's command line. Verbs here: bench-loop, check-config, probe.
+// grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config, probe.
 #include <cstdio>
 #include <iostream>
 
@@ -10,6 +10,7 @@
 #include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
+#include "grasp/link/daemon.hpp"  // run (issue 6)
 
 #ifndef GRASP_VERSION
 #define GRASP_VERSION "0.0.0"
@@ -43,7 +44,24 @@ int main(int argc, char** argv) {
   auto* pr = app.add_subcommand("probe", "open the servo and cameras a config names and report");
   pr->add_option("file", probe_path, "JSON config")->required();
 
+  // run: the daemon (firmware/link/daemon.hpp; exit codes 0 ok, 1 runtime, 2 config).
+  grasp::link::RunOptions run_opts;
+  auto* rn = app.add_subcommand("run", "run the daemon: cameras -> host link -> RT control loop -> servos");
+  rn->add_option("--config", run_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
+  rn->add_option("--backend", run_opts.backend, "config (default), sim, replay or hardware")
+      ->check(CLI::IsMember({"config", "sim", "replay", "hardware"}));
+  rn->add_option("--host", run_opts.host, "grasp-host address (overrides link.host)");
+  rn->add_option("--port", run_opts.port, "grasp-host port (overrides link.port)")->check(CLI::Range(1, 65535));
+  rn->add_option("--robot-name", run_opts.robot_name, "this robot's name (overrides link.robot_name)");
+  rn->add_option("--psk-file", run_opts.psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  rn->add_option("--log-level", run_opts.log_level, "trace, debug, info, warn, error, critical, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  rn->add_option("--duration", run_opts.duration_s, "shut down (safe pose first) after this many seconds")
+      ->check(CLI::Range(0.0, 1e9));
+
   CLI11_PARSE(app, argc, argv);
+
+  if (*rn) return grasp::link::run_daemon(run_opts);
 
   if (*bl) {
     bench.run_cyclictest = !no_cyclic;

@@ -85,10 +85,11 @@ Status validate(const ClientConfig& cfg) {
 struct Client::Impl {
   enum class State { kIdle, kConnecting, kHandshake, kUp, kWaiting, kStopped };
 
-  explicit Impl(ClientConfig c)
-      : cfg(std::move(c)), watchdog(cfg.heartbeat), backoff(cfg.backoff) {}
+  Impl(ClientConfig c, ClientHooks h)
+      : cfg(std::move(c)), hooks(std::move(h)), watchdog(cfg.heartbeat), backoff(cfg.backoff) {}
 
   ClientConfig cfg;
+  ClientHooks hooks;
   asio::io_context io{1};
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard;
   tcp::socket socket{io};
@@ -197,7 +198,10 @@ struct Client::Impl {
     control_q.clear();
     writing = false;
     errors_this_connection = 0;
-    if (up.exchange(false)) bump(st.disconnects);
+    if (up.exchange(false)) {
+      bump(st.disconnects);
+      if (hooks.on_link_change) hooks.on_link_change(false);
+    }
   }
 
   void drop(const std::string& why) {
@@ -257,6 +261,7 @@ struct Client::Impl {
     }
     send_heartbeat();  // key confirmation: the host's session goes up on this
     up.store(true, std::memory_order_release);
+    if (hooks.on_link_change) hooks.on_link_change(true);
     sessions.fetch_add(1, std::memory_order_relaxed);
     bump(st.sessions);
     spdlog::info("link: connected to {}:{} as '{}' (host '{}')", cfg.host, cfg.port, cfg.robot_name, ack.robot_name);
@@ -419,6 +424,7 @@ struct Client::Impl {
       u.capture_us = (s.valid && s.sequence == det->frame_sequence) ? s.capture_us : -1;
       u.received_us = t;
       u.msg = std::move(*det);
+      if (hooks.on_detections) hooks.on_detections(u);
       box.publish();
     } else if (auto* task = std::get_if<proto::TaskMsg>(&m)) {
       bump(st.tasks_received);
@@ -427,6 +433,7 @@ struct Client::Impl {
       TaskUpdate& u = task_box.back();
       u.generation = ++task_generation;
       u.task = std::move(*task);
+      if (hooks.on_task) hooks.on_task(u);
       task_box.publish();
     } else if (std::holds_alternative<proto::HeartbeatMsg>(m)) {
       bump(st.heartbeats_received);
@@ -449,15 +456,18 @@ struct Client::Impl {
     deadline.cancel();
     tick.cancel();
     retry.cancel();
-    if (up.exchange(false)) bump(st.disconnects);
+    if (up.exchange(false)) {
+      bump(st.disconnects);
+      if (hooks.on_link_change) hooks.on_link_change(false);
+    }
     guard.reset();
   }
 };
 
-Result<std::unique_ptr<Client>> Client::create(ClientConfig config) {
+Result<std::unique_ptr<Client>> Client::create(ClientConfig config, ClientHooks hooks) {
   if (auto s = validate(config); !s) return s.error();
   if (!config.now_us) config.now_us = monotonic_now_us;
-  return std::unique_ptr<Client>(new Client(std::make_unique<Impl>(std::move(config))));
+  return std::unique_ptr<Client>(new Client(std::make_unique<Impl>(std::move(config), std::move(hooks))));
 }
 
 Client::Client(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

@@ -137,9 +137,11 @@ struct Worker {
         q = queries;
         boxes = goal_boxes;
       }
-      deliver(process(job, image, g, q, boxes));
+      Reply reply = process(job, image, g, q, boxes);
+      // Counted before the reply leaves: whoever sees the reply sees the count.
       processed.fetch_add(1, std::memory_order_relaxed);
       bump(counters->frames_processed);
+      deliver(std::move(reply));
       std::lock_guard<std::mutex> lock(mu);
       if (spare.capacity() < job.payload.capacity()) spare.swap(job.payload);
     }

@@ -54,6 +54,17 @@ struct ClientConfig {
   std::function<double()> uniform01;     // jitter source in [0,1); default: a seeded mt19937
 };
 
+struct DetectionUpdate;
+struct TaskUpdate;
+
+// Optional hooks, called on the link thread right after the mailbox was published (the daemon
+// converts into the RT loop's own mailboxes there). They must not block.
+struct ClientHooks {
+  std::function<void(const DetectionUpdate&)> on_detections;
+  std::function<void(const TaskUpdate&)> on_task;
+  std::function<void(bool up)> on_link_change;
+};
+
 // Names the offending key, e.g. "link.port: must be in [1, 65535], got 0".
 Status validate(const ClientConfig& cfg);
 
@@ -97,7 +108,7 @@ struct ClientStats {
 
 class Client {
  public:
-  static Result<std::unique_ptr<Client>> create(ClientConfig config);
+  static Result<std::unique_ptr<Client>> create(ClientConfig config, ClientHooks hooks = {});
   ~Client();
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;

@@ -1,0 +1,50 @@
+#pragma once
+// Link messages -> the control FSM's inputs (pure; start-up/link-thread code, it allocates only
+// in set_task).
+//
+//   TaskMsg (a GoalState)  -> control::Task: one GroupTask per goal group, its place target the
+//                             centre of the group's region phi mapped from shelf-image
+//                             coordinates to the gantry through the shelf calibration.
+//   DetectionsMsg          -> control::DetectionFrame: each detection's label is matched to the
+//                             task's group queries (the detector only returns query labels), so
+//                             Observation::group is that group's index; labels of no group are
+//                             dropped. capture_us is the capture time the link stamped (-1 if
+//                             unknown, which the FSM treats as stale: never move on it).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "grasp/calib/homography.hpp"
+#include "grasp/control/task_controller.hpp"
+#include "grasp/link/client.hpp"
+#include "grasp/proto/messages.hpp"
+
+namespace grasp::link {
+
+class TaskBridge {
+ public:
+  explicit TaskBridge(calib::ShelfCalibration calibration) : calib_(std::move(calibration)) {}
+
+  // Builds the control task for `msg` and remembers its group queries. Errors: no groups, too
+  // many groups, or a region whose centre maps outside the plane (NaN).
+  Result<control::Task> set_task(const proto::TaskMsg& msg);
+
+  // RT-safe apart from string comparisons (no allocation).
+  void to_detection_frame(const DetectionUpdate& update, control::DetectionFrame& out) const noexcept;
+
+  [[nodiscard]] const std::vector<std::string>& queries() const noexcept { return queries_; }
+  [[nodiscard]] std::uint32_t task_id() const noexcept { return task_id_; }
+  // True when `msg` is the task already running (same id and goal): a host that restarted and
+  // re-sends it must not restart the arm's task.
+  [[nodiscard]] bool is_current(const proto::TaskMsg& msg) const noexcept { return has_task_ && msg == current_; }
+
+ private:
+  calib::ShelfCalibration calib_;
+  std::vector<std::string> queries_;
+  std::uint32_t task_id_ = 0;
+  bool has_task_ = false;
+  proto::TaskMsg current_;
+};
+
+}  // namespace grasp::link

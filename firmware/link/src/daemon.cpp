@@ -1,0 +1,414 @@
+#include "grasp/link/daemon.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <utility>  // before asio: boost 1.74's awaitable.hpp needs std::exchange
+#include <vector>
+
+#include <boost/asio.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "grasp/app/backends.hpp"
+#include "grasp/app/config.hpp"
+#include "grasp/app/control_tick.hpp"
+#include "grasp/app/rt_loop.hpp"
+#include "grasp/calib/homography.hpp"
+#include "grasp/hal/jpeg.hpp"
+#include "grasp/link/bridge.hpp"
+#include "grasp/link/client.hpp"
+#include "grasp/link/client_config.hpp"
+#include "grasp/link/json_fields.hpp"
+#include "grasp/sim/scenario.hpp"
+#include "grasp/sim/sim_hal.hpp"
+#include "grasp/sim/world.hpp"
+
+namespace grasp::link {
+namespace {
+
+struct RunSection {
+  std::string backend = "config";
+  std::int64_t sim_seed = 1;
+  std::int64_t shutdown_timeout_ms = 3'000;
+  std::int64_t telemetry_period_ms = 200;
+  std::int64_t stats_interval_s = 30;
+  std::string log_level = "info";
+};
+
+Status parse_run_section(const nlohmann::json& j, RunSection& r) {
+  constexpr std::string_view p = "run";
+  Status s;
+  if (!(s = check_known_keys(j, p, {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms",
+                                    "stats_interval_s", "log_level"}))) {
+    return s;
+  }
+  if (!(s = read_string(j, p, "backend", 16, r.backend))) return s;
+  if (!(s = read_int(j, p, "sim_seed", 0, INT64_MAX, r.sim_seed))) return s;
+  if (!(s = read_int(j, p, "shutdown_timeout_ms", 0, 60'000, r.shutdown_timeout_ms))) return s;
+  if (!(s = read_int(j, p, "telemetry_period_ms", 20, 60'000, r.telemetry_period_ms))) return s;
+  if (!(s = read_int(j, p, "stats_interval_s", 0, 86'400, r.stats_interval_s))) return s;
+  if (!(s = read_string(j, p, "log_level", 16, r.log_level))) return s;
+  return {};
+}
+
+bool valid_backend(const std::string& b) { return b == "config" || b == "sim" || b == "replay" || b == "hardware"; }
+bool valid_level(const std::string& n) {
+  return n == "trace" || n == "debug" || n == "info" || n == "warn" || n == "error" || n == "critical" || n == "off";
+}
+
+// One camera's capture/encode thread: frames -> JPEG -> the link's latest-wins slot.
+class CaptureThread {
+ public:
+  CaptureThread(hal::Camera& cam, CameraId id, Client& client, int quality, std::int64_t clock_offset_us)
+      : cam_(cam), id_(id), client_(client), quality_(quality), offset_us_(clock_offset_us) {}
+  ~CaptureThread() { stop(); }
+
+  Status start() {
+    auto enc = hal::JpegEncoder::create(quality_);
+    if (!enc) return enc.error();
+    encoder_ = std::move(*enc);
+    if (auto s = cam_.start(); !s) return s;
+    thread_ = std::thread([this] { run(); });
+    return {};
+  }
+  void stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+    cam_.stop();
+  }
+  [[nodiscard]] std::uint64_t errors() const { return errors_.load(); }
+
+ private:
+  void run() {
+    while (!stop_.load()) {
+      auto f = cam_.next_frame(100'000);
+      if (!f) {
+        if (f.error().code != ErrorCode::kTimeout) {
+          errors_.fetch_add(1);
+          spdlog::warn("camera {}: {}", to_string(id_), f.error().describe());
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));  // a failing device: do not spin
+        }
+        continue;
+      }
+      auto jpeg = encoder_->encode(*f);
+      if (jpeg) {
+        // Frames are only sent while the link is up (the client refuses them otherwise).
+        client_.submit_frame(id_, f->capture_time_us + offset_us_, static_cast<std::uint16_t>(f->width),
+                             static_cast<std::uint16_t>(f->height), *jpeg);
+      } else {
+        errors_.fetch_add(1);
+      }
+      cam_.release(*f);
+    }
+  }
+
+  hal::Camera& cam_;
+  CameraId id_;
+  Client& client_;
+  int quality_;
+  std::int64_t offset_us_;
+  std::unique_ptr<hal::JpegEncoder> encoder_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> errors_{0};
+};
+
+Result<nlohmann::json> read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot read");
+  auto j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded()) return make_error(ErrorCode::kBadJson, path + ": not valid JSON");
+  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, path + ": must be a JSON object");
+  return j;
+}
+
+}  // namespace
+
+int run_daemon(const RunOptions& o) {
+  // ---- configuration (all errors: exit 2) ----
+  auto file = read_json(o.config_path);
+  if (!file) {
+    spdlog::error("{}", file.error().message);
+    return kExitConfig;
+  }
+  nlohmann::json j = std::move(*file);
+  auto fail_config = [&](const std::string& m) {
+    spdlog::error("{}: {}", o.config_path, m);
+    return kExitConfig;
+  };
+  nlohmann::json link_j = j.contains("link") ? j["link"] : nlohmann::json::object();
+  nlohmann::json calib_j = j.contains("calibration") ? j["calibration"] : nlohmann::json();
+  nlohmann::json run_j = j.contains("run") ? j["run"] : nlohmann::json::object();
+  j.erase("link");
+  j.erase("calibration");
+  j.erase("run");
+  RunSection run;
+  if (auto s = parse_run_section(run_j, run); !s) return fail_config(s.error().message);
+  if (!o.backend.empty()) run.backend = o.backend;
+  if (!o.log_level.empty()) run.log_level = o.log_level;
+  if (!valid_backend(run.backend)) return fail_config("run.backend: must be config, sim, replay or hardware; got \"" + run.backend + "\"");
+  if (!valid_level(run.log_level)) return fail_config("run.log_level: must be trace, debug, info, warn, error, critical or off");
+  spdlog::set_level(spdlog::level::from_str(run.log_level));
+
+  if (!o.host.empty()) link_j["host"] = o.host;
+  if (o.port >= 0) link_j["port"] = o.port;
+  if (!o.robot_name.empty()) link_j["robot_name"] = o.robot_name;
+  if (!o.psk_file.empty()) {
+    link_j.erase("psk_hex");
+    link_j["psk_file"] = o.psk_file;
+  } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
+    link_j.erase("psk_file");
+    link_j["psk_hex"] = env;
+  }
+  auto link_cfg = parse_client_config(link_j);
+  if (!link_cfg) return fail_config(link_cfg.error().message + " (generate a key with: openssl rand -hex 32)");
+  calib::ShelfCalibration calibration;
+  if (!calib_j.is_null()) {
+    auto c = calib::shelf_calibration_from_json(calib_j);
+    if (!c) return fail_config(c.error().message);
+    calibration = *c;
+  }
+  auto fw = app::parse_fw_config(j);
+  if (!fw) return fail_config(fw.error().message);
+  if (run.backend == "sim") {
+    fw->servo.backend = app::ServoBackend::kSim;
+    fw->effector_camera.backend = app::CameraBackend::kSim;
+    if (fw->shelf_camera.backend != app::CameraBackend::kNone) fw->shelf_camera.backend = app::CameraBackend::kSim;
+  } else if (run.backend == "replay") {
+    for (auto* cam : {&fw->effector_camera, &fw->shelf_camera}) {
+      if (cam->backend != app::CameraBackend::kNone) cam->backend = app::CameraBackend::kReplay;
+    }
+  } else if (run.backend == "hardware") {
+    if (fw->servo.backend == app::ServoBackend::kSim) return fail_config("servo.backend: \"sim\" with --backend hardware");
+  }
+
+  // ---- backends (errors: exit 1) ----
+  hal::SteadyClock clock;
+  const bool need_world = fw->servo.backend == app::ServoBackend::kSim ||
+                          fw->effector_camera.backend == app::CameraBackend::kSim ||
+                          fw->shelf_camera.backend == app::CameraBackend::kSim;
+  std::shared_ptr<sim::SimWorld> world;
+  std::int64_t world_offset_us = 0;  // loop clock = world time + offset
+  if (need_world) {
+    auto scenario = sim::sorting_scenario(static_cast<std::uint64_t>(run.sim_seed));
+    if (!scenario) {
+      spdlog::error("sim: {}", scenario.error().describe());
+      return kExitRuntime;
+    }
+    auto w = sim::World::create(sim::WorldConfig{}, *scenario);
+    if (!w) {
+      spdlog::error("sim: {}", w.error().describe());
+      return kExitRuntime;
+    }
+    world = std::make_shared<sim::SimWorld>(std::move(*w));
+    world_offset_us = clock.now_us() - world->now_us();
+  }
+  std::unique_ptr<hal::ServoOutput> servo;
+  if (fw->servo.backend == app::ServoBackend::kSim) {
+    servo = std::make_unique<sim::SimServoOutput>(world);
+  } else {
+    auto s = app::make_hardware_servo(fw->servo, clock);
+    if (!s) {
+      spdlog::error("servo: {}", s.error().describe());
+      return kExitRuntime;
+    }
+    servo = std::move(*s);
+  }
+  struct Cam {
+    CameraId id;
+    std::unique_ptr<hal::Camera> camera;
+    std::int64_t offset_us = 0;
+  };
+  std::vector<Cam> cams;
+  for (auto [settings, id] : {std::pair{&fw->effector_camera, CameraId::kEffector}, std::pair{&fw->shelf_camera, CameraId::kShelf}}) {
+    if (settings->backend == app::CameraBackend::kNone) continue;
+    Cam c{id, nullptr, 0};
+    if (settings->backend == app::CameraBackend::kSim) {
+      c.camera = std::make_unique<sim::SimCamera>(world, id);
+      c.offset_us = world_offset_us;
+    } else {
+      auto cam = app::make_hardware_camera(*settings, clock);
+      if (!cam) {
+        spdlog::error("camera {}: {}", to_string(id), cam.error().describe());
+        return kExitRuntime;
+      }
+      c.camera = std::move(*cam);
+    }
+    if (auto applied = c.camera->configure(settings->capture); !applied) {
+      spdlog::error("camera {}: {}", to_string(id), applied.error().describe());
+      return kExitRuntime;
+    }
+    cams.push_back(std::move(c));
+  }
+
+  // ---- control + link ----
+  app::ControlIo io;
+  control::TaskController controller(fw->control);
+  if (auto s = servo->start(); !s) {
+    spdlog::error("servo: {}", s.error().describe());
+    return kExitRuntime;
+  }
+  auto tick = app::ControlTick::create(controller, *servo, io);
+  if (!tick) {
+    spdlog::error("control: {}", tick.error().describe());
+    servo->stop();
+    return kExitRuntime;
+  }
+
+  TaskBridge bridge(calibration);  // used on the link thread only
+  std::uint64_t command_seq = 0;
+  ClientHooks hooks;
+  hooks.on_link_change = [&io](bool up) { io.link_up.store(up, std::memory_order_relaxed); };
+  hooks.on_task = [&](const TaskUpdate& u) {
+    if (bridge.is_current(u.task)) {
+      spdlog::info("task {}: re-sent by the host (reconnect); continuing", u.task.task_id);
+      return;
+    }
+    auto t = bridge.set_task(u.task);
+    if (!t) {
+      spdlog::error("task {} refused: {}", u.task.task_id, t.error().message);
+      return;
+    }
+    app::TaskCommand& cmd = io.commands.back();
+    cmd.seq = ++command_seq;
+    cmd.kind = app::TaskCommand::Kind::kStart;
+    cmd.task = *t;
+    io.commands.publish();
+    spdlog::info("task {} started: \"{}\" ({} groups)", u.task.task_id, u.task.goal.instruction, t->group_count);
+  };
+  hooks.on_detections = [&](const DetectionUpdate& u) {
+    if (u.msg.camera == CameraId::kEffector) {
+      bridge.to_detection_frame(u, io.detections.back());
+      io.detections.publish();
+    } else if (u.capture_us >= 0) {
+      io.similarity.put(app::SimilarityReading{u.msg.goal_similarity, u.capture_us});
+    }
+  };
+  ClientConfig cc = *link_cfg;
+  cc.now_us = [&clock] { return clock.now_us(); };
+  auto client = Client::create(cc, hooks);
+  if (!client) {
+    spdlog::error("link: {}", client.error().describe());
+    servo->stop();
+    return kExitConfig;
+  }
+
+  // ---- threads ----
+  std::atomic<bool> loop_stop{false};
+  std::atomic<bool> world_stop{false};
+  std::thread stepper;
+  if (world) {
+    // Real-time stepping: the world follows the loop clock (the RT loop sleeps on SteadyClock).
+    stepper = std::thread([&] {
+      while (!world_stop.load()) {
+        world->step_to(clock.now_us() - world_offset_us);
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+  }
+  app::RtLoop loop(clock, fw->loop);
+  std::thread rt([&] {
+    const auto report = app::make_thread_realtime(fw->loop);
+    spdlog::info("rt loop: {} Hz, {}", fw->loop.rate_hz, report.summary());
+    loop.run(**tick, loop_stop);
+  });
+  (*client)->start();
+  std::vector<std::unique_ptr<CaptureThread>> captures;
+  int rc = kExitOk;
+  for (auto& c : cams) {
+    auto t = std::make_unique<CaptureThread>(*c.camera, c.id, **client, fw->jpeg_quality, c.offset_us);
+    if (auto s = t->start(); !s) {
+      spdlog::error("camera {}: {}", to_string(c.id), s.error().describe());
+      rc = kExitRuntime;
+      break;
+    }
+    captures.push_back(std::move(t));
+  }
+  spdlog::info("grasp-fw running: robot '{}' -> {}:{}, {} camera(s), servo {} channels", cc.robot_name, cc.host,
+               cc.port, captures.size(), servo->channel_count());
+
+  // ---- main thread: signals, telemetry, stats ----
+  boost::asio::io_context main_io;
+  boost::asio::signal_set signals(main_io, SIGINT, SIGTERM);
+  signals.async_wait([&](const boost::system::error_code& ec, int sig) {
+    if (!ec) spdlog::info("signal {}: going to the safe pose, then shutting down", sig);
+    main_io.stop();
+  });
+  boost::asio::steady_timer duration_timer(main_io);
+  if (o.duration_s > 0) {
+    duration_timer.expires_after(std::chrono::milliseconds(static_cast<std::int64_t>(o.duration_s * 1000)));
+    duration_timer.async_wait([&](const boost::system::error_code& ec) {
+      if (!ec) spdlog::info("--duration reached: going to the safe pose, then shutting down");
+      main_io.stop();
+    });
+  }
+  boost::asio::steady_timer telemetry_timer(main_io);
+  control::TickOutput last{};
+  std::int64_t last_stats_us = clock.now_us();
+  std::function<void()> arm_telemetry = [&] {
+    telemetry_timer.expires_after(std::chrono::milliseconds(run.telemetry_period_ms));
+    telemetry_timer.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      if (io.telemetry.refresh()) {
+        const auto& out = io.telemetry.latest();
+        if (out.state != last.state) spdlog::info("fsm: {} -> {}", control::to_string(last.state), control::to_string(out.state));
+        last = out;
+        proto::TelemetryMsg tm;
+        tm.fsm_state = std::string(control::to_string(out.state));
+        tm.joint_targets.assign(out.joints.data(), out.joints.data() + out.joints.size());
+        tm.loop.ticks = loop.live_ticks();
+        tm.loop.overruns = loop.live_overruns();
+        (*client)->submit_telemetry(tm);
+      }
+      const std::int64_t now = clock.now_us();
+      if (run.stats_interval_s > 0 && now - last_stats_us >= run.stats_interval_s * 1'000'000) {
+        last_stats_us = now;
+        const auto s = (*client)->stats();
+        spdlog::info("stats: link {} ({} sessions), frames {} sent / {} dropped, {} detections, loop {} ticks / {} overruns",
+                     (*client)->status().up ? "up" : "down", s.sessions, s.frames_sent, s.frames_dropped,
+                     s.detections_received, loop.live_ticks(), loop.live_overruns());
+      }
+      arm_telemetry();
+    });
+  };
+  arm_telemetry();
+  if (rc == kExitOk) main_io.run();
+
+  // ---- shutdown: safe pose first ----
+  io.external_fault.store(static_cast<std::uint8_t>(control::FaultCode::kShutdown), std::memory_order_relaxed);
+  const std::int64_t deadline = clock.now_us() + run.shutdown_timeout_ms * 1000;
+  // Reached = the FSM commands the safe pose and the slew-limited command has stopped moving
+  // (the claw may legitimately stay closed on a carried object: safe_pose_keeps_claw).
+  bool safe_reached = false;
+  std::optional<control::JointVector> previous;
+  while (clock.now_us() < deadline && !safe_reached) {
+    if (io.telemetry.refresh()) {
+      const auto& out = io.telemetry.latest();
+      if (out.has(control::kFlagSafePose)) {
+        safe_reached = previous && (out.joints - *previous).cwiseAbs().maxCoeff() < 1e-9;
+        previous = out.joints;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  spdlog::info("{}", safe_reached ? "safe pose reached" : "safe pose not confirmed within run.shutdown_timeout_ms");
+  loop_stop.store(true);
+  rt.join();
+  captures.clear();
+  (*client)->stop();
+  servo->stop();
+  world_stop.store(true);
+  if (world) world->close();
+  if (stepper.joinable()) stepper.join();
+  const auto& st = loop.stats();
+  spdlog::info("grasp-fw stopped: {} ticks, {} overruns", st.ticks, st.overruns);
+  return rc;
+}
+
+}  // namespace grasp::link

@@ -1,0 +1,264 @@
+// Frame round trip over loopback through the real link, and the link's own overhead against a
+// raw TCP request/response of the same sizes, in the same run.
+//
+//   BM_FrameRoundTrip/W/H: capture (a prepared RGB frame) -> JPEG (hal::JpegEncoder) ->
+//     link::Client::submit_frame -> TCP -> host_link::Server: JPEG decode -> EmbeddedDetector
+//     -> Detections reply -> the client's mailbox. Counters: p50_us, p99_us of the whole trip,
+//     and link_p50_us = trip - encode - host decode - host inference (what the link itself costs:
+//     framing, CRC, HMAC, both event loops, the worker hand-off, the TCP round trip).
+//   BM_RawTcpRequestResponse/N: blocking sockets, one thread each side: send N bytes (the framed
+//     frame's size), read them, answer 160 bytes (about a Detections reply). p50_us, p99_us.
+//   The ratio link_p50 / raw_p50 is printed at the end (goal <= 1.5x) with the p50 at 640x480
+//   (goal < 5 ms).
+#include <benchmark/benchmark.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include "grasp/hal/jpeg.hpp"
+#include "grasp/host_link/server.hpp"
+#include "grasp/link/client.hpp"
+#include "grasp/perception/embedded_detector.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+const std::vector<std::uint8_t> kPsk(32, 0x5e);
+
+double us_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+std::map<std::string, double>& results() {
+  static std::map<std::string, double> r;
+  return r;
+}
+
+// A table-top-like frame: grey background, a red box and a blue disc.
+std::vector<std::uint8_t> make_rgb(int w, int h) {
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(w) * h * 3, 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = &px[(static_cast<std::size_t>(y) * w + x) * 3];
+      p[0] = p[1] = p[2] = 150;
+      if (x > w / 5 && x < w / 5 + w / 8 && y > h / 3 && y < h / 3 + h / 6) { p[0] = 210; p[1] = 30; p[2] = 30; }
+      const int dx = x - 3 * w / 4, dy = y - h / 2, r = h / 10;
+      if (dx * dx + dy * dy < r * r) { p[0] = 30; p[1] = 40; p[2] = 200; }
+    }
+  }
+  return px;
+}
+
+grasp::proto::TaskMsg task() {
+  grasp::proto::TaskMsg t;
+  t.task_id = 1;
+  t.goal.instruction = "put the red objects on the top shelf";
+  t.goal.workspace = grasp::default_workspace();
+  grasp::Group g;
+  g.query = "red objects";
+  g.region.name = "top shelf";
+  g.region.boxes = {grasp::Box{0.5, 0.17, 0.8, 0.3}};
+  g.region.bounds = grasp::Bounds{0.1, 0.9, 0.02, 0.32};
+  t.goal.groups.push_back(g);
+  return t;
+}
+
+void BM_FrameRoundTrip(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  grasp::host_link::ServerConfig sc;
+  sc.bind_address = "127.0.0.1";
+  sc.port = 0;
+  sc.psk = kPsk;
+  sc.jpeg_limits.max_width = 4096;
+  sc.jpeg_limits.max_height = 4096;
+  sc.jpeg_limits.max_pixels = 4096 * 4096;
+  auto server = grasp::host_link::Server::create(sc, []() -> grasp::Result<std::unique_ptr<grasp::perception::Detector>> {
+                  grasp::perception::EmbeddedDetectorConfig cfg;
+                  cfg.on_warning = [](std::string_view) {};
+                  auto d = grasp::perception::EmbeddedDetector::create(cfg);
+                  if (!d) return d.error();
+                  return std::unique_ptr<grasp::perception::Detector>(std::move(d).value());
+                }).value();
+  if (!server->start()) {
+    state.SkipWithError("server start failed");
+    return;
+  }
+  server->set_default_task(task());
+  grasp::link::ClientConfig cc;
+  cc.port = server->port();
+  cc.psk = kPsk;
+  cc.robot_name = "bench";
+  auto client = grasp::link::Client::create(cc).value();
+  client->start();
+  const auto t_up = Clock::now();
+  while (!client->status().up || !client->tasks().refresh()) {
+    if (us_since(t_up) > 10e6) {
+      state.SkipWithError("link did not come up");
+      return;
+    }
+    std::this_thread::yield();
+  }
+  auto encoder = grasp::hal::JpegEncoder::create(80).value();
+  const auto rgb = make_rgb(w, h);
+  grasp::hal::FrameView frame;
+  frame.format = grasp::hal::PixelFormat::kRgb24;
+  frame.width = static_cast<std::uint32_t>(w);
+  frame.height = static_cast<std::uint32_t>(h);
+  frame.planes[0] = rgb.data();
+  frame.strides_bytes[0] = static_cast<std::uint32_t>(w * 3);
+
+  auto& box = client->detections(grasp::CameraId::kEffector);
+  std::vector<double> trip, link;
+  std::int64_t capture = 0;
+  std::size_t jpeg_bytes = 0, detections = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    ++capture;
+    auto jpeg = encoder->encode(frame).value();
+    const double encode_us = us_since(t0);
+    jpeg_bytes = jpeg.size();
+    client->submit_frame(grasp::CameraId::kEffector, capture, static_cast<std::uint16_t>(w),
+                         static_cast<std::uint16_t>(h), jpeg);
+    for (;;) {
+      if (box.refresh() && box.latest().capture_us == capture) break;
+      if (us_since(t0) > 5e6) {
+        state.SkipWithError("no reply within 5 s");
+        return;
+      }
+    }
+    const double total = us_since(t0);
+    const auto& tm = box.latest().msg.timings;
+    detections = box.latest().msg.detections.size();
+    state.SetIterationTime(total / 1e6);
+    trip.push_back(total);
+    link.push_back(total - encode_us - static_cast<double>(tm.decode_us) - static_cast<double>(tm.inference_us));
+  }
+  const double p50 = percentile(trip, 0.5), p99 = percentile(trip, 0.99), lp50 = percentile(link, 0.5);
+  state.counters["p50_us"] = p50;
+  state.counters["p99_us"] = p99;
+  state.counters["link_p50_us"] = lp50;
+  state.counters["link_p99_us"] = percentile(link, 0.99);
+  state.counters["jpeg_bytes"] = static_cast<double>(jpeg_bytes);
+  state.counters["detections"] = static_cast<double>(detections);
+  const std::string key = std::to_string(w) + "x" + std::to_string(h);
+  results()["trip_p50_" + key] = p50;
+  results()["link_p50_" + key] = lp50;
+  results()["bytes_" + key] = static_cast<double>(grasp::proto::frame_size(jpeg_bytes + grasp::proto::kFrameSubHeaderSize, true));
+  client->stop();
+  server->stop();
+}
+
+// Raw TCP request/response of the same sizes, no framing, no crypto, no event loops.
+bool read_n(int fd, std::uint8_t* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t r = ::recv(fd, p, n, 0);
+    if (r <= 0) return false;
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+bool write_n(int fd, const std::uint8_t* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t r = ::send(fd, p, n, MSG_NOSIGNAL);
+    if (r <= 0) return false;
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+void BM_RawTcpRequestResponse(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  constexpr std::size_t kReply = 160;
+  int lfd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(lfd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::listen(lfd, 1);
+  socklen_t len = sizeof a;
+  ::getsockname(lfd, reinterpret_cast<sockaddr*>(&a), &len);
+  std::thread echo([lfd, n] {
+    int fd = ::accept(lfd, nullptr, nullptr);
+    int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    std::vector<std::uint8_t> buf(n), reply(kReply, 0x2a);
+    while (read_n(fd, buf.data(), n) && write_n(fd, reply.data(), kReply)) {
+    }
+    ::close(fd);
+  });
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  int one = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  std::vector<std::uint8_t> req(n, 0x11), rep(kReply);
+  std::vector<double> rtt;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    write_n(fd, req.data(), n);
+    read_n(fd, rep.data(), kReply);
+    const double us = us_since(t0);
+    state.SetIterationTime(us / 1e6);
+    rtt.push_back(us);
+  }
+  ::close(fd);
+  echo.join();
+  ::close(lfd);
+  state.counters["p50_us"] = percentile(rtt, 0.5);
+  state.counters["p99_us"] = percentile(rtt, 0.99);
+  results()["raw_p50_" + std::to_string(n)] = percentile(rtt, 0.5);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  // The raw baselines use the framed sizes measured by the round trips, so run those first.
+  benchmark::RegisterBenchmark("BM_FrameRoundTrip", BM_FrameRoundTrip)
+      ->Args({640, 480})->Args({1280, 720})->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::ClearRegisteredBenchmarks();
+  for (const char* key : {"640x480", "1280x720"}) {
+    const auto it = results().find(std::string("bytes_") + key);
+    if (it == results().end()) continue;
+    const auto n = static_cast<std::int64_t>(it->second);
+    benchmark::RegisterBenchmark((std::string("BM_RawTcpRequestResponse/") + key).c_str(), BM_RawTcpRequestResponse)
+        ->Arg(n)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  std::printf("\nsummary (same run):\n");
+  for (const char* key : {"640x480", "1280x720"}) {
+    const auto& r = results();
+    const auto b = r.find(std::string("bytes_") + key);
+    if (b == r.end()) continue;
+    const auto raw = r.find("raw_p50_" + std::to_string(static_cast<std::int64_t>(b->second)));
+    const double trip = r.at(std::string("trip_p50_") + key), linkp = r.at(std::string("link_p50_") + key);
+    std::printf("  %-9s frame round trip p50 %.0f us%s; link share p50 %.0f us", key, trip,
+                std::string(key) == "640x480" ? (trip < 5000 ? " (goal < 5 ms: met)" : " (goal < 5 ms: MISSED)") : "",
+                linkp);
+    if (raw != r.end() && raw->second > 0) {
+      std::printf(" vs raw TCP %.0f us: ratio %.2fx (goal <= 1.5x)", raw->second, linkp / raw->second);
+    }
+    std::printf("\n");
+  }
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,31 @@
+# Both daemons' link over loopback (127.0.0.1 only): needs the host and firmware halves.
+if(NOT (GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE))
+  return()
+endif()
+set(_helpers ${CMAKE_CURRENT_SOURCE_DIR}/../unit/host/link ${CMAKE_CURRENT_SOURCE_DIR}/../unit/firmware/link)
+
+grasp_add_test(link_faults_test
+  SOURCES link_faults_test.cpp
+  LIBS grasp_host_link grasp_fw_link grasp_perception)
+target_include_directories(link_faults_test PRIVATE ${_helpers})
+
+grasp_add_test(link_fsm_test
+  SOURCES link_fsm_test.cpp
+  LIBS grasp_host_link grasp_fw_link grasp_control grasp_perception)
+target_include_directories(link_fsm_test PRIVATE ${_helpers})
+
+# The real executables as processes (native only: the aarch64 build has no grasp-host).
+if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME daemons_process_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemons_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>)
+  set_tests_properties(daemons_process_test PROPERTIES TIMEOUT 180 LABELS integration)
+endif()
+
+# Packaging (cpack, dpkg-deb contents, install/remove as root, systemd-analyze verify). Pass the
+# aarch64 build dir with -DGRASP_AARCH64_BUILD_DIR=... to check the firmware package too.
+if(TARGET grasp-host AND NOT CMAKE_CROSSCOMPILING)
+  set(GRASP_AARCH64_BUILD_DIR "" CACHE PATH "aarch64 build dir for packages_test (optional)")
+  add_test(NAME packages_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packages_test.sh ${CMAKE_BINARY_DIR} ${GRASP_AARCH64_BUILD_DIR})
+  set_tests_properties(packages_test PROPERTIES TIMEOUT 300 LABELS packaging)
+endif()

@@ -1,0 +1,299 @@
+// Bad input and faults on loopback, in one process: the real link server (grasp_host_link) with
+// a fake detector, scripted raw peers, and the real firmware link client. In every case the
+// server counts the error, closes where it should, and a well-behaved robot alongside keeps
+// getting replies. Every wait is a bounded condition wait.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <unistd.h>
+
+#include "fake_detector.hpp"
+#include "grasp/host_link/server.hpp"
+#include "grasp/link/client.hpp"
+#include "grasp/perception/jpeg.hpp"
+#include "raw_peer.hpp"
+#include "wait.hpp"
+
+namespace grasp {
+namespace {
+
+using link::testing::FakeDetector;
+using link::testing::RawPeer;
+using link::testing::wait_until;
+
+const std::vector<std::uint8_t> kPsk(32, 0x6b);
+
+std::vector<std::uint8_t> test_jpeg() {
+  perception::RgbImage img;
+  img.resize(64, 48);
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 13);
+  return perception::encode_jpeg(img, 80).value();
+}
+
+proto::TaskMsg test_task() {
+  proto::TaskMsg t;
+  t.task_id = 1;
+  t.goal.instruction = "put the red objects on the top shelf";
+  t.goal.workspace = default_workspace();
+  Group g;
+  g.query = "red objects";
+  g.region.name = "top shelf";
+  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
+  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
+  t.goal.groups.push_back(g);
+  return t;
+}
+
+std::size_t rss_bytes() {
+  std::ifstream f("/proc/self/statm");
+  std::size_t pages = 0, resident = 0;
+  f >> pages >> resident;
+  return resident * static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+}
+
+class LinkFaults : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    host_link::ServerConfig cfg;
+    cfg.bind_address = "127.0.0.1";
+    cfg.port = 0;
+    cfg.psk = kPsk;
+    cfg.heartbeat = {100, 5};
+    cfg.handshake_timeout_ms = 400;
+    cfg.frame_timeout_ms = 300;
+    cfg.max_errors_per_session = 4;
+    cfg.max_sessions = 64;
+    server_ = host_link::Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
+                return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.1, 0.1}, nullptr));
+              }).value();
+    ASSERT_TRUE(server_->start().ok());
+    server_->set_default_task(test_task());
+    jpeg_ = test_jpeg();
+    ASSERT_TRUE(good_.connect(server_->port(), kPsk));
+    ASSERT_TRUE(good_.handshake("good-robot"));
+    ASSERT_TRUE(good_.recv_type(proto::MessageType::kTask));
+    ASSERT_TRUE(good_served());
+  }
+
+  // The well-behaved robot sends a frame and gets its detections.
+  bool good_served() {
+    const auto seq = good_.send_frame(CameraId::kEffector, 1, 64, 48, jpeg_);
+    for (int i = 0; i < 8; ++i) {
+      auto raw = good_.recv_type(proto::MessageType::kDetections, 3000);
+      if (!raw) return false;
+      auto det = proto::parse_detections(raw->payload);
+      if (det && det->frame_sequence == seq) return !det->detections.empty();
+    }
+    return false;
+  }
+
+  std::unique_ptr<host_link::Server> server_;
+  RawPeer good_;
+  std::vector<std::uint8_t> jpeg_;
+};
+
+TEST_F(LinkFaults, GarbageBytesAreCountedAndTheConnectionClosed) {
+  RawPeer bad;
+  ASSERT_TRUE(bad.connect(server_->port(), kPsk));
+  std::mt19937 rng(1);
+  std::vector<std::uint8_t> junk(4096);
+  for (auto& b : junk) b = static_cast<std::uint8_t>(rng() & 0x3F);  // no 'G' (0x47): never a magic
+  bad.send_bytes(junk);
+  EXPECT_TRUE(bad.wait_closed());
+  EXPECT_GE(server_->stats().errors(ErrorCode::kBadMagic), 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, OversizedLengthFieldIsRefusedBeforeAllocating) {
+  RawPeer bad;
+  ASSERT_TRUE(bad.connect(server_->port(), kPsk));
+  auto frame = bad.encode(proto::HeartbeatMsg{});
+  const std::uint32_t huge = 0x7FFFFFF0u;  // 2 GiB
+  std::memcpy(frame.data() + proto::kOffLength, &huge, 4);
+  bad.send_bytes(frame);
+  EXPECT_TRUE(bad.wait_closed());
+  EXPECT_EQ(server_->stats().errors(ErrorCode::kTooLarge), 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, BadCrcIsCountedAndTheConnectionClosed) {
+  RawPeer bad;
+  ASSERT_TRUE(bad.connect(server_->port(), kPsk));
+  proto::Hello hello;
+  hello.role = proto::Role::kFirmware;
+  hello.robot_name = "crc";
+  hello.nonce = proto::make_nonce();
+  auto frame = bad.encode(hello);
+  frame[proto::kHeaderSize + 3] ^= 0x01;  // one payload bit
+  bad.send_bytes(frame);
+  EXPECT_TRUE(bad.wait_closed());
+  EXPECT_EQ(server_->stats().errors(ErrorCode::kBadCrc), 1u);
+  EXPECT_EQ(server_->stats().sessions_up, 1u);  // only the good robot
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, UnauthenticatedHelloIsRefused) {
+  RawPeer bad;
+  ASSERT_TRUE(bad.connect(server_->port(), {}));  // no key: unsigned frames
+  EXPECT_FALSE(bad.handshake("intruder", false, 1000));
+  EXPECT_TRUE(bad.wait_closed());
+  EXPECT_GE(server_->stats().errors(ErrorCode::kBadAuth), 1u);
+  EXPECT_EQ(server_->stats().sessions_up, 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, WrongKeyIsRefused) {
+  RawPeer bad;
+  ASSERT_TRUE(bad.connect(server_->port(), std::vector<std::uint8_t>(32, 0x6c)));
+  EXPECT_FALSE(bad.handshake("intruder", false, 1000));
+  EXPECT_TRUE(bad.wait_closed());
+  EXPECT_GE(server_->stats().errors(ErrorCode::kBadAuth), 1u);
+  EXPECT_EQ(server_->stats().sessions_up, 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, ReplayedFrameInsideASessionIsRejected) {
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(server_->port(), kPsk) && robot.handshake("robot-2"));
+  const std::size_t before = robot.sent().size();
+  robot.send_frame(CameraId::kEffector, 5, 64, 48, jpeg_);
+  const std::vector<std::uint8_t> frame(robot.sent().begin() + static_cast<std::ptrdiff_t>(before), robot.sent().end());
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
+  const auto processed = server_->stats().frames_processed;
+  robot.send_bytes(frame);  // the same signed bytes again
+  auto err = robot.recv_type(proto::MessageType::kError);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(proto::parse_error(err->payload)->code, ErrorCode::kReplay);
+  EXPECT_EQ(server_->stats().errors(ErrorCode::kReplay), 1u);
+  EXPECT_EQ(server_->stats().frames_processed, processed);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, RecordedSessionReplayedOnANewConnectionNeverComesUp) {
+  std::vector<std::uint8_t> recording;
+  {
+    RawPeer robot;
+    ASSERT_TRUE(robot.connect(server_->port(), kPsk) && robot.handshake("robot-3"));
+    robot.send_frame(CameraId::kEffector, 5, 64, 48, jpeg_);
+    ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
+    recording = robot.sent();
+  }
+  ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }));
+  const auto up_before = server_->stats().sessions_up;
+  // The recorded Hello is validly PSK-signed and gets a fresh HelloAck; everything after it was
+  // signed with the old session's key and fails authentication under the new one.
+  std::uint32_t hello_len = 0;
+  std::memcpy(&hello_len, recording.data() + proto::kOffLength, 4);
+  const auto hello_size = static_cast<std::ptrdiff_t>(proto::frame_size(hello_len, true));
+  RawPeer replayer;
+  ASSERT_TRUE(replayer.connect(server_->port(), kPsk));
+  replayer.send_bytes(std::vector<std::uint8_t>(recording.begin(), recording.begin() + hello_size));
+  ASSERT_TRUE(replayer.recv_type(proto::MessageType::kHelloAck));
+  replayer.send_bytes(std::vector<std::uint8_t>(recording.begin() + hello_size, recording.end()));
+  EXPECT_TRUE(replayer.wait_closed());
+  EXPECT_EQ(server_->stats().sessions_up, up_before);
+  EXPECT_GE(server_->stats().errors(ErrorCode::kBadAuth), 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, SlowLorisIsTimedOutWhileOthersAreServed) {
+  RawPeer loris;
+  ASSERT_TRUE(loris.connect(server_->port(), kPsk) && loris.handshake("loris"));
+  loris.answer_heartbeats = false;
+  std::vector<std::uint8_t> out;
+  proto::Encoder enc;
+  (void)proto::encode_frame_into(enc, CameraId::kEffector, 1, 64, 48, jpeg_, out);
+  // The header, then one byte at a time while the good robot keeps working.
+  loris.send_bytes(std::vector<std::uint8_t>(out.begin(), out.begin() + proto::kHeaderSize));
+  std::size_t off = proto::kHeaderSize;
+  bool closed = false;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  auto last_byte = std::chrono::steady_clock::now();
+  while (!closed && std::chrono::steady_clock::now() < until) {
+    EXPECT_TRUE(good_served());
+    // One byte per 20 ms: the frame would take seconds to complete, the timeout is 300 ms.
+    if (off < out.size() && std::chrono::steady_clock::now() - last_byte > std::chrono::milliseconds(20)) {
+      loris.send_bytes({out[off++]});
+      last_byte = std::chrono::steady_clock::now();
+    }
+    closed = server_->stats().slow_peer_timeouts >= 1;
+  }
+  EXPECT_LT(off, out.size());  // it really was incomplete
+  EXPECT_TRUE(closed);
+  EXPECT_TRUE(loris.wait_closed());
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, SilentHandshakeIsTimedOut) {
+  RawPeer idle;
+  ASSERT_TRUE(idle.connect(server_->port(), kPsk));
+  EXPECT_TRUE(idle.wait_closed());
+  EXPECT_EQ(server_->stats().handshake_timeouts, 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, CorruptJpegGetsAnErrorAndTheSessionContinues) {
+  auto broken = jpeg_;
+  for (std::size_t i = broken.size() / 3; i < broken.size() - 2; ++i) broken[i] = 0xFF;  // destroy the scan
+  const auto seq = good_.send_frame(CameraId::kEffector, 1, 64, 48, broken);
+  auto err = good_.recv_type(proto::MessageType::kError);
+  ASSERT_TRUE(err);
+  auto e = proto::parse_error(err->payload);
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->message.find("frame " + std::to_string(seq)), std::string::npos);
+  EXPECT_EQ(server_->stats().jpeg_errors, 1u);
+  EXPECT_TRUE(good_served());
+}
+
+TEST_F(LinkFaults, ThousandConnectDisconnectCyclesKeepMemoryBounded) {
+  auto cycle = [&](int i) {
+    RawPeer p;
+    ASSERT_TRUE(p.connect(server_->port(), kPsk));
+    if (i % 2 == 0) {
+      ASSERT_TRUE(p.handshake("cycler-" + std::to_string(i % 7)));
+    }
+  };
+  for (int i = 0; i < 100; ++i) cycle(i);  // warm-up: allocator pools, spdlog buffers
+  ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }, 10'000));
+  const std::size_t rss_before = rss_bytes();
+  for (int i = 0; i < 1000; ++i) cycle(i);
+  ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }, 20'000));
+  ASSERT_TRUE(wait_until([&] { return server_->stats().live_session_objects == 1; }, 20'000));
+  const std::size_t rss_after = rss_bytes();
+  EXPECT_GE(server_->stats().connections_accepted, 1101u);
+  // 1000 sessions each hold a 64 KiB read buffer and a worker: leaking them would be > 60 MB.
+  EXPECT_LT(rss_after, rss_before + 8u * 1024 * 1024) << "RSS grew from " << rss_before << " to " << rss_after;
+  EXPECT_TRUE(good_served());
+}
+
+// The firmware side: a host with the wrong key (or none) can never hand the robot a task.
+TEST_F(LinkFaults, FirmwareNeverAcceptsATaskFromAnUnauthenticatedHost) {
+  // A raw "host" listening socket is emulated by the real server with another key.
+  host_link::ServerConfig cfg;
+  cfg.bind_address = "127.0.0.1";
+  cfg.port = 0;
+  cfg.psk = std::vector<std::uint8_t>(32, 0x01);
+  auto rogue = host_link::Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
+                 return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(Box{}, nullptr));
+               }).value();
+  ASSERT_TRUE(rogue->start().ok());
+  rogue->set_default_task(test_task());
+  link::ClientConfig cc;
+  cc.port = rogue->port();
+  cc.psk = kPsk;
+  cc.robot_name = "pi";
+  cc.backoff = {5, 20, 2.0, 0.0};
+  auto client = link::Client::create(cc).value();
+  client->start();
+  ASSERT_TRUE(wait_until([&] { return client->stats().handshake_failures >= 3; }));
+  EXPECT_FALSE(client->tasks().refresh());
+  EXPECT_EQ(client->stats().tasks_received, 0u);
+  EXPECT_EQ(client->stats().sessions, 0u);
+  EXPECT_EQ(rogue->stats().sessions_up, 0u);
+}
+
+}  // namespace
+}  // namespace grasp

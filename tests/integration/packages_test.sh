@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Packaging checks (issue 6, Deployment). usage: packages_test.sh HOST_BUILD_DIR [AARCH64_BUILD_DIR]
+#  - builds the DEB packages with cpack in the given build dirs;
+#  - checks their contents (dpkg-deb -c) and control fields (dpkg-deb -f);
+#  - installs the grasp-host package (dpkg -i), runs grasp-host --version, removes it
+#    (only as root, since it changes the system; otherwise says so and checks the rest);
+#  - runs systemd-analyze verify on the units when systemd-analyze exists.
+# Wired as the ctest "packages_test" (label packaging) of the native build.
+set -euo pipefail
+HOST_BUILD=$1
+ARM_BUILD=${2:-}
+SRC="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+check_deb() {  # check_deb DEB ARCH PACKAGE BIN UNIT CONF
+  local deb=$1 arch=$2 pkg=$3 bin=$4 unit=$5 conf=$6 listing
+  listing=$(dpkg-deb -c "$deb")
+  for path in "./usr/bin/$bin" "./lib/systemd/system/$unit" "./etc/grasp/$conf"; do
+    grep -q " $path\$" <<<"$listing" || fail "$(basename "$deb") lacks $path"
+  done
+  [ "$(dpkg-deb -f "$deb" Package)" = "$pkg" ] || fail "$(basename "$deb"): Package is not $pkg"
+  [ "$(dpkg-deb -f "$deb" Architecture)" = "$arch" ] || fail "$(basename "$deb"): Architecture is not $arch"
+  dpkg-deb -I "$deb" conffiles | grep -q "/etc/grasp/$conf" || fail "$(basename "$deb"): $conf is not a conffile"
+  dpkg-deb -I "$deb" postinst >/dev/null || fail "$(basename "$deb"): no postinst"
+  echo "ok: $(basename "$deb") ($arch) has $bin, $unit, /etc/grasp/$conf"
+}
+
+(cd "$HOST_BUILD" && cpack -G DEB >/dev/null) || fail "cpack in $HOST_BUILD"
+HOST_ARCH=$(dpkg --print-architecture)
+HOST_DEB=$(ls -t "$HOST_BUILD"/packages/grasp-host_*_"$HOST_ARCH".deb | head -n1)
+check_deb "$HOST_DEB" "$HOST_ARCH" grasp-host grasp-host grasp-host.service host.json
+
+if [ -n "$ARM_BUILD" ]; then
+  (cd "$ARM_BUILD" && cpack -G DEB >/dev/null) || fail "cpack in $ARM_BUILD"
+  FW_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-firmware_*_arm64.deb | head -n1)
+  check_deb "$FW_DEB" arm64 grasp-firmware grasp-fw grasp-fw.service firmware.json
+  dpkg-deb --fsys-tarfile "$FW_DEB" | tar -xOf - ./usr/bin/grasp-fw | head -c 20 | od -An -tx1 | grep -q "b7 00" \
+    || fail "grasp-fw in the firmware package is not an aarch64 ELF"
+fi
+
+if command -v systemd-analyze >/dev/null; then
+  # verify resolves ExecStart= binaries: point it at a tree that has them.
+  V=$(mktemp -d)
+  trap 'rm -rf "$V"' EXIT
+  for u in "$SRC"/deploy/systemd/*.service; do
+    sed -e "s#/usr/bin/grasp-host#$HOST_BUILD/bin/grasp-host#; s#/usr/bin/grasp-fw#/bin/true#" "$u" > "$V/$(basename "$u")"
+  done
+  out=$(systemd-analyze verify "$V"/*.service 2>&1) || { echo "$out"; fail "systemd-analyze verify"; }
+  # Warnings about the host machine (no systemd running, unknown users) are not unit errors.
+  if grep -Ei "unknown (key|section)|invalid|failed to parse" <<<"$out"; then fail "unit syntax"; fi
+  echo "ok: systemd-analyze verify (units)"
+else
+  echo "note: systemd-analyze not available; units not verified"
+fi
+
+if [ "$(id -u)" -eq 0 ]; then
+  dpkg -i "$HOST_DEB" >/dev/null || fail "dpkg -i $(basename "$HOST_DEB")"
+  /usr/bin/grasp-host --version | grep -q "^grasp-host " || { dpkg -r grasp-host >/dev/null; fail "installed grasp-host --version"; }
+  [ -s /etc/grasp/psk ] || { dpkg -r grasp-host >/dev/null; fail "postinst did not create /etc/grasp/psk"; }
+  dpkg -r grasp-host >/dev/null || fail "dpkg -r grasp-host"
+  echo "ok: grasp-host package installs, runs --version, removes"
+else
+  echo "note: not root: the install/remove check of grasp-host was not run"
+fi
+echo "packages_test: ok"
