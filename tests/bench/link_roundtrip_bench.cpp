@@ -20,6 +20,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <map>
 #include <thread>
@@ -105,7 +107,20 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   cc.port = server->port();
   cc.psk = kPsk;
   cc.robot_name = "bench";
-  auto client = grasp::link::Client::create(cc).value();
+  // The reply wakes this thread through the client's hook (a spinning reader would steal one of
+  // the two cores from the link's own threads).
+  std::mutex mu;
+  std::condition_variable cv;
+  std::int64_t replied = -1;
+  grasp::link::ClientHooks hooks;
+  hooks.on_detections = [&](const grasp::link::DetectionUpdate& u) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      replied = u.capture_us;
+    }
+    cv.notify_one();
+  };
+  auto client = grasp::link::Client::create(cc, hooks).value();
   client->start();
   const auto t_up = Clock::now();
   while (!client->status().up || !client->tasks().refresh()) {
@@ -125,7 +140,7 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   frame.strides_bytes[0] = static_cast<std::uint32_t>(w * 3);
 
   auto& box = client->detections(grasp::CameraId::kEffector);
-  std::vector<double> trip, link;
+  std::vector<double> trip, link, enc_v, recv_v, dec_v, inf_v;
   std::int64_t capture = 0;
   std::size_t jpeg_bytes = 0, detections = 0;
   for (auto _ : state) {
@@ -136,19 +151,25 @@ void BM_FrameRoundTrip(benchmark::State& state) {
     jpeg_bytes = jpeg.size();
     client->submit_frame(grasp::CameraId::kEffector, capture, static_cast<std::uint16_t>(w),
                          static_cast<std::uint16_t>(h), jpeg);
-    for (;;) {
-      if (box.refresh() && box.latest().capture_us == capture) break;
-      if (us_since(t0) > 5e6) {
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      if (!cv.wait_for(lock, std::chrono::seconds(5), [&] { return replied == capture; })) {
         state.SkipWithError("no reply within 5 s");
         return;
       }
     }
     const double total = us_since(t0);
+    while (!box.refresh() || box.latest().capture_us != capture) {
+    }  // published right after the hook returned
     const auto& tm = box.latest().msg.timings;
     detections = box.latest().msg.detections.size();
     state.SetIterationTime(total / 1e6);
     trip.push_back(total);
     link.push_back(total - encode_us - static_cast<double>(tm.decode_us) - static_cast<double>(tm.inference_us));
+    enc_v.push_back(encode_us);
+    recv_v.push_back(static_cast<double>(tm.receive_us));
+    dec_v.push_back(static_cast<double>(tm.decode_us));
+    inf_v.push_back(static_cast<double>(tm.inference_us));
   }
   const double p50 = percentile(trip, 0.5), p99 = percentile(trip, 0.99), lp50 = percentile(link, 0.5);
   state.counters["p50_us"] = p50;
@@ -156,6 +177,10 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   state.counters["link_p50_us"] = lp50;
   state.counters["link_p99_us"] = percentile(link, 0.99);
   state.counters["jpeg_bytes"] = static_cast<double>(jpeg_bytes);
+  state.counters["encode_p50_us"] = percentile(enc_v, 0.5);
+  state.counters["host_receive_p50_us"] = percentile(recv_v, 0.5);
+  state.counters["host_decode_p50_us"] = percentile(dec_v, 0.5);
+  state.counters["host_inference_p50_us"] = percentile(inf_v, 0.5);
   state.counters["detections"] = static_cast<double>(detections);
   const std::string key = std::to_string(w) + "x" + std::to_string(h);
   results()["trip_p50_" + key] = p50;
@@ -231,31 +256,40 @@ void BM_RawTcpRequestResponse(benchmark::State& state) {
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  // The raw baselines use the framed sizes measured by the round trips, so run those first.
-  benchmark::RegisterBenchmark("BM_FrameRoundTrip", BM_FrameRoundTrip)
-      ->Args({640, 480})->Args({1280, 720})->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::ClearRegisteredBenchmarks();
-  for (const char* key : {"640x480", "1280x720"}) {
-    const auto it = results().find(std::string("bytes_") + key);
-    if (it == results().end()) continue;
-    const auto n = static_cast<std::int64_t>(it->second);
-    benchmark::RegisterBenchmark((std::string("BM_RawTcpRequestResponse/") + key).c_str(), BM_RawTcpRequestResponse)
-        ->Arg(n)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+  // The raw baselines send exactly the framed size of each resolution's JPEG (same encoder,
+  // same frame), so encode one of each up front. One RunSpecifiedBenchmarks call runs all.
+  std::map<std::string, std::int64_t> framed;
+  for (auto [w, h] : {std::pair{640, 480}, std::pair{1280, 720}}) {
+    const auto rgb = make_rgb(w, h);
+    grasp::hal::FrameView frame;
+    frame.format = grasp::hal::PixelFormat::kRgb24;
+    frame.width = static_cast<std::uint32_t>(w);
+    frame.height = static_cast<std::uint32_t>(h);
+    frame.planes[0] = rgb.data();
+    frame.strides_bytes[0] = static_cast<std::uint32_t>(w * 3);
+    auto enc = grasp::hal::JpegEncoder::create(80).value();
+    const auto jpeg = enc->encode(frame).value();
+    const std::string key = std::to_string(w) + "x" + std::to_string(h);
+    framed[key] = static_cast<std::int64_t>(grasp::proto::frame_size(jpeg.size() + grasp::proto::kFrameSubHeaderSize, true));
+    benchmark::RegisterBenchmark(("BM_FrameRoundTrip/" + key).c_str(), BM_FrameRoundTrip)
+        ->Args({w, h})->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+    benchmark::RegisterBenchmark(("BM_RawTcpRequestResponse/" + key).c_str(), BM_RawTcpRequestResponse)
+        ->Arg(framed[key])->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
   }
   benchmark::RunSpecifiedBenchmarks();
   std::printf("\nsummary (same run):\n");
+  const auto& r = results();
   for (const char* key : {"640x480", "1280x720"}) {
-    const auto& r = results();
-    const auto b = r.find(std::string("bytes_") + key);
-    if (b == r.end()) continue;
-    const auto raw = r.find("raw_p50_" + std::to_string(static_cast<std::int64_t>(b->second)));
-    const double trip = r.at(std::string("trip_p50_") + key), linkp = r.at(std::string("link_p50_") + key);
-    std::printf("  %-9s frame round trip p50 %.0f us%s; link share p50 %.0f us", key, trip,
-                std::string(key) == "640x480" ? (trip < 5000 ? " (goal < 5 ms: met)" : " (goal < 5 ms: MISSED)") : "",
+    const auto trip = r.find(std::string("trip_p50_") + key);
+    if (trip == r.end()) continue;
+    const double linkp = r.at(std::string("link_p50_") + key);
+    std::printf("  %-9s frame round trip p50 %.0f us%s; link share p50 %.0f us", key, trip->second,
+                std::string(key) == "640x480" ? (trip->second < 5000 ? " (goal < 5 ms: met)" : " (goal < 5 ms: MISSED)") : "",
                 linkp);
+    const auto raw = r.find("raw_p50_" + std::to_string(framed[key]));
     if (raw != r.end() && raw->second > 0) {
-      std::printf(" vs raw TCP %.0f us: ratio %.2fx (goal <= 1.5x)", raw->second, linkp / raw->second);
+      std::printf(" vs raw TCP %.0f us (%lld B): ratio %.2fx (goal <= 1.5x)", raw->second,
+                  static_cast<long long>(framed[key]), linkp / raw->second);
     }
     std::printf("\n");
   }

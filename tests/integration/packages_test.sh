@@ -7,16 +7,16 @@
 #  - runs systemd-analyze verify on the units when systemd-analyze exists.
 # Wired as the ctest "packages_test" (label packaging) of the native build.
 set -euo pipefail
-HOST_BUILD=$1
-ARM_BUILD=${2:-}
+HOST_BUILD=$(cd "$1" && pwd)
+ARM_BUILD=${2:-}; [ -z "$ARM_BUILD" ] || ARM_BUILD=$(cd "$ARM_BUILD" && pwd)
 SRC="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 check_deb() {  # check_deb DEB ARCH PACKAGE BIN UNIT CONF
   local deb=$1 arch=$2 pkg=$3 bin=$4 unit=$5 conf=$6 listing
   listing=$(dpkg-deb -c "$deb")
-  for path in "./usr/bin/$bin" "./lib/systemd/system/$unit" "./etc/grasp/$conf"; do
-    grep -q " $path\$" <<<"$listing" || fail "$(basename "$deb") lacks $path"
+  for path in "./usr/bin/$bin" "/lib/systemd/system/$unit" "./etc/grasp/$conf"; do  # units: /lib or /usr/lib (merged /usr)
+    grep -q "$path\$" <<<"$listing" || fail "$(basename "$deb") lacks $path"
   done
   [ "$(dpkg-deb -f "$deb" Package)" = "$pkg" ] || fail "$(basename "$deb"): Package is not $pkg"
   [ "$(dpkg-deb -f "$deb" Architecture)" = "$arch" ] || fail "$(basename "$deb"): Architecture is not $arch"
@@ -54,11 +54,19 @@ else
 fi
 
 if [ "$(id -u)" -eq 0 ]; then
-  dpkg -i "$HOST_DEB" >/dev/null || fail "dpkg -i $(basename "$HOST_DEB")"
-  /usr/bin/grasp-host --version | grep -q "^grasp-host " || { dpkg -r grasp-host >/dev/null; fail "installed grasp-host --version"; }
-  [ -s /etc/grasp/psk ] || { dpkg -r grasp-host >/dev/null; fail "postinst did not create /etc/grasp/psk"; }
-  dpkg -r grasp-host >/dev/null || fail "dpkg -r grasp-host"
-  echo "ok: grasp-host package installs, runs --version, removes"
+  if dpkg -s grasp-host >/dev/null 2>&1; then
+    echo "note: grasp-host is installed on this machine already; install/remove check not run"
+  else
+    had_psk=0; [ -e /etc/grasp/psk ] && had_psk=1
+    undo() { dpkg -P grasp-host >/dev/null 2>&1; [ "$had_psk" -eq 1 ] || rm -f /etc/grasp/psk; rmdir /etc/grasp 2>/dev/null || true; }
+    dpkg -i "$HOST_DEB" >/dev/null || { undo; fail "dpkg -i $(basename "$HOST_DEB")"; }
+    /usr/bin/grasp-host --version | grep -q "^grasp-host " || { undo; fail "installed grasp-host --version"; }
+    [ -s /etc/grasp/psk ] || { undo; fail "postinst did not create /etc/grasp/psk"; }
+    [ -f /etc/grasp/host.json ] || { undo; fail "no /etc/grasp/host.json after install"; }
+    undo
+    [ ! -e /usr/bin/grasp-host ] || fail "grasp-host still present after purge"
+    echo "ok: grasp-host package installs, runs --version, purges"
+  fi
 else
   echo "note: not root: the install/remove check of grasp-host was not run"
 fi
