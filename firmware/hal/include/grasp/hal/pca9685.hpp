@@ -2,9 +2,10 @@
 // PCA9685 16-channel PWM controller over I2C. The register logic talks to an I2cDevice so a
 // fake can record the exact byte sequence; LinuxI2cDevice is the /dev/i2c-N implementation.
 //
-// start(): MODE1 <- (old & ~RESTART) | SLEEP; PRESCALE <- round(osc/(4096*f)) - 1 (only legal
-// while asleep); MODE1 <- old (wake); wait 5 ms (oscillator start-up, on the Clock);
-// MODE1 <- old | RESTART | AI; MODE2 <- OUTDRV (totem pole). All channels start fully off.
+// start(): read MODE1 (old); awake = old & ~(RESTART | SLEEP); MODE1 <- awake | SLEEP;
+// PRESCALE <- round(osc/(4096*f)) - 1 (only legal while asleep); MODE1 <- awake (restore);
+// wait 5 ms on the Clock (oscillator start-up); MODE1 <- awake | RESTART | AI;
+// MODE2 <- OUTDRV (totem pole); ALL_LED full OFF, so every channel starts with no pulse.
 // write_pulses_us(): one auto-increment burst from LEDn_ON_L covering all channels
 // (1 + 4*N bytes); pulse 0 sets the channel's full-OFF bit. Allocation-free; blocks for the bus
 // transfer only (about 1.5 ms for 4 channels at 100 kHz).
