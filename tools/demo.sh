@@ -43,7 +43,11 @@ daemons_ran=0
 if [ -x "$BIN/grasp-fw" ] && "$BIN/grasp-host" serve --help >/dev/null 2>&1 &&
    "$BIN/grasp-fw" run --help >/dev/null 2>&1; then
   work="$(mktemp -d)"
-  cleanup() { [ -n "${host_pid:-}" ] && kill "$host_pid" 2>/dev/null; [ -n "${tail_pid:-}" ] && kill "$tail_pid" 2>/dev/null; rm -rf "$work"; }
+  cleanup() {
+    if [ -n "${host_pid:-}" ]; then kill "$host_pid" 2>/dev/null || true; fi
+    if [ -n "${fw_pid:-}" ]; then kill "$fw_pid" 2>/dev/null || true; fi
+    rm -rf "$work"
+  }
   trap cleanup EXIT
   GRASP_LINK_PSK="$(openssl rand -hex 32)"
   export GRASP_LINK_PSK
@@ -65,17 +69,19 @@ PY
   for _ in $(seq 50); do [ -s "$work/port" ] && break; sleep 0.1; done
   if [ -s "$work/port" ]; then
     : >"$work/fw.log"
-    (tail -n +1 -f "$work/host.log" "$work/fw.log" 2>/dev/null | grep --line-buffered -v '^==>' |
-       sed -u 's/^/    | /' >&2) &
-    tail_pid=$!
-    if "$BIN/grasp-fw" run --config "$work/firmware.json" --backend sim --host 127.0.0.1 \
-        --port "$(cat "$work/port")" --duration "$DAEMON_SECONDS" >"$work/fw.log" 2>&1; then
+    "$BIN/grasp-fw" run --config "$work/firmware.json" --backend sim --host 127.0.0.1 \
+        --port "$(cat "$work/port")" --duration "$DAEMON_SECONDS" >"$work/fw.log" 2>&1 &
+    fw_pid=$!
+    # Live logs of both daemons until grasp-fw exits (tail --pid ends with it).
+    tail -n +1 -f --pid="$fw_pid" "$work/host.log" "$work/fw.log" 2>/dev/null |
+      grep --line-buffered -v -e '^==>' -e '^$' | sed -u 's/^/    | /' >&2 || true
+    if wait "$fw_pid"; then
       daemons_ran=1
+      fw_pid=""
     else
+      fw_pid=""
       say "grasp-fw run exited with status $? (log above)"
     fi
-    sleep 0.5
-    kill "$tail_pid" 2>/dev/null || true
   else
     say "grasp-host serve did not start listening (log: $(tail -3 "$work/host.log" | tr '\n' ' '))"
   fi

@@ -383,6 +383,16 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
     else if (!res.grasped) res.outcome = "grasp failed";
     else res.outcome = "dropped";
   } else {
+    if (std::getenv("GRASP_BENCH_DEBUG")) {
+      for (const auto& e : world.events()) {
+        std::fprintf(stderr, "event t=%.1f kind=%d object=%d support=%s shelf=%d\n", static_cast<double>(e.time_us) * 1e-6,
+                     static_cast<int>(e.kind), e.object, std::string(sim::to_string(e.support)).c_str(), e.shelf);
+      }
+      for (const auto& o : world.objects()) {
+        std::fprintf(stderr, "object %s at %.3f %.3f %.3f support=%s shelf=%d\n", o.spec->name.c_str(), o.pose.t.x(),
+                     o.pose.t.y(), o.pose.t.z(), std::string(sim::to_string(o.support)).c_str(), o.shelf);
+      }
+    }
     // Ground truth: which objects belong to which group, where did they end up.
     sim::Renderer gt_renderer;
     const auto placed = world.placed_boxes(gt_renderer);

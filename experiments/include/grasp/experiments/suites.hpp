@@ -25,7 +25,7 @@ struct SuiteOptions {
   LatencyConfig latency = paper_latency();
   SceneDetectorConfig detector;
   double time_limit_s = 240.0;
-  double sort_time_limit_s = 600.0;
+  double sort_time_limit_s = 1500.0;
 };
 
 // Paper figures, for the tables.
