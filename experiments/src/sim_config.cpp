@@ -56,6 +56,15 @@ sim::JointState search_start_pose() {
   return q;
 }
 
+std::vector<control::GantryTarget> sort_search_stations() {
+  const sim::JointState q = search_start_pose();
+  return {{q.gantry_x_m, q.gantry_y_m, q.gantry_z_m},
+          {0.16, 0.10, q.gantry_z_m},
+          {0.44, 0.10, q.gantry_z_m},
+          {0.22, 0.20, q.gantry_z_m},
+          {0.38, 0.20, q.gantry_z_m}};
+}
+
 sim::WorldConfig experiment_world_config() {
   sim::WorldConfig w;
   w.table_colour = {150, 152, 150};

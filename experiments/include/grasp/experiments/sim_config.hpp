@@ -6,6 +6,7 @@
 // Nothing here is fitted to a result; DESIGN and the sim README say why each value is what it is.
 
 #include <cstdint>
+#include <vector>
 
 #include "grasp/control/config.hpp"
 #include "grasp/experiments/latency.hpp"
@@ -25,6 +26,10 @@ sim::WorldConfig experiment_world_config();
 // The arm pose experiments start from: the FSM's search pose (above the near half of the table,
 // looking down), which is also the control config's home pose.
 sim::JointState search_start_pose();
+
+// Sorting: gantry search positions that together cover the table (the claw reaches ~16 cm from
+// the pivot, so one position covers about a third of it). The first is search_start_pose().
+std::vector<control::GantryTarget> sort_search_stations();
 
 // The control config for `world`'s arm at 50 Hz. Detection timing (stale_after, the search
 // sweep period, lost-frame counts) is scaled to `latency`, because a loop whose detections
