@@ -34,8 +34,11 @@ if [ -n "$ARM_BUILD" ]; then
   (cd "$ARM_BUILD" && cpack -G DEB >/dev/null) || fail "cpack in $ARM_BUILD"
   FW_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-firmware_*_arm64.deb | head -n1)
   check_deb "$FW_DEB" arm64 grasp-firmware grasp-fw grasp-fw.service firmware.json
-  dpkg-deb --fsys-tarfile "$FW_DEB" | tar -xOf - ./usr/bin/grasp-fw | head -c 20 | od -An -tx1 | grep -q "b7 00" \
-    || fail "grasp-fw in the firmware package is not an aarch64 ELF"
+  X=$(mktemp -d)
+  dpkg-deb -x "$FW_DEB" "$X"
+  machine=$(od -An -tx1 -j18 -N2 "$X/usr/bin/grasp-fw" | tr -d ' ')  # ELF e_machine, 0x00b7 = AArch64
+  rm -rf "$X"
+  [ "$machine" = "b700" ] || fail "grasp-fw in the firmware package is not an aarch64 ELF (e_machine $machine)"
 fi
 
 if command -v systemd-analyze >/dev/null; then
