@@ -41,15 +41,15 @@ proto::TaskMsg test_task() {
   return t;
 }
 
-std::unique_ptr<host_link::Server> start_host(std::uint16_t port) {
+std::unique_ptr<host_link::Server> start_host(std::uint16_t port, std::shared_ptr<link::testing::Gate> gate = nullptr) {
   host_link::ServerConfig cfg;
   cfg.bind_address = "127.0.0.1";
   cfg.port = port;
   cfg.psk = kPsk;
   // Centred and small: aligned at once, never "close", so the arm stays in APPROACH.
-  auto server = host_link::Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
+  auto server = host_link::Server::create(cfg, [gate]() -> Result<std::unique_ptr<perception::Detector>> {
                   return std::unique_ptr<perception::Detector>(
-                      std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, nullptr));
+                      std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, gate));
                 }).value();
   if (!server->start()) return nullptr;
   server->set_default_task(test_task());
@@ -57,8 +57,10 @@ std::unique_ptr<host_link::Server> start_host(std::uint16_t port) {
 }
 
 struct Robot {
-  Robot(std::uint16_t port, std::atomic<std::int64_t>& clock) : now(clock), bridge(calib::ShelfCalibration{}) {
+  Robot(std::uint16_t port, std::atomic<std::int64_t>& clock, int heartbeat_miss_limit = 3)
+      : now(clock), bridge(calib::ShelfCalibration{}) {
     link::ClientConfig cc;
+    cc.heartbeat.miss_limit = heartbeat_miss_limit;
     cc.port = port;
     cc.psk = kPsk;
     cc.robot_name = "pi-fsm";
@@ -170,6 +172,42 @@ TEST(LinkFsm, HostKilledMidApproachHoldsWithinOneTickThenRestartResumes) {
   EXPECT_TRUE(resumed);
   EXPECT_EQ(out.state, control::TaskState::kApproach) << control::to_string(out.state);
   EXPECT_EQ(robot.tasks_started, 1);  // the re-sent task did not restart the arm's task
+  robot.client->stop();
+}
+
+// The host stays connected (heartbeats keep the link up) but stops answering frames, e.g. a hung
+// inference: only the detection age can stop the arm, and it must at the first tick past stale_after.
+TEST(LinkFsm, SilentInferenceHoldsAtTheFirstTickPastStaleAfter) {
+  std::atomic<std::int64_t> clock{1'000'000};
+  auto gate = std::make_shared<link::testing::Gate>();
+  auto host = start_host(0, gate);
+  ASSERT_TRUE(host);
+  // A miss limit far beyond the test's virtual time: the link never counts as lost here.
+  Robot robot(host->port(), clock, /*heartbeat_miss_limit=*/100);
+  robot.client->start();
+  ASSERT_TRUE(wait_until([&] { return robot.client->status().up; }));
+  ASSERT_TRUE(wait_until([&] {
+    robot.poll_task();
+    return robot.tasks_started == 1;
+  }));
+  control::TickOutput out;
+  for (int i = 0; i < 500 && out.state != control::TaskState::kApproach; ++i) out = robot.tick(true);
+  ASSERT_EQ(out.state, control::TaskState::kApproach);
+  const std::int64_t last_capture = robot.in.detections.capture_us;
+  gate->close();  // inference hangs from now on; frames still go out, no reply comes back
+  const std::int64_t stale_after = robot.controller->fsm_config().stale_after_us;
+  std::int64_t hold_at = -1;
+  for (int i = 0; i < 1000 && hold_at < 0; ++i) {
+    out = robot.tick(false);
+    robot.client->submit_frame(CameraId::kEffector, clock.load(), 64, 48, robot.jpeg);
+    if (out.state == control::TaskState::kHold) hold_at = clock.load();
+  }
+  ASSERT_GE(hold_at, 0);
+  EXPECT_TRUE(robot.in.link_up);                 // the link itself was fine
+  EXPECT_TRUE(out.has(control::kFlagStale));
+  EXPECT_GT(hold_at - last_capture, stale_after);            // not before the data was stale
+  EXPECT_LE(hold_at - last_capture, stale_after + kTickUs);  // and within one tick of it
+  gate->open();
   robot.client->stop();
 }
 
