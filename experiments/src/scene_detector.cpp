@@ -58,6 +58,22 @@ Result<std::unique_ptr<SceneDetector>> SceneDetector::create(const SceneDetector
   return d;
 }
 
+const std::vector<std::string>& SceneDetector::lookalikes_of(const std::string& query) {
+  auto it = lookalikes_.find(query);
+  if (it != lookalikes_.end()) return it->second;
+  std::vector<std::string> out;
+  for (const auto& o : sim::catalogue()) {
+    if (!object_matches(o, query)) continue;
+    for (const auto& a : sim::similar_objects(o.name)) {
+      const auto& spec = sim::catalogue()[*sim::find_object(a)];
+      if (!object_matches(spec, query) && std::find(out.begin(), out.end(), spec.name) == out.end()) {
+        out.push_back(spec.name);
+      }
+    }
+  }
+  return lookalikes_.emplace(query, std::move(out)).first->second;
+}
+
 bool SceneDetector::uses_oracle(const std::string& query) const {
   switch (cfg_.mode) {
     case DetectorMode::kEmbedded: return false;
@@ -99,6 +115,22 @@ Result<SceneDetection> SceneDetector::detect(const sim::Image& frame, std::span<
         if (!object_matches(*objects[g.id].spec, q)) continue;
         // GroundingDINO is surer of what it sees whole.
         out.detections.push_back({q, g.visible_box, std::clamp(0.40 + 0.45 * g.visible_fraction(), 0.0, 1.0)});
+      }
+    }
+  }
+  if (cfg_.lookalike_confusion && cfg_.mode != DetectorMode::kEmbedded) {
+    const auto objects = world.objects();
+    // Only where the oracle stands in for GroundingDINO: there the target and its look-alikes are
+    // modelled alike. Queries the embedded detector grounds keep its own (colour) confusions.
+    for (const auto& q : oracle_queries_) {
+      const auto& alike = lookalikes_of(q);
+      if (alike.empty()) continue;
+      for (const auto& g : gt) {
+        if (g.id >= objects.size() || objects[g.id].spec == nullptr) continue;
+        if (g.visible_px < cfg_.oracle_min_pixels || g.visible_fraction() < cfg_.oracle_min_visible_fraction) continue;
+        if (std::find(alike.begin(), alike.end(), objects[g.id].spec->name) == alike.end()) continue;
+        const double logit = 0.40 + 0.45 * g.visible_fraction() - cfg_.lookalike_logit_drop;
+        out.detections.push_back({q, g.visible_box, std::clamp(logit, 0.0, 1.0)});
       }
     }
   }

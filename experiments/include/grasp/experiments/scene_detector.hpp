@@ -14,6 +14,7 @@
 // Not thread-safe (the detector and decoder reuse buffers): one per episode.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -40,6 +41,12 @@ struct SceneDetectorConfig {
   sim::DetectionNoiseParams noise_params;  // usually DetectionNoiseParams::for_level(level)
   double oracle_min_visible_fraction = 0.15;  // less visible than this: GroundingDINO misses it
   std::uint32_t oracle_min_pixels = 40;
+  // GroundingDINO-like look-alike confusion, for the queries the oracle answers: a visible look-alike of
+  // what a query means (sim::similar_objects, e.g. the orange tape for "yellow tape") is also
+  // reported under that query, with a logit lowered by this much. This is what the paper's
+  // selection ablation is about; the sim's DetectionNoise draws only random false positives.
+  bool lookalike_confusion = true;
+  double lookalike_logit_drop = 0.2;
 };
 
 struct SceneDetection {
@@ -71,6 +78,9 @@ class SceneDetector {
   perception::RgbImage rgb_;
   std::vector<std::string> embedded_queries_;
   std::vector<std::string> oracle_queries_;
+  std::map<std::string, std::vector<std::string>> lookalikes_;  // per query, bounded by distinct queries
+
+  const std::vector<std::string>& lookalikes_of(const std::string& query);
 };
 
 }  // namespace grasp::experiments
