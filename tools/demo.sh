@@ -79,8 +79,9 @@ PY
       daemons_ran=1
       fw_pid=""
     else
+      fw_status=$?
       fw_pid=""
-      say "grasp-fw run exited with status $? (log above)"
+      say "grasp-fw run exited with status $fw_status (log above)"
     fi
   else
     say "grasp-host serve did not start listening (log: $(tail -3 "$work/host.log" | tr '\n' ' '))"
