@@ -20,7 +20,7 @@ struct DemoOptions {
   std::uint64_t seed = 1;
   std::filesystem::path out_dir;   // empty: report/<UTC timestamp>/
   LatencyConfig latency = paper_latency();
-  double time_limit_s = 900.0;
+  double time_limit_s = 1500.0;  // simulated; the same as the sorting suite
 };
 
 // How the episode was run, recorded in metrics.json ("in-process lockstep runner", ...).
