@@ -28,7 +28,9 @@ CaptureCheck check_capture(const ArmGeometry& g, const Pose& claw, const ObjectS
   const Eigen::Vector3d ext = spec.extents_m();
   const Eigen::Vector3d centre = object_pose.apply(spec.centre_m());
   c.offset_m = claw.R.transpose() * (centre - claw.t);
-  c.width_m = extent_along(object_pose.R, ext, claw.R.col(0));
+  // Across the jaws the true shape matters (a roll turned 45 degrees is still its diameter wide);
+  // along the jaws and vertically the bounding extents are a fine tolerance test.
+  c.width_m = spec.width_along_m(object_pose.R.transpose() * claw.R.col(0));
   const double ey = extent_along(object_pose.R, ext, claw.R.col(1));
   const double ez = extent_along(object_pose.R, ext, claw.R.col(2));
   const double open = std::min(opening_m, g.max_opening_m);

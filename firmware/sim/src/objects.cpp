@@ -203,6 +203,29 @@ void part_bounds(const Part& p, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
 
 }  // namespace
 
+double ObjectSpec::width_along_m(const Eigen::Vector3d& u_object) const {
+  if (parts.empty()) return 0.0;
+  double lo = 1e9, hi = -1e9;
+  for (const Part& p : parts) {
+    // Support half-width of the part along u, in the part's own frame.
+    const Eigen::Vector3d u = rpy_matrix(p.rpy_rad).transpose() * u_object;
+    const Eigen::Vector3d half = 0.5 * p.size_m;
+    double h = 0.0;
+    switch (p.primitive) {
+      case Primitive::kBox: h = half.cwiseProduct(u.cwiseAbs()).sum(); break;
+      case Primitive::kCylinder:
+        // Elliptic cross-section (radii half.x, half.y) swept along z.
+        h = std::abs(u.z()) * half.z() + std::hypot(u.x() * half.x(), u.y() * half.y());
+        break;
+      case Primitive::kSphere: h = half.cwiseProduct(u).norm(); break;
+    }
+    const double c = p.offset_m.dot(u_object);
+    lo = std::min(lo, c - h);
+    hi = std::max(hi, c + h);
+  }
+  return hi - lo;
+}
+
 Eigen::Vector3d ObjectSpec::extents_m() const {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
   for (const Part& p : parts) part_bounds(p, lo, hi);

@@ -74,6 +74,28 @@ TEST(CaptureRegion, TooLargeObjectIsRejectedAndRotationMatters) {
   EXPECT_TRUE(check_capture(g, c2, prism, along, 0.08).captured());
 }
 
+TEST(CaptureRegion, RoundObjectIsItsDiameterWideWhicheverWayItIsTurned) {
+  const ArmGeometry g;
+  const ObjectSpec& tape = spec("yellow tape");  // upright roll, 7.5 cm diameter
+  for (double yaw_deg : {0.0, 30.0, 45.0, 90.0}) {
+    const Pose obj = resting(0.3, 0.2, yaw_deg);
+    const Pose claw = claw_pose(g, pose_for_claw(g, centre_of(tape, obj), 0.0, kPitch, 0.0, 0.0));
+    const CaptureCheck c = check_capture(g, claw, tape, obj, g.max_opening_m);
+    EXPECT_NEAR(c.width_m, 0.075, 1e-9) << "yaw " << yaw_deg;
+    EXPECT_TRUE(c.captured()) << "yaw " << yaw_deg << ": " << to_string(c.result);
+  }
+}
+
+TEST(ObjectShape, BoxWidthGrowsWhenTurnedButACylinderDoesNot) {
+  const ObjectSpec& block = spec("brown block");  // 4.5 cm cube
+  const ObjectSpec& tape = spec("yellow tape");
+  const Eigen::Vector3d diagonal = Eigen::Vector3d(1.0, 1.0, 0.0).normalized();
+  EXPECT_NEAR(block.width_along_m(Eigen::Vector3d::UnitX()), 0.045, 1e-12);
+  EXPECT_NEAR(block.width_along_m(diagonal), 0.045 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(tape.width_along_m(diagonal), tape.width_along_m(Eigen::Vector3d::UnitX()), 1e-12);
+  EXPECT_NEAR(tape.width_along_m(Eigen::Vector3d::UnitZ()), tape.extents_m().z(), 1e-12);  // its height
+}
+
 // --- the grasp in the world: close, lift, place ---
 
 struct Rig {

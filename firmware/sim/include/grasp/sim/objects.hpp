@@ -54,6 +54,10 @@ struct ObjectSpec {
   bool paper_object = false;             // one of the paper's nine Table I objects
   std::vector<Part> parts;
 
+  // Width of the object's true shape along the unit direction `u_object` (object frame): the
+  // length of its projection onto that line. Unlike extents_m() this is exact for cylinders and
+  // ellipsoids -- a tape roll is as wide as its diameter whichever way it is turned.
+  [[nodiscard]] double width_along_m(const Eigen::Vector3d& u_object) const;
   // Axis-aligned extents of all parts in the object frame (computed from parts).
   [[nodiscard]] Eigen::Vector3d extents_m() const;
   // Centre of those extents in the object frame (z > 0: above the footprint).
