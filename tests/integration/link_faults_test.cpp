@@ -54,6 +54,12 @@ std::size_t rss_bytes() {
   return resident * static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+// ASan's quarantine keeps freed blocks resident (up to 256 MB), which the bounded-memory test
+// would read as growth; leaks are still reported by LeakSanitizer at exit.
+extern "C" const char* __asan_default_options() { return "quarantine_size_mb=0"; }
+#endif
+
 class LinkFaults : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -259,7 +265,12 @@ TEST_F(LinkFaults, ThousandConnectDisconnectCyclesKeepMemoryBounded) {
   for (int i = 0; i < 100; ++i) cycle(i);  // warm-up: allocator pools, spdlog buffers
   ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }, 10'000));
   const std::size_t rss_before = rss_bytes();
-  for (int i = 0; i < 1000; ++i) cycle(i);
+  for (int i = 0; i < 1000; ++i) {
+    cycle(i);
+    // The well-behaved robot keeps talking (and is served) throughout, so a slow run -- a loaded
+    // CI machine, a sanitizer build -- never lets its heartbeat window lapse.
+    if (i % 100 == 99) ASSERT_TRUE(good_served()) << "after cycle " << i;
+  }
   ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }, 20'000));
   ASSERT_TRUE(wait_until([&] { return server_->stats().live_session_objects == 1; }, 20'000));
   const std::size_t rss_after = rss_bytes();
