@@ -4,6 +4,8 @@
 // getting replies. Every wait is a bounded condition wait.
 #include <gtest/gtest.h>
 
+#include "test_task.hpp"
+
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -33,19 +35,7 @@ std::vector<std::uint8_t> test_jpeg() {
   return perception::encode_jpeg(img, 80).value();
 }
 
-proto::TaskMsg test_task() {
-  proto::TaskMsg t;
-  t.task_id = 1;
-  t.goal.instruction = "put the red objects on the top shelf";
-  t.goal.workspace = default_workspace();
-  Group g;
-  g.query = "red objects";
-  g.region.name = "top shelf";
-  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
-  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  t.goal.groups.push_back(g);
-  return t;
-}
+proto::TaskMsg test_task() { return link::testing::red_objects_top_shelf_task(1); }
 
 std::size_t rss_bytes() {
   std::ifstream f("/proc/self/statm");

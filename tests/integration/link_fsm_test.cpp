@@ -7,6 +7,8 @@
 // cross-thread waits (for a reply, for the reconnect) are bounded condition waits.
 #include <gtest/gtest.h>
 
+#include "test_task.hpp"
+
 #include <atomic>
 #include <chrono>
 
@@ -27,19 +29,7 @@ using link::testing::wait_until;
 const std::vector<std::uint8_t> kPsk(32, 0x4d);
 constexpr std::int64_t kTickUs = 20'000;  // 50 Hz loop
 
-proto::TaskMsg test_task() {
-  proto::TaskMsg t;
-  t.task_id = 11;
-  t.goal.instruction = "put the red objects on the top shelf";
-  t.goal.workspace = default_workspace();
-  Group g;
-  g.query = "red objects";
-  g.region.name = "top shelf";
-  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
-  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  t.goal.groups.push_back(g);
-  return t;
-}
+proto::TaskMsg test_task() { return link::testing::red_objects_top_shelf_task(11); }
 
 std::unique_ptr<host_link::Server> start_host(std::uint16_t port, std::shared_ptr<link::testing::Gate> gate = nullptr) {
   host_link::ServerConfig cfg;

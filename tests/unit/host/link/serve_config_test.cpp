@@ -5,6 +5,7 @@
 #include "fake_detector.hpp"
 #include "grasp/host_link/operator_client.hpp"
 #include "raw_peer.hpp"
+#include "test_task.hpp"
 #include "wait.hpp"
 
 namespace grasp::host_link {
@@ -60,16 +61,7 @@ TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-7"));
   ASSERT_TRUE(link::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
 
-  proto::TaskMsg task;
-  task.task_id = 42;
-  task.goal.instruction = "sort";
-  task.goal.workspace = default_workspace();
-  Group g;
-  g.query = "red objects";
-  g.region.name = "top shelf";
-  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
-  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  task.goal.groups.push_back(g);
+  const proto::TaskMsg task = link::testing::red_objects_top_shelf_task(42, "sort");
   OperatorOptions o;
   o.port = server->port();
   o.robot = "pi-7";
