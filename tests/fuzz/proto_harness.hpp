@@ -121,7 +121,8 @@ inline std::string check_messages(const std::uint8_t* data, std::size_t size) {
 
 // ---- seeds ------------------------------------------------------------------------------
 
-inline std::vector<Message> sample_messages() {
+// The goal every seed and the message tests use: "blue objects" to the top shelf.
+inline GoalState sample_goal() {
   GoalState goal;
   goal.instruction = "Place all the blue objects on the top shelf";
   goal.workspace = default_workspace();
@@ -132,6 +133,11 @@ inline std::vector<Message> sample_messages() {
   blue.region.boxes = {Box{0.5, 0.1667, 0.96, 0.2933}};
   blue.region.bounds = Bounds{0.0, 1.0, 0.0, 1.0 / 3.0};
   goal.groups = {blue};
+  return goal;
+}
+
+inline std::vector<Message> sample_messages() {
+  const GoalState goal = sample_goal();
 
   DetectionsMsg dets;
   dets.frame_sequence = 17;

@@ -8,6 +8,8 @@
 #include "grasp/proto/messages.hpp"
 #include "proto_test_util.hpp"
 
+#include "proto_harness.hpp"
+
 namespace grasp::proto {
 namespace {
 
@@ -51,19 +53,7 @@ DetectionsMsg sample_detections(std::size_t n = 3) {
   return d;
 }
 
-GoalState sample_goal() {
-  GoalState g;
-  g.instruction = "Place all the blue objects on the top shelf";
-  g.workspace = default_workspace();
-  Group blue;
-  blue.query = "blue objects";
-  blue.attributes.colours = {"blue"};
-  blue.region.name = "top shelf";
-  blue.region.boxes = {Box{0.5, 0.1667, 0.96, 0.2933}};
-  blue.region.bounds = Bounds{0.0, 1.0, 0.0, 1.0 / 3.0};
-  g.groups = {blue};
-  return g;
-}
+GoalState sample_goal() { return fuzz::sample_goal(); }  // shared with the fuzz seeds
 
 TaskMsg sample_task() { return TaskMsg{7, sample_goal()}; }
 
