@@ -72,6 +72,7 @@ struct Worker {
   std::vector<std::uint8_t> spare;  // recycled payload buffer
   bool stop = false;
   std::shared_ptr<const GoalState> goal;
+  std::uint32_t task_id = 0;
   std::vector<std::string> queries;
   std::vector<perception::LabeledBox> goal_boxes;
 
@@ -81,9 +82,11 @@ struct Worker {
   std::atomic<std::uint64_t> last_send_us{0};
   std::function<void(Reply)> deliver;  // posts to the network thread
   std::shared_ptr<Counters> counters;
+  std::shared_ptr<ServerObserver> observer;
+  std::string robot;
   std::atomic<std::uint64_t> processed{0}, dropped{0};
 
-  void set_goal(const GoalState& g) {
+  void set_goal(const GoalState& g, std::uint32_t id) {
     auto shared = std::make_shared<const GoalState>(g);
     std::vector<std::string> q;
     std::unordered_set<std::string> seen;
@@ -93,6 +96,7 @@ struct Worker {
     auto boxes = perception::goal_boxes(g);
     std::lock_guard<std::mutex> lock(mu);
     goal = std::move(shared);
+    task_id = id;
     queries = std::move(q);
     goal_boxes = std::move(boxes);
   }
@@ -125,6 +129,7 @@ struct Worker {
     for (;;) {
       FrameJob job;
       std::shared_ptr<const GoalState> g;
+      std::uint32_t id = 0;
       std::vector<std::string> q;
       std::vector<perception::LabeledBox> boxes;
       {
@@ -134,10 +139,11 @@ struct Worker {
         job = std::move(*slot);
         slot.reset();
         g = goal;
+        id = task_id;
         q = queries;
         boxes = goal_boxes;
       }
-      Reply reply = process(job, image, g, q, boxes);
+      Reply reply = process(job, image, g, id, q, boxes);
       // Counted before the reply leaves: whoever sees the reply sees the count.
       processed.fetch_add(1, std::memory_order_relaxed);
       bump(counters->frames_processed);
@@ -148,7 +154,7 @@ struct Worker {
   }
 
   Reply process(const FrameJob& job, perception::RgbImage& image, const std::shared_ptr<const GoalState>& g,
-                const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes) {
+                std::uint32_t id, const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes) {
     const std::int64_t t0 = now_us();
     auto frame = proto::parse_frame_view(job.payload);
     if (!frame) return proto::ErrorMsg{frame.error().code, "frame " + std::to_string(job.sequence) + ": " + frame.error().message};
@@ -180,6 +186,7 @@ struct Worker {
     msg.timings.inference_us = static_cast<std::uint64_t>(t2 - t1);
     // A reply cannot carry its own send time: this is the previous reply's (encode + write).
     msg.timings.send_us = last_send_us.load(std::memory_order_relaxed);
+    if (observer) observer->on_frame(FrameRecord{robot, id, *frame, msg});
     return msg;
   }
 };
@@ -226,6 +233,7 @@ struct Server::Impl {
   std::thread thread;
   std::shared_ptr<Counters> counters = std::make_shared<Counters>();
   std::shared_ptr<WorkerRegistry> workers = std::make_shared<WorkerRegistry>();
+  std::shared_ptr<ServerObserver> observer;  // set before start(), read-only afterwards
   std::atomic<std::uint16_t> bound_port{0};
   std::atomic<bool> running{false};
 
@@ -299,7 +307,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void send_task(const proto::TaskMsg& task) {
     if (state_ != State::kUp || operator_) return;
     task_id_ = task.task_id;
-    if (worker_) worker_->set_goal(task.goal);
+    if (worker_) worker_->set_goal(task.goal, task.task_id);
     bump(c_->tasks_sent);
     send(proto::encode_message(encoder_, task));
     spdlog::info("robot '{}': task {} sent: \"{}\" ({} groups)", robot_, task.task_id, task.goal.instruction,
@@ -500,6 +508,8 @@ class Session : public std::enable_shared_from_this<Session> {
       w->jpeg.emplace(std::move(*jpeg));
       w->similarity = srv_.cfg.similarity;
       w->counters = c_;
+      w->observer = srv_.observer;
+      w->robot = robot_;
       std::weak_ptr<Session> weak = shared_from_this();
       auto exec = srv_.io.get_executor();
       w->deliver = [weak, exec](Reply r) {
@@ -551,6 +561,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!parsed) return on_decode_error(parsed.error());
     if (auto* tm = std::get_if<proto::TelemetryMsg>(&*parsed); tm && !operator_) {
       bump(c_->telemetry_received);
+      if (srv_.observer) srv_.observer->on_telemetry(robot_, *tm);
       if (tm->fsm_state != fsm_state_) {
         spdlog::info("robot '{}': {} -> {}", robot_, fsm_state_.empty() ? "?" : fsm_state_, tm->fsm_state);
         fsm_state_ = tm->fsm_state;
@@ -692,6 +703,10 @@ Result<std::unique_ptr<Server>> Server::create(ServerConfig config, DetectorFact
 Server::Server(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 Server::~Server() { stop(); }
+
+void Server::set_observer(std::shared_ptr<ServerObserver> observer) {
+  if (!impl_->running.load()) impl_->observer = std::move(observer);
+}
 
 Status Server::start() {
   Impl& d = *impl_;

@@ -1,5 +1,7 @@
 #include "grasp/host_link/server.hpp"
 
+#include <mutex>
+
 #include <gtest/gtest.h>
 
 #include "fake_detector.hpp"
@@ -40,7 +42,8 @@ proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {
 }
 
 struct Fixture {
-  explicit Fixture(std::shared_ptr<Gate> gate = nullptr, ServerConfig cfg = {}) {
+  explicit Fixture(std::shared_ptr<Gate> gate = nullptr, ServerConfig cfg = {},
+                   std::shared_ptr<ServerObserver> observer = nullptr) {
     cfg.bind_address = "127.0.0.1";
     cfg.port = 0;
     cfg.psk = kPsk;
@@ -49,6 +52,7 @@ struct Fixture {
     server = Server::create(cfg, [gate]() -> Result<std::unique_ptr<perception::Detector>> {
                return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(kTopShelf, gate));
              }).value();
+    server->set_observer(std::move(observer));
     EXPECT_TRUE(server->start().ok());
   }
   std::unique_ptr<Server> server;
@@ -239,6 +243,71 @@ TEST(LinkServer, TelemetryStateIsTrackedPerSession) {
   auto infos = f.server->sessions();
   ASSERT_EQ(infos.size(), 1u);
   EXPECT_EQ(infos[0].fsm_state, "APPROACH");
+}
+
+// Records what the observer hook reports (called from the worker and network threads).
+struct RecordingObserver final : ServerObserver {
+  struct Seen {
+    std::string robot;
+    std::uint32_t task_id;
+    CameraId camera;
+    std::uint64_t capture_us;
+    std::size_t jpeg_bytes;
+    std::size_t detections;
+    double similarity;
+  };
+  void on_frame(const FrameRecord& r) noexcept override {
+    std::lock_guard<std::mutex> lock(mu);
+    frames.push_back({r.robot, r.task_id, r.frame.camera, r.frame.capture_time_us, r.frame.jpeg.size(),
+                      r.reply.detections.size(), r.reply.goal_similarity});
+  }
+  void on_telemetry(const std::string& robot, const proto::TelemetryMsg& t) noexcept override {
+    std::lock_guard<std::mutex> lock(mu);
+    states.push_back(robot + ":" + t.fsm_state);
+  }
+  std::vector<Seen> snapshot_frames() {
+    std::lock_guard<std::mutex> lock(mu);
+    return frames;
+  }
+  std::vector<std::string> snapshot_states() {
+    std::lock_guard<std::mutex> lock(mu);
+    return states;
+  }
+  std::mutex mu;
+  std::vector<Seen> frames;
+  std::vector<std::string> states;
+};
+
+TEST(LinkServer, ObserverSeesEachAnsweredFrameWithItsReplyAndEveryTelemetry) {
+  auto obs = std::make_shared<RecordingObserver>();
+  Fixture f(nullptr, {}, obs);
+  f.server->set_default_task(task_for("red objects", 9));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-7"));
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
+  const auto jpeg = test_jpeg();
+  robot.send_frame(CameraId::kShelf, 4242, 64, 48, jpeg);
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
+  // A corrupt JPEG is answered with an Error and is not reported as an answered frame.
+  std::vector<std::uint8_t> bad = jpeg;
+  bad.resize(bad.size() / 2);
+  robot.send_frame(CameraId::kEffector, 5000, 64, 48, bad);
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kError));
+  proto::TelemetryMsg tm;
+  tm.fsm_state = "SEARCH";
+  ASSERT_TRUE(robot.send(tm));
+  ASSERT_TRUE(wait_until([&] { return obs->snapshot_states().size() == 1; }));
+
+  const auto frames = obs->snapshot_frames();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].robot, "pi-7");
+  EXPECT_EQ(frames[0].task_id, 9u);
+  EXPECT_EQ(frames[0].camera, CameraId::kShelf);
+  EXPECT_EQ(frames[0].capture_us, 4242u);
+  EXPECT_EQ(frames[0].jpeg_bytes, jpeg.size());
+  EXPECT_EQ(frames[0].detections, 1u);
+  EXPECT_NEAR(frames[0].similarity, 1.0, 1e-9);
+  EXPECT_EQ(obs->snapshot_states().at(0), "pi-7:SEARCH");
 }
 
 TEST(LinkServer, StopClosesEverySessionAndFreesThem) {

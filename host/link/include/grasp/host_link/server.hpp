@@ -16,6 +16,12 @@
 // session's goal -> Detections{frame_sequence, detections, S, timings}. A corrupt JPEG gets an
 // Error reply and the session goes on.
 //
+// Observer (optional, set before start()): sees every frame the server answered and every robot
+// Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on that
+// robot's worker thread right after its reply was made (before it is sent), on_telemetry on the
+// network thread: an observer must be thread-safe and quick, because it delays that robot's next
+// frame. The JPEG bytes are only valid during the call.
+//
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
 // handshake not completed within handshake_timeout_ms, a frame that started arriving but did not
@@ -62,6 +68,21 @@ Status validate(const ServerConfig& cfg);
 
 // One Detector per robot session (Detectors are not thread-safe).
 using DetectorFactory = std::function<Result<std::unique_ptr<perception::Detector>>()>;
+
+// One answered frame, as the observer sees it.
+struct FrameRecord {
+  const std::string& robot;
+  std::uint32_t task_id = 0;         // the robot's current task (0: none)
+  const proto::FrameView& frame;     // camera, capture time, size and JPEG bytes
+  const proto::DetectionsMsg& reply;  // what the robot is sent: detections, S, timings
+};
+
+class ServerObserver {
+ public:
+  virtual ~ServerObserver() = default;
+  virtual void on_frame(const FrameRecord& record) noexcept = 0;
+  virtual void on_telemetry(const std::string& robot, const proto::TelemetryMsg& telemetry) noexcept = 0;
+};
 
 struct ServerStats {
   std::uint64_t connections_accepted = 0;
@@ -112,6 +133,8 @@ class Server {
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
+  // Before start(); nullptr = none.
+  void set_observer(std::shared_ptr<ServerObserver> observer);
   Status start();
   void stop() noexcept;
   [[nodiscard]] std::uint16_t port() const noexcept;  // the bound port, after start()
