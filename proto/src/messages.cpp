@@ -348,6 +348,11 @@ std::vector<std::uint8_t> encode_telemetry(const TelemetryMsg& m) {
   j["loop"] = {{"ticks", m.loop.ticks},
                {"overruns", m.loop.overruns},
                {"p99_wake_latency_us", m.loop.p99_wake_latency_us}};
+  j["placed"] = m.placed;
+  if (m.has_target) {
+    j["target"] = {{"group", m.target_group},
+                   {"box", {m.target_box.cx, m.target_box.cy, m.target_box.w, m.target_box.h}}};
+  }
   return dump(j);
 }
 
@@ -517,6 +522,21 @@ Result<TelemetryMsg> parse_telemetry(std::span<const std::uint8_t> payload) {
     GRASP_TRY(get_unsigned(*loop, "loop", "ticks", m.loop.ticks));
     GRASP_TRY(get_unsigned(*loop, "loop", "overruns", m.loop.overruns));
     GRASP_TRY(get_number(*loop, "loop", "p99_wake_latency_us", 0.0, kBig, m.loop.p99_wake_latency_us));
+    if (find(j, "placed") != nullptr) GRASP_TRY(get_unsigned(j, "", "placed", m.placed));
+    if (find(j, "target") != nullptr) {
+      const json* t = nullptr;
+      GRASP_TRY(get_object(j, "", "target", t));
+      GRASP_TRY(get_unsigned(*t, "target", "group", m.target_group));
+      if (m.target_group >= kMaxGroups) {
+        return invalid("target.group", "must be < " + std::to_string(kMaxGroups) + ", got " + std::to_string(m.target_group));
+      }
+      const json* box = find(*t, "box");
+      if (box == nullptr) return invalid("target.box", "missing");
+      if (!box->is_array() || box->size() != 4) return invalid("target.box", "must be an array of 4 numbers [cx,cy,w,h]");
+      double* fields[4] = {&m.target_box.cx, &m.target_box.cy, &m.target_box.w, &m.target_box.h};
+      for (std::size_t k = 0; k < 4; ++k) GRASP_TRY(check_number((*box)[k], index("target.box", k), 0.0, 1.0, *fields[k]));
+      m.has_target = true;
+    }
     return m;
   });
 }

@@ -160,7 +160,7 @@ inline std::vector<Message> sample_messages() {
           frame,
           dets,
           TaskMsg{3, goal},
-          TelemetryMsg{"approach", {10.0, -20.5, 90.0}, LoopStats{5000, 1, 80.25}},
+          TelemetryMsg{"approach", {10.0, -20.5, 90.0}, LoopStats{5000, 1, 80.25}, 2, true, 1, Box{0.5, 0.5, 0.2, 0.25}},
           HeartbeatMsg{123456},
           ErrorMsg{ErrorCode::kUnsupported, "no shelf camera"}};
 }

@@ -384,6 +384,36 @@ TEST(RuleM10, TelemetryFieldsAreValidated) {
   EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: loop.overruns: missing");
 }
 
+TEST(RuleM10, TelemetryTaskProgressIsOptionalAndValidatedWhenPresent) {
+  TelemetryMsg t = sample_telemetry();
+  t.placed = 3;
+  t.has_target = true;
+  t.target_group = 1;
+  t.target_box = Box{0.5, 0.4, 0.1, 0.2};
+  auto back = parse_message(MessageType::kTelemetry, encode_telemetry(t));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(std::get<TelemetryMsg>(*back), t);
+
+  // An older firmware sends neither field: no target, nothing placed.
+  json j = as_json(encode_telemetry(t));
+  j.erase("placed");
+  j.erase("target");
+  back = parse_message(MessageType::kTelemetry, js(j));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(std::get<TelemetryMsg>(*back).placed, 0u);
+  EXPECT_FALSE(std::get<TelemetryMsg>(*back).has_target);
+
+  j = as_json(encode_telemetry(t));
+  j["target"]["group"] = 32;
+  EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: target.group: must be < 32, got 32");
+  j = as_json(encode_telemetry(t));
+  j["target"]["box"][3] = 1.5;
+  EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: target.box[3]: must be in [0,1], got 1.5");
+  j = as_json(encode_telemetry(t));
+  j["placed"] = -1;
+  EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: placed: must be >= 0, got -1");
+}
+
 // ---- M11: Heartbeat and Error -----------------------------------------------------------
 
 TEST(RuleM11, HeartbeatAndErrorFieldsAreValidated) {

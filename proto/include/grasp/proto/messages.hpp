@@ -114,6 +114,13 @@ struct TelemetryMsg {
   std::string fsm_state;               // 1..kMaxNameLength chars, e.g. "approach"
   std::vector<double> joint_targets;   // finite, <= kMaxJointTargets (units: the firmware's, deg)
   LoopStats loop;
+  // Task progress, optional on the wire (absent: 0 / no target), so older peers still parse:
+  // objects released at a place target this task, and the box the controller is servoing to
+  // (effector image, normalized) with its task group index.
+  std::uint32_t placed = 0;
+  bool has_target = false;
+  std::uint8_t target_group = 0;
+  Box target_box{};
   friend bool operator==(const TelemetryMsg&, const TelemetryMsg&) = default;
 };
 
