@@ -4,8 +4,14 @@
 #include <cmath>
 #include <fstream>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#if GRASP_RENDER_IMGCODECS
+#include <opencv2/imgcodecs.hpp>
+#else
+#include <iterator>
+
+#include "grasp/render/image_codec.hpp"
+#endif
 
 namespace grasp::render {
 namespace {
@@ -154,6 +160,9 @@ void draw_boxes(cv::Mat& image, std::span<const LabeledBox> boxes, int thickness
 
 Result<std::vector<std::uint8_t>> encode_png(const cv::Mat& image) {
   if (image.empty()) return make_error(ErrorCode::kInvalidArgument, "encode_png: empty image");
+#if !GRASP_RENDER_IMGCODECS
+  return codec::encode_png(image);
+#else
   std::vector<std::uint8_t> out;
   try {
     if (!cv::imencode(".png", image, out)) return make_error(ErrorCode::kInternal, "encode_png: OpenCV could not encode");
@@ -161,6 +170,7 @@ Result<std::vector<std::uint8_t>> encode_png(const cv::Mat& image) {
     return make_error(ErrorCode::kInternal, std::string("encode_png: ") + e.what());
   }
   return out;
+#endif
 }
 
 Status write_png(const cv::Mat& image, const std::string& path) {
@@ -176,6 +186,11 @@ Status write_png(const cv::Mat& image, const std::string& path) {
 Result<cv::Mat> read_image(const std::string& path) {
   std::ifstream probe(path, std::ios::binary);
   if (!probe) return make_error(ErrorCode::kNotFound, path + ": cannot open");
+#if !GRASP_RENDER_IMGCODECS
+  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(probe), std::istreambuf_iterator<char>()};
+  if (!probe.eof()) return make_error(ErrorCode::kIo, path + ": read failed");
+  return codec::decode_bgr(bytes, path);
+#else
   cv::Mat img;
   try {
     img = cv::imread(path, cv::IMREAD_COLOR);
@@ -184,6 +199,7 @@ Result<cv::Mat> read_image(const std::string& path) {
   }
   if (img.empty()) return make_error(ErrorCode::kIo, path + ": not an image OpenCV can read");
   return img;
+#endif
 }
 
 }  // namespace grasp::render
