@@ -148,20 +148,55 @@ void parse_selection(const json* j, SelectionConfig& c, std::optional<Error>& er
 void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   Obj o(j, "fsm", err,
         {"stale_after_ms", "hold_timeout_ms", "tau_similarity", "terminate_missed_frames", "lost_frames",
-         "align_frames", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms", "safe_pose_keeps_claw",
-         "search", "approach"});
+         "align_frames", "align_tolerance", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms",
+         "safe_pose_keeps_claw", "search", "search_stations", "station_timeout_ms", "verify_frames", "verify_radius",
+         "verify_area_ratio", "max_grasp_retries", "approach"});
   o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
   o.ms("hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
   o.num("tau_similarity", c.tau_similarity, 0.0, 1.0);
   o.integer("terminate_missed_frames", c.terminate_missed_frames, 1, 100000);
   o.integer("lost_frames", c.lost_frames, 1, 100000);
   o.integer("align_frames", c.align_frames, 1, 1000);
+  o.num("align_tolerance", c.align_tolerance, 0.001, 0.5);
   o.boolean("open_loop", c.open_loop);
   o.num("tau_close", c.tau_close, 0.0001, 1.0);
   o.ms("grasp_ms", c.grasp_us, 0.0, 60000.0);
   o.ms("release_ms", c.release_us, 0.0, 60000.0);
   o.ms("settle_ms", c.settle_us, 0.0, 60000.0);
   o.boolean("safe_pose_keeps_claw", c.safe_pose_keeps_claw);
+  o.ms("station_timeout_ms", c.station_timeout_us, 0.0, 86400000.0);
+  o.integer("verify_frames", c.verify_frames, 0, 1000);
+  o.num("verify_radius", c.verify_radius, 0.0, 1.5);
+  o.num("verify_area_ratio", c.verify_area_ratio, 0.0, 100.0);
+  o.integer("max_grasp_retries", c.max_grasp_retries, 0, 1000);
+  if (const json* st = o.get("search_stations")) {
+    const std::string p = "fsm.search_stations";
+    if (!st->is_array() || st->size() > kMaxSearchStations) {
+      o.fail(p, "must be an array of at most " + std::to_string(kMaxSearchStations) + " [x_m, y_m, z_m] gantry positions, got " +
+                    show(*st));
+    } else {
+      c.search_station_count = 0;
+      for (std::size_t i = 0; i < st->size() && !err; ++i) {
+        const json& e = (*st)[i];
+        const std::string pi = p + "[" + std::to_string(i) + "]";
+        if (!e.is_array() || e.size() != 3) {
+          o.fail(pi, "must be [x_m, y_m, z_m], got " + show(e));
+          break;
+        }
+        double v[3] = {0.0, 0.0, 0.0};
+        for (std::size_t k = 0; k < 3; ++k) {
+          if (!e[k].is_number() || !std::isfinite(e[k].get<double>())) {
+            o.fail(pi + "[" + std::to_string(k) + "]", "must be a number, got " + show(e[k]));
+            break;
+          }
+          v[k] = e[k].get<double>();
+        }
+        if (err) break;
+        c.search_stations[i] = GantryTarget{v[0], v[1], v[2]};
+        c.search_station_count = static_cast<std::uint32_t>(i + 1);
+      }
+    }
+  }
 
   Obj s(o.get("search"), "fsm.search", err,
         {"yaw_min_deg", "yaw_max_deg", "period_ms", "pitch_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m"});
@@ -261,6 +296,20 @@ Result<ControlConfig> parse_control_config(const nlohmann::json& j) {
   parse_selection(root.get("selection"), cfg.selection, err);
   parse_fsm(root.get("fsm"), cfg.fsm, err);
   parse_arm(root.get("arm"), cfg.arm, err);
+  // Search stations must be reachable by this arm's gantry (checked after both sections).
+  for (std::uint32_t i = 0; i < cfg.fsm.search_station_count && !err; ++i) {
+    const GantryTarget& st = cfg.fsm.search_stations[i];
+    const double v[3] = {st.x_m, st.y_m, st.z_m};
+    const Joint js[3] = {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ};
+    for (std::size_t k = 0; k < 3 && !err; ++k) {
+      const JointLimits& l = cfg.arm.joints[static_cast<std::size_t>(js[k])];
+      if (v[k] < l.min || v[k] > l.max)
+        err = make_error(ErrorCode::kInvalidArgument,
+                         "fsm.search_stations[" + std::to_string(i) + "][" + std::to_string(k) + "]: must be in [" +
+                             fmt_num(l.min) + ", " + fmt_num(l.max) + "] (arm.joints." + std::string(joint_name(js[k])) +
+                             "), got " + fmt_num(v[k]));
+    }
+  }
   if (!err) {
     const JointLimits& a = cfg.arm.joints[static_cast<std::size_t>(cfg.fsm.approach_axis)];
     if (cfg.fsm.lift_to < a.min || cfg.fsm.lift_to > a.max)
@@ -287,18 +336,28 @@ nlohmann::json to_json(const ControlConfig& cfg) {
                       {"frames", s.lock_frames},
                       {"match_radius", s.lock_match_radius}}}};
   const auto& f = cfg.fsm;
+  json stations = json::array();
+  for (std::uint32_t i = 0; i < f.search_station_count && i < kMaxSearchStations; ++i)
+    stations.push_back({f.search_stations[i].x_m, f.search_stations[i].y_m, f.search_stations[i].z_m});
   j["fsm"] = {{"stale_after_ms", ms_json(f.stale_after_us)},
               {"hold_timeout_ms", ms_json(f.hold_timeout_us)},
               {"tau_similarity", f.tau_similarity},
               {"terminate_missed_frames", f.terminate_missed_frames},
               {"lost_frames", f.lost_frames},
               {"align_frames", f.align_frames},
+              {"align_tolerance", f.align_tolerance},
               {"open_loop", f.open_loop},
               {"tau_close", f.tau_close},
               {"grasp_ms", ms_json(f.grasp_us)},
               {"release_ms", ms_json(f.release_us)},
               {"settle_ms", ms_json(f.settle_us)},
               {"safe_pose_keeps_claw", f.safe_pose_keeps_claw},
+              {"search_stations", stations},
+              {"station_timeout_ms", ms_json(f.station_timeout_us)},
+              {"verify_frames", f.verify_frames},
+              {"verify_radius", f.verify_radius},
+              {"verify_area_ratio", f.verify_area_ratio},
+              {"max_grasp_retries", f.max_grasp_retries},
               {"search",
                {{"yaw_min_deg", f.search_yaw_min_deg},
                 {"yaw_max_deg", f.search_yaw_max_deg},

@@ -88,6 +88,11 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   carrying_ = false;
   hold_safe_ = false;
   active_group_ = -1;
+  station_ = 0;
+  empty_stations_ = 0;
+  station_since_us_ = -1;
+  grasp_retries_ = 0;
+  station_advance_pending_ = false;
   task_started_us_ = now_us;
   last_frame_us_ = -1;  // a restarted (e.g. simulated) clock must not hide new frames
   enter_search(now_us);
@@ -127,6 +132,43 @@ void TaskController::enter_search(std::int64_t now_us) noexcept {
   has_target_ = false;
   lost_frames_ = 0;
   aligned_frames_ = 0;
+  station_ready_us_ = -1;  // (re)reach the station and settle before trusting a frame
+}
+
+std::uint32_t TaskController::station_count() const noexcept {
+  return fsm_.search_station_count == 0
+             ? 1u
+             : std::min<std::uint32_t>(fsm_.search_station_count, static_cast<std::uint32_t>(kMaxSearchStations));
+}
+
+const GantryTarget& TaskController::station_target() const noexcept {
+  return fsm_.search_station_count == 0 ? fsm_.search_position : fsm_.search_stations[station_ % station_count()];
+}
+
+bool TaskController::station_exhausted(std::int64_t now_us, TickOutput& out) noexcept {
+  ++empty_stations_;
+  grasp_retries_ = 0;
+  if (empty_stations_ >= station_count()) {
+    out.flags |= kFlagTerminatedByMissedFrames;
+    enter(TaskState::kDone, now_us);
+    has_target_ = false;
+    return true;
+  }
+  missed_frames_ = 0;
+  station_ = (station_ + 1) % station_count();
+  station_since_us_ = -1;  // the station's clock starts when the gantry has settled there
+  out.flags |= kFlagStationChanged;
+  enter_search(now_us);
+  return false;
+}
+
+void TaskController::grasp_missed(std::int64_t now_us, TickOutput& out) noexcept {
+  out.flags |= kFlagGraspMissed;
+  carrying_ = false;
+  // Retry here a bounded number of times; after that the station is given up once the claw
+  // is open again (an object that cannot be picked from here may be from another station).
+  if (++grasp_retries_ > fsm_.max_grasp_retries) station_advance_pending_ = true;
+  enter(TaskState::kRelease, now_us);
 }
 
 GroupMask TaskController::eligible_groups() const noexcept {
@@ -150,8 +192,12 @@ void TaskController::apply_increment(const RpyIncrement& inc) noexcept {
   target_ = arm_.clamp_to_limits(target_, commanded_);
 }
 
-void TaskController::finish_release(std::int64_t now_us) noexcept {
+void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexcept {
   if (carrying_ && active_group_ >= 0) {
+    // Something was delivered from this station: it was not empty, look there again.
+    grasp_retries_ = 0;
+    empty_stations_ = 0;
+    station_since_us_ = now_us;
     const auto g = static_cast<std::size_t>(active_group_);
     ++placed_[g];
     ++placed_total_;
@@ -161,9 +207,13 @@ void TaskController::finish_release(std::int64_t now_us) noexcept {
   carrying_ = false;
   active_group_ = -1;
   missed_frames_ = 0;
+  const bool advance = station_advance_pending_;
+  station_advance_pending_ = false;
   if (!any_unresolved()) {
     enter(TaskState::kDone, now_us);
     has_target_ = false;
+  } else if (advance) {
+    station_exhausted(now_us, out);
   } else {
     enter_search(now_us);
   }
@@ -171,6 +221,35 @@ void TaskController::finish_release(std::int64_t now_us) noexcept {
 
 void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept {
   const std::int64_t now = in.now_us;
+
+  // Dwell helper: true once `ok` has held for dwell_us.
+  auto settled = [&](bool ok, std::int64_t dwell_us) {
+    if (!ok) {
+      phase_started_us_ = -1;
+      return false;
+    }
+    if (phase_started_us_ < 0) phase_started_us_ = now;
+    return now - phase_started_us_ >= dwell_us;
+  };
+
+  if (state_ == TaskState::kSearch) {
+    const GantryTarget& st = station_target();
+    target_[idx(Joint::kGantryX)] = st.x_m;
+    target_[idx(Joint::kGantryY)] = st.y_m;
+    target_[idx(Joint::kGantryZ)] = st.z_m;
+    target_ = arm_.clamp_to_limits(target_, commanded_);
+    if (station_ready_us_ < 0 &&
+        settled(reached(target_, {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ}), fsm_.settle_us)) {
+      station_ready_us_ = now;
+      phase_started_us_ = -1;
+      if (station_since_us_ < 0) station_since_us_ = now;
+    }
+  }
+  if (state_ == TaskState::kSearch && station_ready_us_ >= 0) out.flags |= kFlagStationReady;
+  // In SEARCH only frames captured at the station, after it settled, describe what is there.
+  const bool frame_usable =
+      state_ != TaskState::kSearch || (station_ready_us_ >= 0 && in.detections.capture_us >= station_ready_us_);
+
   std::optional<Selection> sel;
   if (new_frame) {
     last_frame_us_ = in.detections.capture_us;
@@ -180,10 +259,11 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       const Observation& o = in.detections.items[i];
       if (!is_valid_observation(o) || o.group >= task_.group_count) out.flags |= kFlagRejectedObservation;
     }
-    if (is_seeking(state_)) {
+    if (is_seeking(state_) && frame_usable) {
       sel = selector_.select(in.detections, eligible_groups());
       if (sel) {
         missed_frames_ = 0;
+        empty_stations_ = 0;
         has_target_ = true;
         target_obs_ = sel->target;
         if (sel->switched) out.flags |= kFlagTargetSwitched;
@@ -204,27 +284,23 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     return;
   }
 
-  // Dwell helper: true once `ok` has held for settle_us.
-  auto settled = [&](bool ok, std::int64_t dwell_us) {
-    if (!ok) {
-      phase_started_us_ = -1;
-      return false;
-    }
-    if (phase_started_us_ < 0) phase_started_us_ = now;
-    return now - phase_started_us_ >= dwell_us;
-  };
   const int axis = idx(fsm_.approach_axis);
+  const bool station_timed_out =
+      fsm_.station_timeout_us > 0 && station_since_us_ >= 0 && now - station_since_us_ >= fsm_.station_timeout_us;
 
   if (state_ == TaskState::kSearch) {
-    const double t_us = static_cast<double>(std::max<std::int64_t>(0, now - state_entered_us_));
+    if (station_timed_out) {
+      station_exhausted(now, out);
+      return;
+    }
+    // The sweep starts (mid-range) once the gantry has settled at the station.
+    const std::int64_t sweep_from = station_ready_us_ >= 0 ? station_ready_us_ : now;
+    const double t_us = static_cast<double>(std::max<std::int64_t>(0, now - sweep_from));
     const double tri = triangle(t_us / static_cast<double>(fsm_.search_period_us) + 0.25);
     target_[idx(Joint::kYaw)] = fsm_.search_yaw_min_deg + (fsm_.search_yaw_max_deg - fsm_.search_yaw_min_deg) * tri;
     target_[idx(Joint::kPitch)] = fsm_.search_pitch_deg;
-    target_[idx(Joint::kGantryX)] = fsm_.search_position.x_m;
-    target_[idx(Joint::kGantryY)] = fsm_.search_position.y_m;
-    target_[idx(Joint::kGantryZ)] = fsm_.search_position.z_m;
     target_[idx(Joint::kClaw)] = kClawOpen;
-    if (new_frame) {
+    if (new_frame && frame_usable) {
       if (sel) {
         // Stop the scan where the camera is now: the box was measured from there.
         enter(TaskState::kAlign, now);
@@ -234,8 +310,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
         lost_frames_ = 0;
         open_loop_adjusted_ = false;
       } else if (missed_frames_ >= fsm_.terminate_missed_frames) {
-        out.flags |= kFlagTerminatedByMissedFrames;
-        enter(TaskState::kDone, now);
+        station_exhausted(now, out);
         return;
       }
     }
@@ -243,6 +318,10 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
   }
 
   if (state_ == TaskState::kAlign) {
+    if (station_timed_out) {
+      station_exhausted(now, out);
+      return;
+    }
     if (!new_frame) return;
     if (!sel) {
       if (++lost_frames_ >= fsm_.lost_frames) enter_search(now);
@@ -260,7 +339,11 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
     out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
     apply_increment(out.increment);
-    aligned_frames_ = out.increment.inside_deadband() ? aligned_frames_ + 1 : 0;
+    // Centred on the raw error, not the deadbanded one: with δ = 0 the deadbanded error is
+    // never exactly zero under sensor noise.
+    const bool centred =
+        std::fabs(out.increment.ex) < fsm_.align_tolerance && std::fabs(out.increment.ey) < fsm_.align_tolerance;
+    aligned_frames_ = centred ? aligned_frames_ + 1 : 0;
     if (aligned_frames_ >= fsm_.align_frames) enter(TaskState::kApproach, now);
     return;
   }
@@ -279,6 +362,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     if (is_close(sel->target.box, fsm_.tau_close)) {
       out.flags |= kFlagClose;
       active_group_ = sel->target.group;
+      grasp_box_ = sel->target.box;
       enter(TaskState::kGrasp, now);
       return;
     }
@@ -291,6 +375,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       if (std::fabs(commanded_[axis] - end) <= kReachTolerance) {
         out.flags |= kFlagApproachExhausted;
         active_group_ = sel->target.group;
+        grasp_box_ = sel->target.box;
         enter(TaskState::kGrasp, now);
       }
     } else {
@@ -303,9 +388,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     target_[idx(Joint::kClaw)] = kClawClosed;
     target_ = arm_.clamp_to_limits(target_, commanded_);
     if (in.gripper == GripperState::kClosedEmpty) {
-      out.flags |= kFlagGraspMissed;
-      carrying_ = false;
-      enter(TaskState::kRelease, now);
+      grasp_missed(now, out);
     } else if (in.gripper == GripperState::kHolding) {
       carrying_ = true;
       enter(TaskState::kLift, now);
@@ -320,7 +403,43 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
   if (state_ == TaskState::kLift) {
     target_[axis] = fsm_.lift_to;
     target_ = arm_.clamp_to_limits(target_, commanded_);
-    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) enter(TaskState::kPlace, now);
+    if (phase_ == 0) {
+      if (!settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) return;
+      if (fsm_.verify_frames <= 0 || in.gripper != GripperState::kUnknown) {
+        enter(TaskState::kPlace, now);
+        return;
+      }
+      phase_ = 1;  // look before carrying: only frames captured from up here count
+      phase_started_us_ = -1;
+      verify_after_us_ = now;
+      verify_seen_ = 0;
+      verify_group_seen_ = false;
+      return;
+    }
+    if (!new_frame || in.detections.capture_us < verify_after_us_) return;
+    ++verify_seen_;
+    const std::uint32_t n = std::min<std::uint32_t>(in.detections.count, kMaxObservations);
+    const double grasp_area = area_fraction(grasp_box_);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const Observation& o = in.detections.items[i];
+      if (!is_valid_observation(o) || static_cast<int>(o.group) != active_group_) continue;
+      verify_group_seen_ = true;
+      const double dx = o.box.cx - grasp_box_.cx;
+      const double dy = o.box.cy - grasp_box_.cy;
+      if (std::sqrt(dx * dx + dy * dy) <= fsm_.verify_radius &&
+          area_fraction(o.box) >= fsm_.verify_area_ratio * grasp_area) {
+        out.flags |= kFlagGraspVerified;
+        enter(TaskState::kPlace, now);
+        return;
+      }
+    }
+    if (verify_seen_ >= fsm_.verify_frames) {
+      if (verify_group_seen_) {
+        grasp_missed(now, out);  // the target is still in view, but not in the claw
+      } else {
+        enter(TaskState::kPlace, now);  // nothing seen at all: cannot tell, carry on
+      }
+    }
     return;
   }
 
@@ -355,7 +474,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
     target_[axis] = fsm_.lift_to;
     target_ = arm_.clamp_to_limits(target_, commanded_);
-    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) finish_release(now);
+    if (settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us)) finish_release(now, out);
     return;
   }
 }
@@ -442,6 +561,8 @@ TickOutput TaskController::step(const TickInput& in) noexcept {
   out.target = target_obs_;
   out.missed_frames = static_cast<std::uint32_t>(missed_frames_);
   out.placed_total = placed_total_;
+  out.station = station_;
+  out.grasp_retries = static_cast<std::uint32_t>(grasp_retries_);
   return out;
 }
 

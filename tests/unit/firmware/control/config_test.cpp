@@ -169,5 +169,60 @@ TEST(ControlConfigRejects, BadActuators) {
             "arm.actuators[1].pulse_max_us: must be > arm.actuators[1].pulse_min_us (2000), got 1000");
 }
 
+TEST(ControlConfig, SearchStationsDefaultToTheSingleSearchPosition) {
+  const auto r = parse_control_config(json::object());
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->fsm.search_station_count, 0u);
+  EXPECT_EQ(to_json(*r)["fsm"]["search_stations"], json::array());
+}
+
+TEST(ControlConfig, SearchStationsAndGraspCheckRoundTrip) {
+  const json j = {{"fsm",
+                   {{"search_stations", {{0.1, 0.1, 0.3}, {0.3, 0.1, 0.3}, {0.5, 0.2, 0.25}}},
+                    {"station_timeout_ms", 90000},
+                    {"align_tolerance", 0.04},
+                    {"verify_frames", 2},
+                    {"verify_radius", 0.2},
+                    {"verify_area_ratio", 0.4},
+                    {"max_grasp_retries", 3}}}};
+  const auto r = parse_control_config(j);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->fsm.search_station_count, 3u);
+  EXPECT_EQ(r->fsm.search_stations[2].x_m, 0.5);
+  EXPECT_EQ(r->fsm.search_stations[2].z_m, 0.25);
+  EXPECT_EQ(r->fsm.station_timeout_us, 90'000'000);
+  EXPECT_EQ(r->fsm.align_tolerance, 0.04);
+  EXPECT_EQ(r->fsm.verify_frames, 2);
+  EXPECT_EQ(r->fsm.max_grasp_retries, 3);
+  EXPECT_EQ(to_json(*r)["fsm"]["search_stations"], j["fsm"]["search_stations"]);
+  const auto again = parse_control_config(to_json(*r));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(to_json(*again), to_json(*r));
+}
+
+TEST(ControlConfigRejects, SearchStationsNameTheBadIndex) {
+  EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, 0.1, 0.3}, {0.2, 0.1}}}}}}),
+            "fsm.search_stations[1]: must be [x_m, y_m, z_m], got [0.2,0.1]");
+  EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, "a", 0.3}}}}}}),
+            "fsm.search_stations[0][1]: must be a number, got \"a\"");
+  EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, 0.1, 0.3}, {0.2, 0.1, 0.9}}}}}}),
+            "fsm.search_stations[1][2]: must be in [0, 0.75] (arm.joints.gantry_z_m), got 0.9");
+  EXPECT_EQ(rejection({{"fsm", {{"search_stations", 3}}}}),
+            "fsm.search_stations: must be an array of at most 8 [x_m, y_m, z_m] gantry positions, got 3");
+  json nine = json::array();
+  for (int i = 0; i < 9; ++i) nine.push_back({0.3, 0.2, 0.3});
+  EXPECT_EQ(rejection({{"fsm", {{"search_stations", nine}}}}).rfind("fsm.search_stations: must be an array of at most 8", 0),
+            0u);
+}
+
+TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
+  EXPECT_EQ(rejection({{"fsm", {{"align_tolerance", 0}}}}), "fsm.align_tolerance: must be in [0.001, 0.5], got 0");
+  EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}), "fsm.verify_frames: must be an integer in [0, 1000], got -1");
+  EXPECT_EQ(rejection({{"fsm", {{"max_grasp_retries", 1.5}}}}),
+            "fsm.max_grasp_retries: must be an integer in [0, 1000], got 1.5");
+  EXPECT_EQ(rejection({{"fsm", {{"station_timeout_ms", -5}}}}),
+            "fsm.station_timeout_ms: must be in [0, 86400000], got -5");
+}
+
 }  // namespace
 }  // namespace grasp::control

@@ -26,6 +26,7 @@ ControlConfig test_config() {
   c.fsm.terminate_missed_frames = 5;
   c.fsm.lost_frames = 2;
   c.fsm.align_frames = 2;
+  c.fsm.align_tolerance = 0.05;  // = the deadband
   c.fsm.tau_close = 0.2;
   c.fsm.tau_similarity = 0.8;
   c.fsm.grasp_us = 300'000;  // longer than the claw's 20 ticks to close
@@ -83,12 +84,21 @@ class Rig {
     return false;
   }
   void start(const Task& t = make_task(1)) { ASSERT_TRUE(ctl.start(t, now)); }
+  // SEARCH trusts only frames captured after the gantry settled at the station: tick empty
+  // frames until it has.
+  void settle_search() {
+    for (int i = 0; i < 5000; ++i) {
+      if (tick().has(kFlagStationReady)) return;
+    }
+    FAIL() << "the gantry never settled at the search station";
+  }
 
   // Walks the nominal path up to `s`.
   void drive_to(TaskState s, const Task& t = make_task(1)) {
     tick();
     if (s == TaskState::kIdle) return;
     start(t);
+    settle_search();
     if (s == TaskState::kSearch) { tick(); return; }
     tick({small()});  // SEARCH -> ALIGN, first in-deadband frame
     if (s == TaskState::kAlign) return;
@@ -356,6 +366,7 @@ TEST(TaskFsm, ReleaseMovesOnToNextUnresolvedGroup) {
   r.drive_to(TaskState::kRelease, make_task(2));
   ASSERT_TRUE(r.run_until(TaskState::kSearch));
   EXPECT_EQ(r.last.placed_total, 1u);
+  r.settle_search();
   // Group 0 is resolved: its objects are no longer targets.
   EXPECT_EQ(r.tick({small(0)}).state, TaskState::kSearch);
   const TickOutput o = r.tick({small(0), small(1, 0.5, 0.5, 0.3)});
@@ -367,6 +378,7 @@ TEST(TaskFsm, UncountedGroupEndsByMissedFrames) {
   Rig r;
   r.drive_to(TaskState::kRelease, make_task(1, 0));
   ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  r.settle_search();
   for (int i = 1; i < r.cfg.fsm.terminate_missed_frames; ++i) EXPECT_EQ(r.tick().state, TaskState::kSearch);
   EXPECT_EQ(r.tick().state, TaskState::kDone);
 }
@@ -589,6 +601,309 @@ TEST(TaskFsm, DoneReturnsHomeAndAcceptsNewTask) {
   EXPECT_TRUE(r.last.joints.isApprox(r.ctl.arm().home_pose(), 1e-9));
   EXPECT_TRUE(r.ctl.start(make_task(1), r.now));
   EXPECT_EQ(r.tick().state, TaskState::kSearch);
+}
+
+// --- centring tolerance (separate from the deadband) ---
+
+TEST(TaskFsm, AlignFinishesWithoutDeadbandWithinAlignTolerance) {
+  ControlConfig cfg = test_config();
+  cfg.controller.deadband = 0.0;  // the paper's "no smoothing, no deadband" ablation
+  cfg.fsm.align_tolerance = 0.03;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  EXPECT_EQ(r.tick({small(0, 0.7, 0.5)}).state, TaskState::kAlign);
+  const TickOutput a = r.tick({small(0, 0.52, 0.49)});
+  EXPECT_EQ(a.state, TaskState::kAlign);
+  EXPECT_NE(a.increment.d_yaw_deg, 0.0);  // no deadband: still correcting the 0.02 error
+  EXPECT_EQ(r.tick({small(0, 0.49, 0.515)}).state, TaskState::kApproach);
+}
+
+TEST(TaskFsm, AlignToleranceBelowTheErrorKeepsAligning) {
+  ControlConfig cfg = test_config();
+  cfg.fsm.align_tolerance = 0.01;  // tighter than the 0.05 deadband
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(r.tick({small(0, 0.53, 0.5)}).state, TaskState::kAlign);
+}
+
+// --- multi-station search ---
+
+ControlConfig stations_config(std::uint32_t n) {
+  ControlConfig c = test_config();
+  c.fsm.search_station_count = n;
+  for (std::uint32_t i = 0; i < n; ++i) c.fsm.search_stations[i] = GantryTarget{0.12 + 0.12 * i, 0.08 + 0.04 * i, 0.30};
+  return c;
+}
+
+void expect_at(const TickOutput& o, const GantryTarget& g) {
+  EXPECT_NEAR(o.joints[idx(Joint::kGantryX)], g.x_m, 1e-9);
+  EXPECT_NEAR(o.joints[idx(Joint::kGantryY)], g.y_m, 1e-9);
+  EXPECT_NEAR(o.joints[idx(Joint::kGantryZ)], g.z_m, 1e-9);
+}
+
+// From a settled station with one empty frame seen, feed empty frames until the station changes.
+TickOutput empty_until_station_change(Rig& r) {
+  for (int i = 0; i < 1000; ++i) {
+    const TickOutput o = r.tick();
+    if (o.has(kFlagStationChanged) || o.state != TaskState::kSearch) return o;
+  }
+  return r.last;
+}
+
+TEST(TaskFsmStations, SingleStationDefaultSearchesAtSearchPosition) {
+  Rig r;
+  r.drive_to(TaskState::kSearch);
+  expect_at(r.last, r.cfg.fsm.search_position);
+  EXPECT_EQ(r.last.station, 0u);
+}
+
+TEST(TaskFsmStations, MovesToNextStationAfterNEmptyFrames) {
+  Rig r(stations_config(3));
+  r.drive_to(TaskState::kSearch);  // settled at station 0, one empty frame seen
+  expect_at(r.last, r.cfg.fsm.search_stations[0]);
+  for (int i = 2; i < r.cfg.fsm.terminate_missed_frames; ++i) {
+    const TickOutput o = r.tick();
+    ASSERT_EQ(o.state, TaskState::kSearch);
+    EXPECT_EQ(o.station, 0u);
+  }
+  const TickOutput o = r.tick();  // the N-th empty frame
+  EXPECT_EQ(o.state, TaskState::kSearch);
+  EXPECT_TRUE(o.has(kFlagStationChanged));
+  EXPECT_FALSE(o.has(kFlagTerminatedByMissedFrames));
+  EXPECT_EQ(o.station, 1u);
+  EXPECT_EQ(o.missed_frames, 0u);
+  r.settle_search();
+  expect_at(r.last, r.cfg.fsm.search_stations[1]);
+}
+
+TEST(TaskFsmStations, GantryTravelToTheNextStationIsSlewLimited) {
+  Rig r(stations_config(2));
+  r.drive_to(TaskState::kSearch);
+  TickOutput prev = empty_until_station_change(r);
+  ASSERT_TRUE(prev.has(kFlagStationChanged));
+  const double slew = r.ctl.arm().limits(Joint::kGantryX).slew_per_tick;
+  for (int i = 0; i < 20; ++i) {
+    const TickOutput o = r.tick();
+    EXPECT_LE(std::fabs(o.joints[idx(Joint::kGantryX)] - prev.joints[idx(Joint::kGantryX)]), slew + 1e-12);
+    prev = o;
+  }
+}
+
+TEST(TaskFsmStations, FramesCapturedWhileTravellingAreIgnored) {
+  Rig r(stations_config(2));
+  r.drive_to(TaskState::kSearch);
+  ASSERT_TRUE(empty_until_station_change(r).has(kFlagStationChanged));
+  // Still travelling: a box seen now describes the view on the way, not station 1.
+  for (int i = 0; i < 5; ++i) {
+    const TickOutput o = r.tick({small(0, 0.6, 0.5)});
+    ASSERT_FALSE(o.has(kFlagStationReady));
+    EXPECT_EQ(o.state, TaskState::kSearch);
+    EXPECT_EQ(o.missed_frames, 0u);
+  }
+}
+
+TEST(TaskFsmStations, DoneOnlyAfterEveryStationCameUpEmpty) {
+  Rig r(stations_config(3));
+  r.drive_to(TaskState::kSearch);
+  int changes = 0;
+  for (int i = 0; i < 20000 && r.last.state == TaskState::kSearch; ++i) {
+    if (r.tick().has(kFlagStationChanged)) ++changes;
+  }
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_TRUE(r.last.has(kFlagTerminatedByMissedFrames));
+  EXPECT_EQ(changes, 2);
+  EXPECT_EQ(r.last.station, 2u);
+}
+
+TEST(TaskFsmStations, SightingRestartsTheRunOfEmptyStations) {
+  Rig r(stations_config(2));
+  r.drive_to(TaskState::kSearch);
+  ASSERT_TRUE(empty_until_station_change(r).has(kFlagStationChanged));  // station 0 empty (1 of 2)
+  r.settle_search();
+  EXPECT_EQ(r.tick({small(0, 0.7, 0.5)}).state, TaskState::kAlign);  // something at station 1
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));                      // ... lost again
+  r.settle_search();
+  r.tick();
+  // Station 1 now comes up empty: that is 1 of 2 again, so the search goes on at station 0.
+  const TickOutput o = empty_until_station_change(r);
+  EXPECT_EQ(o.state, TaskState::kSearch);
+  EXPECT_EQ(o.station, 0u);
+  r.settle_search();
+  r.tick();
+  EXPECT_EQ(empty_until_station_change(r).state, TaskState::kDone);
+}
+
+TEST(TaskFsmStations, DetectionAtStationIsPursuedThere) {
+  Rig r(stations_config(3));
+  r.drive_to(TaskState::kSearch);
+  ASSERT_TRUE(empty_until_station_change(r).has(kFlagStationChanged));
+  r.settle_search();
+  const GantryTarget& st = r.cfg.fsm.search_stations[1];
+  const TickOutput a = r.tick({small(0, 0.6, 0.5)});
+  EXPECT_EQ(a.state, TaskState::kAlign);
+  EXPECT_EQ(a.station, 1u);
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kAlign);
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kApproach);
+  for (int i = 0; i < 3; ++i) r.tick({small()});
+  const TickOutput g = r.tick({big()});
+  EXPECT_EQ(g.state, TaskState::kGrasp);
+  // Approach descends along z from station 1; x and y stay there.
+  EXPECT_NEAR(g.joints[idx(Joint::kGantryX)], st.x_m, 1e-9);
+  EXPECT_NEAR(g.joints[idx(Joint::kGantryY)], st.y_m, 1e-9);
+  EXPECT_LT(g.joints[idx(Joint::kGantryZ)], st.z_m);
+  // After the delivery the search resumes at the station that had something.
+  ASSERT_TRUE(r.run_until(TaskState::kDone));
+  EXPECT_EQ(r.last.placed_total, 1u);
+}
+
+TEST(TaskFsmStations, SearchResumesAtTheSameStationAfterAPlacement) {
+  Rig r(stations_config(3));
+  r.drive_to(TaskState::kSearch, make_task(1, 0));
+  ASSERT_TRUE(empty_until_station_change(r).has(kFlagStationChanged));
+  r.settle_search();
+  r.tick({small()});
+  r.tick({small()});
+  ASSERT_EQ(r.tick({big()}).state, TaskState::kGrasp);
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  EXPECT_EQ(r.last.placed_total, 1u);
+  EXPECT_EQ(r.last.station, 1u);
+  r.settle_search();
+  expect_at(r.last, r.cfg.fsm.search_stations[1]);
+}
+
+TEST(TaskFsmStations, StationTimeoutAbandonsAStationWhereNothingGetsGrasped) {
+  ControlConfig cfg = stations_config(2);
+  cfg.fsm.station_timeout_us = 600'000;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const std::int64_t t0 = r.now;
+  ASSERT_EQ(r.tick({small(0, 0.9, 0.5)}).state, TaskState::kAlign);
+  // The box never centres (say, beyond the yaw limit): ALIGN forever without the timeout.
+  TickOutput o = r.last;
+  while (o.state == TaskState::kAlign && r.now - t0 < 2'000'000) o = r.tick({small(0, 0.9, 0.5)});
+  EXPECT_EQ(o.state, TaskState::kSearch);
+  EXPECT_TRUE(o.has(kFlagStationChanged));
+  EXPECT_EQ(o.station, 1u);
+  // Counted from when the gantry settled at the station (just before t0), not from start().
+  EXPECT_GE(r.now - t0, cfg.fsm.station_timeout_us - 3 * kTickUs);
+  EXPECT_LE(r.now - t0, cfg.fsm.station_timeout_us + kTickUs);
+}
+
+// --- missed-grasp detection without gripper feedback ---
+
+ControlConfig verify_config() {
+  ControlConfig c = test_config();
+  c.fsm.verify_frames = 2;
+  c.fsm.verify_radius = 0.15;
+  c.fsm.verify_area_ratio = 0.5;
+  c.fsm.max_grasp_retries = 1;
+  return c;
+}
+
+// Tick with `obs` in every frame until the state leaves LIFT.
+TickOutput lift_seeing(Rig& r, std::initializer_list<Observation> obs) {
+  for (int i = 0; i < 2000; ++i) {
+    const TickOutput o = r.tick(obs);
+    if (o.state != TaskState::kLift) return o;
+  }
+  return r.last;
+}
+
+TEST(TaskFsmVerify, ObjectStillInTheClawAfterLiftIsCarried) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kLift);  // grasped on big(): centred, A = 0.25
+  const TickOutput o = lift_seeing(r, {Observation{0, Box{0.52, 0.47, 0.45, 0.5}, 0.8}});
+  EXPECT_EQ(o.state, TaskState::kPlace);
+  EXPECT_TRUE(o.has(kFlagGraspVerified));
+  EXPECT_NEAR(o.joints[idx(Joint::kGantryZ)], r.cfg.fsm.lift_to, 1e-9);  // looked from lift height
+}
+
+TEST(TaskFsmVerify, TargetLeftOnTheTableAfterLiftIsAMissAndIsRetried) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kLift);
+  // Seen from higher up, the object that stayed on the table is small.
+  const TickOutput o = lift_seeing(r, {small(0, 0.5, 0.6)});
+  EXPECT_EQ(o.state, TaskState::kRelease);
+  EXPECT_TRUE(o.has(kFlagGraspMissed));
+  EXPECT_EQ(o.grasp_retries, 1u);
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  EXPECT_EQ(r.last.placed_total, 0u);
+  EXPECT_EQ(r.last.joints[idx(Joint::kClaw)], 0.0);
+  // ... and tried again: the target is pursued from the search.
+  r.settle_search();
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kAlign);
+}
+
+TEST(TaskFsmVerify, AMissNeedsEveryVerifyFrame) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kLift);
+  // Lift to the top first (frames during the lift do not count).
+  while (r.last.state == TaskState::kLift &&
+         std::fabs(r.last.joints[idx(Joint::kGantryZ)] - r.cfg.fsm.lift_to) > 1e-9)
+    r.tick({small(0, 0.5, 0.6)});
+  for (int i = 0; i < 5; ++i) r.tick_same();  // settle_us, with a frame still fresh
+  ASSERT_EQ(r.last.state, TaskState::kLift);
+  EXPECT_EQ(r.tick({small(0, 0.5, 0.6)}).state, TaskState::kLift);  // 1 of 2 frames
+  // The second frame sees it in the claw after all (the first was a false positive).
+  const TickOutput o = r.tick({small(0, 0.5, 0.6), Observation{0, Box{0.5, 0.5, 0.5, 0.5}, 0.7}});
+  EXPECT_EQ(o.state, TaskState::kPlace);
+}
+
+TEST(TaskFsmVerify, NothingSeenAfterLiftGivesTheBenefitOfTheDoubt) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kLift);
+  const TickOutput o = lift_seeing(r, {});
+  EXPECT_EQ(o.state, TaskState::kPlace);
+  EXPECT_FALSE(o.has(kFlagGraspVerified));
+}
+
+TEST(TaskFsmVerify, OtherGroupsDoNotCountAsTheTarget) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kLift, make_task(2));
+  const TickOutput o = lift_seeing(r, {small(1, 0.5, 0.6)});  // group 1; the target was group 0
+  EXPECT_EQ(o.state, TaskState::kPlace);
+}
+
+TEST(TaskFsmVerify, GripperFeedbackSkipsTheCheck) {
+  Rig r(verify_config());
+  r.drive_to(TaskState::kGrasp);
+  r.in.gripper = GripperState::kHolding;
+  ASSERT_TRUE(r.run_until(TaskState::kPlace, 2000, [](Rig& rig) { return rig.tick({small(0, 0.5, 0.6)}); }));
+}
+
+TEST(TaskFsmVerify, RetriesExhaustedMoveToTheNextStation) {
+  ControlConfig cfg = verify_config();
+  cfg.fsm.search_station_count = 2;
+  cfg.fsm.search_stations[0] = cfg.fsm.search_position;
+  cfg.fsm.search_stations[1] = GantryTarget{0.45, 0.15, 0.35};
+  Rig r(cfg);
+  r.drive_to(TaskState::kLift);
+  ASSERT_EQ(lift_seeing(r, {small(0, 0.5, 0.6)}).state, TaskState::kRelease);  // miss 1: retry here
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  EXPECT_EQ(r.last.station, 0u);
+  r.settle_search();
+  r.tick({small()});
+  r.tick({small()});
+  ASSERT_EQ(r.tick({big()}).state, TaskState::kGrasp);
+  ASSERT_TRUE(r.run_until(TaskState::kLift));
+  ASSERT_EQ(lift_seeing(r, {small(0, 0.5, 0.6)}).state, TaskState::kRelease);  // miss 2 > 1 retry
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  EXPECT_TRUE(r.last.has(kFlagStationChanged));
+  EXPECT_EQ(r.last.station, 1u);
+  EXPECT_EQ(r.last.grasp_retries, 0u);
+}
+
+TEST(TaskFsmVerify, GripperReportedMissesCountAsRetries) {
+  ControlConfig cfg = test_config();
+  cfg.fsm.max_grasp_retries = 0;  // the first miss gives the (only) station up
+  Rig r(cfg);
+  r.drive_to(TaskState::kGrasp);
+  r.in.gripper = GripperState::kClosedEmpty;
+  EXPECT_EQ(r.tick().state, TaskState::kRelease);
+  r.in.gripper = GripperState::kUnknown;
+  ASSERT_TRUE(r.run_until(TaskState::kDone));
+  EXPECT_TRUE(r.last.has(kFlagTerminatedByMissedFrames));
+  EXPECT_EQ(r.last.placed_total, 0u);
 }
 
 TEST(TaskFsm, StateNamesAreDistinct) {

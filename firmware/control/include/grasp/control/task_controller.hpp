@@ -49,13 +49,19 @@ std::string_view to_string(FaultCode f) noexcept;
 // What the gripper reports, if the backend can tell (most hobby servos cannot: kUnknown).
 enum class GripperState : std::uint8_t { kUnknown = 0, kOpen, kHolding, kClosedEmpty };
 
+inline constexpr std::size_t kMaxSearchStations = 8;
+
 struct FsmConfig {
   std::int64_t stale_after_us = 1'000'000;   // detections older than this -> HOLD
   std::int64_t hold_timeout_us = 3'000'000;  // in HOLD this long -> safe pose
   double tau_similarity = 0.8;               // τ_S: S >= τ_S ends the task
   int terminate_missed_frames = 20;          // N: frames with no object of interest -> DONE
   int lost_frames = 5;                       // ALIGN/APPROACH frames without target -> SEARCH
-  int align_frames = 2;                      // consecutive in-deadband frames to finish ALIGN
+  int align_frames = 2;                      // consecutive centred frames to finish ALIGN
+  // ALIGN is done when the target's raw image error |b - (0.5, 0.5)| is within this on both
+  // axes (normalized image units). Separate from the controller's deadband so a loop without
+  // a deadband (the paper's ablation) can still finish aligning under sensor noise.
+  double align_tolerance = 0.02;
   bool open_loop = false;                    // ablation: adjust once, then approach + grasp
   double tau_close = 0.2;                    // τ_close on A(B) = w·h (normalized)
   std::int64_t grasp_us = 800'000;           // claw closing time when the gripper cannot report
@@ -69,6 +75,31 @@ struct FsmConfig {
   std::int64_t search_period_us = 8'000'000;
   double search_pitch_deg = -30.0;
   GantryTarget search_position{0.30, 0.20, 0.35};
+  // Multi-station search (extension): the claw reaches only a few cm around the gantry
+  // pivot, so SEARCH sweeps at station i, and after terminate_missed_frames frames with no
+  // object of interest moves the gantry to station i+1 (slew-limited, settle_us) and sweeps
+  // again. The task ends (DONE) only when every station came up empty in a row. Frames
+  // captured before the gantry settled at a station describe another place and are ignored
+  // in SEARCH. Count 0 = the single station search_position.
+  std::uint32_t search_station_count = 0;
+  std::array<GantryTarget, kMaxSearchStations> search_stations{};
+  // A station where something is seen but nothing gets delivered (out of reach, never
+  // centred) is abandoned after this long, counted from when the gantry first settled there
+  // (or from the last delivery), checked in SEARCH and ALIGN; it counts as empty. 0 = never.
+  std::int64_t station_timeout_us = 0;
+  // Missed-grasp detection without gripper feedback (extension): after LIFT, look at up to
+  // verify_frames fresh frames. A held object moves with the eye-in-hand camera, so it stays
+  // where its box was at GRASP, as large; a missed one stays on the table and shrinks or
+  // moves in the image. Held: a target-group box centred within verify_radius of the GRASP
+  // box with at least verify_area_ratio of its area. Missed: the target group is seen and no
+  // box is held-like -> claw open, back to SEARCH, one retry. No detection at all for
+  // verify_frames frames gives the benefit of the doubt (PLACE). verify_frames 0 = off.
+  int verify_frames = 0;
+  double verify_radius = 0.15;
+  double verify_area_ratio = 0.5;
+  // Consecutive missed grasps (vision or gripper feedback) tolerated at one station; one
+  // more and the station is abandoned as if empty.
+  int max_grasp_retries = 2;
   // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
   // (signed, in that joint's unit); LIFT moves it back to `lift_to`.
   Joint approach_axis = Joint::kGantryZ;
@@ -117,6 +148,9 @@ enum TickFlag : std::uint32_t {
   kFlagApproachExhausted = 1u << 11,     // approach axis hit its limit before "close"
   kFlagGraspMissed = 1u << 12,           // gripper closed on nothing
   kFlagLocked = 1u << 13,                // the selector holds a target lock
+  kFlagStationChanged = 1u << 14,        // SEARCH moved on to the next search station
+  kFlagGraspVerified = 1u << 15,         // after LIFT the camera saw the object in the claw
+  kFlagStationReady = 1u << 16,          // SEARCH: the gantry has settled at the station
 };
 
 struct TickOutput {
@@ -132,6 +166,8 @@ struct TickOutput {
   std::uint32_t flags = 0;
   std::uint32_t missed_frames = 0;            // consecutive frames without an object of interest
   std::uint32_t placed_total = 0;             // objects released at a place target this task
+  std::uint32_t station = 0;                  // current search station index
+  std::uint32_t grasp_retries = 0;            // consecutive missed grasps at this station
   [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
 };
 
@@ -169,7 +205,13 @@ class TaskController {
   bool reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept;
   void apply_increment(const RpyIncrement& inc) noexcept;
   void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
-  void finish_release(std::int64_t now_us) noexcept;
+  void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
+  [[nodiscard]] std::uint32_t station_count() const noexcept;
+  [[nodiscard]] const GantryTarget& station_target() const noexcept;
+  // The current station came up empty (or was abandoned): next station, or DONE when every
+  // station in a row was. Returns true when the task ended.
+  bool station_exhausted(std::int64_t now_us, TickOutput& out) noexcept;
+  void grasp_missed(std::int64_t now_us, TickOutput& out) noexcept;
 
   FsmConfig fsm_;
   ArmModel arm_;
@@ -192,6 +234,16 @@ class TaskController {
   int missed_frames_ = 0;
   int aligned_frames_ = 0;
   int lost_frames_ = 0;
+  std::uint32_t station_ = 0;
+  std::uint32_t empty_stations_ = 0;       // stations in a row that came up empty
+  std::int64_t station_ready_us_ = -1;     // when the gantry settled at station_ (-1: travelling)
+  std::int64_t station_since_us_ = -1;     // when the gantry first settled at station_ (-1: not yet)
+  int grasp_retries_ = 0;
+  int verify_seen_ = 0;                    // frames examined after LIFT
+  bool verify_group_seen_ = false;         // the target group was seen in one of them
+  std::int64_t verify_after_us_ = -1;      // only frames captured after this count
+  bool station_advance_pending_ = false;   // abandon the station once the claw is open again
+  Box grasp_box_{};                        // the target's box when GRASP began
   std::uint32_t placed_total_ = 0;
   int active_group_ = -1;
   Task task_{};
