@@ -78,6 +78,7 @@ bool SceneDetector::uses_oracle(const std::string& query) const {
   switch (cfg_.mode) {
     case DetectorMode::kEmbedded: return false;
     case DetectorMode::kOracle: return true;
+    // Colour and grey/metal queries are the embedded detector's; "bubble wrap", "letter T" the oracle's.
     case DetectorMode::kHybrid: return !perception::parse_query(query).groundable;
   }
   return false;

@@ -16,7 +16,7 @@ struct HsvRange {
   int h_lo, h_hi, s_lo, s_hi, v_lo, v_hi;  // OpenCV 8-bit HSV: H in [0,180), S and V in [0,255]
 };
 
-enum class Kind { kChromatic, kWhite, kBlack };
+enum class Kind { kChromatic, kWhite, kBlack, kGrey };
 
 struct Colour {
   std::string_view name;
@@ -27,35 +27,43 @@ struct Colour {
 
 // Hue bands chosen on the simulator's primitives and on photos of everyday coloured objects;
 // saturation/value floors keep the grey table, shadows and glare out of the chromatic masks.
-const std::array<Colour, 11> kColours = {{
+// Grey (silver, metal) is the low-saturation, mid-to-bright band; what of it is background is
+// decided per frame (see remove_grey_background).
+const std::array<Colour, 14> kColours = {{
     {"red", Kind::kChromatic, {{{0, 8, 100, 255, 60, 255}, {170, 179, 100, 255, 60, 255}}}, 2},
     {"orange", Kind::kChromatic, {{{9, 21, 120, 255, 150, 255}}}, 1},
     {"yellow", Kind::kChromatic, {{{22, 35, 90, 255, 100, 255}}}, 1},
     {"green", Kind::kChromatic, {{{36, 85, 70, 255, 40, 255}}}, 1},
+    // Lime: the yellow-green end of green, strongly saturated (lime scissors, not an apple).
+    {"lime", Kind::kChromatic, {{{33, 44, 150, 255, 90, 255}}}, 1},
     {"cyan", Kind::kChromatic, {{{86, 100, 70, 255, 50, 255}}}, 1},
     {"blue", Kind::kChromatic, {{{101, 130, 80, 255, 40, 255}}}, 1},
     {"purple", Kind::kChromatic, {{{131, 147, 60, 255, 40, 255}}}, 1},
-    // Pink: magenta hues, plus light (desaturated, bright) reds such as a pink bottle.
-    {"pink", Kind::kChromatic, {{{148, 169, 50, 255, 90, 255}, {0, 8, 35, 99, 150, 255}, {170, 179, 35, 99, 150, 255}}}, 3},
+    // Pink: magenta-to-rose hues of moderate saturation, plus light (desaturated, bright) reds
+    // such as a pink bottle.
+    {"pink", Kind::kChromatic, {{{148, 179, 50, 175, 90, 255}, {0, 8, 35, 99, 150, 255}}}, 2},
+    // Magenta: the same hues, strongly saturated (a magenta marker, not a pink highlighter).
+    {"magenta", Kind::kChromatic, {{{145, 168, 170, 255, 40, 255}}}, 1},
     {"brown", Kind::kChromatic, {{{5, 22, 80, 255, 30, 149}}}, 1},
     {"white", Kind::kWhite, {{{0, 179, 0, 40, 200, 255}}}, 1},
     {"black", Kind::kBlack, {{{0, 179, 0, 255, 0, 45}}}, 1},
+    {"grey", Kind::kGrey, {{{0, 179, 0, 60, 64, 218}}}, 1},
 }};
 
 struct Synonym {
   std::string_view word;
   std::string_view colour;
 };
-constexpr std::array<Synonym, 19> kColourWords = {{
-    {"red", "red"},       {"crimson", "red"},    {"scarlet", "red"},   {"orange", "orange"},
-    {"yellow", "yellow"}, {"gold", "yellow"},    {"golden", "yellow"}, {"green", "green"},
-    {"cyan", "cyan"},     {"teal", "cyan"},      {"turquoise", "cyan"}, {"blue", "blue"},
-    {"navy", "blue"},     {"purple", "purple"},  {"violet", "purple"}, {"pink", "pink"},
-    {"magenta", "pink"},  {"brown", "brown"},    {"white", "white"},
+constexpr std::array<Synonym, 31> kColourWords = {{
+    {"red", "red"},         {"crimson", "red"},     {"scarlet", "red"},     {"orange", "orange"},
+    {"yellow", "yellow"},   {"gold", "yellow"},     {"golden", "yellow"},   {"green", "green"},
+    {"lime", "lime"},       {"cyan", "cyan"},       {"teal", "cyan"},       {"turquoise", "cyan"},
+    {"blue", "blue"},       {"navy", "blue"},       {"purple", "purple"},   {"violet", "purple"},
+    {"pink", "pink"},       {"magenta", "magenta"}, {"fuchsia", "magenta"}, {"brown", "brown"},
+    {"white", "white"},     {"black", "black"},     {"grey", "grey"},       {"gray", "grey"},
+    {"silver", "grey"},     {"metal", "grey"},      {"metallic", "grey"},   {"steel", "grey"},
+    {"chrome", "grey"},     {"aluminium", "grey"},  {"aluminum", "grey"},
 }};
-
-constexpr std::array<std::string_view, 7> kUngroundable = {"grey", "gray", "silver", "metal", "metallic", "steel",
-                                                           "chrome"};
 
 int colour_index(std::string_view name) {
   for (std::size_t i = 0; i < kColours.size(); ++i)
@@ -85,51 +93,145 @@ QueryPlan parse_query(std::string_view query) {
     const auto c = static_cast<unsigned char>(ch);
     if (std::isalpha(c)) {
       cur.push_back(static_cast<char>(std::tolower(c)));
-    } else if (!cur.empty()) {
-      words.push_back(std::move(cur));
-      cur.clear();
+    } else {
+      if (!cur.empty()) {
+        words.push_back(std::move(cur));
+        cur.clear();
+      }
+      if (ch == '&') words.emplace_back("and");
     }
   }
   if (!cur.empty()) words.push_back(std::move(cur));
-  bool asked_grey = false;
-  for (const auto& w : words) {
+  bool said_and = false, said_or = false;
+  int prev_colour_word = -2;  // index of the previous colour word, to read "lime green" as one colour
+  for (std::size_t wi = 0; wi < words.size(); ++wi) {
+    const std::string& w = words[wi];
     for (const auto& s : kColourWords) {
-      if (w == s.word) {
-        const int idx = colour_index(s.colour);
-        if (std::find(plan.colours.begin(), plan.colours.end(), idx) == plan.colours.end()) plan.colours.push_back(idx);
-      }
-    }
-    if (w == "black") {
-      const int idx = colour_index("black");
+      if (w != s.word) continue;
+      const int idx = colour_index(s.colour);
+      // "lime green": the first word names the shade of the second; keep only the shade.
+      if (prev_colour_word == static_cast<int>(wi) - 1 && words[wi - 1] == "lime") break;
       if (std::find(plan.colours.begin(), plan.colours.end(), idx) == plan.colours.end()) plan.colours.push_back(idx);
+      prev_colour_word = static_cast<int>(wi);
+      break;
     }
-    if (std::find(kUngroundable.begin(), kUngroundable.end(), w) != kUngroundable.end()) asked_grey = true;
+    if (w == "and") said_and = true;
+    if (w == "or") said_or = true;
     if (noun_in(w, {"ball", "sphere", "circle", "circular", "disc", "disk", "orb", "round"}))
       plan.shape = QueryPlan::Shape::kRound;
-    else if (noun_in(w, {"block", "cube", "box", "square", "rectangular", "brick", "prism", "cuboid"}))
+    else if (noun_in(w, {"block", "cube", "box", "square", "brick", "cuboid"}))
       plan.shape = QueryPlan::Shape::kBoxy;
-    else if (noun_in(w, {"bottle", "cylinder", "can", "tube", "stick", "rod", "bar", "tall"}))
+    else if (noun_in(w, {"prism", "rectangular", "rect", "rectangle"}))
+      plan.shape = QueryPlan::Shape::kPrism;
+    else if (noun_in(w, {"bottle", "cylinder", "can", "cup", "mug", "jar", "tin"}))
+      plan.shape = QueryPlan::Shape::kCylinder;
+    else if (noun_in(w, {"tube", "stick", "rod", "bar", "tall", "pen", "pencil"}))
       plan.shape = QueryPlan::Shape::kElongated;
     if (word_in(w, {"small", "little", "tiny", "mini"})) plan.size = QueryPlan::Size::kSmall;
     if (word_in(w, {"large", "big", "huge"})) plan.size = QueryPlan::Size::kLarge;
   }
+  // "black and yellow screwdriver" names ONE object with both colours; "red and blue blocks"
+  // (plural) or "red or blue" name a union. Irregular plurals count as singular here.
+  const std::string& last = words.empty() ? std::string() : words.back();
+  const bool plural = last.size() > 2 && last.back() == 's' && !word_in(last, {"scissors", "pliers", "glasses", "tongs"});
+  plan.all_colours = plan.colours.size() > 1 && said_and && !said_or && !plural;
   plan.groundable = !plan.colours.empty();
   if (!plan.groundable) {
-    plan.reason = asked_grey ? "grey/silver/metal objects are not grounded by the embedded colour detector (they look "
-                               "like the neutral table); configure a GroundingDINO model for this query"
-                             : "no colour word the embedded detector can ground (red, orange, yellow, green, cyan, "
-                               "blue, purple, pink, brown, white, black); configure a GroundingDINO model for this query";
+    plan.reason = "no colour or material word the embedded detector can ground (red, orange, yellow, green, lime, "
+                  "cyan, blue, purple, pink, magenta, brown, white, black, grey/silver/metal); configure a "
+                  "GroundingDINO model for this query";
   }
   return plan;
 }
 
+// Grey tones: value in 8-level bins x normalized blue-minus-red chroma in 0.025 bins.
+constexpr int kToneVBins = 32;
+constexpr int kToneCBins = 40;
+// One tone covering this much of the frame is a flat grey surface (table, wall, board) in view.
+constexpr double kGreySurfaceFraction = 0.10;
+
 struct EmbeddedDetector::Work {
   cv::Mat small, hsv, morph_kernel, mask, tmp, labels, stats, centroids;
+  cv::Mat tone;  // CV_16U tone bin per grey pixel (valid where the grey mask is set)
   std::array<cv::Mat, kColours.size()> colour_masks;
   std::array<bool, kColours.size()> have_mask{};
+  std::array<std::uint32_t, kToneVBins * kToneCBins> tone_hist{};
+  std::array<std::uint8_t, kToneVBins * kToneCBins> tone_background{};
   std::vector<double> sum_s, sum_v;
+  std::vector<std::uint32_t> colour_px;  // per component x plan colour, for "X and Y" queries
   std::vector<cv::Point> points, hull, poly;
 };
+
+namespace {
+
+inline int tone_bin(const std::uint8_t* rgb, int v) {
+  const int vb = std::min(kToneVBins - 1, v >> 3);
+  const double c = static_cast<double>(static_cast<int>(rgb[2]) - static_cast<int>(rgb[0])) / std::max(v, 1);
+  const int cb = std::clamp(static_cast<int>((c + 0.5) * kToneCBins), 0, kToneCBins - 1);
+  return vb * kToneCBins + cb;
+}
+
+// The background guard for grey: a grey table, a white shelf board, a painted wall are large
+// flat areas of ONE tone (value and blue-red chroma), while a metal object is a small area of
+// its own tones (silver and steel are a cooler grey than warm shelf paint, and brighter than a
+// mid-grey table). Every tone that covers more than `bin_fraction` of the frame is background;
+// pixels within one value bin and one chroma bin of one are removed from the grey mask. Tones
+// rather than connected components, because a metal can standing on a grey board touches it
+// and would be merged into the background component. Returns the fraction of the frame removed.
+double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::Mat& mask, cv::Mat& tone,
+                              std::array<std::uint32_t, kToneVBins * kToneCBins>& hist,
+                              std::array<std::uint8_t, kToneVBins * kToneCBins>& bg, double bin_fraction) {
+  hist.fill(0);
+  bg.fill(0);
+  tone.create(mask.rows, mask.cols, CV_16U);
+  for (int y = 0; y < mask.rows; ++y) {
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    const std::uint8_t* px = small_rgb.ptr<std::uint8_t>(y);
+    const std::uint8_t* h = hsv.ptr<std::uint8_t>(y);
+    auto* t = tone.ptr<std::uint16_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x] == 0) continue;
+      const int b = tone_bin(px + 3 * x, h[3 * x + 2]);
+      t[x] = static_cast<std::uint16_t>(b);
+      ++hist[static_cast<std::size_t>(b)];
+    }
+  }
+  // A tone is background when it is both a large part of the frame and comparable to the
+  // dominant tone: a metal object close to the camera may cover a few percent of the frame in
+  // one tone, but never a tenth of what the table or the wall covers.
+  const std::uint32_t largest = *std::max_element(hist.begin(), hist.end());
+  // No flat grey surface in view (a wood table): nothing grey is background.
+  if (largest < kGreySurfaceFraction * mask.rows * mask.cols) return 0.0;
+  const auto threshold = static_cast<std::uint32_t>(
+      std::max({1.0, bin_fraction * mask.rows * mask.cols, 0.1 * static_cast<double>(largest)}));
+  bool any = false;
+  for (int vb = 0; vb < kToneVBins; ++vb) {
+    for (int cb = 0; cb < kToneCBins; ++cb) {
+      if (hist[static_cast<std::size_t>(vb * kToneCBins + cb)] < threshold) continue;
+      any = true;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int v2 = vb + dv, c2 = cb + dc;
+          if (v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins) bg[static_cast<std::size_t>(v2 * kToneCBins + c2)] = 1;
+        }
+    }
+  }
+  if (!any) return 0.0;
+  std::size_t removed = 0;
+  for (int y = 0; y < mask.rows; ++y) {
+    std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    const auto* t = tone.ptr<std::uint16_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x] != 0 && bg[t[x]] != 0) {
+        m[x] = 0;
+        ++removed;
+      }
+    }
+  }
+  return static_cast<double>(removed) / (static_cast<double>(mask.rows) * mask.cols);
+}
+
+}  // namespace
 
 EmbeddedDetector::EmbeddedDetector(EmbeddedDetectorConfig config)
     : config_(std::move(config)), work_(std::make_unique<Work>()) {
@@ -146,7 +248,10 @@ Result<std::unique_ptr<EmbeddedDetector>> EmbeddedDetector::create(EmbeddedDetec
                       "embedded.min_area_fraction/max_area_fraction: need 0 <= min < max <= 1");
   if (!(config.min_logit >= 0 && config.min_logit <= 1))
     return make_error(ErrorCode::kInvalidArgument, "embedded.min_logit: must be in [0,1]");
+  if (!(config.grey_background_bin_fraction > 0 && config.grey_background_bin_fraction <= 1))
+    return make_error(ErrorCode::kInvalidArgument, "embedded.grey_background_bin_fraction: must be in (0,1]");
   if (!config.on_warning) config.on_warning = [](std::string_view msg) { spdlog::warn("{}", msg); };
+  if (!config.on_note) config.on_note = [](std::string_view msg) { spdlog::info("{}", msg); };
   return std::unique_ptr<EmbeddedDetector>(new EmbeddedDetector(std::move(config)));
 }
 
@@ -188,7 +293,8 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       cv::cvtColor(w.small, w.hsv, cv::COLOR_RGB2HSV);
       converted = true;
     }
-    bool chromatic = false;
+    const double frame_px = static_cast<double>(w.small.rows) * w.small.cols;
+    bool chromatic = false, grey = false;
     Kind achromatic = Kind::kWhite;
     for (std::size_t k = 0; k < plan.colours.size(); ++k) {
       const auto ci = static_cast<std::size_t>(plan.colours[k]);
@@ -201,19 +307,33 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
                       r == 0 ? m : w.tmp);
           if (r > 0) cv::bitwise_or(m, w.tmp, m);
         }
+        if (col.kind == Kind::kGrey) {
+          const double removed = remove_grey_background(w.small, w.hsv, m, w.tone, w.tone_hist, w.tone_background,
+                                                        config_.grey_background_bin_fraction);
+          if (removed > 0.0 && !grey_background_noted_) {
+            grey_background_noted_ = true;
+            config_.on_note("embedded detector: grey/metal queries: the frame's dominant grey tones (" +
+                            std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
+                            "% of it: table, shelf boards, wall) are background and are not reported as objects");
+          }
+        }
         w.have_mask[ci] = true;
       }
       if (k == 0) w.colour_masks[ci].copyTo(w.mask);
       else cv::bitwise_or(w.mask, w.colour_masks[ci], w.mask);
       if (col.kind == Kind::kChromatic) chromatic = true;
       else achromatic = col.kind;
+      if (col.kind == Kind::kGrey) grey = true;
     }
     cv::morphologyEx(w.mask, w.tmp, cv::MORPH_OPEN, w.morph_kernel);
     cv::morphologyEx(w.tmp, w.mask, cv::MORPH_CLOSE, w.morph_kernel);
     const int n = cv::connectedComponentsWithStats(w.mask, w.labels, w.stats, w.centroids, 8, CV_32S);
     if (n <= 1) continue;
-    w.sum_s.assign(static_cast<std::size_t>(n), 0.0);
-    w.sum_v.assign(static_cast<std::size_t>(n), 0.0);
+    const auto nl = static_cast<std::size_t>(n);
+    const std::size_t nc = plan.all_colours ? plan.colours.size() : 0;
+    w.sum_s.assign(nl, 0.0);
+    w.sum_v.assign(nl, 0.0);
+    w.colour_px.assign(nl * nc, 0U);
     for (int y = 0; y < w.labels.rows; ++y) {
       const int* lab = w.labels.ptr<int>(y);
       const std::uint8_t* px = w.hsv.ptr<std::uint8_t>(y);
@@ -222,9 +342,11 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
         if (l == 0) continue;
         w.sum_s[static_cast<std::size_t>(l)] += px[3 * x + 1];
         w.sum_v[static_cast<std::size_t>(l)] += px[3 * x + 2];
+        for (std::size_t k = 0; k < nc; ++k)
+          if (w.colour_masks[static_cast<std::size_t>(plan.colours[k])].ptr<std::uint8_t>(y)[x] != 0)
+            ++w.colour_px[static_cast<std::size_t>(l) * nc + k];
       }
     }
-    const double frame_px = static_cast<double>(w.labels.rows) * w.labels.cols;
     const std::size_t first = out.size();
     for (int l = 1; l < n; ++l) {
       const int bx = w.stats.at<int>(l, cv::CC_STAT_LEFT);
@@ -234,11 +356,29 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       const int area = w.stats.at<int>(l, cv::CC_STAT_AREA);
       const double frac = area / frame_px;
       if (frac < config_.min_area_fraction || frac > config_.max_area_fraction) continue;
+      if (nc > 0) {
+        // "black and yellow screwdriver": every named colour must be a real part of the blob.
+        bool all = true;
+        for (std::size_t k = 0; k < nc; ++k)
+          all = all && w.colour_px[static_cast<std::size_t>(l) * nc + k] >= std::max(4.0, 0.08 * area);
+        if (!all) continue;
+      }
       const double box_fill = static_cast<double>(area) / (static_cast<double>(bw) * bh);
       double fill = box_fill;
       int corners = 0;
       double aspect = static_cast<double>(std::max(bw, bh)) / std::max(1, std::min(bw, bh));
-      if (plan.shape != QueryPlan::Shape::kAny) {
+      // A blob cut by the frame edge (the object is near, or half out of view) shows a partial
+      // silhouette: its shape says nothing about the object, so shape words do not reject it;
+      // it ranks a little lower than a whole match instead.
+      const bool cut = bx == 0 || by == 0 || bx + bw == w.labels.cols || by + bh == w.labels.rows;
+      if (grey) {
+        // Grey seen in a frame corner (touching two perpendicular edges) is what lies past the
+        // table's edge -- floor, wall -- not an object on it.
+        const bool left = bx == 0, right = bx + bw == w.labels.cols, top = by == 0, bottom = by + bh == w.labels.rows;
+        if ((left || right) && (top || bottom)) continue;
+      }
+      double shape_gain = 1.0;
+      if ((plan.shape != QueryPlan::Shape::kAny && !cut) || grey) {
         // Shape words are judged on the blob's minimum-area rotated rectangle, so a block
         // turned 30 degrees is still a block and a tilted bottle still elongated.
         w.points.clear();
@@ -257,26 +397,50 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
         cv::approxPolyDP(w.hull, w.poly, 0.04 * cv::arcLength(w.hull, true), true);
         corners = static_cast<int>(w.poly.size());
       }
-      switch (plan.shape) {
-        case QueryPlan::Shape::kRound:
-          if (aspect > 1.35 || fill < 0.6 || fill > 0.92 || corners <= 6) continue;
-          break;
-        case QueryPlan::Shape::kBoxy:
-          // fill >= 0.7 admits a cube's hexagonal silhouette in perspective; longer than
-          // 2:1 reads as a bottle or bar.
-          if (fill < 0.7 || aspect > 2.0 || corners > 6) continue;
-          break;
-        case QueryPlan::Shape::kElongated:
-          if (aspect < 1.4) continue;
-          break;
-        case QueryPlan::Shape::kAny: break;
+      if (cut && plan.shape != QueryPlan::Shape::kAny) shape_gain = 0.9;  // a partial silhouette
+      // What is left of grey structure after the background guard (board edges, panel faces
+      // in shade) is strips and frames; a metal thing, even a thin wrench at an angle, fills
+      // most of its rotated rectangle.
+      if (grey && (fill < 0.45 || aspect > 7.0)) continue;
+      if (grey && cut) shape_gain = 0.9;
+      if (!cut) {
+        switch (plan.shape) {
+          case QueryPlan::Shape::kRound:
+            if (aspect > 1.45 || fill < 0.55 || fill > 0.95 || corners <= 6) continue;
+            break;
+          case QueryPlan::Shape::kBoxy:
+            // fill >= 0.6 admits a cube's hexagonal silhouette in perspective and a block partly
+            // hidden behind another object; longer than ~2:1 reads as a prism, bottle or bar.
+            if (fill < 0.6 || aspect > 2.2 || corners > 7) continue;
+            break;
+          case QueryPlan::Shape::kPrism:
+            // A rectangular prism is a box longer than it is wide (9 x 3.5 cm: 2.6:1 from above);
+            // seen along its axis it is squarer, so only clearly non-box outlines are rejected.
+            if (fill < 0.55 || corners > 8 || aspect > 6.0) continue;
+            if (aspect < 1.4) shape_gain = 0.85;  // end-on or a block: a weaker match
+            break;
+          case QueryPlan::Shape::kCylinder:
+            // A bottle, can or cup is elongated from the side but a disc from above: any compact
+            // outline is consistent with it.
+            if (fill < 0.5) continue;
+            break;
+          case QueryPlan::Shape::kElongated:
+            if (aspect < 1.4) continue;
+            break;
+          case QueryPlan::Shape::kAny: break;
+        }
       }
       if (plan.size == QueryPlan::Size::kSmall && frac > config_.small_max_fraction) continue;
       if (plan.size == QueryPlan::Size::kLarge && frac < config_.large_min_fraction) continue;
       const double mean_s = w.sum_s[static_cast<std::size_t>(l)] / area / 255.0;
       const double mean_v = w.sum_v[static_cast<std::size_t>(l)] / area / 255.0;
-      const double strength = chromatic ? mean_s : (achromatic == Kind::kWhite ? mean_v : 1.0 - mean_v);
-      const double logit = std::clamp(0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength, 0.0, 1.0);
+      double strength = 0.0;
+      if (chromatic) strength = mean_s;
+      else if (achromatic == Kind::kWhite) strength = mean_v;
+      else if (achromatic == Kind::kBlack) strength = 1.0 - mean_v;
+      else strength = 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
+      const double logit =
+          std::clamp((0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength) * shape_gain, 0.0, 1.0);
       if (logit < config_.min_logit) continue;
       Detection d;
       d.label = query;

@@ -6,8 +6,12 @@
 //   embedded  host/perception's EmbeddedDetector on the rendered pixels (the real code);
 //   oracle    the renderer's ground-truth boxes of the objects the query refers to
 //             (ground_truth.hpp), standing in for GroundingDINO on queries the colour
-//             detector cannot ground ("bubble wrap", "letter T", "metal things");
-//   hybrid    embedded where it can ground the query, oracle otherwise (the default).
+//             detector cannot ground;
+//   hybrid    embedded where it can ground the query, oracle otherwise (the default):
+//               embedded  colour words, and grey/silver/metal ("metal things": grey that is
+//                         not the frame's background tone, see embedded_detector.hpp)
+//               oracle    no colour or material word: "bubble wrap", "letter T"
+//             (perception::parse_query(q).groundable decides; uses_oracle() reports it).
 // Either way the sim's DetectionNoise (miss rate, false positives, logit noise, box jitter,
 // per level) is applied afterwards, so errors resemble GroundingDINO's.
 //

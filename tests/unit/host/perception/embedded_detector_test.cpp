@@ -80,12 +80,12 @@ TEST(EmbeddedDetector, LabelsAreExactlyTheQueryStrings) {
 TEST(EmbeddedDetector, UngroundableQueryWarnsOncePerQueryAndDetectsNothing) {
   Fixture f;
   for (std::uint32_t i = 0; i < 3; ++i) {
-    const auto d = f.run(sim_frame(10 + i), {"metal things", "blue objects", "bubble wrap"});
+    const auto d = f.run(sim_frame(10 + i), {"letter T", "blue objects", "bubble wrap"});
     ASSERT_EQ(d.size(), 1U);
     EXPECT_EQ(d[0].label, "blue objects");
   }
   ASSERT_EQ(f.warnings.size(), 2U);
-  EXPECT_NE(f.warnings[0].find("metal things"), std::string::npos);
+  EXPECT_NE(f.warnings[0].find("letter T"), std::string::npos);
   EXPECT_NE(f.warnings[0].find("GroundingDINO"), std::string::npos);
   EXPECT_NE(f.warnings[1].find("bubble wrap"), std::string::npos);
 }
@@ -105,7 +105,12 @@ TEST(EmbeddedDetector, ShapeWordsFilterByGeometry) {
   };
   EXPECT_NEAR(only("red blocks"), 125.0 / 640, 0.02);
   EXPECT_NEAR(only("red ball"), 330.0 / 640, 0.02);
-  EXPECT_NEAR(only("red bottle"), 520.0 / 640, 0.02);
+  EXPECT_NEAR(only("red stick"), 520.0 / 640, 0.02);
+  // A bottle seen from above is a disc, so "bottle" rejects nothing compact; the elongated
+  // bottle still ranks first.
+  const auto bottles = f.run(img, {"red bottle"});
+  ASSERT_FALSE(bottles.empty());
+  EXPECT_NEAR(bottles[0].box.cx, 520.0 / 640, 0.02);
   EXPECT_EQ(f.run(img, {"red things"}).size(), 3U);
 }
 
@@ -223,8 +228,18 @@ TEST(EmbeddedDetector, ParsesColourShapeAndSizeWords) {
   EXPECT_EQ(p.colours.size(), 1U);
   EXPECT_EQ(p.shape, QueryPlan::Shape::kRound);
   EXPECT_EQ(p.size, QueryPlan::Size::kSmall);
-  EXPECT_FALSE(parse_query("metal things").groundable);
+  EXPECT_TRUE(parse_query("metal things").groundable);
   EXPECT_FALSE(parse_query("letter T").groundable);
+  EXPECT_EQ(parse_query("brown rectangular prism").shape, QueryPlan::Shape::kPrism);
+  EXPECT_EQ(parse_query("pink bottle").shape, QueryPlan::Shape::kCylinder);
+  // One object with both colours, versus a union.
+  EXPECT_TRUE(parse_query("black and yellow screwdriver").all_colours);
+  EXPECT_TRUE(parse_query("black & yellow screwdriver").all_colours);
+  EXPECT_FALSE(parse_query("red or blue toys").all_colours);
+  EXPECT_FALSE(parse_query("red and blue blocks").all_colours);
+  // "lime green" is one shade, not lime-or-green.
+  EXPECT_EQ(parse_query("lime green scissors").colours.size(), 1U);
+  EXPECT_EQ(parse_query("lime green scissors").colours, parse_query("lime scissors").colours);
 }
 
 TEST(EmbeddedDetector, BadConfigIsRejected) {

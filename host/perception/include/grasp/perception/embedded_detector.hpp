@@ -2,24 +2,38 @@
 // The embedded detector: the default when no GroundingDINO model is configured. No weights.
 //
 // What it grounds (and nothing else -- it is honest about its reach):
-//   colour words   red, orange, yellow, green, cyan (teal, turquoise), blue (navy), purple
-//                  (violet), pink (magenta), brown, white, black. Several colours in one
-//                  query ("red or blue blocks") are a union.
-//   shape words    (fill = blob area / rectangle area)
-//                  (fill and aspect of the blob's minimum-area rotated rectangle; corners =
+//   colour words   red, orange, yellow, green, lime, cyan (teal, turquoise), blue (navy), purple
+//                  (violet), pink, magenta (fuchsia), brown, white, black. Several colours in
+//                  one query ("red or blue blocks") are a union; "black and yellow screwdriver"
+//                  (colours joined by "and"/"&", a singular noun) needs every colour in one blob.
+//                  "lime green" is lime.
+//   material words grey (gray, silver, metal, metallic, steel, chrome, aluminium): the
+//                  low-saturation, mid-to-bright band, minus the frame's background tones
+//                  (below). Metal is grounded as "a grey that is not the background".
+//   shape words    (fill and aspect of the blob's minimum-area rotated rectangle; corners =
 //                  vertices of its convex hull simplified to 4 % of the perimeter)
-//                  round (ball, sphere, circle, circular, disc, disk, orb): fill 0.6..0.92,
-//                    aspect <= 1.35, more than 6 corners
-//                  boxy (block, cube, box, square, rectangular, brick, prism, cuboid):
-//                    fill >= 0.7, aspect <= 2, at most 6 corners (a cube in perspective is a
-//                    hexagon)
-//                  elongated (bottle, cylinder, can, tube, stick, rod, bar, tall): aspect >= 1.4
+//                  round (ball, sphere, circle, circular, disc, disk, orb): fill 0.55..0.95,
+//                    aspect <= 1.45, more than 6 corners
+//                  boxy (block, cube, box, square, brick, cuboid): fill >= 0.6, aspect <= 2.2,
+//                    at most 8 corners (a cube in perspective is a hexagon; occlusion adds some)
+//                  prism (prism, rectangular, rect): fill >= 0.55, at most 8 corners, aspect
+//                    <= 6 (squarer than 1.4:1 ranks lower: end-on, or a block)
+//                  cylinder (bottle, cylinder, can, cup, mug, jar, tin): fill >= 0.5 -- from
+//                    the side it is elongated, from above a disc
+//                  elongated (tube, stick, rod, bar, tall, pen, pencil): aspect >= 1.4
+//                  A blob cut by the frame edge is a partial silhouette: shape words do not
+//                  reject it (its logit is x0.9), so a target stays detected as the claw nears it.
 //   size words     small (little, tiny, mini), large (big, huge, large)
-// A query must contain a colour word to be groundable. Other words are accepted as category
-// nouns ("yellow tape", "blue objects") that it cannot verify: they neither help nor hurt.
-// A query with no colour word -- "metal things", "bubble wrap", "letter T" -- gets ONE warning
-// (per distinct query, not per frame) and no detections. Grey/silver/metal is deliberately
-// not grounded: on a neutral (grey) table low saturation is the background, not an object.
+// A query must contain a colour or material word to be groundable. Other words are accepted as
+// category nouns ("yellow tape", "blue objects") that it cannot verify: they neither help nor
+// hurt. A query with none -- "bubble wrap", "letter T" -- gets ONE warning (per distinct query,
+// not per frame) and no detections.
+//
+// Grey background guard: a grey table, white shelf boards, a painted wall are large flat areas
+// of one tone (value x blue-red chroma), a metal object is a small area of its own. Every tone
+// covering more than grey_background_bin_fraction of the frame is background, and grey pixels
+// near it in tone are dropped before the components are formed (tones, not components: a can
+// standing on a board touches it). Said once per detector through on_note.
 //
 // Method, per frame: downscale to work_width (INTER_AREA, which also averages sensor noise),
 // one RGB->HSV conversion shared by all queries, one inRange mask per colour (cached across the
@@ -48,15 +62,20 @@ struct EmbeddedDetectorConfig {
   double large_min_fraction = 0.05;  // "large": blob area >= this fraction of the frame
   double min_logit = 0.3;            // detections below are dropped
   std::size_t max_per_query = 16;
+  // Grey tones covering more than this fraction of the frame are background (see above).
+  double grey_background_bin_fraction = 0.03;
   // Called once per distinct query the detector cannot ground. Defaults to spdlog::warn.
   std::function<void(std::string_view)> on_warning;
+  // Called once per detector when the grey background guard first removes something. spdlog::info.
+  std::function<void(std::string_view)> on_note;
 };
 
 // The parsed meaning of a query (exposed for tests and for `grasp-host detect --explain`).
 struct QueryPlan {
   std::vector<int> colours;  // indices into the colour table
-  enum class Shape { kAny, kRound, kBoxy, kElongated } shape = Shape::kAny;
+  enum class Shape { kAny, kRound, kBoxy, kPrism, kCylinder, kElongated } shape = Shape::kAny;
   enum class Size { kAny, kSmall, kLarge } size = Size::kAny;
+  bool all_colours = false;  // "black and yellow screwdriver": every colour in one blob
   bool groundable = false;
   std::string reason;  // why not, when !groundable
 };
@@ -78,6 +97,7 @@ class EmbeddedDetector final : public Detector {
   struct Work;
   EmbeddedDetectorConfig config_;
   std::unordered_map<std::string, QueryPlan> plans_;  // bounded by distinct queries seen
+  bool grey_background_noted_ = false;
   std::unique_ptr<Work> work_;
 };
 
