@@ -68,7 +68,10 @@ using Reply = std::variant<proto::DetectionsMsg, proto::ErrorMsg>;
 struct Worker {
   std::mutex mu;
   std::condition_variable cv;
-  std::optional<FrameJob> slot;  // latest wins
+  // Latest wins per camera: a shelf frame must not drop the effector frame the control loop
+  // waits for (or the reverse). Served alternately when both are waiting.
+  std::array<std::optional<FrameJob>, 2> slots;
+  std::size_t last_served = 1;
   std::vector<std::uint8_t> spare;  // recycled payload buffer
   bool stop = false;
   std::shared_ptr<const GoalState> goal;
@@ -101,11 +104,14 @@ struct Worker {
     goal_boxes = std::move(boxes);
   }
 
-  // Network thread. Returns true when an unprocessed frame was overwritten.
+  // Network thread. Returns true when an unprocessed frame of the same camera was overwritten.
   bool push(FrameJob job) {
+    // The camera is the payload's first byte; anything else is the worker's parse error to report.
+    const std::size_t cam = !job.payload.empty() && job.payload[0] == 1 ? 1 : 0;
     bool dropped_one = false;
     {
       std::lock_guard<std::mutex> lock(mu);
+      auto& slot = slots[cam];
       if (slot) {
         dropped_one = true;
         spare.swap(slot->payload);
@@ -134,10 +140,13 @@ struct Worker {
       std::vector<perception::LabeledBox> boxes;
       {
         std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return stop || slot.has_value(); });
+        cv.wait(lock, [&] { return stop || slots[0].has_value() || slots[1].has_value(); });
         if (stop) return;
-        job = std::move(*slot);
-        slot.reset();
+        const std::size_t other = 1 - last_served;
+        const std::size_t pick = slots[other].has_value() ? other : last_served;
+        last_served = pick;
+        job = std::move(*slots[pick]);
+        slots[pick].reset();
         g = goal;
         id = task_id;
         q = queries;

@@ -1,5 +1,6 @@
 #include "grasp/host_link/server.hpp"
 
+#include <algorithm>
 #include <mutex>
 
 #include <gtest/gtest.h>
@@ -150,6 +151,33 @@ TEST(LinkServer, NewestFrameWinsWhenInferenceIsSlowerThanTheFrameRate) {
   EXPECT_EQ(parse_det(*b).frame_sequence, last);  // frames 2..4 were overwritten
   EXPECT_EQ(f.server->stats().frames_dropped, 3u);
   EXPECT_FALSE(robot.recv_type(proto::MessageType::kDetections, 200));
+}
+
+TEST(LinkServer, AShelfFrameNeverDropsTheEffectorFrameWaitingForInference) {
+  auto gate = std::make_shared<Gate>();
+  gate->close();
+  Fixture f(gate);
+  f.server->set_default_task(task_for("red objects"));
+  RawPeer robot;
+  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
+  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
+  const auto jpeg = test_jpeg();
+  robot.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
+  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 1; }));  // busy with frame 1
+  const auto effector = robot.send_frame(CameraId::kEffector, 2, 64, 48, jpeg);
+  const auto shelf = robot.send_frame(CameraId::kShelf, 3, 64, 48, jpeg);
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().frames_received == 3; }));
+  gate->open();
+  std::vector<std::uint32_t> answered;
+  for (int i = 0; i < 3; ++i) {
+    auto r = robot.recv_type(proto::MessageType::kDetections);
+    ASSERT_TRUE(r);
+    answered.push_back(parse_det(*r).frame_sequence);
+  }
+  // Both waiting frames are answered (one slot per camera); nothing was dropped.
+  EXPECT_NE(std::find(answered.begin(), answered.end(), effector), answered.end());
+  EXPECT_NE(std::find(answered.begin(), answered.end(), shelf), answered.end());
+  EXPECT_EQ(f.server->stats().frames_dropped, 0u);
 }
 
 TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {
