@@ -47,7 +47,7 @@ const std::array<Colour, 14> kColours = {{
     {"brown", Kind::kChromatic, {{{5, 22, 80, 255, 30, 149}}}, 1},
     {"white", Kind::kWhite, {{{0, 179, 0, 40, 200, 255}}}, 1},
     {"black", Kind::kBlack, {{{0, 179, 0, 255, 0, 45}}}, 1},
-    {"grey", Kind::kGrey, {{{0, 179, 0, 60, 64, 218}}}, 1},
+    {"grey", Kind::kGrey, {{{0, 179, 0, 60, 80, 235}}}, 1},
 }};
 
 struct Synonym {
@@ -217,6 +217,29 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
     }
   }
   if (!any) return 0.0;
+  // The same paint in another light: a tone of at least a quarter of bin_fraction is background
+  // too when it is within one value bin and three chroma bins of a background tone (a board's
+  // lit top beside the wall), or up to six value bins DARKER at the same chroma (a side panel in
+  // shade). Not brighter: silver on a mid-grey table is brighter than the table. One step only,
+  // so a metal object's tones cannot chain their way into the table's.
+  const auto minor = static_cast<std::uint32_t>(std::max(1.0, 0.25 * bin_fraction * mask.rows * mask.cols));
+  std::array<std::uint8_t, kToneVBins * kToneCBins> primary{};
+  for (std::size_t i = 0; i < hist.size(); ++i) primary[i] = hist[i] >= threshold ? 1 : 0;
+  for (int vb = 0; vb < kToneVBins; ++vb) {
+    for (int cb = 0; cb < kToneCBins; ++cb) {
+      const auto i = static_cast<std::size_t>(vb * kToneCBins + cb);
+      if (hist[i] < minor || primary[i] != 0) continue;
+      bool near = false;
+      // dv < 0 here means this tone is darker than the background tone it is compared with.
+      for (int dv = -6; dv <= 1 && !near; ++dv)
+        for (int dc = -3; dc <= 3 && !near; ++dc) {
+          if (dv < -1 && std::abs(dc) > 1) continue;  // in shade: darker, same chroma
+          const int v2 = vb - dv, c2 = cb + dc;
+          near = v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins && primary[static_cast<std::size_t>(v2 * kToneCBins + c2)] != 0;
+        }
+      if (near) bg[i] = 1;
+    }
+  }
   std::size_t removed = 0;
   for (int y = 0; y < mask.rows; ++y) {
     std::uint8_t* m = mask.ptr<std::uint8_t>(y);

@@ -34,5 +34,6 @@ endif()
 
 # The embedded detector on the simulator's renders, when firmware/sim is in the build.
 if(TARGET grasp_sim)
-  grasp_add_test(perception_sim_frames_test SOURCES sim_frames_test.cpp LIBS grasp_perception grasp_sim)
+  grasp_add_test(perception_sim_frames_test SOURCES sim_frames_test.cpp sim_sorting_frames_test.cpp
+                 LIBS grasp_perception grasp_sim)
 endif()
