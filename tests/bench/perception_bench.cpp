@@ -74,25 +74,55 @@ gp::RgbImage sim_frame(int w, int h) {
   return to_rgb_image(m);
 }
 
-// Frames per second of the embedded detector on one core (OpenCV threading off).
+// Frames per second of the embedded detector on one core (OpenCV threading off). Args: the
+// number of kQueries (1 = blue only; 5 adds metal, pink bottle, yellow tape, brown prism) and the
+// scene (0 = coloured primitives on a grey table, 1 = the same plus two metal objects: the grey
+// background guard then has work). x_prep is the detect time as a multiple of its unavoidable
+// part, downscale + HSV conversion of the same frame, measured in the same process.
 void BM_EmbeddedDetector640x480(benchmark::State& state) {
   cv::setNumThreads(0);
-  const auto img = sim_frame(640, 480);
+  auto img = sim_frame(640, 480);
+  if (state.range(1) == 1) {
+    cv::Mat m(480, 640, CV_8UC3, img.pixels.data());
+    cv::rectangle(m, cv::Rect(60, 80, 50, 130), {186, 190, 198}, cv::FILLED);
+    cv::rectangle(m, cv::Rect(300, 420, 160, 20), {168, 172, 178}, cv::FILLED);
+  }
   gp::EmbeddedDetectorConfig cfg;
   cfg.on_warning = [](std::string_view) {};
+  cfg.on_note = [](std::string_view) {};
   auto det = gp::EmbeddedDetector::create(cfg).value();
   const std::vector<std::string> q(kQueries.begin(), kQueries.begin() + state.range(0));
   std::size_t n = 0;
+  const auto start = std::chrono::steady_clock::now();
   for (auto _ : state) {
     auto r = det->detect(img, q);
     n = r->size();
     benchmark::DoNotOptimize(r);
   }
+  const double detect_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() /
+                           static_cast<double>(state.iterations());
+  const cv::Mat src(480, 640, CV_8UC3, img.pixels.data());
+  cv::Mat small, hsv;
+  const int reps = 300;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < reps; ++i) {
+    cv::resize(src, small, {160, 120}, 0, 0, cv::INTER_AREA);
+    cv::cvtColor(small, hsv, cv::COLOR_RGB2HSV);
+    benchmark::DoNotOptimize(hsv.data);
+  }
+  const double prep_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
   state.SetItemsProcessed(state.iterations());  // frames/s
   state.counters["queries"] = static_cast<double>(q.size());
   state.counters["detections"] = static_cast<double>(n);
+  state.counters["prep_us"] = prep_us;
+  state.counters["x_prep"] = detect_us / prep_us;
 }
-BENCHMARK(BM_EmbeddedDetector640x480)->Arg(1)->Arg(3)->Arg(5)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EmbeddedDetector640x480)
+    ->Args({1, 0})
+    ->Args({3, 0})
+    ->Args({5, 0})
+    ->Args({5, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 // Decode time as a multiple of memcpy of the same decoded bytes (same process, same buffers).
 void BM_JpegDecode(benchmark::State& state) {

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include <malloc.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include "grasp/perception/jpeg.hpp"
@@ -20,6 +24,7 @@ struct Fixture {
   std::unique_ptr<EmbeddedDetector> det;
   explicit Fixture(EmbeddedDetectorConfig cfg = {}) {
     cfg.on_warning = [this](std::string_view w) { warnings.emplace_back(w); };
+    if (!cfg.on_note) cfg.on_note = [](std::string_view) {};
     det = EmbeddedDetector::create(cfg).value();
   }
   std::vector<Detection> run(const RgbImage& img, std::vector<std::string> q) {
@@ -204,6 +209,135 @@ TEST(EmbeddedDetector, NeutralSceneYieldsNoColourDetections) {
   lighting_and_noise(m, 8.0, 12);
   Fixture f;
   EXPECT_TRUE(f.run(to_rgb_image(m), {"red", "blue", "green", "yellow", "pink", "purple", "orange"}).empty());
+}
+
+// A flat mid-grey table, as the experiments use, with sensor noise but no gradient (the sim's
+// flat shading): the table is one tone.
+cv::Mat flat_grey_table(cv::Scalar rgb = {150, 152, 150}) { return table(640, 480, rgb); }
+
+TEST(EmbeddedDetector, MetalOnAGreyTableIsFoundAndTheTableIsNot) {
+  cv::Mat m = flat_grey_table();
+  cv::rectangle(m, cv::Rect(200, 150, 60, 160), {186, 190, 198}, cv::FILLED);  // a silver can from the side
+  cv::circle(m, {470, 330}, 40, {170, 174, 182}, cv::FILLED);                  // a steel lid
+  lighting_and_noise(m, 3.0, 21, 1.0, 1.0);
+  std::vector<std::string> notes;
+  EmbeddedDetectorConfig cfg;
+  cfg.on_note = [&](std::string_view n) { notes.emplace_back(n); };
+  Fixture f(cfg);
+  for (int rep = 0; rep < 2; ++rep) {
+    const auto d = f.run(to_rgb_image(m), {"metal things"});
+    ASSERT_EQ(d.size(), 2U);
+    std::vector<double> xs = {d[0].box.cx, d[1].box.cx};
+    std::sort(xs.begin(), xs.end());
+    EXPECT_NEAR(xs[0], 230.0 / 640, 0.02);
+    EXPECT_NEAR(xs[1], 470.0 / 640, 0.02);
+  }
+  ASSERT_EQ(notes.size(), 1U) << "the background guard is reported once, not per frame";
+  EXPECT_NE(notes[0].find("background"), std::string::npos);
+  EXPECT_TRUE(f.warnings.empty());
+}
+
+TEST(EmbeddedDetector, GreyTableAloneIsNotMetal) {
+  for (std::uint32_t seed = 0; seed < 3; ++seed) {
+    cv::Mat m = flat_grey_table({140.0 + 10 * seed, 142.0 + 10 * seed, 140.0 + 10 * seed});
+    lighting_and_noise(m, 4.0, 30 + seed, 1.0, 1.0);
+    Fixture f;
+    EXPECT_TRUE(f.run(to_rgb_image(m), {"metal things", "silver objects", "grey"}).empty()) << "seed " << seed;
+  }
+}
+
+TEST(EmbeddedDetector, MetalOnAColouredTableNeedsNoGuard) {
+  cv::Mat m = table(640, 480, {176, 128, 80});  // the sim's default wood-look table
+  cv::rectangle(m, cv::Rect(300, 200, 50, 120), {186, 190, 198}, cv::FILLED);
+  lighting_and_noise(m, 3.0, 22);
+  std::vector<std::string> notes;
+  EmbeddedDetectorConfig cfg;
+  cfg.on_note = [&](std::string_view n) { notes.emplace_back(n); };
+  Fixture f(cfg);
+  const auto d = f.run(to_rgb_image(m), {"steel"});
+  ASSERT_EQ(d.size(), 1U);
+  EXPECT_NEAR(d[0].box.cx, 325.0 / 640, 0.02);
+  EXPECT_TRUE(notes.empty()) << "no grey surface in view: nothing was rejected as background";
+}
+
+TEST(EmbeddedDetector, ColoursJoinedByAndMustShareOneBlob) {
+  cv::Mat m = table(640, 480);
+  // Black-and-yellow screwdriver handle: two touching bands; black-and-red next to it.
+  cv::rectangle(m, cv::Rect(100, 200, 60, 40), {28, 28, 30}, cv::FILLED);
+  cv::rectangle(m, cv::Rect(160, 200, 60, 40), {236, 200, 28}, cv::FILLED);
+  cv::rectangle(m, cv::Rect(380, 200, 60, 40), {28, 28, 30}, cv::FILLED);
+  cv::rectangle(m, cv::Rect(440, 200, 60, 40), {196, 32, 36}, cv::FILLED);
+  cv::circle(m, {300, 400}, 40, {236, 200, 28}, cv::FILLED);  // yellow tape: yellow, no black
+  lighting_and_noise(m, 4.0, 23, 0.95, 1.05);
+  Fixture f;
+  const auto both = f.run(to_rgb_image(m), {"black and yellow screwdriver"});
+  ASSERT_EQ(both.size(), 1U);
+  EXPECT_NEAR(both[0].box.cx, 160.0 / 640, 0.02);
+  EXPECT_EQ(f.run(to_rgb_image(m), {"black or yellow things"}).size(), 3U);  // black, black+yellow, yellow
+}
+
+TEST(EmbeddedDetector, MagentaIsNotPinkAndLimeIsNotGreen) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(80, 100, 120, 24), {206, 28, 156}, cv::FILLED);   // magenta marker
+  cv::rectangle(m, cv::Rect(80, 300, 120, 26), {240, 128, 170}, cv::FILLED);  // pink highlighter
+  cv::circle(m, {450, 150}, 30, {150, 218, 40}, cv::FILLED);                  // lime handle
+  cv::circle(m, {450, 350}, 40, {122, 190, 62}, cv::FILLED);                  // green apple
+  lighting_and_noise(m, 3.0, 24, 0.95, 1.05);
+  Fixture f;
+  const auto magenta = f.run(to_rgb_image(m), {"magenta marker"});
+  ASSERT_EQ(magenta.size(), 1U);
+  EXPECT_NEAR(magenta[0].box.cy, 112.0 / 480, 0.02);
+  const auto lime = f.run(to_rgb_image(m), {"lime green scissors"});
+  ASSERT_EQ(lime.size(), 1U);
+  EXPECT_NEAR(lime[0].box.cy, 150.0 / 480, 0.02);
+  EXPECT_EQ(f.run(to_rgb_image(m), {"green things"}).size(), 2U);  // green still covers both
+}
+
+TEST(EmbeddedDetector, PrismsAreLongBoxesAndBlocksAreNot) {
+  cv::Mat m = table(640, 480);
+  cv::rectangle(m, cv::Rect(80, 200, 200, 70), {120, 74, 38}, cv::FILLED);  // 9 x 3.5 cm prism from above
+  cv::rectangle(m, cv::Rect(420, 190, 90, 90), {120, 74, 38}, cv::FILLED);  // 4.5 cm block
+  lighting_and_noise(m, 3.0, 25, 0.95, 1.05);
+  Fixture f;
+  const auto prism = f.run(to_rgb_image(m), {"brown rectangular prism"});
+  ASSERT_GE(prism.size(), 1U);
+  EXPECT_NEAR(prism[0].box.cx, 180.0 / 640, 0.02) << "the long box ranks first";
+  const auto block = f.run(to_rgb_image(m), {"brown block"});
+  ASSERT_EQ(block.size(), 1U);
+  EXPECT_NEAR(block[0].box.cx, 465.0 / 640, 0.02);
+}
+
+TEST(EmbeddedDetector, ShapeWordsDoNotRejectABlobCutByTheFrameEdge) {
+  cv::Mat m = table(640, 480);
+  // A bottle the claw is closing in on: a wedge reaching out of the bottom of the frame.
+  std::vector<cv::Point> wedge = {{250, 300}, {420, 330}, {470, 479}, {200, 479}};
+  cv::fillPoly(m, std::vector<std::vector<cv::Point>>{wedge}, {240, 128, 170});
+  lighting_and_noise(m, 3.0, 26, 0.95, 1.05);
+  Fixture f;
+  const auto d = f.run(to_rgb_image(m), {"pink ball"});
+  ASSERT_EQ(d.size(), 1U);
+  EXPECT_GT(d[0].box.y_max(), 0.98);
+  // The same wedge fully inside the frame is no ball.
+  cv::Mat inner = table(640, 480);
+  std::vector<cv::Point> inside = {{250, 200}, {420, 230}, {470, 380}, {200, 380}};
+  cv::fillPoly(inner, std::vector<std::vector<cv::Point>>{inside}, {240, 128, 170});
+  lighting_and_noise(inner, 3.0, 27, 0.95, 1.05);
+  EXPECT_TRUE(f.run(to_rgb_image(inner), {"pink ball"}).empty());
+}
+
+TEST(EmbeddedDetector, HeapDoesNotGrowFrameAfterFrame) {
+  cv::Mat m = flat_grey_table();
+  cv::rectangle(m, cv::Rect(200, 150, 60, 160), {186, 190, 198}, cv::FILLED);
+  cv::circle(m, {450, 300}, 40, {30, 60, 200}, cv::FILLED);
+  lighting_and_noise(m, 3.0, 28, 1.0, 1.0);
+  const auto img = to_rgb_image(m);
+  Fixture f;
+  const std::vector<std::string> q = {"blue objects", "metal things", "black and yellow screwdriver", "pink bottle"};
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(f.det->detect(img, q).ok());  // buffers reach their size
+  const std::size_t before = mallinfo2().uordblks;
+  for (int i = 0; i < 200; ++i) ASSERT_TRUE(f.det->detect(img, q).ok());
+  const std::size_t after = mallinfo2().uordblks;
+  EXPECT_LT(after, before + 4096) << "heap in use grew by " << (after - before) << " bytes over 200 frames";
 }
 
 TEST(EmbeddedDetector, InvalidImageIsAnError) {
