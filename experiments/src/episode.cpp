@@ -164,7 +164,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   ccfg.selection.strategy = spec.ablation.selection;
   ccfg.selection.lock_enabled = spec.ablation.target_lock;
   ccfg.selection.seed = spec.seed * 2654435761ULL + 17;
-  auto ctl_ptr = std::make_unique<control::TaskController>(ccfg);
+  control::TaskController ctl(ccfg);
 
   // --- host side ---
   SceneDetectorConfig dcfg = spec.detector;
@@ -201,14 +201,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   std::vector<double> rtt_ms, infer_ms, host_ms;
   double latest_s = -1.0;
 
-  control::Task t0 = task;
-  if (!ctl_ptr->start(t0, 0)) return make_error(ErrorCode::kInternal, "TaskController refused the task");
-  // Sorting: the FSM searches from one gantry position and the claw reaches ~16 cm from it, so
-  // the app moves the search to the next station when the FSM gives up at one (DONE after N
-  // frames with nothing of interest), as grasp-fw's app layer would.
-  const std::vector<control::GantryTarget> stations =
-      spec.kind == EpisodeKind::kSort ? sort_search_stations() : std::vector<control::GantryTarget>{};
-  std::size_t station = 0;
+  if (!ctl.start(task, 0)) return make_error(ErrorCode::kInternal, "TaskController refused the task");
 
   const auto limit_us = static_cast<std::int64_t>(spec.time_limit_s * 1e6);
   TaskState prev_state = TaskState::kIdle;
@@ -218,9 +211,6 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   bool stop = false;
   std::int64_t now = 0;
   std::size_t grasp_event_mark = 0;
-  std::uint32_t placed_before_station = 0;
-  std::uint32_t station_placed = 0;
-  std::int64_t station_start_us = 0;
 
   auto progress = [&](const control::TickOutput& out) {
     if (!spec.on_progress) return;
@@ -232,7 +222,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       p.target_logit = out.target.logit;
     }
     p.similarity = latest_s;
-    p.placed = placed_before_station + out.placed_total;
+    p.placed = out.placed_total;
     spec.on_progress(p);
   };
   auto keep_frame = [&](const std::string& label, const control::TickOutput& out) {
@@ -313,9 +303,8 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
     }
 
     in.now_us = now;
-    const control::TickOutput out = ctl_ptr->step(in);
-    in.has_feedback = false;
-    res.placed_by_fsm = placed_before_station + out.placed_total;
+    const control::TickOutput out = ctl.step(in);
+    res.placed_by_fsm = out.placed_total;
     std::array<std::uint16_t, control::kMaxActuators> pulses{};
     for (std::uint32_t i = 0; i < out.actuator_count; ++i) {
       pulses[i] = static_cast<std::uint16_t>(std::lround(out.pulses_us[i]));
@@ -334,6 +323,17 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       k.target = out.target.box;
       k.state = std::string(control::to_string(out.state));
       spec.on_frame(k);
+    }
+    if (std::getenv("GRASP_BENCH_DEBUG") && out.has(control::kFlagNewFrame) &&
+        (out.state == TaskState::kLift || out.state == TaskState::kGrasp || prev_state == TaskState::kLift)) {
+      std::fprintf(stderr, "t=%.1f %s target %.2f,%.2f %.2fx%.2f:", static_cast<double>(now) * 1e-6,
+                   std::string(control::to_string(out.state)).c_str(), out.target.box.cx, out.target.box.cy,
+                   out.target.box.w, out.target.box.h);
+      for (std::uint32_t i = 0; i < in.detections.count; ++i) {
+        const auto& o = in.detections.items[i];
+        std::fprintf(stderr, " [g%d %.2f,%.2f %.2fx%.2f %.2f]", o.group, o.box.cx, o.box.cy, o.box.w, o.box.h, o.logit);
+      }
+      std::fprintf(stderr, "\n");
     }
     if (out.has(control::kFlagNewFrame) && out.has_target) {
       last_target_object = match_object(out.target.box, current_gt);
@@ -364,40 +364,11 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       }
       prev_state = out.state;
     }
-    if (!stations.empty()) {
-      // Give up on a station when the FSM says nothing is left there, or when it keeps failing
-      // on something it sees but cannot reach (no placement for kStationBudgetUs).
-      constexpr std::int64_t kStationBudgetUs = 240'000'000;
-      const bool searching_done = out.state == TaskState::kDone && out.has(control::kFlagTerminatedByMissedFrames);
-      const bool stuck = out.placed_total == station_placed && now - station_start_us > kStationBudgetUs &&
-                         (out.state == TaskState::kSearch || out.state == TaskState::kAlign ||
-                          out.state == TaskState::kApproach);
-      if (out.placed_total != station_placed) {
-        station_placed = out.placed_total;
-        station_start_us = now;
-      }
-      if ((searching_done || stuck) && station + 1 < stations.size()) {
-        // Next search station: a fresh controller (same task) seeded from where the arm is.
-        ++station;
-        ccfg.fsm.search_position = stations[station];
-        ctl_ptr = std::make_unique<control::TaskController>(ccfg);
-        if (!ctl_ptr->start(task, now)) return make_error(ErrorCode::kInternal, "TaskController refused the task");
-        const sim::JointState q = world.joints();
-        in.has_feedback = true;
-        in.feedback << q.yaw_deg, q.pitch_deg, q.roll_deg, q.gantry_x_m, q.gantry_y_m, q.gantry_z_m, q.claw;
-        placed_before_station += out.placed_total;
-        station_placed = 0;
-        station_start_us = now;
-        prev_state = TaskState::kSearch;
-        prev_target.clear();
-        continue;
-      }
-    }
     if (out.state == TaskState::kDone || out.state == TaskState::kFault) stop = true;
     prev_target = target_label;
   }
   res.total_s = static_cast<double>(now) * 1e-6;
-  res.final_state = std::string(control::to_string(ctl_ptr->state()));
+  res.final_state = std::string(control::to_string(ctl.state()));
   res.trajectory_hash = hash;
 
   if (spec.kind == EpisodeKind::kGraspLift) {

@@ -124,6 +124,12 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // z-approach (descend while keeping the box centred) brings the jaws onto anything within
   // reach (the jaws are wrist_to_jaw_m ahead of the pivot).
   c.fsm.search_position = {start.gantry_x_m, start.gantry_y_m, start.gantry_z_m};
+  // The claw reaches ~16 cm from the pivot, so one search position covers about a third of the
+  // table: the FSM visits these stations (the first is the search pose) and ends the task only
+  // when every one of them came up empty in a row.
+  const std::vector<control::GantryTarget> stations = sort_search_stations();
+  c.fsm.search_station_count = static_cast<std::uint32_t>(std::min(stations.size(), control::kMaxSearchStations));
+  for (std::uint32_t i = 0; i < c.fsm.search_station_count; ++i) c.fsm.search_stations[i] = stations[i];
   c.fsm.search_pitch_deg = start.pitch_deg;
   c.fsm.search_yaw_min_deg = -50.0;
   c.fsm.search_yaw_max_deg = 50.0;
@@ -132,6 +138,9 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.fsm.lift_to = 0.30;
   c.fsm.tau_close = 0.45;
   c.fsm.align_frames = 1;
+  // Centred within the deadband's width; a separate value so the no-deadband ablation (δ = 0)
+  // can still finish ALIGN under sensor noise and box jitter.
+  c.fsm.align_tolerance = 0.03;
   c.fsm.grasp_us = 900'000;
   c.fsm.release_us = 700'000;
   c.fsm.settle_us = 200'000;
@@ -150,6 +159,17 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.fsm.terminate_missed_frames =
       static_cast<int>(std::ceil(1.5 * static_cast<double>(c.fsm.search_period_us) / 1000.0 / cycle_ms));
   c.fsm.lost_frames = std::max(3, static_cast<int>(std::ceil(1500.0 / cycle_ms)));
+  // A station where something is seen but nothing gets delivered is given up after ~50 detection
+  // cycles (~3 min at paper latency; the old app-layer station switch used 240 s).
+  c.fsm.station_timeout_us = static_cast<std::int64_t>(std::max(30000.0, 50.0 * cycle_ms) * 1000.0);
+  // The sim's claw cannot report holding: check with the camera after LIFT (two frames). A held
+  // object keeps its GRASP-time size (0.9-1.1x in the sim runs); one left on the table is seen
+  // from 10+ cm higher and shrinks to ~0.3-0.6x. Its centre moves up to ~0.2 either way, because
+  // the GRASP-time box is one detection cycle old.
+  c.fsm.verify_frames = 2;
+  c.fsm.verify_area_ratio = 0.75;
+  c.fsm.verify_radius = 0.25;
+  c.fsm.max_grasp_retries = 2;
   return c;
 }
 

@@ -94,6 +94,9 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   grasp_retries_ = 0;
   station_advance_pending_ = false;
   task_started_us_ = now_us;
+  // Already standing at the first station: frames from now on show it.
+  station_ready_us_ = gantry_at_station() ? now_us : -1;
+  if (station_ready_us_ >= 0) station_since_us_ = now_us;
   last_frame_us_ = -1;  // a restarted (e.g. simulated) clock must not hide new frames
   enter_search(now_us);
   return true;
@@ -132,7 +135,29 @@ void TaskController::enter_search(std::int64_t now_us) noexcept {
   has_target_ = false;
   lost_frames_ = 0;
   aligned_frames_ = 0;
-  station_ready_us_ = -1;  // (re)reach the station and settle before trusting a frame
+  // A gantry that has not left the station since it settled there stays trusted (say, after
+  // HOLD or a lost target in ALIGN); otherwise SEARCH re-reaches and settles first. The scan
+  // restarts from mid-range now.
+  sweep_start_us_ = now_us;
+}
+
+bool TaskController::gantry_at_station() const noexcept {
+  const GantryTarget& st = station_target();
+  JointVector at = commanded_;
+  at[idx(Joint::kGantryX)] = st.x_m;
+  at[idx(Joint::kGantryY)] = st.y_m;
+  at[idx(Joint::kGantryZ)] = st.z_m;
+  at = arm_.clamp_to_limits(at, commanded_);
+  return reached(at, {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ});
+}
+
+double TaskController::sweep_yaw_at(std::int64_t t_us) const noexcept {
+  // Triangle wave from mid-range, starting at sweep_start_us_ with the gantry settled at the
+  // station; before that (travelling) the scan holds mid-range.
+  const double dt_us =
+      station_ready_us_ < 0 || t_us < sweep_start_us_ ? 0.0 : static_cast<double>(t_us - sweep_start_us_);
+  const double tri = triangle(dt_us / static_cast<double>(fsm_.search_period_us) + 0.25);
+  return fsm_.search_yaw_min_deg + (fsm_.search_yaw_max_deg - fsm_.search_yaw_min_deg) * tri;
 }
 
 std::uint32_t TaskController::station_count() const noexcept {
@@ -156,7 +181,8 @@ bool TaskController::station_exhausted(std::int64_t now_us, TickOutput& out) noe
   }
   missed_frames_ = 0;
   station_ = (station_ + 1) % station_count();
-  station_since_us_ = -1;  // the station's clock starts when the gantry has settled there
+  station_since_us_ = -1;
+  station_ready_us_ = -1;  // the station's clock starts when the gantry has settled there
   out.flags |= kFlagStationChanged;
   enter_search(now_us);
   return false;
@@ -241,6 +267,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     if (station_ready_us_ < 0 &&
         settled(reached(target_, {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ}), fsm_.settle_us)) {
       station_ready_us_ = now;
+      sweep_start_us_ = now;
       phase_started_us_ = -1;
       if (station_since_us_ < 0) station_since_us_ = now;
     }
@@ -294,17 +321,19 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       return;
     }
     // The sweep starts (mid-range) once the gantry has settled at the station.
-    const std::int64_t sweep_from = station_ready_us_ >= 0 ? station_ready_us_ : now;
-    const double t_us = static_cast<double>(std::max<std::int64_t>(0, now - sweep_from));
-    const double tri = triangle(t_us / static_cast<double>(fsm_.search_period_us) + 0.25);
-    target_[idx(Joint::kYaw)] = fsm_.search_yaw_min_deg + (fsm_.search_yaw_max_deg - fsm_.search_yaw_min_deg) * tri;
+    target_[idx(Joint::kYaw)] = sweep_yaw_at(now);
     target_[idx(Joint::kPitch)] = fsm_.search_pitch_deg;
     target_[idx(Joint::kClaw)] = kClawOpen;
     if (new_frame && frame_usable) {
       if (sel) {
-        // Stop the scan where the camera is now: the box was measured from there.
+        // The box was measured from where the scan was when the frame was captured, one
+        // detection latency ago: go back there, so ALIGN corrects from the pose it describes.
         enter(TaskState::kAlign, now);
         target_ = commanded_;
+        if (in.detections.capture_us >= sweep_start_us_) {
+          target_[idx(Joint::kYaw)] = sweep_yaw_at(in.detections.capture_us);
+          target_ = arm_.clamp_to_limits(target_, commanded_);
+        }  // else captured before this scan began (e.g. frozen in HOLD): the pose is unchanged
         controller_.reset();
         aligned_frames_ = 0;
         lost_frames_ = 0;
@@ -546,6 +575,7 @@ TickOutput TaskController::step(const TickInput& in) noexcept {
 
   bool slew_limited = false, joint_limited = false;
   commanded_ = arm_.slew_toward(commanded_, target_, slew_limited, joint_limited);
+  if (station_ready_us_ >= 0 && !gantry_at_station()) station_ready_us_ = -1;  // it moved away
   if (slew_limited) out.flags |= kFlagSlewLimited;
   if (joint_limited) out.flags |= kFlagJointLimited;
   if (state_ == TaskState::kFault || (state_ == TaskState::kHold && hold_safe_)) out.flags |= kFlagSafePose;

@@ -603,6 +603,28 @@ TEST(TaskFsm, DoneReturnsHomeAndAcceptsNewTask) {
   EXPECT_EQ(r.tick().state, TaskState::kSearch);
 }
 
+TEST(TaskFsm, SearchToAlignGoesBackToTheYawTheFrameWasCapturedAt) {
+  ControlConfig cfg = test_config();
+  cfg.fsm.terminate_missed_frames = 100000;
+  cfg.fsm.stale_after_us = 1'000'000;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  for (int i = 0; i < 15; ++i) r.tick();  // the scan turns away from mid-range
+  const double yaw_then = r.last.joints[idx(Joint::kYaw)];
+  const std::int64_t captured = r.now;
+  for (int i = 0; i < 10; ++i) r.tick_same();  // no newer frame meanwhile
+  ASSERT_GT(std::fabs(r.last.joints[idx(Joint::kYaw)] - yaw_then), 10.0);
+  // A box, centred, from a frame captured 100 ms ago: the target was where the camera looked then.
+  r.now += kTickUs;
+  r.in.now_us = r.now;
+  r.in.detections.clear();
+  r.in.detections.capture_us = captured;
+  r.in.detections.push(small());
+  ASSERT_EQ(r.ctl.step(r.in).state, TaskState::kAlign);
+  for (int i = 0; i < 20; ++i) r.tick_same();
+  EXPECT_NEAR(r.last.joints[idx(Joint::kYaw)], yaw_then, 1e-9);
+}
+
 // --- centring tolerance (separate from the deadband) ---
 
 TEST(TaskFsm, AlignFinishesWithoutDeadbandWithinAlignTolerance) {

@@ -206,6 +206,9 @@ class TaskController {
   void apply_increment(const RpyIncrement& inc) noexcept;
   void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
   void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
+  // The SEARCH scan's yaw at loop time t_us (a pure function of time since the station settled).
+  [[nodiscard]] double sweep_yaw_at(std::int64_t t_us) const noexcept;
+  [[nodiscard]] bool gantry_at_station() const noexcept;  // commanded gantry == station target
   [[nodiscard]] std::uint32_t station_count() const noexcept;
   [[nodiscard]] const GantryTarget& station_target() const noexcept;
   // The current station came up empty (or was abandoned): next station, or DONE when every
@@ -236,7 +239,8 @@ class TaskController {
   int lost_frames_ = 0;
   std::uint32_t station_ = 0;
   std::uint32_t empty_stations_ = 0;       // stations in a row that came up empty
-  std::int64_t station_ready_us_ = -1;     // when the gantry settled at station_ (-1: travelling)
+  std::int64_t station_ready_us_ = -1;     // gantry settled at station_ since (-1: not there)
+  std::int64_t sweep_start_us_ = 0;        // time base of the SEARCH scan
   std::int64_t station_since_us_ = -1;     // when the gantry first settled at station_ (-1: not yet)
   int grasp_retries_ = 0;
   int verify_seen_ = 0;                    // frames examined after LIFT
