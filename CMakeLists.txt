@@ -11,8 +11,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
-# What to build. The aarch64 preset builds proto/ + firmware/ only (the Pi side);
-# host/ needs OpenCV and libtorch, which we do not cross-install.
+# What to build. The aarch64 preset builds proto/ + firmware/ and grasp-host with the embedded
+# detector (no libtorch: Debian's libtorch-dev is not Multi-Arch co-installable; no OpenCV
+# imgcodecs, see cmake/GraspOpenCV.cmake). experiments/ is native only.
 option(GRASP_BUILD_FIRMWARE "Build firmware/ (grasp-fw)" ON)
 option(GRASP_BUILD_HOST "Build host/ (grasp-host)" ON)
 option(GRASP_BUILD_TESTS "Build unit + integration tests" ON)
@@ -56,7 +57,7 @@ endif()
 if(GRASP_BUILD_HOST)
   add_subdirectory(host)
 endif()
-if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE AND EXISTS ${CMAKE_SOURCE_DIR}/experiments/CMakeLists.txt)
+if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE AND NOT CMAKE_CROSSCOMPILING AND EXISTS ${CMAKE_SOURCE_DIR}/experiments/CMakeLists.txt)
   add_subdirectory(experiments)
 endif()
 add_subdirectory(tests)

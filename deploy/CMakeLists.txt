@@ -1,6 +1,7 @@
 # Installation layout + CPack DEB packages:
 #   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- built by the aarch64 preset
-#   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- built by the host preset
+#   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- amd64 by the host preset,
+#                   arm64 by the aarch64 preset (embedded detector only: no libtorch for arm64 here)
 include(GNUInstallDirs)
 
 set(_components "")
@@ -45,7 +46,12 @@ set(CPACK_DEBIAN_HOST_PACKAGE_NAME grasp-host)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
 set(CPACK_COMPONENT_FIRMWARE_DESCRIPTION "GRASP firmware daemon for the Raspberry Pi 4B arm (real-time control loop, camera streaming)")
-set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (GroundingDINO perception, goal planner, robot link server)")
+if(TARGET grasp_gdino)
+  set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (GroundingDINO perception, goal planner, robot link server)")
+else()
+  # Debian's libtorch-dev is not Multi-Arch co-installable, so the cross build has no GroundingDINO.
+  set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (embedded colour detector, goal planner, robot link server; built without the GroundingDINO/libtorch backend)")
+endif()
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/prerm

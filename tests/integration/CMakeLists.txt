@@ -4,17 +4,22 @@ if(NOT (GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE))
 endif()
 set(_helpers ${CMAKE_CURRENT_SOURCE_DIR}/../unit/host/link ${CMAKE_CURRENT_SOURCE_DIR}/../unit/firmware/link)
 
-grasp_add_test(link_faults_test
-  SOURCES link_faults_test.cpp
-  LIBS grasp_host_link grasp_fw_link grasp_perception)
-target_include_directories(link_faults_test PRIVATE ${_helpers})
+# Native only: its 1,000 connect cycles next to a heartbeating robot are a timing stress test
+# that qemu-user (10-20x slower) cannot keep inside the 200 ms heartbeat; the link's aarch64
+# code paths are covered by fw_link_test, host_link_test and link_fsm_test under qemu.
+if(NOT CMAKE_CROSSCOMPILING)
+  grasp_add_test(link_faults_test
+    SOURCES link_faults_test.cpp
+    LIBS grasp_host_link grasp_fw_link grasp_perception)
+  target_include_directories(link_faults_test PRIVATE ${_helpers})
+endif()
 
 grasp_add_test(link_fsm_test
   SOURCES link_fsm_test.cpp
   LIBS grasp_host_link grasp_fw_link grasp_control grasp_perception)
 target_include_directories(link_fsm_test PRIVATE ${_helpers})
 
-# The real executables as processes (native only: the aarch64 build has no grasp-host).
+# The real executables as processes (native only: they run the binaries directly).
 if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME daemons_process_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemons_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>)

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Packaging checks (issue 6, Deployment). usage: packages_test.sh HOST_BUILD_DIR [AARCH64_BUILD_DIR]
-#  - builds the DEB packages with cpack in the given build dirs;
+#  - builds the DEB packages with cpack in the given build dirs (the aarch64 one gives
+#    grasp-firmware and grasp-host for arm64; its binaries must be aarch64 ELFs, and the arm64
+#    grasp-host must print --version under qemu-aarch64 -L /);
 #  - checks their contents (dpkg-deb -c) and control fields (dpkg-deb -f);
 #  - installs the grasp-host package (dpkg -i), runs grasp-host --version, removes it
 #    (only as root, since it changes the system; otherwise says so and checks the rest);
@@ -30,15 +32,38 @@ HOST_ARCH=$(dpkg --print-architecture)
 HOST_DEB=$(ls -t "$HOST_BUILD"/packages/grasp-host_*_"$HOST_ARCH".deb | head -n1)
 check_deb "$HOST_DEB" "$HOST_ARCH" grasp-host grasp-host grasp-host.service host.json
 
+elf_machine() { od -An -tx1 -j18 -N2 "$1" | tr -d ' '; }  # ELF e_machine, little-endian: b700 = AArch64
+
 if [ -n "$ARM_BUILD" ]; then
   (cd "$ARM_BUILD" && cpack -G DEB >/dev/null) || fail "cpack in $ARM_BUILD"
   FW_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-firmware_*_arm64.deb | head -n1)
   check_deb "$FW_DEB" arm64 grasp-firmware grasp-fw grasp-fw.service firmware.json
   X=$(mktemp -d)
   dpkg-deb -x "$FW_DEB" "$X"
-  machine=$(od -An -tx1 -j18 -N2 "$X/usr/bin/grasp-fw" | tr -d ' ')  # ELF e_machine, 0x00b7 = AArch64
+  machine=$(elf_machine "$X/usr/bin/grasp-fw")
   rm -rf "$X"
   [ "$machine" = "b700" ] || fail "grasp-fw in the firmware package is not an aarch64 ELF (e_machine $machine)"
+
+  # grasp-host for arm64 (embedded detector; the cross build has no libtorch).
+  ARM_HOST_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-host_*_arm64.deb 2>/dev/null | head -n1)
+  [ -n "$ARM_HOST_DEB" ] || fail "no grasp-host_*_arm64.deb under $ARM_BUILD/packages"
+  check_deb "$ARM_HOST_DEB" arm64 grasp-host grasp-host grasp-host.service host.json
+  dpkg-deb -f "$ARM_HOST_DEB" Description | grep -q "without the GroundingDINO" ||
+    fail "$(basename "$ARM_HOST_DEB"): the description does not say the package has no GroundingDINO backend"
+  X=$(mktemp -d)
+  dpkg-deb -x "$ARM_HOST_DEB" "$X"
+  machine=$(elf_machine "$X/usr/bin/grasp-host")
+  [ "$machine" = "b700" ] || { rm -rf "$X"; fail "grasp-host in the arm64 host package is not an aarch64 ELF (e_machine $machine)"; }
+  QEMU=$(command -v qemu-aarch64-static || command -v qemu-aarch64 || true)
+  if [ -n "$QEMU" ]; then
+    # -L /: the multiarch libraries dpkg installed (-L /usr/aarch64-linux-gnu hangs qemu 7.2 in pthread_create).
+    version=$(timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-host" --version 2>&1) || { rm -rf "$X"; fail "arm64 grasp-host --version under qemu: $version"; }
+    grep -q "^grasp-host " <<<"$version" || { rm -rf "$X"; fail "arm64 grasp-host --version printed '$version'"; }
+    echo "ok: arm64 grasp-host runs under qemu: $version"
+  else
+    echo "note: qemu-aarch64 not found; the arm64 grasp-host was not run"
+  fi
+  rm -rf "$X"
 fi
 
 if command -v systemd-analyze >/dev/null; then

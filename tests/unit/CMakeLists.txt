@@ -6,7 +6,7 @@ endif()
 if(GRASP_BUILD_HOST)
   list(APPEND _dirs host/perception host/planner host/render host/link host/app)
 endif()
-if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE)
+if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE AND NOT CMAKE_CROSSCOMPILING)  # experiments/ is native only
   list(APPEND _dirs experiments)
 endif()
 foreach(dir ${_dirs})

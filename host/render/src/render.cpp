@@ -8,8 +8,6 @@
 #if GRASP_RENDER_IMGCODECS
 #include <opencv2/imgcodecs.hpp>
 #else
-#include <iterator>
-
 #include "grasp/render/image_codec.hpp"
 #endif
 
@@ -187,8 +185,15 @@ Result<cv::Mat> read_image(const std::string& path) {
   std::ifstream probe(path, std::ios::binary);
   if (!probe) return make_error(ErrorCode::kNotFound, path + ": cannot open");
 #if !GRASP_RENDER_IMGCODECS
-  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(probe), std::istreambuf_iterator<char>()};
-  if (!probe.eof()) return make_error(ErrorCode::kIo, path + ": read failed");
+  probe.seekg(0, std::ios::end);
+  const std::streamoff size = probe.tellg();
+  if (size < 0) return make_error(ErrorCode::kIo, path + ": cannot tell its size");
+  // Bounded before reading: the largest image the codec accepts, generously compressed.
+  if (size > (std::streamoff{1} << 30)) return make_error(ErrorCode::kTooLarge, path + ": file larger than 1 GiB");
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  probe.seekg(0, std::ios::beg);
+  probe.read(reinterpret_cast<char*>(bytes.data()), size);
+  if (probe.gcount() != size) return make_error(ErrorCode::kIo, path + ": read failed");
   return codec::decode_bgr(bytes, path);
 #else
   cv::Mat img;
