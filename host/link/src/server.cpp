@@ -2,7 +2,11 @@
 
 #include <time.h>
 
+#include <sys/socket.h>
+
+#include <cerrno>
 #include <condition_variable>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -12,6 +16,7 @@
 #include <variant>
 
 #include <boost/asio.hpp>
+#include <opencv2/core/utility.hpp>
 #include <spdlog/spdlog.h>
 
 #include "grasp/link/handshake.hpp"
@@ -83,7 +88,7 @@ struct Worker {
   std::optional<perception::JpegDecoder> jpeg;
   perception::SimilarityConfig similarity;
   std::atomic<std::uint64_t> last_send_us{0};
-  std::function<void(Reply)> deliver;  // posts to the network thread
+  std::function<void(Reply)> deliver;  // writes the reply (Session::deliver_reply), on this thread
   std::shared_ptr<Counters> counters;
   std::shared_ptr<ServerObserver> observer;
   std::string robot;
@@ -228,6 +233,9 @@ Status validate(const ServerConfig& cfg) {
   if (cfg.frame_timeout_ms < 1) return bad("link.frame_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return bad("link.max_payload: must be >= 1024");
   if (cfg.max_errors_per_session < 1) return bad("link.max_errors_per_session: must be >= 1");
+  if (cfg.opencv_threads < -1 || cfg.opencv_threads > 256) {
+    return bad("link.opencv_threads: must be in [-1, 256], got " + std::to_string(cfg.opencv_threads));
+  }
   return {};
 }
 
@@ -294,11 +302,16 @@ class Session : public std::enable_shared_from_this<Session> {
     if (state_ == State::kClosed) return;
     const bool was_up = state_ == State::kUp;
     state_ = State::kClosed;
-    boost::system::error_code ignore;
-    socket_.shutdown(tcp::socket::shutdown_both, ignore);
-    socket_.close(ignore);
+    {
+      // Under the write lock: the worker never writes to a closed (and maybe reused) descriptor.
+      std::lock_guard<std::mutex> lock(tx_mu_);
+      closed_ = true;
+      boost::system::error_code ignore;
+      socket_.shutdown(tcp::socket::shutdown_both, ignore);
+      socket_.close(ignore);
+      tx_.clear();
+    }
     timer_.cancel();
-    tx_.clear();
     if (worker_) worker_->shutdown();
     worker_.reset();
     auto it = srv_.robots.find(robot_);
@@ -318,23 +331,55 @@ class Session : public std::enable_shared_from_this<Session> {
     task_id_ = task.task_id;
     if (worker_) worker_->set_goal(task.goal, task.task_id);
     bump(c_->tasks_sent);
-    send(proto::encode_message(encoder_, task));
+    send_msg(task);
     spdlog::info("robot '{}': task {} sent: \"{}\" ({} groups)", robot_, task.task_id, task.goal.instruction,
                  task.goal.groups.size());
   }
 
-  void on_reply(Reply reply) {
-    if (state_ != State::kUp) return;
+  // Worker thread: the reply goes straight to the socket (non-blocking) when nothing else is
+  // being written, instead of through the network thread: one thread wake-up less per frame
+  // (docs/PERFORMANCE.md). Anything the kernel does not take at once is queued for the network
+  // thread, which also writes everything else; tx_mu_ keeps the two from interleaving. The
+  // worker holds tx_mu_ only to encode a small reply and make one send(), never during inference.
+  void deliver_reply(Reply reply, std::atomic<std::uint64_t>& last_send_us) {
     const std::int64_t t0 = now_us();
+    std::unique_lock<std::mutex> lock(tx_mu_);
+    if (closed_) return;
+    std::vector<std::uint8_t> bytes;
+    std::int64_t measure_from_us = -1;
     if (auto* det = std::get_if<proto::DetectionsMsg>(&reply)) {
-      // Counted before the write starts: asio may complete it inline, and tests read the counter.
+      // Counted before the write starts: whoever sees the reply sees the count.
       bump(c_->detections_sent);
-      ++detections_sent_;
-      send(proto::encode_message(encoder_, *det), t0);
+      detections_sent_.fetch_add(1, std::memory_order_relaxed);
+      bytes = proto::encode_message(encoder_, *det);
+      measure_from_us = t0;
     } else {
-      ++errors_;
-      send(proto::encode_message(encoder_, std::get<proto::ErrorMsg>(reply)));
+      errors_.fetch_add(1, std::memory_order_relaxed);
+      bytes = proto::encode_message(encoder_, std::get<proto::ErrorMsg>(reply));
     }
+    // Invariant: !writing_ implies tx_ is empty, so behind a write in flight the reply just queues
+    // (enqueue_locked starts no asio operation then: those belong to the network thread).
+    if (writing_) {
+      if (!enqueue_locked(std::move(bytes), measure_from_us)) post_close("peer is not reading its replies (send queue full)");
+      return;
+    }
+    const ssize_t n = ::send(socket_.native_handle(), bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n == static_cast<ssize_t>(bytes.size())) {
+      if (measure_from_us >= 0) last_send_us.store(static_cast<std::uint64_t>(now_us() - measure_from_us));
+      return;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+      post_close(std::string("write: ") + std::strerror(errno));
+      return;
+    }
+    // The kernel took part of it (a full socket buffer): the network thread writes the rest.
+    bytes.erase(bytes.begin(), bytes.begin() + std::max<ssize_t>(n, 0));
+    tx_.push_back({std::move(bytes), measure_from_us});
+    writing_ = true;  // reserved: nobody may write until the rest is out
+    asio::post(srv_.io, [self = shared_from_this()] {
+      std::lock_guard<std::mutex> relock(self->tx_mu_);
+      self->write_next_locked();
+    });
   }
 
   [[nodiscard]] SessionInfo info() const {
@@ -347,8 +392,8 @@ class Session : public std::enable_shared_from_this<Session> {
       i.frames_processed = worker_->processed.load();
       i.frames_dropped = worker_->dropped.load();
     }
-    i.detections_sent = detections_sent_;
-    i.errors = errors_;
+    i.detections_sent = detections_sent_.load(std::memory_order_relaxed);
+    i.errors = errors_.load(std::memory_order_relaxed);
     i.task_id = task_id_;
     i.fsm_state = fsm_state_;
     return i;
@@ -384,7 +429,7 @@ class Session : public std::enable_shared_from_this<Session> {
         return close("no message for " + std::to_string((t - watchdog_.last_rx_us()) / 1000) + " ms");
       }
       if (watchdog_.heartbeat_due(t)) {
-        send(proto::encode_message(encoder_, proto::HeartbeatMsg{static_cast<std::uint64_t>(t - accepted_us_)}));
+        send_msg(proto::HeartbeatMsg{static_cast<std::uint64_t>(t - accepted_us_)});
       }
     }
     schedule_tick();
@@ -426,7 +471,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void on_decode_error(const Error& e) {
     c_->error(e.code);
-    ++errors_;
+    const std::uint64_t errors = errors_.fetch_add(1, std::memory_order_relaxed) + 1;
     if (state_ != State::kUp) {
       bump(c_->handshake_failures);
       spdlog::warn("{}: handshake refused: {}", peer_, e.describe());
@@ -434,20 +479,23 @@ class Session : public std::enable_shared_from_this<Session> {
       return;
     }
     spdlog::warn("robot '{}': bad data: {}", robot_, e.describe());
-    if (errors_ >= static_cast<std::uint64_t>(srv_.cfg.max_errors_per_session)) {
-      send_error_and_close(e.code, "too many errors (" + std::to_string(errors_) + "), last: " + e.message);
+    if (errors >= static_cast<std::uint64_t>(srv_.cfg.max_errors_per_session)) {
+      send_error_and_close(e.code, "too many errors (" + std::to_string(errors) + "), last: " + e.message);
       return;
     }
-    send(proto::encode_message(encoder_, proto::ErrorMsg{e.code, e.message.substr(0, proto::kMaxErrorMessage)}));
+    send_msg(proto::ErrorMsg{e.code, e.message.substr(0, proto::kMaxErrorMessage)});
   }
 
   void send_error_and_close(ErrorCode code, const std::string& message) {
     // Best effort: written synchronously with a tiny payload; the socket closes right after.
-    auto bytes = proto::encode_message(encoder_, proto::ErrorMsg{code, message.substr(0, proto::kMaxErrorMessage)});
-    if (!writing_) {  // never interleave with a queued write
-      boost::system::error_code ignore;
-      socket_.non_blocking(true, ignore);
-      asio::write(socket_, asio::buffer(bytes), ignore);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu_);
+      auto bytes = proto::encode_message(encoder_, proto::ErrorMsg{code, message.substr(0, proto::kMaxErrorMessage)});
+      if (!writing_ && !closed_) {  // never interleave with a queued write
+        boost::system::error_code ignore;
+        socket_.non_blocking(true, ignore);
+        asio::write(socket_, asio::buffer(bytes), ignore);
+      }
     }
     close(message);
   }
@@ -487,7 +535,7 @@ class Session : public std::enable_shared_from_this<Session> {
     ack.capabilities = {std::string(link::kCapabilityTasks), "detections", "similarity"};
     ack.nonce = proto::make_nonce();
     ack.peer_nonce = hello->nonce;
-    send(proto::encode_message(encoder_, ack));
+    send_msg(ack);
     auto key = link::derive_session_key(srv_.cfg.psk, hello->nonce, ack.nonce);
     if (!key) return fail(key.error().code, key.error().message);
     auto enc = proto::Encoder::create({0, *key, 0, {}});
@@ -495,7 +543,10 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!enc || !dec) return fail(ErrorCode::kInternal, "session codec setup failed");
     if (decoder_.buffered() != 0) return fail(ErrorCode::kInvalidArgument, "data sent before the handshake answer");
     // The HelloAck still in tx_ was encoded with the PSK encoder: replacing the encoder now is fine.
-    encoder_ = std::move(*enc);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu_);
+      encoder_ = std::move(*enc);
+    }
     decoder_ = std::move(*dec);
     state_ = State::kConfirming;
   }
@@ -521,10 +572,12 @@ class Session : public std::enable_shared_from_this<Session> {
       w->robot = robot_;
       std::weak_ptr<Session> weak = shared_from_this();
       auto exec = srv_.io.get_executor();
-      w->deliver = [weak, exec](Reply r) {
-        asio::post(exec, [weak, r = std::move(r)]() mutable {
-          if (auto s = weak.lock()) s->on_reply(std::move(r));
-        });
+      w->deliver = [weak, exec, wp = w.get()](Reply r) {
+        auto s = weak.lock();
+        if (!s) return;
+        s->deliver_reply(std::move(r), wp->last_send_us);
+        // The network thread owns sessions: if this was the last reference, release it there.
+        if (s.use_count() == 1) asio::post(exec, [s = std::move(s)] {});
       };
       worker_ = w;
       {
@@ -580,9 +633,8 @@ class Session : public std::enable_shared_from_this<Session> {
     if (auto* task = std::get_if<proto::TaskMsg>(&*parsed); task && operator_) {
       bump(c_->operator_tasks);
       const Status s = srv_.deliver_task(robot_, *task);
-      send(proto::encode_message(
-          encoder_, s ? proto::ErrorMsg{ErrorCode::kOk, "task " + std::to_string(task->task_id) + " sent to robot '" + robot_ + "'"}
-                      : proto::ErrorMsg{s.error().code, s.error().message}));
+      send_msg(s ? proto::ErrorMsg{ErrorCode::kOk, "task " + std::to_string(task->task_id) + " sent to robot '" + robot_ + "'"}
+                 : proto::ErrorMsg{s.error().code, s.error().message});
       return;
     }
     if (auto* err = std::get_if<proto::ErrorMsg>(&*parsed)) {
@@ -594,30 +646,60 @@ class Session : public std::enable_shared_from_this<Session> {
                                                            (operator_ ? "an operator" : "a robot")));
   }
 
-  void send(std::vector<std::uint8_t> bytes, std::int64_t measure_from_us = -1) {
-    if (state_ == State::kClosed || bytes.empty()) return;
-    if (tx_.size() >= kMaxSendQueue) {
-      c_->error(ErrorCode::kTooLarge);
-      return close("peer is not reading its replies (send queue full)");
+  // Network thread: encodes under the write lock (the encoder's sequence numbers and the socket
+  // are shared with the worker's deliver_reply) and queues.
+  template <typename M>
+  void send_msg(const M& msg) {
+    if (state_ == State::kClosed) return;
+    bool full = false;
+    {
+      std::lock_guard<std::mutex> lock(tx_mu_);
+      if (closed_) return;
+      full = !enqueue_locked(proto::encode_message(encoder_, msg), -1);
     }
-    tx_.push_back({std::move(bytes), measure_from_us});
-    if (!writing_) write_next();
+    if (full) close("peer is not reading its replies (send queue full)");
   }
 
-  void write_next() {
-    if (tx_.empty() || state_ == State::kClosed) return;
+  // tx_mu_ held. False when the queue is full (the caller closes the session).
+  bool enqueue_locked(std::vector<std::uint8_t> bytes, std::int64_t measure_from_us) {
+    if (bytes.empty()) return true;
+    if (tx_.size() >= kMaxSendQueue) {
+      c_->error(ErrorCode::kTooLarge);
+      return false;
+    }
+    tx_.push_back({std::move(bytes), measure_from_us});
+    if (!writing_) write_next_locked();
+    return true;
+  }
+
+  // tx_mu_ held, network thread (asio's socket operations belong to it). std::deque::push_back
+  // keeps references valid, so the worker may queue behind the element being written.
+  void write_next_locked() {
+    if (tx_.empty() || closed_) {
+      writing_ = false;
+      return;
+    }
     writing_ = true;
     auto self = shared_from_this();
     asio::async_write(socket_, asio::buffer(tx_.front().bytes), [self](boost::system::error_code ec, std::size_t) {
+      std::unique_lock<std::mutex> lock(self->tx_mu_);
       self->writing_ = false;
-      if (self->state_ == State::kClosed) return;
-      if (ec) return self->close("write: " + ec.message());
+      if (self->closed_) return;
+      if (ec) {
+        lock.unlock();
+        return self->close("write: " + ec.message());
+      }
       if (self->tx_.front().measure_from_us >= 0 && self->worker_) {
         self->worker_->last_send_us.store(static_cast<std::uint64_t>(now_us() - self->tx_.front().measure_from_us));
       }
       self->tx_.pop_front();
-      self->write_next();
+      self->write_next_locked();
     });
+  }
+
+  // Any thread: close on the network thread.
+  void post_close(std::string why) {
+    asio::post(srv_.io, [self = shared_from_this(), why = std::move(why)] { self->close(why); });
   }
 
   struct Out {
@@ -640,12 +722,14 @@ class Session : public std::enable_shared_from_this<Session> {
   std::int64_t accepted_us_ = 0;
   std::int64_t partial_since_us_ = -1;
   std::vector<std::uint8_t> rx_ = std::vector<std::uint8_t>(kReadChunk);
+  std::mutex tx_mu_;      // guards encoder_, tx_, writing_, closed_ and writes to socket_
   std::deque<Out> tx_;
-  bool writing_ = false;
+  bool writing_ = false;  // an async_write (or a reserved rest of a worker's write) is in flight
+  bool closed_ = false;   // state_ == kClosed, readable by the worker under tx_mu_
   std::shared_ptr<Worker> worker_;
   std::uint64_t frames_received_ = 0;
-  std::uint64_t detections_sent_ = 0;
-  std::uint64_t errors_ = 0;
+  std::atomic<std::uint64_t> detections_sent_{0};  // the worker counts too
+  std::atomic<std::uint64_t> errors_{0};
   std::uint32_t task_id_ = 0;
   std::string fsm_state_;
 };
@@ -732,6 +816,7 @@ Status Server::start() {
                                           ": " + ec.message());
   }
   d.bound_port.store(d.acceptor.local_endpoint().port());
+  if (d.cfg.opencv_threads >= 0) cv::setNumThreads(d.cfg.opencv_threads);
   d.guard.emplace(d.io.get_executor());
   d.running.store(true);
   d.accept();
