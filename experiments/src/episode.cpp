@@ -27,6 +27,7 @@ Ablation make_ablation(std::string name) {
   Ablation a;
   a.name = std::move(name);
   a.target_lock = false;  // the paper's system had no lock; only our full system keeps it
+  a.latency_compensation = false;  // nor latency compensation
   return a;
 }
 
@@ -163,6 +164,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   }
   ccfg.selection.strategy = spec.ablation.selection;
   ccfg.selection.lock_enabled = spec.ablation.target_lock;
+  ccfg.fsm.latency_compensation = spec.ablation.latency_compensation;
   ccfg.selection.seed = spec.seed * 2654435761ULL + 17;
   control::TaskController ctl(ccfg);
 
@@ -323,6 +325,14 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       k.target = out.target.box;
       k.state = std::string(control::to_string(out.state));
       spec.on_frame(k);
+    }
+    static const bool kDebugEveryFrame = std::getenv("GRASP_BENCH_DEBUG") && std::string(std::getenv("GRASP_BENCH_DEBUG")) == "2";
+    if (kDebugEveryFrame && out.has(control::kFlagNewFrame)) {
+      std::fprintf(stderr, "t=%.1f %-8s yaw %.1f pitch %.1f z %.3f tgt=%d e=(%.3f,%.3f) d=(%.1f,%.1f) box %.2f,%.2f %.2fx%.2f n=%u\n",
+                   static_cast<double>(now) * 1e-6, std::string(control::to_string(out.state)).c_str(),
+                   out.joints[0], out.joints[1], out.joints[5], out.has_target ? 1 : 0, out.increment.ex, out.increment.ey,
+                   out.increment.d_yaw_deg, out.increment.d_pitch_deg, out.target.box.cx, out.target.box.cy, out.target.box.w,
+                   out.target.box.h, in.detections.count);
     }
     if (std::getenv("GRASP_BENCH_DEBUG") && out.has(control::kFlagNewFrame) &&
         (out.state == TaskState::kLift || out.state == TaskState::kGrasp || prev_state == TaskState::kLift)) {

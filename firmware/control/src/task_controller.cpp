@@ -98,6 +98,7 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   station_ready_us_ = gantry_at_station() ? now_us : -1;
   if (station_ready_us_ >= 0) station_since_us_ = now_us;
   last_frame_us_ = -1;  // a restarted (e.g. simulated) clock must not hide new frames
+  history_count_ = 0;   // ... nor pose samples from the old one
   enter_search(now_us);
   return true;
 }
@@ -218,6 +219,29 @@ void TaskController::apply_increment(const RpyIncrement& inc) noexcept {
   target_ = arm_.clamp_to_limits(target_, commanded_);
 }
 
+TaskController::PoseSample TaskController::pose_at(std::int64_t t_us) const noexcept {
+  if (history_count_ == 0) {
+    return PoseSample{t_us, commanded_[idx(Joint::kYaw)], commanded_[idx(Joint::kPitch)]};
+  }
+  PoseSample best = history_[(history_head_ + kPoseHistory - history_count_) % kPoseHistory];  // oldest
+  for (std::size_t k = 1; k <= history_count_; ++k) {
+    const PoseSample& p = history_[(history_head_ + kPoseHistory - k) % kPoseHistory];
+    if (p.t_us <= t_us) return p;
+  }
+  return best;
+}
+
+void TaskController::apply_increment_at(const RpyIncrement& inc, std::int64_t capture_us) noexcept {
+  if (!fsm_.latency_compensation) {
+    apply_increment(inc);
+    return;
+  }
+  const PoseSample p = pose_at(capture_us);
+  target_[idx(Joint::kYaw)] = p.yaw_deg + inc.d_yaw_deg;
+  target_[idx(Joint::kPitch)] = p.pitch_deg + inc.d_pitch_deg;
+  target_ = arm_.clamp_to_limits(target_, commanded_);
+}
+
 void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexcept {
   if (carrying_ && active_group_ >= 0) {
     // Something was delivered from this station: it was not empty, look there again.
@@ -279,6 +303,16 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
 
   std::optional<Selection> sel;
   if (new_frame) {
+    if (fsm_.latency_compensation && selector_.locked() && last_frame_us_ >= 0 &&
+        (state_ == TaskState::kAlign || state_ == TaskState::kApproach)) {
+      // Where our own turning since the last frame moved the locked target in the image:
+      // a turn that centres a box at error e is s·F·e degrees (F = the field of view).
+      const PoseSample a = pose_at(last_frame_us_);
+      const PoseSample b = pose_at(in.detections.capture_us);
+      const ControllerConfig& cc = controller_.config();
+      selector_.shift_lock(-cc.s_yaw * (b.yaw_deg - a.yaw_deg) / fsm_.camera_hfov_deg,
+                           -cc.s_pitch * (b.pitch_deg - a.pitch_deg) / fsm_.camera_vfov_deg);
+    }
     last_frame_us_ = in.detections.capture_us;
     out.flags |= kFlagNewFrame;
     const std::uint32_t n = std::min<std::uint32_t>(in.detections.count, kMaxObservations);
@@ -360,14 +394,14 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     if (fsm_.open_loop) {
       if (!open_loop_adjusted_) {
         out.increment = controller_.one_shot(sel->target.box.cx, sel->target.box.cy);
-        apply_increment(out.increment);
+        apply_increment_at(out.increment, in.detections.capture_us);
         open_loop_adjusted_ = true;
       }
       enter(TaskState::kApproach, now);
       return;
     }
     out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
-    apply_increment(out.increment);
+    apply_increment_at(out.increment, in.detections.capture_us);
     // Centred on the raw error, not the deadbanded one: with δ = 0 the deadbanded error is
     // never exactly zero under sensor noise.
     const bool centred =
@@ -386,7 +420,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     lost_frames_ = 0;
     if (!fsm_.open_loop) {
       out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
-      apply_increment(out.increment);
+      apply_increment_at(out.increment, in.detections.capture_us);
     }
     if (is_close(sel->target.box, fsm_.tau_close)) {
       out.flags |= kFlagClose;
@@ -576,6 +610,9 @@ TickOutput TaskController::step(const TickInput& in) noexcept {
   bool slew_limited = false, joint_limited = false;
   commanded_ = arm_.slew_toward(commanded_, target_, slew_limited, joint_limited);
   if (station_ready_us_ >= 0 && !gantry_at_station()) station_ready_us_ = -1;  // it moved away
+  history_[history_head_] = PoseSample{now, commanded_[idx(Joint::kYaw)], commanded_[idx(Joint::kPitch)]};
+  history_head_ = (history_head_ + 1) % kPoseHistory;
+  history_count_ = std::min(history_count_ + 1, kPoseHistory);
   if (slew_limited) out.flags |= kFlagSlewLimited;
   if (joint_limited) out.flags |= kFlagJointLimited;
   if (state_ == TaskState::kFault || (state_ == TaskState::kHold && hold_safe_)) out.flags |= kFlagSafePose;

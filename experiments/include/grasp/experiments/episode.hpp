@@ -42,6 +42,7 @@ struct Ablation {
   bool no_smoothing_no_deadband = false;  // alpha = 0, deadband = 0
   control::SelectionStrategy selection = control::SelectionStrategy::kHighestLogit;
   bool target_lock = true;                // our hysteresis lock (extension); off for the paper's rows
+  bool latency_compensation = true;       // increments applied to the pose at capture time (extension); off for the paper's rows
 };
 Ablation ablation_full();
 Ablation ablation_open_loop();

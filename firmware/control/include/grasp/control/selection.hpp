@@ -9,6 +9,7 @@
 // `margin` for `frames` consecutive frames. This stops the arm flipping between two
 // boxes with similar logits from one frame to the next.
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -74,6 +75,15 @@ class TargetSelector {
 
   // RT-safe. Drop the lock (new search, new task).
   void reset() noexcept { locked_ = false; challenger_frames_ = 0; }
+
+  // RT-safe. Move the locked target's remembered centre by (dx, dy) normalized image units:
+  // where the arm's own motion since the last frame has moved it in the image, so the
+  // match radius follows the target rather than the spot it used to be at.
+  void shift_lock(double dx, double dy) noexcept {
+    if (!locked_ || !std::isfinite(dx) || !std::isfinite(dy)) return;
+    lock_.box.cx += dx;
+    lock_.box.cy += dy;
+  }
 
   // Replace the RNG, e.g. with a scripted seed in tests.
   void set_rng(const SplitMix64& rng) noexcept { rng_ = rng; }

@@ -100,6 +100,15 @@ struct FsmConfig {
   // Consecutive missed grasps (vision or gripper feedback) tolerated at one station; one
   // more and the station is abandoned as if empty.
   int max_grasp_retries = 2;
+  // Latency compensation (extension): a detection describes the frame captured capture_us
+  // ago, so ALIGN/APPROACH apply the controller's increments to the pose the arm had at
+  // capture time (from a pose history), not to the current setpoint; otherwise every
+  // correction is applied again for each frame still in flight and the loop overshoots.
+  // The target lock's match position is moved by the arm's own motion between captures,
+  // using the effector camera's field of view.
+  bool latency_compensation = true;
+  double camera_hfov_deg = 62.2;  // PiCam v2
+  double camera_vfov_deg = 48.8;
   // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
   // (signed, in that joint's unit); LIFT moves it back to `lift_to`.
   Joint approach_axis = Joint::kGantryZ;
@@ -209,6 +218,16 @@ class TaskController {
   // The SEARCH scan's yaw at loop time t_us (a pure function of time since the station settled).
   [[nodiscard]] double sweep_yaw_at(std::int64_t t_us) const noexcept;
   [[nodiscard]] bool gantry_at_station() const noexcept;  // commanded gantry == station target
+  struct PoseSample {
+    std::int64_t t_us = 0;
+    double yaw_deg = 0.0;
+    double pitch_deg = 0.0;
+  };
+  // The commanded yaw/pitch at loop time t_us (the newest sample not after it; the oldest
+  // kept one if t_us is older than the history).
+  [[nodiscard]] PoseSample pose_at(std::int64_t t_us) const noexcept;
+  // Apply a controller increment measured on the frame captured at capture_us.
+  void apply_increment_at(const RpyIncrement& inc, std::int64_t capture_us) noexcept;
   [[nodiscard]] std::uint32_t station_count() const noexcept;
   [[nodiscard]] const GantryTarget& station_target() const noexcept;
   // The current station came up empty (or was abandoned): next station, or DONE when every
@@ -248,6 +267,11 @@ class TaskController {
   std::int64_t verify_after_us_ = -1;      // only frames captured after this count
   bool station_advance_pending_ = false;   // abandon the station once the claw is open again
   Box grasp_box_{};                        // the target's box when GRASP began
+  // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
+  static constexpr std::size_t kPoseHistory = 1024;
+  std::array<PoseSample, kPoseHistory> history_{};
+  std::size_t history_head_ = 0;
+  std::size_t history_count_ = 0;
   std::uint32_t placed_total_ = 0;
   int active_group_ = -1;
   Task task_{};
