@@ -44,7 +44,9 @@ const std::array<Colour, 14> kColours = {{
     {"pink", Kind::kChromatic, {{{148, 179, 50, 175, 90, 255}, {0, 8, 35, 99, 150, 255}}}, 2},
     // Magenta: the same hues, strongly saturated (a magenta marker, not a pink highlighter).
     {"magenta", Kind::kChromatic, {{{145, 168, 170, 255, 40, 255}}}, 1},
-    {"brown", Kind::kChromatic, {{{5, 22, 80, 255, 30, 149}}}, 1},
+    // Brown: strongly saturated dark orange. Tan and cardboard (S ~115) are not brown, even on
+    // their shaded sides, which fall into the same value band.
+    {"brown", Kind::kChromatic, {{{5, 22, 140, 255, 30, 149}}}, 1},
     {"white", Kind::kWhite, {{{0, 179, 0, 40, 200, 255}}}, 1},
     {"black", Kind::kBlack, {{{0, 179, 0, 255, 0, 45}}}, 1},
     {"grey", Kind::kGrey, {{{0, 179, 0, 60, 80, 235}}}, 1},
@@ -125,7 +127,7 @@ QueryPlan parse_query(std::string_view query) {
       plan.shape = QueryPlan::Shape::kPrism;
     else if (noun_in(w, {"bottle", "cylinder", "can", "cup", "mug", "jar", "tin"}))
       plan.shape = QueryPlan::Shape::kCylinder;
-    else if (noun_in(w, {"tube", "stick", "rod", "bar", "tall", "pen", "pencil"}))
+    else if (noun_in(w, {"tube", "stick", "rod", "bar", "tall", "pen", "pencil", "marker", "highlighter", "screwdriver"}))
       plan.shape = QueryPlan::Shape::kElongated;
     if (word_in(w, {"small", "little", "tiny", "mini"})) plan.size = QueryPlan::Size::kSmall;
     if (word_in(w, {"large", "big", "huge"})) plan.size = QueryPlan::Size::kLarge;
@@ -379,12 +381,17 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       const int area = w.stats.at<int>(l, cv::CC_STAT_AREA);
       const double frac = area / frame_px;
       if (frac < config_.min_area_fraction || frac > config_.max_area_fraction) continue;
+      const bool cut = bx == 0 || by == 0 || bx + bw == w.labels.cols || by + bh == w.labels.rows;
+      double colour_gain = 1.0;
       if (nc > 0) {
-        // "black and yellow screwdriver": every named colour must be a real part of the blob.
+        // "black and yellow screwdriver": every named colour must be a real part of the blob --
+        // unless the blob is cut by the frame edge, where the missing part may be out of view
+        // (the claw above the yellow half of the handle): then it is a weaker match.
         bool all = true;
         for (std::size_t k = 0; k < nc; ++k)
           all = all && w.colour_px[static_cast<std::size_t>(l) * nc + k] >= std::max(4.0, 0.08 * area);
-        if (!all) continue;
+        if (!all && !cut) continue;
+        if (!all) colour_gain = 0.7;
       }
       const double box_fill = static_cast<double>(area) / (static_cast<double>(bw) * bh);
       double fill = box_fill;
@@ -393,7 +400,6 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       // A blob cut by the frame edge (the object is near, or half out of view) shows a partial
       // silhouette: its shape says nothing about the object, so shape words do not reject it;
       // it ranks a little lower than a whole match instead.
-      const bool cut = bx == 0 || by == 0 || bx + bw == w.labels.cols || by + bh == w.labels.rows;
       if (grey) {
         // Grey seen in a frame corner (touching two perpendicular edges) is what lies past the
         // table's edge -- floor, wall -- not an object on it.
@@ -435,17 +441,24 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
             // fill >= 0.6 admits a cube's hexagonal silhouette in perspective and a block partly
             // hidden behind another object; longer than ~2:1 reads as a prism, bottle or bar.
             if (fill < 0.6 || aspect > 2.2 || corners > 7) continue;
+            // Longer than a cube in perspective (a prism seen from above) is a weaker block, and
+            // so is a smooth, full, squat outline (a cylinder's disc seen from above).
+            shape_gain = 1.0 - 0.3 * std::clamp((aspect - 1.6) / 0.6, 0.0, 1.0);
+            if (corners >= 7 && fill >= 0.7 && aspect <= 1.35) shape_gain *= 0.7;
             break;
           case QueryPlan::Shape::kPrism:
             // A rectangular prism is a box longer than it is wide (9 x 3.5 cm: 2.6:1 from above);
             // seen along its axis it is squarer, so only clearly non-box outlines are rejected.
             if (fill < 0.55 || corners > 8 || aspect > 6.0) continue;
-            if (aspect < 1.4) shape_gain = 0.85;  // end-on or a block: a weaker match
+            // The squarer, the weaker the match (end-on, mostly hidden, or a cube): 0.55 at
+            // 1.1:1, full from 2:1.
+            shape_gain = 0.55 + 0.45 * std::clamp((aspect - 1.1) / 0.9, 0.0, 1.0);
             break;
           case QueryPlan::Shape::kCylinder:
-            // A bottle, can or cup is elongated from the side but a disc from above: any compact
-            // outline is consistent with it.
-            if (fill < 0.5) continue;
+            // A bottle, can or cup is elongated from the side, a disc from above, and from close
+            // above a crescent around its own cap: only a long thin outline (a marker, a
+            // highlighter lying down) is inconsistent with it.
+            if (aspect > 4.0) continue;
             break;
           case QueryPlan::Shape::kElongated:
             if (aspect < 1.4) continue;
@@ -458,12 +471,14 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       const double mean_s = w.sum_s[static_cast<std::size_t>(l)] / area / 255.0;
       const double mean_v = w.sum_v[static_cast<std::size_t>(l)] / area / 255.0;
       double strength = 0.0;
-      if (chromatic) strength = mean_s;
+      // Saturation relative to what a clearly coloured object shows (pink and brown are
+      // desaturated by nature): a full-strength match at S >= 0.45.
+      if (chromatic) strength = std::min(1.0, mean_s / 0.45);
       else if (achromatic == Kind::kWhite) strength = mean_v;
       else if (achromatic == Kind::kBlack) strength = 1.0 - mean_v;
       else strength = 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
       const double logit =
-          std::clamp((0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength) * shape_gain, 0.0, 1.0);
+          std::clamp((0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength) * shape_gain * colour_gain, 0.0, 1.0);
       if (logit < config_.min_logit) continue;
       Detection d;
       d.label = query;

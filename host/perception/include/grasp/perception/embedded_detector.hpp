@@ -18,8 +18,9 @@
 //                    at most 8 corners (a cube in perspective is a hexagon; occlusion adds some)
 //                  prism (prism, rectangular, rect): fill >= 0.55, at most 8 corners, aspect
 //                    <= 6 (squarer than 1.4:1 ranks lower: end-on, or a block)
-//                  cylinder (bottle, cylinder, can, cup, mug, jar, tin): fill >= 0.5 -- from
-//                    the side it is elongated, from above a disc
+//                  cylinder (bottle, cylinder, can, cup, mug, jar, tin): aspect <= 4 -- from
+//                    the side it is elongated, from above a disc, from close above a crescent
+//                    around its cap
 //                  elongated (tube, stick, rod, bar, tall, pen, pencil): aspect >= 1.4
 //                  A blob cut by the frame edge is a partial silhouette: shape words do not
 //                  reject it (its logit is x0.9), so a target stays detected as the claw nears it.
@@ -39,8 +40,9 @@
 // one RGB->HSV conversion shared by all queries, one inRange mask per colour (cached across the
 // queries of the frame), a 3x3 open + close, 8-connected components, then filters (minimum
 // area, background-sized blobs, shape, size). Confidence is logit-like in [0,1]: it grows with
-// the blob's fill ratio (area / box area) and its mean saturation-and-value strength, and it
-// drops when a shape word matches only weakly.
+// the blob's fill ratio (area / box area) and its colour strength (mean saturation relative to
+// 0.45, or value for white/black, or greyness), and it drops when a shape word matches only
+// weakly or the blob is cut by the frame edge.
 
 #include <functional>
 #include <memory>
