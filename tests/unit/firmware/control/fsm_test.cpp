@@ -625,6 +625,42 @@ TEST(TaskFsm, SearchToAlignGoesBackToTheYawTheFrameWasCapturedAt) {
   EXPECT_NEAR(r.last.joints[idx(Joint::kYaw)], yaw_then, 1e-9);
 }
 
+// Two ALIGN frames captured 200 ms apart but answered together: the second one's box
+// was measured from the pose at its capture, before the first correction.
+double yaw_after_two_late_frames(bool compensate) {
+  ControlConfig cfg = test_config();
+  cfg.fsm.latency_compensation = compensate;
+  cfg.fsm.stale_after_us = 1'000'000;
+  cfg.fsm.lost_frames = 100;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const std::int64_t t_capture = r.now;
+  const double yaw_at_capture = r.last.joints[idx(Joint::kYaw)];
+  for (int i = 0; i < 20; ++i) r.tick_same();  // the scan moves on meanwhile
+  auto late = [&](double cx, std::int64_t capture_us) {
+    r.now += kTickUs;
+    r.in.now_us = r.now;
+    r.in.detections.clear();
+    r.in.detections.capture_us = capture_us;
+    r.in.detections.push(small(0, cx, 0.5));
+    return r.last = r.ctl.step(r.in);
+  };
+  EXPECT_EQ(late(0.8, t_capture).state, TaskState::kAlign);  // back to the capture yaw, then + k·e
+  for (int i = 0; i < 30; ++i) r.tick_same();                // slew back (3°/tick)
+  EXPECT_NEAR(r.last.joints[idx(Joint::kYaw)], yaw_at_capture + 10.0 * 0.3, 1e-9);
+  // Captured just after the first, before the 3° correction had any effect: still at e = 0.3.
+  late(0.8, t_capture + 1);
+  for (int i = 0; i < 30; ++i) r.tick_same();
+  return r.last.joints[idx(Joint::kYaw)] - yaw_at_capture;
+}
+
+TEST(TaskFsm, LatencyCompensationAppliesIncrementsToThePoseAtCapture) {
+  // Compensated: the same error measured from the same pose asks for the same pose.
+  EXPECT_NEAR(yaw_after_two_late_frames(true), 3.0, 1e-9);
+  // The paper's incremental setpoint applies it twice.
+  EXPECT_NEAR(yaw_after_two_late_frames(false), 6.0, 1e-9);
+}
+
 // --- centring tolerance (separate from the deadband) ---
 
 TEST(TaskFsm, AlignFinishesWithoutDeadbandWithinAlignTolerance) {

@@ -184,5 +184,20 @@ TEST(SelectionStrategy, NamesRoundTrip) {
   EXPECT_FALSE(parse_selection_strategy("best", out));
 }
 
+TEST(SelectionLock, ShiftLockFollowsTheTargetWhereTheArmMovedIt) {
+  SelectionConfig c;
+  c.lock_match_radius = 0.1;
+  TargetSelector sel(c);
+  ASSERT_EQ(sel.select(frame({obs(0, 0.8, 0.5, 0.7)}), kAll)->target.box.cx, 0.8);
+  // The arm turned toward it: the target is now near the centre, a look-alike sits where it was.
+  const auto f = frame({obs(0, 0.78, 0.5, 0.9), obs(0, 0.52, 0.5, 0.6)});
+  TargetSelector unshifted = sel;
+  EXPECT_EQ(unshifted.select(f, kAll)->index, 0u);  // matches the old spot: the look-alike
+  sel.shift_lock(-0.3, 0.0);
+  EXPECT_EQ(sel.select(f, kAll)->index, 1u);
+  sel.shift_lock(std::numeric_limits<double>::quiet_NaN(), 0.0);  // ignored
+  EXPECT_NEAR(sel.locked_target().box.cx, 0.52, 1e-12);
+}
+
 }  // namespace
 }  // namespace grasp::control
