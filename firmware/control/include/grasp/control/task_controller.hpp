@@ -14,8 +14,8 @@
 // States and transitions (see README.md for the full table):
 //   IDLE -start-> SEARCH -seen-> ALIGN -aligned-> APPROACH -close-> GRASP -> LIFT -> PLACE
 //   -> RELEASE -> SEARCH (groups left) | DONE.
-//   SEARCH/ALIGN/APPROACH -> DONE when S >= tau_S, or (SEARCH) after N frames without any
-//   object of interest. Any active state -> HOLD in the same tick when detections are
+//   SEARCH/ALIGN/APPROACH -> DONE when S >= tau_S, or (SEARCH) when N frames without any
+//   object of interest came at every search station in a row (N frames -> next station). Any active state -> HOLD in the same tick when detections are
 //   older than stale_after or the link is down; HOLD -> safe pose after hold_timeout;
 //   fresh data resumes. Any state -> FAULT on a fault input (safe pose); clear_fault -> IDLE.
 
@@ -55,7 +55,7 @@ struct FsmConfig {
   std::int64_t stale_after_us = 1'000'000;   // detections older than this -> HOLD
   std::int64_t hold_timeout_us = 3'000'000;  // in HOLD this long -> safe pose
   double tau_similarity = 0.8;               // τ_S: S >= τ_S ends the task
-  int terminate_missed_frames = 20;          // N: frames with no object of interest -> DONE
+  int terminate_missed_frames = 20;          // N: frames with no object of interest -> next station / DONE
   int lost_frames = 5;                       // ALIGN/APPROACH frames without target -> SEARCH
   int align_frames = 2;                      // consecutive centred frames to finish ALIGN
   // ALIGN is done when the target's raw image error |b - (0.5, 0.5)| is within this on both
