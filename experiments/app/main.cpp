@@ -18,6 +18,7 @@
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/demo.hpp"
 #include "grasp/experiments/episode.hpp"
+#include "grasp/experiments/fw_sim_config.hpp"
 #include "grasp/experiments/report.hpp"
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/experiments/suites.hpp"
@@ -202,6 +203,16 @@ int main(int argc, char** argv) {
   std::string cal_out;
   cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
 
+  auto* sc = app.add_subcommand("sim-config", "write the grasp-fw config for `grasp-fw run --backend sim`");
+  FwSimConfigOptions sc_opts;
+  std::string sc_out;
+  sc->add_option("--out", sc_out, "write the config here (default: stdout)");
+  std::string sc_host_out;
+  sc->add_option("--host-out", sc_host_out, "also write the matching grasp-host serve config (planner workspace) here");
+  sc->add_option("--reply-latency-ms", sc_opts.reply_latency_ms, "lockstep: capture -> reply, simulated")
+      ->check(CLI::Range(0, 60000))->capture_default_str();
+  sc->add_option("--sim-seed", sc_opts.sim_seed, "the sim world's scenario seed")->capture_default_str();
+
   auto* demo = app.add_subcommand("demo", "run the paper's instruction (or yours) and write the demo report");
   std::string demo_instruction = kPaperInstruction, demo_out;
   demo->add_option("instruction", demo_instruction, "instruction")->capture_default_str();
@@ -264,6 +275,26 @@ int main(int argc, char** argv) {
     } else {
       std::printf("%s\n", section.dump(2).c_str());
     }
+    return 0;
+  }
+
+  if (*sc) {
+    auto j = firmware_sim_config(sc_opts);
+    if (!j) return fail(j.error().describe());
+    if (!sc_host_out.empty()) {
+      auto h = host_sim_config(sc_opts);
+      if (!h) return fail(h.error().describe());
+      std::ofstream hf(sc_host_out);
+      hf << h->dump(2) << '\n';
+      if (!hf) return fail("cannot write " + sc_host_out);
+    }
+    if (sc_out.empty()) {
+      std::cout << j->dump(2) << '\n';
+      return 0;
+    }
+    std::ofstream f(sc_out);
+    f << j->dump(2) << '\n';
+    if (!f) return fail("cannot write " + sc_out);
     return 0;
   }
 

@@ -9,88 +9,43 @@
 #include <opencv2/imgproc.hpp>
 
 #include "grasp/render/render.hpp"
+#include "grasp/render/report.hpp"
 
 namespace grasp::experiments {
 namespace {
 
 cv::Mat to_bgr(const sim::Image& img) {
-  cv::Mat rgb(static_cast<int>(img.height), static_cast<int>(img.width), CV_8UC3,
-              const_cast<std::uint8_t*>(img.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  return bgr;
-}
-
-std::size_t group_of(const GoalState& goal, const std::string& label) {
-  for (std::size_t g = 0; g < goal.groups.size(); ++g) {
-    if (goal.groups[g].query == label) return g;
-  }
-  return 0;
+  return render::bgr_from_rgb(img.rgb.data(), static_cast<int>(img.width), static_cast<int>(img.height));
 }
 
 cv::Mat annotate(const KeyFrame& k, const GoalState& goal) {
-  cv::Mat img = to_bgr(k.image);
-  std::vector<render::LabeledBox> boxes;
-  for (const auto& d : k.detections) {
-    boxes.push_back({d.box, d.label, render::group_colour(group_of(goal, d.label)), d.logit});
-  }
-  render::draw_boxes(img, boxes, 2);
-  if (k.has_target) {
-    const cv::Point c(static_cast<int>(k.target.cx * img.cols), static_cast<int>(k.target.cy * img.rows));
-    cv::drawMarker(img, c, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 24, 3);
-  }
-  // Image centre: where the paper's controller drives the target box.
-  cv::drawMarker(img, {img.cols / 2, img.rows / 2}, cv::Scalar(255, 255, 255), cv::MARKER_TILTED_CROSS, 14, 1);
   char caption[160];
   std::snprintf(caption, sizeof caption, "t=%.1fs %s (%s)", k.t_s, k.state.c_str(), k.label.c_str());
-  cv::rectangle(img, {0, 0}, {img.cols, 30}, cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(img, caption, {8, 21}, cv::FONT_HERSHEY_SIMPLEX, 0.65, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  return img;
+  render::FrameAnnotation a;
+  a.detections = k.detections;
+  a.goal = &goal;
+  a.has_target = k.has_target;
+  a.target = k.target;
+  a.caption = caption;
+  return render::annotate_frame(to_bgr(k.image), a);
 }
 
 cv::Mat final_shelf_view(const EpisodeResult& r) {
-  cv::Mat shelf = to_bgr(r.final_shelf);
-  render::GoalPictureOptions opt;
-  opt.background = &shelf;
-  opt.fill_alpha = 0.25;
-  auto pic = render::render_goal(r.goal, opt);
-  cv::Mat out = pic ? *pic : shelf.clone();
-  std::vector<render::LabeledBox> boxes;
-  for (const auto& d : r.final_shelf_detections) {
-    boxes.push_back({d.box, d.label, render::group_colour(group_of(r.goal, d.label)), d.logit});
-  }
-  render::draw_boxes(out, boxes, 2);
   char caption[160];
   std::snprintf(caption, sizeof caption, "final shelf view: S=%.2f, placement check %s, %zu/%zu placed", r.similarity_final,
                 r.placement_check ? "passed" : "failed", r.placed_correctly, r.objects_of_interest);
-  cv::rectangle(out, {0, out.rows - 30}, {out.cols, out.rows}, cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(out, caption, {8, out.rows - 9}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  return out;
+  cv::Mat shelf = to_bgr(r.final_shelf);
+  auto v = render::shelf_view_with_goal(shelf, r.goal, r.final_shelf_detections, caption);
+  return v ? *v : shelf;
 }
 
 cv::Mat contact_sheet(const EpisodeResult& r, const cv::Mat& final_view) {
-  constexpr int kTileW = 320, kTileH = 240, kCols = 4;
   std::vector<cv::Mat> tiles;
   for (const auto& k : r.key_frames) {
-    if (k.image.width == 0) continue;
-    cv::Mat t;
-    cv::resize(annotate(k, r.goal), t, {kTileW, kTileH}, 0, 0, cv::INTER_AREA);
-    tiles.push_back(t);
+    if (k.image.width > 0) tiles.push_back(annotate(k, r.goal));
   }
-  if (!final_view.empty()) {
-    cv::Mat t;
-    cv::resize(final_view, t, {kTileW, kTileH}, 0, 0, cv::INTER_AREA);
-    tiles.push_back(t);
-  }
-  const int n = std::max<int>(1, static_cast<int>(tiles.size()));
-  const int rows = (n + kCols - 1) / kCols;
-  cv::Mat sheet(rows * (kTileH + 4) + 4, kCols * (kTileW + 4) + 4, CV_8UC3, cv::Scalar(40, 40, 40));
-  for (int i = 0; i < static_cast<int>(tiles.size()); ++i) {
-    const int x = 4 + (i % kCols) * (kTileW + 4);
-    const int y = 4 + (i / kCols) * (kTileH + 4);
-    tiles[static_cast<std::size_t>(i)].copyTo(sheet(cv::Rect(x, y, kTileW, kTileH)));
-  }
-  return sheet;
+  if (!final_view.empty()) tiles.push_back(final_view);
+  return render::contact_sheet(tiles);
 }
 
 nlohmann::json metrics_json(const EpisodeResult& r, const std::string& mode) {

@@ -21,7 +21,7 @@ target_compile_definitions(grasp_fw_link PRIVATE BOOST_ASIO_NO_DEPRECATED)
 
 # grasp_fw_daemon: `grasp-fw run` (cameras -> JPEG -> link; link -> mailboxes -> RT loop -> servo).
 # Linked into grasp-fw by firmware/app (targets defined there and in sim/ are resolved at generate time).
-add_library(grasp_fw_daemon src/daemon.cpp)
+add_library(grasp_fw_daemon src/daemon.cpp src/sim_lockstep.cpp)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_daemon PUBLIC grasp_fw_link PRIVATE grasp_fw_app grasp_sim_hal grasp_calib spdlog::spdlog)
 target_compile_definitions(grasp_fw_daemon PRIVATE BOOST_ASIO_NO_DEPRECATED)

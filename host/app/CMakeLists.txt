@@ -17,4 +17,4 @@ if(TARGET grasp_gdino)
 endif()
 # issue 6 (serve + task verbs): the link server and the operator client.
 find_package(spdlog REQUIRED)
-target_link_libraries(grasp-host PRIVATE grasp_host_link spdlog::spdlog)
+target_link_libraries(grasp-host PRIVATE grasp_host_link grasp_host_report spdlog::spdlog)

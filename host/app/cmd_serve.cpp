@@ -1,5 +1,5 @@
 // grasp-host serve [--config FILE] [--task "<instruction>"] ...: the robot link server.
-// Runs until SIGINT/SIGTERM (exit 0). Exit 2: bad config/flags; exit 1: cannot start (port in use,
+// Runs until SIGINT/SIGTERM (exit 0), or with --exit-after-task until the robot reports DONE. Exit 2: bad config/flags; exit 1: cannot start (port in use,
 // detector cannot load, the --task instruction does not plan).
 #include <CLI/CLI.hpp>
 
@@ -17,6 +17,7 @@
 #include "commands.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/host_report/task_recorder.hpp"
 #include "grasp/link/json_fields.hpp"
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/gdino.hpp"
@@ -39,6 +40,9 @@ struct ServeArgs {
   std::string log_level;
   std::string port_file;  // write the bound port here (useful with --port 0)
   bool allow_unsigned = false;
+  std::string report_dir;   // write the --task report here when the task ends (or at shutdown)
+  bool exit_after_task = false;
+  double progress_period_s = 0.0;  // > 0: log the task's progress this often
 };
 
 hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& model_override) {
@@ -152,10 +156,26 @@ int run_serve(const ServeArgs& a) {
     for (const auto& g : task->goal.groups) spdlog::info("  query \"{}\" -> {}", g.query, g.region.name);
   }
 
+  if ((!a.report_dir.empty() || a.exit_after_task || a.progress_period_s > 0) && !task) {
+    std::cerr << "grasp-host serve: --report, --exit-after-task and --progress need --task\n";
+    return kExitUsage;
+  }
   auto server = hl::Server::create(cfg.server, factory);
   if (!server) {
     std::cerr << "grasp-host serve: " << server.error().message << '\n';
     return kExitUsage;
+  }
+  std::shared_ptr<host_report::TaskRecorder> recorder;
+  if (task) {
+    recorder = std::make_shared<host_report::TaskRecorder>(
+        task->task_id, task->goal,
+        [] {
+          return static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                               std::chrono::steady_clock::now().time_since_epoch())
+                                               .count());
+        },
+        cfg.server.similarity);
+    (*server)->set_observer(recorder);
   }
   if (task) (*server)->set_default_task(*task);
   if (auto s = (*server)->start(); !s) {
@@ -188,9 +208,48 @@ int run_serve(const ServeArgs& a) {
     });
   };
   arm_stats();
+  bool report_written = false;
+  auto write_report = [&] {
+    if (a.report_dir.empty() || report_written) return;
+    report_written = true;
+    if (auto s = recorder->write(a.report_dir); !s) {
+      spdlog::error("report: {}", s.error().describe());
+    } else {
+      spdlog::info("report written to {}", a.report_dir);
+    }
+  };
+  // Task progress and its end: polled, because the recorder is fed from the server's threads.
+  boost::asio::steady_timer task_timer(io);
+  std::int64_t last_progress_ms = 0;
+  std::int64_t elapsed_ms = 0;
+  std::function<void()> arm_task = [&] {
+    if (!recorder) return;
+    task_timer.expires_after(std::chrono::milliseconds(50));
+    task_timer.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      elapsed_ms += 50;
+      if (a.progress_period_s > 0 && elapsed_ms - last_progress_ms >= static_cast<std::int64_t>(a.progress_period_s * 1000)) {
+        last_progress_ms = elapsed_ms;
+        spdlog::info("progress: {}", recorder->progress());
+      }
+      if (recorder->done()) {
+        spdlog::info("task {} done: {}", task->task_id, recorder->progress());
+        write_report();
+        if (a.exit_after_task) {
+          signal_number = 0;
+          io.stop();
+          return;
+        }
+      }
+      arm_task();
+    });
+  };
+  arm_task();
   io.run();
-  spdlog::info("signal {}: shutting down", signal_number);
+  if (signal_number != 0) spdlog::info("signal {}: shutting down", signal_number);
+  else spdlog::info("task finished: shutting down (--exit-after-task)");
   (*server)->stop();
+  if (recorder) write_report();
   return kExitOk;
 }
 
@@ -211,6 +270,11 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option("--log-level", args->log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   sub->add_option("--port-file", args->port_file, "write the bound port to this file once listening");
+  sub->add_option("--report", args->report_dir,
+                  "with --task: write the task report (goal.png, contact_sheet.png, final_shelf.png, metrics.json) here");
+  sub->add_flag("--exit-after-task", args->exit_after_task, "with --task: exit (0) once the robot reports DONE");
+  sub->add_option("--progress", args->progress_period_s, "with --task: log the task's progress every this many seconds")
+      ->check(CLI::Range(0.0, 3600.0));
   return [args] { return run_serve(*args); };
 }
 

@@ -4,7 +4,7 @@
 # in both, so its native tests cover the arm64 path too.
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-add_library(grasp_render src/render.cpp src/image_codec.cpp)
+add_library(grasp_render src/render.cpp src/report.cpp src/image_codec.cpp)
 target_include_directories(grasp_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_render PUBLIC grasp_proto grasp::opencv PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG)
 if(GRASP_OPENCV_HAVE_IMGCODECS)

@@ -58,6 +58,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   rn->add_option("--duration", run_opts.duration_s, "shut down (safe pose first) after this many seconds")
       ->check(CLI::Range(0.0, 1e9));
+  rn->add_flag("--realtime", run_opts.realtime, "sim backend: pace the world in real time (default: lockstep, faster)");
+  rn->add_flag("--exit-when-done", run_opts.exit_when_done, "shut down (safe pose first) when the task ends DONE");
+  rn->add_option("--task-time-limit", run_opts.task_time_limit_s,
+                 "shut down (safe pose first) if the task is not DONE after this many seconds of loop time")
+      ->check(CLI::Range(0.0, 1e9));
+  rn->add_option("--sim-result", run_opts.sim_result, "sim backend: write the world's ground truth (JSON) here at exit");
 
   CLI11_PARSE(app, argc, argv);
 

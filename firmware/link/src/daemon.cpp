@@ -1,6 +1,7 @@
 #include "grasp/link/daemon.hpp"
 
 #include <atomic>
+#include <cstdio>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -25,6 +26,7 @@
 #include "grasp/link/client.hpp"
 #include "grasp/link/client_config.hpp"
 #include "grasp/link/json_fields.hpp"
+#include "grasp/link/sim_lockstep.hpp"
 #include "grasp/sim/scenario.hpp"
 #include "grasp/sim/sim_hal.hpp"
 #include "grasp/sim/world.hpp"
@@ -39,13 +41,18 @@ struct RunSection {
   std::int64_t telemetry_period_ms = 200;
   std::int64_t stats_interval_s = 30;
   std::string log_level = "info";
+  bool sim_realtime = false;                // sim backend: pace the world in real time (for watching)
+  std::int64_t sim_reply_latency_ms = 100;  // lockstep: capture -> reply, simulated
+  std::int64_t sim_reply_timeout_ms = 2'000;  // lockstep: real time to wait for a reply
+  bool exit_when_done = false;              // shut down (safe pose first) when a task ends DONE
 };
 
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
   constexpr std::string_view p = "run";
   Status s;
   if (!(s = check_known_keys(j, p, {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms",
-                                    "stats_interval_s", "log_level"}))) {
+                                    "stats_interval_s", "log_level", "sim_realtime", "sim_reply_latency_ms",
+                                    "sim_reply_timeout_ms", "exit_when_done"}))) {
     return s;
   }
   if (!(s = read_string(j, p, "backend", 16, r.backend))) return s;
@@ -54,6 +61,10 @@ Status parse_run_section(const nlohmann::json& j, RunSection& r) {
   if (!(s = read_int(j, p, "telemetry_period_ms", 20, 60'000, r.telemetry_period_ms))) return s;
   if (!(s = read_int(j, p, "stats_interval_s", 0, 86'400, r.stats_interval_s))) return s;
   if (!(s = read_string(j, p, "log_level", 16, r.log_level))) return s;
+  if (!(s = read_bool(j, p, "sim_realtime", r.sim_realtime))) return s;
+  if (!(s = read_int(j, p, "sim_reply_latency_ms", 0, 60'000, r.sim_reply_latency_ms))) return s;
+  if (!(s = read_int(j, p, "sim_reply_timeout_ms", 10, 600'000, r.sim_reply_timeout_ms))) return s;
+  if (!(s = read_bool(j, p, "exit_when_done", r.exit_when_done))) return s;
   return {};
 }
 
@@ -119,6 +130,42 @@ class CaptureThread {
   std::atomic<std::uint64_t> errors_{0};
 };
 
+// The simulated world's ground truth at the end of a run (--sim-result), for scoring a task
+// against what really happened: where every object ended up, and its centre in the shelf image.
+Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint64_t trajectory_hash,
+                        std::int64_t sim_time_us) {
+  nlohmann::json j;
+  world.with([&](sim::World& w) {
+    sim::Renderer renderer;
+    const auto placed = w.placed_boxes(renderer);
+    nlohmann::json objects = nlohmann::json::array();
+    for (const auto& o : w.objects()) {
+      nlohmann::json oj;
+      oj["name"] = o.spec->name;
+      oj["support"] = std::string(sim::to_string(o.support));
+      oj["shelf"] = o.shelf;
+      oj["position_m"] = {o.pose.t.x(), o.pose.t.y(), o.pose.t.z()};
+      for (const auto& [name, box] : placed) {
+        if (name == o.spec->name) oj["shelf_image_box"] = {box.cx, box.cy, box.w, box.h};
+      }
+      objects.push_back(oj);
+    }
+    j["objects"] = objects;
+    const auto held = w.held_object();
+    j["held"] = held ? nlohmann::json(w.objects()[*held].spec->name) : nlohmann::json();
+  });
+  j["sim_time_s"] = static_cast<double>(sim_time_us) * 1e-6;
+  j["trajectory_hash"] = std::to_string(trajectory_hash);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << j.dump(2) << "\n";
+    if (!f) return make_error(ErrorCode::kIo, "cannot write " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return make_error(ErrorCode::kIo, "cannot rename " + tmp + " to " + path);
+  return {};
+}
+
 Result<nlohmann::json> read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot read");
@@ -152,6 +199,8 @@ int run_daemon(const RunOptions& o) {
   if (auto s = parse_run_section(run_j, run); !s) return fail_config(s.error().message);
   if (!o.backend.empty()) run.backend = o.backend;
   if (!o.log_level.empty()) run.log_level = o.log_level;
+  if (o.realtime) run.sim_realtime = true;
+  if (o.exit_when_done) run.exit_when_done = true;
   if (!valid_backend(run.backend)) return fail_config("run.backend: must be config, sim, replay or hardware; got \"" + run.backend + "\"");
   if (!valid_level(run.log_level)) return fail_config("run.log_level: must be trace, debug, info, warn, error, critical or off");
   spdlog::set_level(spdlog::level::from_str(run.log_level));
@@ -187,6 +236,7 @@ int run_daemon(const RunOptions& o) {
   } else if (run.backend == "hardware") {
     if (fw->servo.backend == app::ServoBackend::kSim) return fail_config("servo.backend: \"sim\" with --backend hardware");
   }
+  if (!o.sim_result.empty() && run.backend != "sim") return fail_config("--sim-result needs --backend sim");
 
   // ---- backends (errors: exit 1) ----
   hal::SteadyClock clock;
@@ -209,6 +259,12 @@ int run_daemon(const RunOptions& o) {
     world = std::make_shared<sim::SimWorld>(std::move(*w));
     world_offset_us = clock.now_us() - world->now_us();
   }
+  // Lockstep: everything in the sim backend runs on simulated time (world, loop, cameras);
+  // only the link and the daemon's own timers stay on the wall clock.
+  const bool lockstep = run.backend == "sim" && !run.sim_realtime;
+  hal::LockstepClock sim_clock(world ? world->now_us() : 0);
+  if (lockstep) world_offset_us = 0;
+  hal::Clock& loop_clock = lockstep ? static_cast<hal::Clock&>(sim_clock) : static_cast<hal::Clock&>(clock);
   std::unique_ptr<hal::ServoOutput> servo;
   if (fw->servo.backend == app::ServoBackend::kSim) {
     servo = std::make_unique<sim::SimServoOutput>(world);
@@ -255,6 +311,7 @@ int run_daemon(const RunOptions& o) {
     return kExitRuntime;
   }
   auto tick = app::ControlTick::create(controller, *servo, io);
+  std::unique_ptr<SimLockstep> stepper_driver;  // lockstep only; created with the client below
   if (!tick) {
     spdlog::error("control: {}", tick.error().describe());
     servo->stop();
@@ -263,6 +320,8 @@ int run_daemon(const RunOptions& o) {
 
   TaskBridge bridge(calibration);  // used on the link thread only
   std::uint64_t command_seq = 0;
+  std::atomic<bool> task_started{false};
+  std::atomic<std::int64_t> task_start_loop_us{-1};  // loop clock, first task
   ClientHooks hooks;
   hooks.on_link_change = [&io](bool up) { io.link_up.store(up, std::memory_order_relaxed); };
   hooks.on_task = [&](const TaskUpdate& u) {
@@ -280,9 +339,14 @@ int run_daemon(const RunOptions& o) {
     cmd.kind = app::TaskCommand::Kind::kStart;
     cmd.task = *t;
     io.commands.publish();
+    task_started.store(true);
+    std::int64_t unset = -1;
+    task_start_loop_us.compare_exchange_strong(unset, loop_clock.now_us());
+    if (stepper_driver) stepper_driver->on_task();
     spdlog::info("task {} started: \"{}\" ({} groups)", u.task.task_id, u.task.goal.instruction, t->group_count);
   };
   hooks.on_detections = [&](const DetectionUpdate& u) {
+    if (stepper_driver) return stepper_driver->on_detections(u, bridge);  // delivered on simulated time
     if (u.msg.camera == CameraId::kEffector) {
       bridge.to_detection_frame(u, io.detections.back());
       io.detections.publish();
@@ -298,12 +362,31 @@ int run_daemon(const RunOptions& o) {
     servo->stop();
     return kExitConfig;
   }
+  if (lockstep) {
+    std::vector<SimCameraEntry> entries;
+    for (auto& c : cams) {
+      const auto& settings = c.id == CameraId::kEffector ? fw->effector_camera : fw->shelf_camera;
+      entries.push_back({static_cast<sim::SimCamera*>(c.camera.get()), c.id, settings.capture.fps});
+    }
+    SimLockstepConfig lc;
+    lc.reply_latency_us = run.sim_reply_latency_ms * 1000;
+    lc.reply_timeout_wall_us = run.sim_reply_timeout_ms * 1000;
+    lc.jpeg_quality = fw->jpeg_quality;
+    stepper_driver = std::make_unique<SimLockstep>(world, sim_clock, **client, io, std::move(entries), lc);
+    if (auto s = stepper_driver->start(); !s) {
+      spdlog::error("sim: {}", s.error().describe());
+      servo->stop();
+      return kExitRuntime;
+    }
+  }
 
   // ---- threads ----
   std::atomic<bool> loop_stop{false};
   std::atomic<bool> world_stop{false};
   std::thread stepper;
-  if (world) {
+  if (stepper_driver) {
+    stepper = std::thread([&] { stepper_driver->run(world_stop); });
+  } else if (world) {
     // Real-time stepping: the world follows the loop clock (the RT loop sleeps on SteadyClock).
     stepper = std::thread([&] {
       while (!world_stop.load()) {
@@ -312,7 +395,7 @@ int run_daemon(const RunOptions& o) {
       }
     });
   }
-  app::RtLoop loop(clock, fw->loop);
+  app::RtLoop loop(loop_clock, fw->loop);
   std::thread rt([&] {
     const auto report = app::make_thread_realtime(fw->loop);
     spdlog::info("rt loop: {} Hz, {}", fw->loop.rate_hz, report.summary());
@@ -322,6 +405,7 @@ int run_daemon(const RunOptions& o) {
   std::vector<std::unique_ptr<CaptureThread>> captures;
   int rc = kExitOk;
   for (auto& c : cams) {
+    if (stepper_driver) break;  // the stepper captures on simulated time
     auto t = std::make_unique<CaptureThread>(*c.camera, c.id, **client, fw->jpeg_quality, c.offset_us);
     if (auto s = t->start(); !s) {
       spdlog::error("camera {}: {}", to_string(c.id), s.error().describe());
@@ -330,8 +414,10 @@ int run_daemon(const RunOptions& o) {
     }
     captures.push_back(std::move(t));
   }
-  spdlog::info("grasp-fw running: robot '{}' -> {}:{}, {} camera(s), servo {} channels", cc.robot_name, cc.host,
-               cc.port, captures.size(), servo->channel_count());
+  spdlog::info("grasp-fw running: robot '{}' -> {}:{}, {} camera(s), servo {} channels{}", cc.robot_name, cc.host,
+               cc.port, stepper_driver ? cams.size() : captures.size(), servo->channel_count(),
+               stepper_driver ? fmt::format(", sim lockstep (reply latency {} ms)", run.sim_reply_latency_ms)
+                              : std::string(world ? ", sim real time" : ""));
 
   // ---- main thread: signals, telemetry, stats ----
   boost::asio::io_context main_io;
@@ -364,7 +450,26 @@ int run_daemon(const RunOptions& o) {
         tm.joint_targets.assign(out.joints.data(), out.joints.data() + out.joints.size());
         tm.loop.ticks = loop.live_ticks();
         tm.loop.overruns = loop.live_overruns();
+        tm.placed = out.placed_total;
+        tm.has_target = out.has_target;
+        if (out.has_target) {
+          tm.target_group = out.target.group;
+          tm.target_box = out.target.box;
+        }
         (*client)->submit_telemetry(tm);
+        if (run.exit_when_done && task_started.load() && out.state == control::TaskState::kDone) {
+          spdlog::info("task done ({} placed): going to the safe pose, then shutting down", out.placed_total);
+          main_io.stop();
+          return;
+        }
+        const std::int64_t started = task_start_loop_us.load();
+        if (o.task_time_limit_s > 0 && started >= 0 && out.state != control::TaskState::kDone &&
+            static_cast<double>(loop_clock.now_us() - started) * 1e-6 > o.task_time_limit_s) {
+          spdlog::warn("task not done after {:.0f} s (--task-time-limit; {} placed): going to the safe pose, then "
+                       "shutting down", o.task_time_limit_s, out.placed_total);
+          main_io.stop();
+          return;
+        }
       }
       const std::int64_t now = clock.now_us();
       if (run.stats_interval_s > 0 && now - last_stats_us >= run.stats_interval_s * 1'000'000) {
@@ -382,6 +487,7 @@ int run_daemon(const RunOptions& o) {
 
   // ---- shutdown: safe pose first ----
   io.external_fault.store(static_cast<std::uint8_t>(control::FaultCode::kShutdown), std::memory_order_relaxed);
+  if (stepper_driver) stepper_driver->release();  // simulated time must go on without the host
   const std::int64_t deadline = clock.now_us() + run.shutdown_timeout_ms * 1000;
   // Reached = the FSM commands the safe pose and the slew-limited command has stopped moving
   // (the claw may legitimately stay closed on a carried object: safe_pose_keeps_claw).
@@ -399,6 +505,12 @@ int run_daemon(const RunOptions& o) {
   }
   spdlog::info("{}", safe_reached ? "safe pose reached" : "safe pose not confirmed within run.shutdown_timeout_ms");
   loop_stop.store(true);
+  if (stepper_driver) {
+    // The loop sleeps on simulated time: closing the clock wakes it (and the stepper) for good.
+    world_stop.store(true);
+    sim_clock.close();
+    if (stepper.joinable()) stepper.join();
+  }
   rt.join();
   captures.clear();
   (*client)->stop();
@@ -407,6 +519,21 @@ int run_daemon(const RunOptions& o) {
   if (world) world->close();
   if (stepper.joinable()) stepper.join();
   const auto& st = loop.stats();
+  if (stepper_driver) {
+    const auto ls = stepper_driver->stats();
+    spdlog::info("sim lockstep: {:.1f} s simulated, {} frames sent, {} replies, {} abandoned, trajectory hash {}",
+                 static_cast<double>(ls.sim_time_us) * 1e-6, ls.frames_sent, ls.replies_delivered, ls.frames_abandoned,
+                 stepper_driver->trajectory_hash());
+  }
+  if (!o.sim_result.empty() && world) {
+    const std::uint64_t h = stepper_driver ? stepper_driver->trajectory_hash() : 0;
+    if (auto s = write_sim_result(*world, o.sim_result, h, world->now_us()); !s) {
+      spdlog::error("{}", s.error().describe());
+      if (rc == kExitOk) rc = kExitRuntime;
+    } else {
+      spdlog::info("sim ground truth written to {}", o.sim_result);
+    }
+  }
   spdlog::info("grasp-fw stopped: {} ticks, {} overruns", st.ticks, st.overruns);
   return rc;
 }

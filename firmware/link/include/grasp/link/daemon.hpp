@@ -16,7 +16,13 @@
 //   "link":        grasp::link::parse_client_config (host, port, robot_name, psk, heartbeats, backoff)
 //   "calibration": calib::shelf_calibration_from_json (shelf image -> gantry); identity if absent
 //   "run":         {"backend": "config"|"sim"|"replay"|"hardware", "sim_seed": 1, "shutdown_timeout_ms": 3000,
-//                   "telemetry_period_ms": 200, "stats_interval_s": 30, "log_level": "info"}
+//                   "telemetry_period_ms": 200, "stats_interval_s": 30, "log_level": "info",
+//                   "sim_realtime": false, "sim_reply_latency_ms": 100, "sim_reply_timeout_ms": 2000,
+//                   "exit_when_done": false}
+//
+// Sim backend: by default the world, the RT loop and the cameras run in lockstep on simulated
+// time, faster than real time, with frames and replies over the real link (sim_lockstep.hpp);
+// --realtime (run.sim_realtime) paces the world on the wall clock instead, for watching.
 //
 // Exit codes: 0 clean shutdown; 1 runtime failure (a device or the loop could not start);
 // 2 bad config or flags.
@@ -39,6 +45,11 @@ struct RunOptions {
   std::string robot_name;   // overrides link.robot_name
   std::string log_level;    // overrides run.log_level
   double duration_s = 0;    // > 0: shut down (as on SIGTERM) after this long (tests, demos)
+  bool realtime = false;    // sim backend: pace the world in real time instead of lockstep
+  bool exit_when_done = false;  // shut down (safe pose first) when the task ends DONE
+  double task_time_limit_s = 0;  // > 0: shut down (safe pose first) if the task is not DONE after
+                                 // this long on the loop clock (simulated time in lockstep)
+  std::string sim_result;   // sim backend: write the world's ground truth here at exit (JSON)
 };
 
 int run_daemon(const RunOptions& options);

@@ -1,0 +1,91 @@
+#include "grasp/render/report.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "grasp/render/render.hpp"
+
+namespace grasp::render {
+namespace {
+
+std::size_t group_of(const GoalState* goal, const std::string& label) {
+  if (goal == nullptr) return 0;
+  for (std::size_t g = 0; g < goal->groups.size(); ++g) {
+    if (goal->groups[g].query == label) return g;
+  }
+  return 0;
+}
+
+std::vector<LabeledBox> labeled(std::span<const Detection> dets, const GoalState* goal) {
+  std::vector<LabeledBox> boxes;
+  boxes.reserve(dets.size());
+  for (const auto& d : dets) boxes.push_back({d.box, d.label, group_colour(group_of(goal, d.label)), d.logit});
+  return boxes;
+}
+
+void caption_bar(cv::Mat& img, const std::string& text, bool bottom) {
+  if (text.empty()) return;
+  const int y0 = bottom ? img.rows - 30 : 0;
+  cv::rectangle(img, {0, y0}, {img.cols, y0 + 30}, cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::putText(img, text, {8, y0 + 21}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+cv::Mat bgr_from_rgb(const std::uint8_t* rgb, int width, int height) {
+  cv::Mat view(height, width, CV_8UC3, const_cast<std::uint8_t*>(rgb));
+  cv::Mat bgr;
+  cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+cv::Mat annotate_frame(const cv::Mat& bgr, const FrameAnnotation& a) {
+  cv::Mat img = bgr.clone();
+  if (img.empty()) return img;
+  const auto boxes = labeled(a.detections, a.goal);
+  draw_boxes(img, boxes, 2);
+  if (a.has_target) {
+    const cv::Point c(static_cast<int>(a.target.cx * img.cols), static_cast<int>(a.target.cy * img.rows));
+    cv::drawMarker(img, c, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 24, 3);
+  }
+  cv::drawMarker(img, {img.cols / 2, img.rows / 2}, cv::Scalar(255, 255, 255), cv::MARKER_TILTED_CROSS, 14, 1);
+  caption_bar(img, a.caption, false);
+  return img;
+}
+
+Result<cv::Mat> shelf_view_with_goal(const cv::Mat& shelf_bgr, const GoalState& goal, std::span<const Detection> dets,
+                                     const std::string& caption) {
+  if (shelf_bgr.empty()) return make_error(ErrorCode::kInvalidArgument, "shelf view: empty image");
+  GoalPictureOptions opt;
+  opt.background = &shelf_bgr;
+  opt.fill_alpha = 0.25;
+  auto pic = render_goal(goal, opt);
+  if (!pic) return pic.error();
+  cv::Mat out = std::move(*pic);
+  const auto boxes = labeled(dets, &goal);
+  draw_boxes(out, boxes, 2);
+  caption_bar(out, caption, true);
+  return out;
+}
+
+cv::Mat contact_sheet(std::span<const cv::Mat> tiles, int cols, int tile_w, int tile_h) {
+  cols = std::max(1, cols);
+  const int n = std::max<int>(1, static_cast<int>(tiles.size()));
+  const int rows = (n + cols - 1) / cols;
+  cv::Mat sheet(rows * (tile_h + 4) + 4, cols * (tile_w + 4) + 4, CV_8UC3, cv::Scalar(40, 40, 40));
+  for (int i = 0; i < static_cast<int>(tiles.size()); ++i) {
+    const cv::Mat& src = tiles[static_cast<std::size_t>(i)];
+    if (src.empty()) continue;
+    cv::Mat t;
+    cv::resize(src, t, {tile_w, tile_h}, 0, 0, cv::INTER_AREA);
+    if (t.channels() == 1) cv::cvtColor(t, t, cv::COLOR_GRAY2BGR);
+    const int x = 4 + (i % cols) * (tile_w + 4);
+    const int y = 4 + (i / cols) * (tile_h + 4);
+    t.copyTo(sheet(cv::Rect(x, y, tile_w, tile_h)));
+  }
+  return sheet;
+}
+
+}  // namespace grasp::render
