@@ -16,7 +16,6 @@ add_library(grasp_host_link
   src/server.cpp
 )
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# OpenCV core: the server sets OpenCV's thread pool (ServerConfig::opencv_threads).
 target_link_libraries(grasp_host_link PUBLIC grasp_proto grasp_perception grasp_link_handshake Boost::headers
-                      Threads::Threads PRIVATE spdlog::spdlog grasp::opencv)
+                      Threads::Threads PRIVATE spdlog::spdlog)
 target_compile_definitions(grasp_host_link PRIVATE BOOST_ASIO_NO_DEPRECATED)

@@ -16,7 +16,6 @@
 #include <variant>
 
 #include <boost/asio.hpp>
-#include <opencv2/core/utility.hpp>
 #include <spdlog/spdlog.h>
 
 #include "grasp/link/handshake.hpp"
@@ -233,9 +232,6 @@ Status validate(const ServerConfig& cfg) {
   if (cfg.frame_timeout_ms < 1) return bad("link.frame_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return bad("link.max_payload: must be >= 1024");
   if (cfg.max_errors_per_session < 1) return bad("link.max_errors_per_session: must be >= 1");
-  if (cfg.opencv_threads < -1 || cfg.opencv_threads > 256) {
-    return bad("link.opencv_threads: must be in [-1, 256], got " + std::to_string(cfg.opencv_threads));
-  }
   return {};
 }
 
@@ -816,7 +812,6 @@ Status Server::start() {
                                           ": " + ec.message());
   }
   d.bound_port.store(d.acceptor.local_endpoint().port());
-  if (d.cfg.opencv_threads >= 0) cv::setNumThreads(d.cfg.opencv_threads);
   d.guard.emplace(d.io.get_executor());
   d.running.store(true);
   d.accept();

@@ -61,13 +61,6 @@ struct ServerConfig {
   int max_errors_per_session = 8;
   perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
   perception::SimilarityConfig similarity;
-  // OpenCV's own thread pool, applied process-wide by start() (cv::setNumThreads). 0: OpenCV
-  // runs inside the calling session worker only. The server's parallelism is one worker per
-  // robot; OpenCV's TBB pool on top of it spin-waits (sched_yield) after every parallel call
-  // (cv::resize of a 1280x720 frame is one), taking the cores the network thread and the other
-  // robots' workers need: on 2 vCPUs that cost 4-10 ms per 1280x720 round trip
-  // (docs/PERFORMANCE.md). -1: leave OpenCV's default.
-  int opencv_threads = 0;
 };
 
 // Names the offending key: "link.max_sessions: must be in [1, 1024], got 0".
