@@ -127,7 +127,8 @@ QueryPlan parse_query(std::string_view query) {
       plan.shape = QueryPlan::Shape::kPrism;
     else if (noun_in(w, {"bottle", "cylinder", "can", "cup", "mug", "jar", "tin"}))
       plan.shape = QueryPlan::Shape::kCylinder;
-    else if (noun_in(w, {"tube", "stick", "rod", "bar", "tall", "pen", "pencil", "marker", "highlighter", "screwdriver"}))
+    // Not "marker": a calibration marker is a cube (experiments' sim calibration asks for "red marker").
+    else if (noun_in(w, {"tube", "stick", "rod", "bar", "tall", "pen", "pencil", "highlighter", "screwdriver"}))
       plan.shape = QueryPlan::Shape::kElongated;
     if (word_in(w, {"small", "little", "tiny", "mini"})) plan.size = QueryPlan::Size::kSmall;
     if (word_in(w, {"large", "big", "huge"})) plan.size = QueryPlan::Size::kLarge;
@@ -166,10 +167,21 @@ struct EmbeddedDetector::Work {
 
 namespace {
 
-inline int tone_bin(const std::uint8_t* rgb, int v) {
+// kToneCBins * 2^16 / v, so the chroma bin is a multiply and a shift, not a division per pixel.
+const std::array<std::int32_t, 256>& chroma_scale() {
+  static const std::array<std::int32_t, 256> t = [] {
+    std::array<std::int32_t, 256> a{};
+    for (int v = 0; v < 256; ++v) a[static_cast<std::size_t>(v)] = (kToneCBins << 16) / std::max(v, 1);
+    return a;
+  }();
+  return t;
+}
+
+// Bin of (value, (B - R) / value): value in 8-level bins, chroma in 1/kToneCBins steps from -0.5.
+inline int tone_bin(const std::uint8_t* rgb, int v, const std::array<std::int32_t, 256>& scale) {
   const int vb = std::min(kToneVBins - 1, v >> 3);
-  const double c = static_cast<double>(static_cast<int>(rgb[2]) - static_cast<int>(rgb[0])) / std::max(v, 1);
-  const int cb = std::clamp(static_cast<int>((c + 0.5) * kToneCBins), 0, kToneCBins - 1);
+  const int d = static_cast<int>(rgb[2]) - static_cast<int>(rgb[0]);
+  const int cb = std::clamp(((d * scale[static_cast<std::size_t>(v)]) >> 16) + kToneCBins / 2, 0, kToneCBins - 1);
   return vb * kToneCBins + cb;
 }
 
@@ -186,6 +198,7 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
   hist.fill(0);
   bg.fill(0);
   tone.create(mask.rows, mask.cols, CV_16U);
+  const auto& scale = chroma_scale();
   for (int y = 0; y < mask.rows; ++y) {
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
     const std::uint8_t* px = small_rgb.ptr<std::uint8_t>(y);
@@ -193,7 +206,7 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
     auto* t = tone.ptr<std::uint16_t>(y);
     for (int x = 0; x < mask.cols; ++x) {
       if (m[x] == 0) continue;
-      const int b = tone_bin(px + 3 * x, h[3 * x + 2]);
+      const int b = tone_bin(px + 3 * x, h[3 * x + 2], scale);
       t[x] = static_cast<std::uint16_t>(b);
       ++hist[static_cast<std::size_t>(b)];
     }
@@ -202,10 +215,15 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
   // dominant tone: a metal object close to the camera may cover a few percent of the frame in
   // one tone, but never a tenth of what the table or the wall covers.
   const std::uint32_t largest = *std::max_element(hist.begin(), hist.end());
-  // No flat grey surface in view (a wood table): nothing grey is background.
-  if (largest < kGreySurfaceFraction * mask.rows * mask.cols) return 0.0;
+  std::size_t grey_px = 0;
+  for (const std::uint32_t n : hist) grey_px += n;
+  // A grey surface is in view when one tone covers a tenth of the frame (the sim's flat-shaded
+  // table, a wall), or grey covers 40 % of it in several tones (a table lit with a gradient).
+  // Otherwise (a wood table) nothing grey is background.
+  const double frame_px = static_cast<double>(mask.rows) * mask.cols;
+  if (largest < kGreySurfaceFraction * frame_px && static_cast<double>(grey_px) < 0.4 * frame_px) return 0.0;
   const auto threshold = static_cast<std::uint32_t>(
-      std::max({1.0, bin_fraction * mask.rows * mask.cols, 0.1 * static_cast<double>(largest)}));
+      std::max({1.0, bin_fraction * frame_px, 0.1 * static_cast<double>(largest)}));
   bool any = false;
   for (int vb = 0; vb < kToneVBins; ++vb) {
     for (int cb = 0; cb < kToneCBins; ++cb) {
