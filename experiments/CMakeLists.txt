@@ -17,6 +17,7 @@ add_library(grasp_experiments
   src/report.cpp
   src/demo.cpp
   src/fw_sim_config.cpp
+  src/sort_score.cpp
 )
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments

@@ -1,109 +1,113 @@
 #!/usr/bin/env bash
-# The main job, called by `./grasp demo ["instruction"] [--out DIR] [--seed N]` after setup + build
-# of the `host` preset (binaries in build/host/bin; GRASP_BIN overrides).
-#   1. plans the instruction (default: the paper's example) with grasp-host plan;
-#   2. if grasp-host serve and grasp-fw run --backend sim exist, starts both over loopback TCP
-#      with the task and streams their logs for DAEMON_SECONDS of real time (a live link run;
-#      the sort itself needs minutes of real time, so it is stopped there);
-#   3. runs the task to completion in the in-process lockstep runner (grasp-bench demo: the same
-#      firmware control, sim world, detector, similarity and planner code, on the sim clock) with
-#      live progress (state, current target, similarity);
-#   4. writes the report folder: goal.png, contact_sheet.png, final_shelf.png, metrics.json.
-# The report always comes from step 3, and the script says so.
+# The main job, called by `./grasp demo ["instruction"] [--out DIR] [--seed N] [--realtime]
+# [--time-limit S] [--in-process]` after setup + build of the `host` preset (binaries in
+# build/host/bin; GRASP_BIN overrides).
+#   1. plans the instruction (default: the paper's example) with grasp-host plan, on the sim
+#      shelf's workspace layout (grasp-bench sim-config writes the matching configs);
+#   2. starts grasp-host serve and grasp-fw run --backend sim over loopback TCP, authenticated
+#      with a fresh key. The firmware steps the simulated world in lockstep with the host's
+#      replies (faster than real time; --realtime paces it for watching);
+#   3. runs the task to completion (the firmware reports DONE, or --time-limit simulated seconds
+#      pass) with live progress from both daemons: FSM state, current target, similarity S;
+#   4. the host writes the report folder (goal.png, contact_sheet.png, final_shelf.png,
+#      metrics.json) and grasp-bench score adds the simulator's ground truth to metrics.json.
+# --in-process runs the same task in grasp-bench's in-process runner instead (no sockets; the
+# paper's emulated WiFi + GroundingDINO latency).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="${GRASP_BIN:-$ROOT/build/host/bin}"
-DAEMON_SECONDS="${DAEMON_SECONDS:-20}"
 
 instruction="Place all the blue objects on the top shelf and the metal things on the bottom two shelves"
-out="" seed=1
+out="" seed=1 realtime=0 time_limit=300 in_process=0
 positional_done=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out="$2"; shift 2 ;;
     --seed) seed="$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --time-limit) time_limit="$2"; shift 2 ;;
+    --realtime) realtime=1; shift ;;
+    --in-process) in_process=1; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -*) echo "demo: unknown option '$1'" >&2; exit 2 ;;
     *) if [ $positional_done -eq 0 ]; then instruction="$1"; positional_done=1; shift; else
          echo "demo: unexpected argument '$1'" >&2; exit 2; fi ;;
   esac
 done
 [ -n "$out" ] || out="$ROOT/report/$(date -u +%Y%m%dT%H%M%SZ)"
 say() { printf '\033[1;32m[demo]\033[0m %s\n' "$*" >&2; }
-
-for b in grasp-host grasp-bench; do
-  [ -x "$BIN/$b" ] || { echo "demo: $BIN/$b not found (run ./grasp build host)" >&2; exit 1; }
-done
 start=$(date +%s)
 
-say "1/4 planning: grasp-host plan \"$instruction\""
-"$BIN/grasp-host" plan "$instruction"
-
-# --- 2. the two daemons over loopback, if they have the verbs ---
-daemons_ran=0
-if [ -x "$BIN/grasp-fw" ] && "$BIN/grasp-host" serve --help >/dev/null 2>&1 &&
-   "$BIN/grasp-fw" run --help >/dev/null 2>&1; then
-  work="$(mktemp -d)"
-  cleanup() {
-    if [ -n "${host_pid:-}" ]; then kill "$host_pid" 2>/dev/null || true; fi
-    if [ -n "${fw_pid:-}" ]; then kill "$fw_pid" 2>/dev/null || true; fi
-    rm -rf "$work"
-  }
-  trap cleanup EXIT
-  GRASP_LINK_PSK="$(openssl rand -hex 32)"
-  export GRASP_LINK_PSK
-  # Firmware config: the packaged default, pointed at loopback, with the sim calibration.
-  "$BIN/grasp-bench" calibrate --out "$work/calibration.json" >/dev/null
-  python3 - "$ROOT/deploy/config/firmware.json" "$work/calibration.json" "$work/firmware.json" <<'PY'
-import json, sys
-cfg = json.load(open(sys.argv[1]))
-cfg["link"]["host"] = "127.0.0.1"
-cfg["link"].pop("psk_file", None)
-cfg["loop"]["lock_memory"] = False
-cfg["calibration"] = json.load(open(sys.argv[2]))["calibration"]
-json.dump(cfg, open(sys.argv[3], "w"), indent=2)
-PY
-  say "2/4 starting grasp-host serve and grasp-fw run --backend sim on 127.0.0.1 (live for ${DAEMON_SECONDS} s)"
-  "$BIN/grasp-host" serve --bind 127.0.0.1 --port 0 --port-file "$work/port" --task "$instruction" \
-      >"$work/host.log" 2>&1 &
-  host_pid=$!
-  for _ in $(seq 50); do [ -s "$work/port" ] && break; sleep 0.1; done
-  if [ -s "$work/port" ]; then
-    : >"$work/fw.log"
-    "$BIN/grasp-fw" run --config "$work/firmware.json" --backend sim --host 127.0.0.1 \
-        --port "$(cat "$work/port")" --duration "$DAEMON_SECONDS" >"$work/fw.log" 2>&1 &
-    fw_pid=$!
-    # Live logs of both daemons until grasp-fw exits (tail --pid ends with it).
-    tail -n +1 -f --pid="$fw_pid" "$work/host.log" "$work/fw.log" 2>/dev/null |
-      grep --line-buffered -v -e '^==>' -e '^$' | sed -u 's/^/    | /' >&2 || true
-    if wait "$fw_pid"; then
-      daemons_ran=1
-      fw_pid=""
-    else
-      fw_status=$?
-      fw_pid=""
-      say "grasp-fw run exited with status $fw_status (log above)"
-    fi
-  else
-    say "grasp-host serve did not start listening (log: $(tail -3 "$work/host.log" | tr '\n' ' '))"
-  fi
-  kill "$host_pid" 2>/dev/null || true
-  wait "$host_pid" 2>/dev/null || true
-  host_pid=""
-  [ $daemons_ran -eq 1 ] && say "daemons ran the task live over loopback TCP for ${DAEMON_SECONDS} s of real time and were stopped there"
-else
-  say "2/4 grasp-host serve / grasp-fw run --backend sim are not available in $BIN: skipping the daemon run"
-fi
-
-# --- 3 + 4. the task to completion, in-process, and the report ---
-say "3/4 running the task to completion in the in-process lockstep runner (sim clock, paper latency)"
-dir="$("$BIN/grasp-bench" demo "$instruction" --seed "$seed" --out "$out")"
-say "4/4 report: $dir"
-for f in goal.png contact_sheet.png final_shelf.png metrics.json; do
-  [ -f "$dir/$f" ] && printf '       %s\n' "$dir/$f" >&2
+for b in grasp-host grasp-fw grasp-bench; do
+  [ -x "$BIN/$b" ] || { echo "demo: $BIN/$b not found (run ./grasp build host)" >&2; exit 1; }
 done
-if [ $daemons_ran -eq 1 ]; then
-  say "note: the report comes from the in-process runner (step 3), not from the daemon run (step 2)"
-else
-  say "note: the report comes from the in-process runner; the daemons did not run"
+
+if [ $in_process -eq 1 ]; then
+  say "in-process lockstep runner (grasp-bench demo), paper latency"
+  dir="$("$BIN/grasp-bench" demo "$instruction" --seed "$seed" --out "$out")"
+  say "report: $dir ($(( $(date +%s) - start )) s)"
+  exit 0
 fi
+
+work="$(mktemp -d)"
+host_pid="" fw_pid=""
+cleanup() {
+  [ -n "$fw_pid" ] && kill "$fw_pid" 2>/dev/null || true
+  [ -n "$host_pid" ] && kill "$host_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+mkdir -p "$out"
+
+"$BIN/grasp-bench" sim-config --sim-seed "$seed" --out "$work/firmware.json" --host-out "$work/host.json"
+say "1/4 planning: grasp-host plan \"$instruction\""
+"$BIN/grasp-host" plan "$instruction" --config "$work/host.json"
+
+GRASP_LINK_PSK="$(od -An -N32 -tx1 /dev/urandom | tr -d ' \n')"
+export GRASP_LINK_PSK
+pace="lockstep, faster than real time"
+fw_flags=()
+if [ $realtime -eq 1 ]; then pace="paced in real time"; fw_flags+=(--realtime); fi
+say "2/4 starting grasp-host serve and grasp-fw run --backend sim on 127.0.0.1 ($pace)"
+"$BIN/grasp-host" serve --config "$work/host.json" --bind 127.0.0.1 --port 0 --port-file "$work/port" \
+    --task "$instruction" --report "$out" --exit-after-task --progress 2 >"$work/host.log" 2>&1 &
+host_pid=$!
+for _ in $(seq 100); do [ -s "$work/port" ] && break; sleep 0.05; done
+[ -s "$work/port" ] || { tail -5 "$work/host.log" >&2; echo "demo: grasp-host serve did not start listening" >&2; exit 1; }
+
+say "3/4 running the task (limit ${time_limit} s simulated): live progress from both daemons"
+: >"$work/fw.log"
+"$BIN/grasp-fw" run --config "$work/firmware.json" --backend sim --port "$(cat "$work/port")" \
+    --exit-when-done --task-time-limit "$time_limit" --sim-result "$out/sim_result.json" "${fw_flags[@]}" \
+    >"$work/fw.log" 2>&1 &
+fw_pid=$!
+# Progress: the host's per-2 s summary (state, target, S, placed) and the firmware's FSM changes.
+tail -n +1 -f --pid="$fw_pid" "$work/host.log" "$work/fw.log" 2>/dev/null |
+  grep --line-buffered -E 'progress:|task|report|error|warn' | grep --line-buffered -v '^==>' |
+  sed -u -E 's/^\[[^]]*\] //; s/^/    | /' >&2 || true
+fw_status=0
+wait "$fw_pid" || fw_status=$?
+fw_pid=""
+[ $fw_status -eq 0 ] || { tail -20 "$work/fw.log" >&2; echo "demo: grasp-fw run exited with status $fw_status" >&2; exit 1; }
+# The host exits by itself when the robot reported DONE; after a time limit it is told to stop
+# (it writes the report on the way out).
+for _ in $(seq 40); do kill -0 "$host_pid" 2>/dev/null || break; sleep 0.05; done
+kill "$host_pid" 2>/dev/null || true
+wait "$host_pid" || true
+host_pid=""
+cp "$work/host.log" "$out/host.log"; cp "$work/fw.log" "$out/firmware.log"
+[ -f "$out/metrics.json" ] || { tail -20 "$out/host.log" >&2; echo "demo: the host wrote no report" >&2; exit 1; }
+
+say "4/4 report: $out"
+"$BIN/grasp-bench" score --metrics "$out/metrics.json" --sim-result "$out/sim_result.json" | sed 's/^/       ground truth: /' >&2
+python3 - "$out/metrics.json" <<'PY' >&2 || true
+import json, sys
+m = json.load(open(sys.argv[1]))
+g = m.get("ground_truth", {})
+print("       final state %s, %d placed by the robot, S %.2f, placement check %s, %s s simulated" % (
+    m.get("final_state"), m.get("placed_by_fsm", 0), m.get("similarity_final", 0.0),
+    "passed" if m.get("placement_check") else "failed", round(g.get("sim_time_s", 0.0))))
+PY
+for f in goal.png contact_sheet.png final_shelf.png metrics.json sim_result.json; do
+  [ -f "$out/$f" ] && printf '       %s\n' "$out/$f" >&2
+done
 say "done in $(( $(date +%s) - start )) s"

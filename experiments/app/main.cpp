@@ -19,6 +19,7 @@
 #include "grasp/experiments/demo.hpp"
 #include "grasp/experiments/episode.hpp"
 #include "grasp/experiments/fw_sim_config.hpp"
+#include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/report.hpp"
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/experiments/suites.hpp"
@@ -213,6 +214,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 60000))->capture_default_str();
   sc->add_option("--sim-seed", sc_opts.sim_seed, "the sim world's scenario seed")->capture_default_str();
 
+  auto* score = app.add_subcommand("score", "score a daemon run's task report against the sim's ground truth");
+  std::string score_metrics, score_sim;
+  score->add_option("--metrics", score_metrics, "the report's metrics.json (grasp-host serve --report); updated in place")
+      ->required();
+  score->add_option("--sim-result", score_sim, "grasp-fw run --sim-result file")->required();
+
   auto* demo = app.add_subcommand("demo", "run the paper's instruction (or yours) and write the demo report");
   std::string demo_instruction = kPaperInstruction, demo_out;
   demo->add_option("instruction", demo_instruction, "instruction")->capture_default_str();
@@ -295,6 +302,33 @@ int main(int argc, char** argv) {
     std::ofstream f(sc_out);
     f << j->dump(2) << '\n';
     if (!f) return fail("cannot write " + sc_out);
+    return 0;
+  }
+
+  if (*score) {
+    auto read = [](const std::string& path) {
+      std::ifstream f(path);
+      return f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json(nlohmann::json::value_t::discarded);
+    };
+    nlohmann::json m = read(score_metrics);
+    if (m.is_discarded() || !m.is_object() || !m.contains("goal")) return fail(score_metrics + ": not a task report's metrics.json");
+    const nlohmann::json sr = read(score_sim);
+    if (sr.is_discarded()) return fail(score_sim + ": not valid JSON");
+    auto goal = goal_state_from_json(m["goal"]);
+    if (!goal) return fail(score_metrics + ": goal: " + goal.error().message);
+    auto objects = objects_from_sim_result(sr);
+    if (!objects) return fail(score_sim + ": " + objects.error().message);
+    auto s = score_sort(*goal, *objects);
+    if (!s) return fail(s.error().describe());
+    m["ground_truth"] = to_json(*s);
+    m["ground_truth"]["sim_time_s"] = sr.value("sim_time_s", 0.0);
+    m["ground_truth"]["trajectory_hash"] = sr.value("trajectory_hash", std::string());
+    std::ofstream f(score_metrics);
+    f << m.dump(2) << '\n';
+    if (!f) return fail("cannot write " + score_metrics);
+    std::printf("%s: %zu/%zu objects of interest placed correctly, %zu misplaced, %.0f s simulated\n",
+                s->success ? "success" : "incomplete", s->placed_correctly, s->objects_of_interest, s->misplaced,
+                sr.value("sim_time_s", 0.0));
     return 0;
   }
 
