@@ -1,6 +1,9 @@
 #include "grasp/link/client.hpp"
 
+#include <sys/socket.h>
 #include <time.h>
+
+#include <cerrno>
 
 #include <array>
 #include <deque>
@@ -112,9 +115,14 @@ struct Client::Impl {
   std::optional<proto::TelemetryMsg> telemetry;
   AtomicStats st;
 
-  // Link-thread state.
+  // Link-thread state. The write side (encoder, sent, control_q, tx, tx_offset, writing, rr,
+  // last_published, direct_ok and the socket's descriptor while it is open) is also used by the
+  // producer's direct write in submit_frame, so it is guarded by tx_mu; the producer only ever
+  // try_locks it, so it never waits for the link thread.
+  std::mutex tx_mu;
+  bool direct_ok = false;  // up, socket open: the producer may write a frame itself
   State state = State::kIdle;
-  std::uint64_t gen = 0;  // bumped per connection: handlers of a closed connection see a stale gen
+  std::atomic<std::uint64_t> gen{0};  // bumped per connection: handlers of a closed connection see a stale gen
   proto::Encoder encoder;
   proto::Decoder decoder;
   std::string nonce;
@@ -124,6 +132,7 @@ struct Client::Impl {
   std::vector<std::uint8_t> rx_buf = std::vector<std::uint8_t>(kReadChunk);
   std::deque<std::vector<std::uint8_t>> control_q;
   std::shared_ptr<std::vector<std::uint8_t>> tx;
+  std::size_t tx_offset = 0;  // bytes of *tx already written (the producer's partial direct write)
   bool writing = false;
   struct Sent {
     std::uint32_t sequence = 0;
@@ -189,14 +198,19 @@ struct Client::Impl {
   }
 
   void close_socket() {
-    ++gen;
-    boost::system::error_code ignore;
-    socket.shutdown(tcp::socket::shutdown_both, ignore);
-    socket.close(ignore);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);  // the producer never writes to a closed descriptor
+      ++gen;
+      direct_ok = false;
+      boost::system::error_code ignore;
+      socket.shutdown(tcp::socket::shutdown_both, ignore);
+      socket.close(ignore);
+      control_q.clear();
+      writing = false;
+      tx_offset = 0;
+    }
     deadline.cancel();
     tick.cancel();
-    control_q.clear();
-    writing = false;
     errors_this_connection = 0;
     if (up.exchange(false)) {
       bump(st.disconnects);
@@ -219,7 +233,10 @@ struct Client::Impl {
     auto enc = proto::Encoder::create({cfg.link_id, cfg.psk, 0, {}});
     auto dec = proto::Decoder::create({cfg.max_payload, cfg.psk, nullptr});
     if (!enc || !dec) return drop("codec setup failed");
-    encoder = std::move(*enc);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      encoder = std::move(*enc);
+    }
     decoder = std::move(*dec);
     nonce = proto::make_nonce();
     proto::Hello hello;
@@ -227,7 +244,7 @@ struct Client::Impl {
     hello.robot_name = cfg.robot_name;
     hello.capabilities = cfg.capabilities;
     hello.nonce = nonce;
-    enqueue(proto::encode_message(encoder, hello));
+    enqueue_msg(hello);
     const std::uint64_t g = gen;
     deadline.expires_after(std::chrono::milliseconds(cfg.handshake_timeout_ms));
     deadline.async_wait([this, g](boost::system::error_code ec) {
@@ -245,7 +262,10 @@ struct Client::Impl {
     auto dec = proto::Decoder::create({cfg.max_payload, *key, nullptr});
     if (!enc || !dec) return drop("session codec setup failed");
     if (decoder.buffered() != 0) return drop("handshake: peer sent data before the session key was confirmed");
-    encoder = std::move(*enc);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      encoder = std::move(*enc);
+    }
     decoder = std::move(*dec);
     deadline.cancel();
     state = State::kUp;
@@ -253,13 +273,22 @@ struct Client::Impl {
     const std::int64_t t = now();
     watchdog.start(t);
     last_rx_us.store(t, std::memory_order_relaxed);
-    sent.fill(Sent{});
-    // Frames captured while the link was down are stale: never send them.
-    for (std::size_t i = 0; i < 2; ++i) {
-      frame_slots[i].refresh();
-      last_published[i] = frame_slots[i].published();
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      sent.fill(Sent{});
+      // Frames captured while the link was down are stale: never send them. The count is read
+      // before the refresh, so a frame published in between stays counted as unsent.
+      for (std::size_t i = 0; i < 2; ++i) {
+        const std::uint64_t pub = frame_slots[i].published();
+        frame_slots[i].refresh();
+        last_published[i] = pub;
+      }
     }
     send_heartbeat();  // key confirmation: the host's session goes up on this
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      direct_ok = true;
+    }
     up.store(true, std::memory_order_release);
     if (hooks.on_link_change) hooks.on_link_change(true);
     sessions.fetch_add(1, std::memory_order_relaxed);
@@ -292,7 +321,7 @@ struct Client::Impl {
         std::lock_guard<std::mutex> lock(telemetry_mu);
         tm.swap(telemetry);
       }
-      if (tm) enqueue(proto::encode_message(encoder, *tm));
+      if (tm) enqueue_msg(*tm);
     }
     schedule_tick();
   }
@@ -300,24 +329,29 @@ struct Client::Impl {
   void send_heartbeat() {
     proto::HeartbeatMsg hb;
     hb.uptime_us = static_cast<std::uint64_t>(std::max<std::int64_t>(0, now() - started_us));
-    enqueue(proto::encode_message(encoder, hb));
+    enqueue_msg(hb);
     bump(st.heartbeats_sent);
   }
 
   // ---- writing ----
-  void enqueue(std::vector<std::uint8_t> bytes) {
+  // Link thread: encodes under tx_mu (the encoder is shared with the producer's direct write).
+  template <typename M>
+  void enqueue_msg(const M& msg) {
+    std::lock_guard<std::mutex> lock(tx_mu);
     if (control_q.size() >= kMaxControlQueue) control_q.pop_front();  // bounded; heartbeats are periodic anyway
-    control_q.push_back(std::move(bytes));
-    pump();
+    control_q.push_back(proto::encode_message(encoder, msg));
+    pump_locked();
   }
 
+  // tx_mu held.
   std::vector<std::uint8_t>& tx_buffer() {
     // Reuse the buffer unless an aborted write of a closed connection still holds it.
     if (!tx || tx.use_count() > 1) tx = std::make_shared<std::vector<std::uint8_t>>();
     return *tx;
   }
 
-  void pump() {
+  // tx_mu held, link thread.
+  void pump_locked() {
     if (writing || (state != State::kUp && state != State::kHandshake)) return;
     auto& buf = tx_buffer();
     if (!control_q.empty()) {
@@ -326,23 +360,69 @@ struct Client::Impl {
     } else if (state != State::kUp || !next_frame_into(buf)) {
       return;
     }
+    tx_offset = 0;
+    start_write_locked();
+  }
+
+  // tx_mu held, link thread: writes *tx from tx_offset on.
+  void start_write_locked() {
     writing = true;
     const std::uint64_t g = gen;
     auto hold = tx;
-    asio::async_write(socket, asio::buffer(*hold), [this, g, hold](boost::system::error_code ec, std::size_t n) {
-      if (g != gen) return;
-      writing = false;
-      if (ec) return drop("write: " + ec.message());
-      bump(st.bytes_sent, n);
-      pump();
+    asio::async_write(socket, asio::buffer(*hold) + tx_offset,
+                      [this, g, hold](boost::system::error_code ec, std::size_t n) {
+                        std::unique_lock<std::mutex> lock(tx_mu);
+                        if (g != gen) return;
+                        writing = false;
+                        tx_offset = 0;
+                        if (ec) {
+                          lock.unlock();
+                          return drop("write: " + ec.message());
+                        }
+                        bump(st.bytes_sent, n);
+                        pump_locked();
+                      });
+  }
+
+  // Producer thread, tx_mu held, direct_ok and nothing being written: the frame goes straight to
+  // the socket (non-blocking) instead of waking the link thread, one thread hand-off less per
+  // frame (docs/PERFORMANCE.md). What the kernel does not take at once, the link thread writes.
+  // A hard send error is left to the link thread, which sees the broken connection on its read.
+  bool send_frame_now_locked(CameraId cam, std::int64_t capture_us, std::uint16_t width, std::uint16_t height,
+                             std::span<const std::uint8_t> jpeg) {
+    auto& buf = tx_buffer();
+    const std::uint32_t seq = encoder.next_sequence();
+    if (!proto::encode_frame_into(encoder, cam, static_cast<std::uint64_t>(std::max<std::int64_t>(0, capture_us)),
+                                  width, height, jpeg, buf)) {
+      return false;
+    }
+    sent[seq % kSentRing] = Sent{seq, capture_us, true};
+    bump(st.frames_sent);
+    const ssize_t n = ::send(socket.native_handle(), buf.data(), buf.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n == static_cast<ssize_t>(buf.size())) {
+      bump(st.bytes_sent, buf.size());
+      return true;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return true;
+    tx_offset = n > 0 ? static_cast<std::size_t>(n) : 0;
+    if (n > 0) bump(st.bytes_sent, static_cast<std::uint64_t>(n));
+    writing = true;  // reserved: nothing else may be written before the rest of this frame
+    const std::uint64_t g = gen;
+    asio::post(io, [this, g] {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      if (g != gen || !writing) return;
+      start_write_locked();
     });
+    return true;
   }
 
   bool next_frame_into(std::vector<std::uint8_t>& buf) {
     for (std::size_t k = 0; k < 2; ++k) {
       const std::size_t i = (rr + k) % 2;
-      if (!frame_slots[i].refresh()) continue;
+      // Read before the refresh: a frame published in between stays counted as unsent, so the
+      // producer does not write a newer frame directly ahead of it (see submit_frame).
       const std::uint64_t pub = frame_slots[i].published();
+      if (!frame_slots[i].refresh()) continue;
       if (pub > last_published[i] + 1) bump(st.frames_dropped, pub - last_published[i] - 1);
       last_published[i] = pub;
       const PendingFrame& f = frame_slots[i].latest();
@@ -418,7 +498,11 @@ struct Client::Impl {
     last_rx_us.store(t, std::memory_order_relaxed);
     if (auto* det = std::get_if<proto::DetectionsMsg>(&m)) {
       bump(st.detections_received);
-      const Sent& s = sent[det->frame_sequence % kSentRing];
+      Sent s;
+      {
+        std::lock_guard<std::mutex> lock(tx_mu);
+        s = sent[det->frame_sequence % kSentRing];
+      }
       auto& box = det_boxes[cam_index(det->camera)];
       DetectionUpdate& u = box.back();
       u.capture_us = (s.valid && s.sequence == det->frame_sequence) ? s.capture_us : -1;
@@ -448,11 +532,15 @@ struct Client::Impl {
 
   void stop_on_thread() {
     state = State::kStopped;
-    ++gen;
     boost::system::error_code ignore;
     resolver.cancel();
-    socket.shutdown(tcp::socket::shutdown_both, ignore);
-    socket.close(ignore);
+    {
+      std::lock_guard<std::mutex> lock(tx_mu);
+      ++gen;
+      direct_ok = false;
+      socket.shutdown(tcp::socket::shutdown_both, ignore);
+      socket.close(ignore);
+    }
     deadline.cancel();
     tick.cancel();
     retry.cancel();
@@ -503,6 +591,17 @@ bool Client::submit_frame(CameraId camera, std::int64_t capture_us, std::uint16_
                           std::span<const std::uint8_t> jpeg) {
   Impl& d = *impl_;
   if (!d.up.load(std::memory_order_acquire) || width == 0 || height == 0 || jpeg.size() < 2) return false;
+  {
+    // Direct write when the link thread is idle and no earlier frame waits in a slot (it must not
+    // be overtaken); otherwise the slot + wake-up below. try_lock: never wait for the link thread.
+    std::unique_lock<std::mutex> lock(d.tx_mu, std::try_to_lock);
+    if (lock.owns_lock() && d.direct_ok && !d.writing && d.control_q.empty() &&
+        d.frame_slots[0].published() == d.last_published[0] && d.frame_slots[1].published() == d.last_published[1] &&
+        d.send_frame_now_locked(camera, capture_us, width, height, jpeg)) {
+      bump(d.st.frames_submitted);
+      return true;
+    }
+  }
   auto& slot = d.frame_slots[cam_index(camera)];
   PendingFrame& f = slot.back();
   f.capture_us = capture_us;
@@ -514,7 +613,8 @@ bool Client::submit_frame(CameraId camera, std::int64_t capture_us, std::uint16_
   if (!d.wake_pending.exchange(true, std::memory_order_acq_rel)) {
     asio::post(d.io, [&d] {
       d.wake_pending.store(false, std::memory_order_release);
-      d.pump();
+      std::lock_guard<std::mutex> lock(d.tx_mu);
+      d.pump_locked();
     });
   }
   return true;

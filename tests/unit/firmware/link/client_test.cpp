@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 
 #include "fake_host.hpp"
@@ -141,6 +142,48 @@ TEST(LinkClient, NewestFrameWinsWhileTheSocketIsBusy) {
   EXPECT_EQ(s.frames_submitted, 50u);
   EXPECT_GT(s.frames_dropped, 0u);
   EXPECT_EQ(s.frames_sent + s.frames_dropped, 50u);
+}
+
+// The producer writes a frame itself when the link thread is idle, and otherwise leaves it in
+// its camera's slot. Mixed, the two paths must never let a newer frame overtake an older one of
+// the same camera (the host would answer a stale frame last), and every frame is either sent or
+// counted as dropped.
+TEST(LinkClient, DirectAndQueuedFramesKeepTheirOrderPerCamera) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port(), kPsk, 5'000)).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  // 256 KB frames: larger than a loopback socket takes at once, so some direct writes end
+  // partial and the frames behind them go through the slots.
+  std::vector<std::uint8_t> jpeg(256 << 10, 0x22);
+  jpeg[0] = 0xFF;
+  jpeg[1] = 0xD8;
+  constexpr int kFrames = 60;
+  for (int i = 0; i < kFrames; ++i) {
+    ASSERT_TRUE(client->submit_frame(i % 2 ? CameraId::kShelf : CameraId::kEffector, 1000 + i, 640, 480, jpeg));
+  }
+  std::array<std::int64_t, 2> last{-1, -1};
+  std::uint32_t last_seq = 0;
+  int received = 0;
+  while (last[0] != 1000 + kFrames - 2 || last[1] != 1000 + kFrames - 1) {
+    auto raw = host.recv_type(proto::MessageType::kFrame, 2000);
+    ASSERT_TRUE(raw) << "frames stopped after " << received << " (last " << last[0] << ", " << last[1] << ")";
+    auto f = proto::parse_frame(raw->payload);
+    ASSERT_TRUE(f);
+    const auto cam = static_cast<std::size_t>(f->camera == CameraId::kShelf ? 1 : 0);
+    EXPECT_GT(static_cast<std::int64_t>(f->capture_time_us), last[cam]) << "an older frame was sent after a newer one";
+    EXPECT_GT(raw->header.sequence, last_seq);
+    last[cam] = static_cast<std::int64_t>(f->capture_time_us);
+    last_seq = raw->header.sequence;
+    ++received;
+  }
+  ASSERT_TRUE(wait_until([&] {
+    const auto s = client->stats();
+    return s.frames_sent + s.frames_dropped == static_cast<std::uint64_t>(kFrames);
+  }));
+  EXPECT_EQ(client->stats().frames_sent, static_cast<std::uint64_t>(received));
 }
 
 TEST(LinkClient, SilentHostIsDeclaredLostAndTheClientReconnects) {
