@@ -170,6 +170,9 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.fsm.verify_area_ratio = 0.75;
   c.fsm.verify_radius = 0.25;
   c.fsm.max_grasp_retries = 2;
+  // A z-approach that bottoms out before the box is "close" has a target out of this station's
+  // reach (the claw reaches ~16 cm from the pivot): move on instead of closing on nothing.
+  c.fsm.grasp_when_exhausted = false;
   return c;
 }
 

@@ -150,7 +150,7 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
         {"stale_after_ms", "hold_timeout_ms", "tau_similarity", "terminate_missed_frames", "lost_frames",
          "align_frames", "align_tolerance", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms",
          "safe_pose_keeps_claw", "search", "search_stations", "station_timeout_ms", "verify_frames", "verify_radius",
-         "verify_area_ratio", "max_grasp_retries", "latency_compensation", "camera_hfov_deg", "camera_vfov_deg",
+         "verify_area_ratio", "max_grasp_retries", "latency_compensation", "grasp_when_exhausted", "camera_hfov_deg", "camera_vfov_deg",
          "approach"});
   o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
   o.ms("hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
@@ -171,6 +171,7 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   o.num("verify_area_ratio", c.verify_area_ratio, 0.0, 100.0);
   o.integer("max_grasp_retries", c.max_grasp_retries, 0, 1000);
   o.boolean("latency_compensation", c.latency_compensation);
+  o.boolean("grasp_when_exhausted", c.grasp_when_exhausted);
   o.num("camera_hfov_deg", c.camera_hfov_deg, 1.0, 179.0);
   o.num("camera_vfov_deg", c.camera_vfov_deg, 1.0, 179.0);
   if (const json* st = o.get("search_stations")) {
@@ -363,6 +364,7 @@ nlohmann::json to_json(const ControlConfig& cfg) {
               {"verify_area_ratio", f.verify_area_ratio},
               {"max_grasp_retries", f.max_grasp_retries},
               {"latency_compensation", f.latency_compensation},
+              {"grasp_when_exhausted", f.grasp_when_exhausted},
               {"camera_hfov_deg", f.camera_hfov_deg},
               {"camera_vfov_deg", f.camera_vfov_deg},
               {"search",

@@ -437,9 +437,16 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       target_[axis] = end;
       if (std::fabs(commanded_[axis] - end) <= kReachTolerance) {
         out.flags |= kFlagApproachExhausted;
-        active_group_ = sel->target.group;
-        grasp_box_ = sel->target.box;
-        enter(TaskState::kGrasp, now);
+        if (fsm_.grasp_when_exhausted) {
+          active_group_ = sel->target.group;
+          grasp_box_ = sel->target.box;
+          enter(TaskState::kGrasp, now);
+        } else {
+          // Out of reach from here: raise (RELEASE with an open claw) and try the next station.
+          carrying_ = false;
+          station_advance_pending_ = true;
+          enter(TaskState::kRelease, now);
+        }
       }
     } else {
       target_[axis] = want;
@@ -500,7 +507,9 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       if (verify_group_seen_) {
         grasp_missed(now, out);  // the target is still in view, but not in the claw
       } else {
-        enter(TaskState::kPlace, now);  // nothing seen at all: cannot tell, carry on
+        // Nothing seen at all: cannot tell. In the sim runs this was a held object about as
+        // often as a missed one, and opening the claw on a held one costs the object.
+        enter(TaskState::kPlace, now);
       }
     }
     return;

@@ -184,7 +184,8 @@ TEST(ControlConfig, SearchStationsAndGraspCheckRoundTrip) {
                     {"verify_frames", 2},
                     {"verify_radius", 0.2},
                     {"verify_area_ratio", 0.4},
-                    {"max_grasp_retries", 3}}}};
+                    {"max_grasp_retries", 3},
+                    {"grasp_when_exhausted", false}}}};
   const auto r = parse_control_config(j);
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_EQ(r->fsm.search_station_count, 3u);
@@ -194,6 +195,7 @@ TEST(ControlConfig, SearchStationsAndGraspCheckRoundTrip) {
   EXPECT_EQ(r->fsm.align_tolerance, 0.04);
   EXPECT_EQ(r->fsm.verify_frames, 2);
   EXPECT_EQ(r->fsm.max_grasp_retries, 3);
+  EXPECT_FALSE(r->fsm.grasp_when_exhausted);
   EXPECT_EQ(to_json(*r)["fsm"]["search_stations"], j["fsm"]["search_stations"]);
   const auto again = parse_control_config(to_json(*r));
   ASSERT_TRUE(again.ok());

@@ -847,6 +847,23 @@ TEST(TaskFsmStations, StationTimeoutAbandonsAStationWhereNothingGetsGrasped) {
   EXPECT_LE(r.now - t0, cfg.fsm.station_timeout_us + kTickUs);
 }
 
+TEST(TaskFsmStations, ExhaustedApproachMovesOnWhenNotGraspingFromThere) {
+  ControlConfig cfg = stations_config(2);
+  cfg.fsm.grasp_when_exhausted = false;
+  Rig r(cfg);
+  r.drive_to(TaskState::kApproach);
+  // The box never grows to tau_close: the target is beyond reach from station 0.
+  bool exhausted = false;
+  for (int i = 0; i < 5000 && r.last.state == TaskState::kApproach; ++i) exhausted |= r.tick({small()}).has(kFlagApproachExhausted);
+  EXPECT_TRUE(exhausted);
+  EXPECT_EQ(r.last.state, TaskState::kRelease);  // raise with the claw open, no grasp
+  EXPECT_FALSE(r.last.has(kFlagGraspMissed));
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));
+  EXPECT_TRUE(r.last.has(kFlagStationChanged));
+  EXPECT_EQ(r.last.station, 1u);
+  EXPECT_EQ(r.last.placed_total, 0u);
+}
+
 // --- missed-grasp detection without gripper feedback ---
 
 ControlConfig verify_config() {

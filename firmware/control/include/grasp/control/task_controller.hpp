@@ -106,6 +106,10 @@ struct FsmConfig {
   // correction is applied again for each frame still in flight and the loop overshoots.
   // The target lock's match position is moved by the arm's own motion between captures,
   // using the effector camera's field of view.
+  // APPROACH with the approach axis at its end of travel and the target still not "close":
+  // true = grasp from there anyway (as close as it gets); false = the target is out of reach
+  // from this station: raise and move on to the next station (the station counts as empty).
+  bool grasp_when_exhausted = true;
   bool latency_compensation = true;
   double camera_hfov_deg = 62.2;  // PiCam v2
   double camera_vfov_deg = 48.8;
