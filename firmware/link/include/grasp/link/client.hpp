@@ -6,9 +6,12 @@
 // socket and joins the thread; also done by the destructor). Not restartable after stop().
 //
 // Threads and what each may call:
-//   - the capture/encode thread (ONE producer): submit_frame(). It copies the JPEG into a
-//     per-camera latest-wins slot and returns; it never waits for the network. A frame still
-//     unsent when the next one for the same camera arrives is dropped and counted.
+//   - the capture/encode thread (ONE producer): submit_frame(). When the link thread is idle
+//     (a try_lock, never a wait) and no older frame is pending, it frames the JPEG and writes it
+//     with one non-blocking send() itself (no wake-up of the link thread; the link thread
+//     finishes a partial write). Otherwise it copies the JPEG into a per-camera latest-wins slot
+//     for the link thread. Either way it never waits for the network. A frame still unsent when
+//     the next one for the same camera arrives is dropped and counted.
 //   - the RT loop thread (ONE reader): detections(cam).refresh()/latest(), tasks().refresh()/
 //     latest(), status(). All RT-safe: no allocation, no lock.
 //   - any thread: submit_telemetry() (latest wins; takes a short mutex, so not from the RT
