@@ -137,6 +137,7 @@ nlohmann::json TaskRecorder::metrics() const {
   j["placed_by_fsm"] = placed_;
   j["effector_frames"] = effector_frames_;
   j["shelf_frames"] = shelf_frames_;
+  j["key_frames"] = key_frames_.size();
   j["similarity_final"] = last_similarity_;
   j["similarity_max"] = max_similarity_;
   const auto pr = perception::check_placement(goal_, last_shelf_.detections);
