@@ -1,6 +1,7 @@
 #include "grasp/experiments/episode.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/sim_config.hpp"
@@ -79,6 +80,24 @@ TEST(SortingEpisode, ShortEndToEndSortRunsAndIsScoredAgainstGroundTruth) {
   EXPECT_LE(r->similarity_final, 1.0);
   EXPECT_GT(r->final_shelf.width, 0u);
   EXPECT_EQ(r->success, r->placed_correctly == r->objects_of_interest && r->misplaced == 0);
+}
+
+TEST(SimControlConfig, SearchesEverySortStationAndLoadsAsAFirmwareConfig) {
+  const control::ControlConfig c = control_config_for_sim(experiment_world_config(), LatencyConfig{});
+  const auto stations = sort_search_stations();
+  ASSERT_EQ(c.fsm.search_station_count, stations.size());
+  for (std::size_t i = 0; i < stations.size(); ++i) {
+    EXPECT_EQ(c.fsm.search_stations[i].x_m, stations[i].x_m) << i;
+    EXPECT_EQ(c.fsm.search_stations[i].y_m, stations[i].y_m) << i;
+  }
+  // The first station is the pose the arm starts from (the home pose).
+  EXPECT_EQ(c.fsm.search_stations[0].x_m, search_start_pose().gantry_x_m);
+  // Without a deadband the no-smoothing ablation must still be able to finish ALIGN.
+  EXPECT_GT(c.fsm.align_tolerance, 0.0);
+  // What the daemon would load: the same config through the firmware's JSON parser.
+  const auto parsed = control::parse_control_config(control::to_json(c));
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  EXPECT_EQ(control::to_json(*parsed), control::to_json(c));
 }
 
 }  // namespace
