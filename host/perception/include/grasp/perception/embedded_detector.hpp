@@ -5,8 +5,8 @@
 //   colour words   red, orange, yellow, green, lime, cyan (teal, turquoise), blue (navy), purple
 //                  (violet), pink, magenta (fuchsia), brown, white, black. Several colours in
 //                  one query ("red or blue blocks") are a union; "black and yellow screwdriver"
-//                  (colours joined by "and"/"&", a singular noun) needs every colour in one blob.
-//                  "lime green" is lime.
+//                  (colours joined by "and"/"&", a singular noun) needs every colour in one blob
+//                  (a blob cut by the frame edge may lack one: x0.7). "lime green" is lime.
 //   material words grey (gray, silver, metal, metallic, steel, chrome, aluminium): the
 //                  low-saturation, mid-to-bright band, minus the frame's background tones
 //                  (below). Metal is grounded as "a grey that is not the background".
@@ -15,13 +15,15 @@
 //                  round (ball, sphere, circle, circular, disc, disk, orb): fill 0.55..0.95,
 //                    aspect <= 1.45, more than 6 corners
 //                  boxy (block, cube, box, square, brick, cuboid): fill >= 0.6, aspect <= 2.2,
-//                    at most 8 corners (a cube in perspective is a hexagon; occlusion adds some)
+//                    at most 7 corners (a cube in perspective is a hexagon; occlusion adds one);
+//                    longer than 1.6:1, or a smooth full squat disc, ranks lower
 //                  prism (prism, rectangular, rect): fill >= 0.55, at most 8 corners, aspect
-//                    <= 6 (squarer than 1.4:1 ranks lower: end-on, or a block)
+//                    <= 6; the squarer, the lower it ranks (x0.55 at 1.1:1, full from 2:1)
 //                  cylinder (bottle, cylinder, can, cup, mug, jar, tin): aspect <= 4 -- from
 //                    the side it is elongated, from above a disc, from close above a crescent
 //                    around its cap
-//                  elongated (tube, stick, rod, bar, tall, pen, pencil): aspect >= 1.4
+//                  elongated (tube, stick, rod, bar, tall, pen, pencil, highlighter,
+//                    screwdriver): aspect >= 1.4
 //                  A blob cut by the frame edge is a partial silhouette: shape words do not
 //                  reject it (its logit is x0.9), so a target stays detected as the claw nears it.
 //   size words     small (little, tiny, mini), large (big, huge, large)
@@ -31,10 +33,13 @@
 // not per frame) and no detections.
 //
 // Grey background guard: a grey table, white shelf boards, a painted wall are large flat areas
-// of one tone (value x blue-red chroma), a metal object is a small area of its own. Every tone
-// covering more than grey_background_bin_fraction of the frame is background, and grey pixels
-// near it in tone are dropped before the components are formed (tones, not components: a can
-// standing on a board touches it). Said once per detector through on_note.
+// of one tone (value x blue-red chroma), a metal object is a small area of its own. When a grey
+// surface is in view (one tone >= 10 % of the frame, or grey >= 40 %), every tone covering more
+// than grey_background_bin_fraction of the frame and a tenth of the dominant tone is background,
+// with the same paint in other light (see remove_grey_background); grey pixels near those tones
+// are dropped before the components are formed (tones, not components: a can standing on a
+// board touches it). Grey blobs must then fill 45 % of their rotated rectangle, be at most 7:1
+// and not sit in a frame corner. Said once per detector through on_note.
 //
 // Method, per frame: downscale to work_width (INTER_AREA, which also averages sensor noise),
 // one RGB->HSV conversion shared by all queries, one inRange mask per colour (cached across the
