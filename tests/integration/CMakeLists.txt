@@ -25,6 +25,13 @@ if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemons_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>)
   set_tests_properties(daemons_process_test PROPERTIES TIMEOUT 180 LABELS integration)
 endif()
+# A short task to its end over loopback (./grasp demo's path), twice for determinism.
+if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_task_process_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim_task_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>
+                   $<TARGET_FILE:grasp-bench>)
+  set_tests_properties(sim_task_process_test PROPERTIES TIMEOUT 300 LABELS integration)
+endif()
 
 # Packaging (cpack, dpkg-deb contents, install/remove as root, systemd-analyze verify). Pass the
 # aarch64 build dir with -DGRASP_AARCH64_BUILD_DIR=... to check the firmware package too.

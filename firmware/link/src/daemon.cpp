@@ -133,7 +133,7 @@ class CaptureThread {
 // The simulated world's ground truth at the end of a run (--sim-result), for scoring a task
 // against what really happened: where every object ended up, and its centre in the shelf image.
 Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint64_t trajectory_hash,
-                        std::int64_t sim_time_us) {
+                        const std::vector<std::uint64_t>& checkpoints, std::int64_t sim_time_us) {
   nlohmann::json j;
   world.with([&](sim::World& w) {
     sim::Renderer renderer;
@@ -156,6 +156,12 @@ Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint
   });
   j["sim_time_s"] = static_cast<double>(sim_time_us) * 1e-6;
   j["trajectory_hash"] = std::to_string(trajectory_hash);
+  nlohmann::json cps = nlohmann::json::array();
+  for (std::size_t i = 0; i < checkpoints.size(); ++i) {
+    cps.push_back({{"t_s", static_cast<double>((static_cast<std::int64_t>(i) + 1) * SimLockstep::kCheckpointUs) * 1e-6},
+                   {"hash", std::to_string(checkpoints[i])}});
+  }
+  j["trajectory_checkpoints"] = cps;
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp);
@@ -527,7 +533,8 @@ int run_daemon(const RunOptions& o) {
   }
   if (!o.sim_result.empty() && world) {
     const std::uint64_t h = stepper_driver ? stepper_driver->trajectory_hash() : 0;
-    if (auto s = write_sim_result(*world, o.sim_result, h, world->now_us()); !s) {
+    const auto cps = stepper_driver ? stepper_driver->checkpoints() : std::vector<std::uint64_t>{};
+    if (auto s = write_sim_result(*world, o.sim_result, h, cps, world->now_us()); !s) {
       spdlog::error("{}", s.error().describe());
       if (rc == kExitOk) rc = kExitRuntime;
     } else {

@@ -78,6 +78,11 @@ SimLockstepStats SimLockstep::stats() const {
   return s;
 }
 
+std::vector<std::uint64_t> SimLockstep::checkpoints() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return checkpoints_;
+}
+
 void SimLockstep::capture_due(std::int64_t t_us) {
   for (std::size_t i = 0; i < cameras_.size(); ++i) {
     const SimCameraEntry& c = cameras_[i];
@@ -159,9 +164,15 @@ void SimLockstep::run(const std::atomic<bool>& stop) {
       });
       stats_.sim_time_us = d;
     }
+    const std::int64_t before = clock_.now_us();
     world_->step_to(d);
-    hash_.store(fold(hash_.load(std::memory_order_relaxed), world_->with([](sim::World& w) { return w.state_hash(); })),
-                std::memory_order_relaxed);
+    const std::uint64_t h =
+        fold(hash_.load(std::memory_order_relaxed), world_->with([](sim::World& w) { return w.state_hash(); }));
+    hash_.store(h, std::memory_order_relaxed);
+    if (d / kCheckpointUs > before / kCheckpointUs) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (checkpoints_.size() < kMaxCheckpoints) checkpoints_.push_back(h);
+    }
     clock_.advance_to_us(d);
   }
 }

@@ -77,6 +77,12 @@ class SimLockstep {
 
   [[nodiscard]] SimLockstepStats stats() const;
   [[nodiscard]] std::uint64_t trajectory_hash() const noexcept { return hash_.load(std::memory_order_relaxed); }
+  // The trajectory hash at every kCheckpointUs of simulated time (from time 0, when the world
+  // starts moving with the first task). The end of a run depends on wall-clock events (a signal,
+  // a time limit checked by the daemon), so two runs are compared on their common checkpoints.
+  static constexpr std::int64_t kCheckpointUs = 10'000'000;
+  static constexpr std::size_t kMaxCheckpoints = 100'000;
+  [[nodiscard]] std::vector<std::uint64_t> checkpoints() const;
 
  private:
   struct Reply {
@@ -102,6 +108,7 @@ class SimLockstep {
   bool released_ = false;
   SimLockstepStats stats_;
   std::atomic<std::uint64_t> hash_{0xCBF29CE484222325ULL};
+  std::vector<std::uint64_t> checkpoints_;  // under mu_
 };
 
 }  // namespace grasp::link
