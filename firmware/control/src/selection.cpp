@@ -96,9 +96,16 @@ std::optional<Selection> TargetSelector::select(const DetectionFrame& frame, Gro
         challenger_frames_ = 0;
       }
       lock_ = held;  // follow the target as it moves in the image
+      dropout_frames_ = 0;
       return Selection{lock_, *match, false};
     }
+    // The locked target is missing from this frame (a detector miss, a moment of occlusion).
+    // Another box takes over only once the target has been missing for lock_frames frames in a
+    // row; until then this frame has no target, so a one-frame dropout cannot hand the arm to
+    // a look-alike.
+    if (base_pick(frame, eligible) && ++dropout_frames_ < cfg_.lock_frames) return std::nullopt;
   }
+  dropout_frames_ = 0;
 
   const auto pick = base_pick(frame, eligible);
   if (!pick) return std::nullopt;

@@ -21,6 +21,8 @@ constexpr std::int64_t kLatencyUs = 5'000;   // capture -> detections
 ControlConfig test_config() {
   ControlConfig c;
   c.controller = ControllerConfig{0.05, 0.0, 1.0, 10.0, 10.0, 1, 1};
+  // The FSM is tested on its own here; the lock (and its dropout rule) in selection_test.
+  c.selection.lock_enabled = false;
   c.fsm.stale_after_us = 100'000;
   c.fsm.hold_timeout_us = 500'000;
   c.fsm.terminate_missed_frames = 5;

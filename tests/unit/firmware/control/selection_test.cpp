@@ -153,10 +153,15 @@ TEST(SelectionLock, FollowsTargetAsItMovesAndMatchesByGroup) {
   EXPECT_EQ(sel.select(frame({obs(1, 0.54, 0.5, 0.7), obs(1, 0.2, 0.5, 0.75)}), kAll)->target.box.cx, 0.54);
 }
 
-TEST(SelectionLock, LostTargetRelocksOnBestCandidate) {
+TEST(SelectionLock, LostTargetRelocksOnBestCandidateAfterLockFrames) {
   TargetSelector sel(lock_cfg(0.1, 3));
   sel.select(frame({obs(0, 0.3, 0.5, 0.9)}), kAll);
-  const auto s = sel.select(frame({obs(0, 0.8, 0.8, 0.5), obs(0, 0.9, 0.1, 0.6)}), kAll);
+  const auto others = frame({obs(0, 0.8, 0.8, 0.5), obs(0, 0.9, 0.1, 0.6)});
+  // Missing for 1 and 2 frames: no target (it may be back next frame), the lock is kept.
+  EXPECT_FALSE(sel.select(others, kAll));
+  EXPECT_FALSE(sel.select(others, kAll));
+  EXPECT_EQ(sel.locked_target().box.cx, 0.3);
+  const auto s = sel.select(others, kAll);  // missing for lock_frames = 3: relock
   ASSERT_TRUE(s);
   EXPECT_EQ(s->index, 1u);
   EXPECT_TRUE(s->switched);
@@ -197,6 +202,18 @@ TEST(SelectionLock, ShiftLockFollowsTheTargetWhereTheArmMovedIt) {
   EXPECT_EQ(sel.select(f, kAll)->index, 1u);
   sel.shift_lock(std::numeric_limits<double>::quiet_NaN(), 0.0);  // ignored
   EXPECT_NEAR(sel.locked_target().box.cx, 0.52, 1e-12);
+}
+
+TEST(SelectionLock, OneFrameDropoutDoesNotHandTheLockToALookAlike) {
+  TargetSelector sel(lock_cfg(0.1, 3));
+  ASSERT_EQ(sel.select(frame({obs(0, 0.5, 0.5, 0.7), obs(0, 0.85, 0.1, 0.6)}), kAll)->index, 0u);
+  // The target is missed in one frame; the look-alike is not picked up in its place ...
+  EXPECT_FALSE(sel.select(frame({obs(0, 0.85, 0.1, 0.6)}), kAll));
+  // ... and the target, back the next frame, is still the lock.
+  const auto s = sel.select(frame({obs(0, 0.85, 0.1, 0.6), obs(0, 0.52, 0.5, 0.65)}), kAll);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->index, 1u);
+  EXPECT_FALSE(s->switched);
 }
 
 }  // namespace

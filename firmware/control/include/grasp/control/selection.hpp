@@ -6,8 +6,10 @@
 // Extension: a target lock with hysteresis. Once a target is chosen it is kept while a
 // matching observation (same group, centre within match_radius) is present; another
 // observation takes over only if its logit exceeds the locked one's by more than
-// `margin` for `frames` consecutive frames. This stops the arm flipping between two
-// boxes with similar logits from one frame to the next.
+// `margin` for `frames` consecutive frames, or once the locked target has been missing
+// for `frames` consecutive frames (until then such a frame selects nothing). This stops the
+// arm flipping between two boxes with similar logits, or to a look-alike when the target
+// drops out of one frame.
 
 #include <cmath>
 #include <cstdint>
@@ -74,7 +76,7 @@ class TargetSelector {
   std::optional<Selection> select(const DetectionFrame& frame, GroupMask eligible) noexcept;
 
   // RT-safe. Drop the lock (new search, new task).
-  void reset() noexcept { locked_ = false; challenger_frames_ = 0; }
+  void reset() noexcept { locked_ = false; challenger_frames_ = 0; dropout_frames_ = 0; }
 
   // RT-safe. Move the locked target's remembered centre by (dx, dy) normalized image units:
   // where the arm's own motion since the last frame has moved it in the image, so the
@@ -100,6 +102,7 @@ class TargetSelector {
   bool locked_ = false;
   Observation lock_{};
   int challenger_frames_ = 0;
+  int dropout_frames_ = 0;  // consecutive frames with candidates but without the locked target
 };
 
 }  // namespace grasp::control
