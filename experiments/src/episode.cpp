@@ -14,6 +14,7 @@
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/ground_truth.hpp"
 #include "grasp/experiments/sim_config.hpp"
+#include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/stats.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/planner/rule_compiler.hpp"
@@ -415,31 +416,23 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
                      o.pose.t.y(), o.pose.t.z(), std::string(sim::to_string(o.support)).c_str(), o.shelf);
       }
     }
-    // Ground truth: which objects belong to which group, where did they end up.
+    // Ground truth: which objects belong to which group, where did they end up (sort_score.hpp,
+    // the same scoring grasp-bench score applies to a daemon run).
     sim::Renderer gt_renderer;
     const auto placed = world.placed_boxes(gt_renderer);
-    const auto objects = world.objects();
-    bool all_ok = true;
-    for (std::size_t i = 0; i < objects.size(); ++i) {
-      const sim::ObjectSpec& s = *objects[i].spec;
-      int group = -1;
-      for (std::size_t g = 0; g < res.goal.groups.size() && group < 0; ++g) {
-        if (object_matches_group(s, res.goal.groups[g].query, res.goal.groups[g].exclude)) group = static_cast<int>(g);
+    std::vector<ObjectFinal> finals;
+    for (const auto& o : world.objects()) {
+      ObjectFinal f{o.spec->name, o.support, std::nullopt};
+      for (const auto& [name, box] : placed) {
+        if (name == o.spec->name) f.shelf_box = box;
       }
-      const auto pb = std::find_if(placed.begin(), placed.end(), [&](const auto& p) { return p.first == s.name; });
-      const bool on_shelf = objects[i].support == sim::Support::kShelf;
-      if (group >= 0) {
-        ++res.objects_of_interest;
-        const bool inside = on_shelf && pb != placed.end() &&
-                            res.goal.groups[static_cast<std::size_t>(group)].region.bounds.contains(pb->second.cx, pb->second.cy);
-        if (inside) ++res.placed_correctly;
-        else all_ok = false;
-        if (on_shelf && !inside) ++res.misplaced;
-      } else if (on_shelf || objects[i].support == sim::Support::kFloor) {
-        ++res.misplaced;
-        all_ok = false;
-      }
+      finals.push_back(std::move(f));
     }
+    auto score = score_sort(res.goal, finals);
+    if (!score) return score.error();
+    res.objects_of_interest = score->objects_of_interest;
+    res.placed_correctly = score->placed_correctly;
+    res.misplaced = score->misplaced;
     // What the host sees: the final shelf view through the same detector.
     world.render(CameraId::kShelf, shelf_renderer, res.final_shelf, &gt);
     auto d = shelf_detector.detect(res.final_shelf, gt, world, queries);
@@ -448,7 +441,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
     res.similarity_final = perception::goal_similarity(goal_boxes, res.final_shelf_detections).score;
     const auto pr = perception::check_placement(res.goal, res.final_shelf_detections);
     res.placement_check = pr.all_placed && pr.groups_without_detections.empty();
-    res.success = all_ok && res.objects_of_interest > 0;
+    res.success = score->success;
     res.outcome = res.success ? "success" : (now >= limit_us ? "timeout" : "incomplete");
     res.detected = res.placed_correctly > 0;
   }
