@@ -6,22 +6,12 @@
 #include <fstream>
 
 #include "grasp/perception/jpeg.hpp"
+#include "test_task.hpp"
 
 namespace grasp::host_report {
 namespace {
 
-GoalState red_on_top() {
-  GoalState g;
-  g.instruction = "put the red objects on the top shelf";
-  g.workspace = default_workspace();
-  Group grp;
-  grp.query = "red objects";
-  grp.region.name = "top shelf";
-  grp.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
-  grp.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  g.groups.push_back(grp);
-  return g;
-}
+GoalState red_on_top() { return link::testing::red_objects_top_shelf_task(3).goal; }
 
 std::vector<std::uint8_t> jpeg(int w = 64, int h = 48) {
   perception::RgbImage img;
