@@ -70,15 +70,18 @@ TEST(ControlTick, TaskCommandIsAppliedOnceAndDetectionsDriveTheFsm) {
   r.io.link_up.store(true);
   run_tick(*r.tick, tick_at(0));
   EXPECT_NE(r.tick->last_output().state, control::TaskState::kIdle);
-  // Fresh detections of group 0 keep it active; the loop passes them through unchanged.
-  for (std::uint64_t n = 1; n < 20; ++n) {
+  // Fresh detections of group 0 reach the FSM unchanged: once the gantry has settled at the
+  // search station (frames captured while it travels are ignored), it goes for the target.
+  bool went_for_it = false;
+  for (std::uint64_t n = 1; n < 1500 && !went_for_it; ++n) {
     const auto info = tick_at(n);
     r.io.detections.put(frame_at(info.wake_us - 1000, 0.7, 0.5));
     run_tick(*r.tick, info);
+    const auto s = r.tick->last_output().state;
+    went_for_it = (s == control::TaskState::kAlign || s == control::TaskState::kApproach) &&
+                  r.tick->last_output().has_target;
   }
-  const auto s = r.tick->last_output().state;
-  EXPECT_TRUE(s == control::TaskState::kAlign || s == control::TaskState::kApproach) << control::to_string(s);
-  EXPECT_TRUE(r.tick->last_output().has_target);
+  EXPECT_TRUE(went_for_it) << control::to_string(r.tick->last_output().state);
 }
 
 TEST(ControlTick, ServoFailureFaultsTheControllerOnTheNextTick) {
