@@ -18,7 +18,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="${GRASP_BIN:-$ROOT/build/host/bin}"
 
 instruction="Place all the blue objects on the top shelf and the metal things on the bottom two shelves"
-out="" seed=1 realtime=0 time_limit=450 in_process=0
+out="" seed=1 realtime=0 time_limit=300 in_process=0
 positional_done=0
 while [ $# -gt 0 ]; do
   case "$1" in
