@@ -19,15 +19,8 @@ cv::Mat to_bgr(const sim::Image& img) {
 }
 
 cv::Mat annotate(const KeyFrame& k, const GoalState& goal) {
-  char caption[160];
-  std::snprintf(caption, sizeof caption, "t=%.1fs %s (%s)", k.t_s, k.state.c_str(), k.label.c_str());
-  render::FrameAnnotation a;
-  a.detections = k.detections;
-  a.goal = &goal;
-  a.has_target = k.has_target;
-  a.target = k.target;
-  a.caption = caption;
-  return render::annotate_frame(to_bgr(k.image), a);
+  return render::annotate_frame(to_bgr(k.image), {k.detections, &goal, k.has_target, k.target,
+                                                  render::key_frame_caption(k.t_s, k.state, k.label)});
 }
 
 cv::Mat final_shelf_view(const EpisodeResult& r) {

@@ -1,6 +1,7 @@
 #include "grasp/render/report.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -33,6 +34,12 @@ void caption_bar(cv::Mat& img, const std::string& text, bool bottom) {
 }
 
 }  // namespace
+
+std::string key_frame_caption(double t_s, const std::string& state, const std::string& why_kept) {
+  char caption[192];
+  std::snprintf(caption, sizeof caption, "t=%.1fs %s (%s)", t_s, state.c_str(), why_kept.c_str());
+  return caption;
+}
 
 cv::Mat bgr_from_rgb(const std::uint8_t* rgb, int width, int height) {
   cv::Mat view(height, width, CV_8UC3, const_cast<std::uint8_t*>(rgb));

@@ -178,15 +178,8 @@ Status TaskRecorder::write(const std::filesystem::path& dir) const {
   for (const auto& k : frames) {
     auto bgr = decode_bgr(k.jpeg);
     if (!bgr) continue;  // a frame the host could not decode was never answered, so never kept
-    char caption[160];
-    std::snprintf(caption, sizeof caption, "t=%.1fs %s (%s)", k.t_s, k.state.c_str(), k.label.c_str());
-    render::FrameAnnotation a;
-    a.detections = k.detections;
-    a.goal = &goal_;
-    a.has_target = k.has_target;
-    a.target = k.target;
-    a.caption = caption;
-    tiles.push_back(render::annotate_frame(*bgr, a));
+    tiles.push_back(render::annotate_frame(
+        *bgr, {k.detections, &goal_, k.has_target, k.target, render::key_frame_caption(k.t_s, k.state, k.label)}));
   }
   if (!shelf.jpeg.empty()) {
     auto bgr = decode_bgr(shelf.jpeg);

@@ -21,6 +21,9 @@ struct FrameAnnotation {
   std::string caption;                    // drawn in a bar at the top
 };
 
+// The caption of a report's key frame: "t=12.3s ALIGN (first detection)".
+std::string key_frame_caption(double t_s, const std::string& state, const std::string& why_kept);
+
 // A copy of `bgr` with the annotation drawn, plus a marker at the image centre (where the
 // paper's controller drives the target box).
 cv::Mat annotate_frame(const cv::Mat& bgr, const FrameAnnotation& annotation);
