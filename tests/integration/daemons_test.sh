@@ -7,18 +7,8 @@
 set -u
 HOST_BIN=$1
 FW_BIN=$2
-T=$(mktemp -d)
-HOST_PID=""
-cleanup() {
-  [ -n "$HOST_PID" ] && kill "$HOST_PID" 2>/dev/null
-  rm -rf "$T"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; echo "--- host log"; cat "$T/host.log" 2>/dev/null; echo "--- fw log"; cat "$T/fw.log" 2>/dev/null; exit 1; }
-wait_for() {  # wait_for SECONDS CMD...: poll a condition, bounded
-  local until=$(( $(date +%s) + $1 )); shift
-  while ! "$@"; do [ "$(date +%s)" -ge "$until" ] && return 1; sleep 0.1; done
-}
+# shellcheck source=process_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/process_lib.sh"
 
 "$HOST_BIN" --version | grep -q '^grasp-host ' || fail "grasp-host --version"
 "$FW_BIN" --version | grep -q '^grasp-fw ' || fail "grasp-fw --version"

@@ -11,18 +11,8 @@ set -u
 HOST_BIN=$1
 FW_BIN=$2
 BENCH_BIN=$3
-T=$(mktemp -d)
-HOST_PID=""
-cleanup() {
-  [ -n "$HOST_PID" ] && kill "$HOST_PID" 2>/dev/null
-  rm -rf "$T"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; for f in "$T"/*/host.log "$T"/*/fw.log; do echo "--- $f"; tail -30 "$f"; done; exit 1; }
-wait_for() {  # wait_for SECONDS CMD...: poll a condition, bounded
-  local until=$(( $(date +%s) + $1 )); shift
-  while ! "$@"; do [ "$(date +%s)" -ge "$until" ] && return 1; sleep 0.1; done
-}
+# shellcheck source=process_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/process_lib.sh"
 od -An -tx1 -N32 /dev/urandom | tr -d ' \n' > "$T/psk"
 "$BENCH_BIN" sim-config --out "$T/fw.json" --host-out "$T/host.json" || fail "sim-config"
 

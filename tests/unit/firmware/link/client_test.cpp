@@ -6,6 +6,7 @@
 #include <atomic>
 
 #include "fake_host.hpp"
+#include "test_task.hpp"
 #include "wait.hpp"
 
 namespace grasp::link {
@@ -54,16 +55,7 @@ TEST(LinkClient, HandshakeBringsLinkUpAndTaskReachesTheMailbox) {
   EXPECT_EQ(host.hello().role, proto::Role::kFirmware);
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
 
-  proto::TaskMsg task;
-  task.task_id = 7;
-  task.goal.instruction = "put the blue objects on the top shelf";
-  task.goal.workspace = default_workspace();
-  Group g;
-  g.query = "blue objects";
-  g.region.name = "top shelf";
-  g.region.boxes = {Box{0.5, 0.17, 0.9, 0.3}};
-  g.region.bounds = Bounds{0.05, 0.95, 0.02, 0.32};
-  task.goal.groups.push_back(g);
+  const proto::TaskMsg task = testing::red_objects_top_shelf_task(7);
   ASSERT_TRUE(host.send(task));
   ASSERT_TRUE(wait_until([&] { return client->tasks().refresh(); }));
   EXPECT_EQ(client->tasks().latest().generation, 1u);
