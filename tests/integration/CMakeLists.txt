@@ -41,3 +41,9 @@ if(TARGET grasp-host AND NOT CMAKE_CROSSCOMPILING)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packages_test.sh ${CMAKE_BINARY_DIR} ${GRASP_AARCH64_BUILD_DIR})
   set_tests_properties(packages_test PROPERTIES TIMEOUT 300 LABELS packaging)
 endif()
+
+# ./grasp deploy against fake ssh/scp (no Pi, no cross build: --packages DIR with stand-in .debs).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME deploy_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${CMAKE_SOURCE_DIR})
+  set_tests_properties(deploy_test PROPERTIES TIMEOUT 60 LABELS integration)
+endif()
