@@ -150,7 +150,8 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
         {"stale_after_ms", "hold_timeout_ms", "tau_similarity", "terminate_missed_frames", "lost_frames",
          "align_frames", "align_tolerance", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms",
          "safe_pose_keeps_claw", "search", "search_stations", "station_timeout_ms", "verify_frames", "verify_radius",
-         "verify_area_ratio", "max_grasp_retries", "latency_compensation", "grasp_when_exhausted", "camera_hfov_deg", "camera_vfov_deg",
+         "verify_area_ratio", "max_grasp_retries", "max_object_attempts", "object_match_deg", "object_timeout_ms",
+         "latency_compensation", "grasp_when_exhausted", "camera_hfov_deg", "camera_vfov_deg",
          "approach"});
   o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
   o.ms("hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
@@ -170,6 +171,9 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   o.num("verify_radius", c.verify_radius, 0.0, 1.5);
   o.num("verify_area_ratio", c.verify_area_ratio, 0.0, 100.0);
   o.integer("max_grasp_retries", c.max_grasp_retries, 0, 1000);
+  o.integer("max_object_attempts", c.max_object_attempts, 0, 1000);
+  o.num("object_match_deg", c.object_match_deg, 0.1, 90.0);
+  o.ms("object_timeout_ms", c.object_timeout_us, 0.0, 86400000.0);
   o.boolean("latency_compensation", c.latency_compensation);
   o.boolean("grasp_when_exhausted", c.grasp_when_exhausted);
   o.num("camera_hfov_deg", c.camera_hfov_deg, 1.0, 179.0);
@@ -363,6 +367,9 @@ nlohmann::json to_json(const ControlConfig& cfg) {
               {"verify_radius", f.verify_radius},
               {"verify_area_ratio", f.verify_area_ratio},
               {"max_grasp_retries", f.max_grasp_retries},
+              {"max_object_attempts", f.max_object_attempts},
+              {"object_match_deg", f.object_match_deg},
+              {"object_timeout_ms", ms_json(f.object_timeout_us)},
               {"latency_compensation", f.latency_compensation},
               {"grasp_when_exhausted", f.grasp_when_exhausted},
               {"camera_hfov_deg", f.camera_hfov_deg},

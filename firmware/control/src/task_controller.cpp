@@ -79,8 +79,18 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   for (std::uint32_t g = 0; g < task.group_count; ++g) {
     const GantryTarget& p = task.groups[g].place_target;
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m)) return false;
+    if (task.groups[g].place_slot_count > kMaxPlaceSlots) return false;
+    for (std::uint32_t k = 0; k < task.groups[g].place_slot_count; ++k) {
+      const GantryTarget& q = task.groups[g].place_slots[k];
+      if (!std::isfinite(q.x_m) || !std::isfinite(q.y_m) || !std::isfinite(q.z_m)) return false;
+    }
   }
   task_ = task;
+  object_count_ = 0;
+  object_next_ = 0;
+  current_object_ = -1;
+  acquired_us_ = -1;
+  objects_given_up_ = 0;
   placed_.fill(0);
   resolved_ = 0;
   placed_total_ = 0;
@@ -198,6 +208,102 @@ void TaskController::grasp_missed(std::int64_t now_us, TickOutput& out) noexcept
   enter(TaskState::kRelease, now_us);
 }
 
+TaskController::Bearing TaskController::bearing_of(const Box& box, std::int64_t capture_us) const noexcept {
+  // A turn of s·F·e degrees centres a box at image error e (F = the field of view): the same
+  // small-angle model the target lock's prediction uses.
+  const PoseSample p = pose_at(capture_us);
+  const ControllerConfig& cc = controller_.config();
+  return Bearing{p.yaw_deg + cc.s_yaw * (box.cx - 0.5) * fsm_.camera_hfov_deg,
+                 p.pitch_deg + cc.s_pitch * (box.cy - 0.5) * fsm_.camera_vfov_deg};
+}
+
+std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept {
+  out.capture_us = in.capture_us;
+  out.count = 0;
+  std::uint32_t dropped = 0;
+  const std::uint32_t n = std::min<std::uint32_t>(in.count, kMaxObservations);
+  const double r2 = fsm_.object_match_deg * fsm_.object_match_deg;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const Observation& o = in.items[i];
+    bool given_up = false;
+    if (is_valid_observation(o)) {
+      const Bearing b = bearing_of(o.box, in.capture_us);
+      for (std::size_t k = 0; k < object_count_ && !given_up; ++k) {
+        const ObjectRecord& r = objects_[k];
+        if (static_cast<int>(k) == keep || r.attempts < fsm_.max_object_attempts || r.station != station_ ||
+            r.group != o.group) {
+          continue;
+        }
+        const double dy = b.yaw_deg - r.bearing.yaw_deg;
+        const double dp = b.pitch_deg - r.bearing.pitch_deg;
+        given_up = dy * dy + dp * dp <= r2;
+      }
+    }
+    if (given_up) {
+      ++dropped;
+    } else {
+      out.items[out.count++] = o;
+    }
+  }
+  return dropped;
+}
+
+int TaskController::note_attempt(const Observation& o, std::int64_t capture_us) noexcept {
+  const Bearing b = bearing_of(o.box, capture_us);
+  const double r2 = fsm_.object_match_deg * fsm_.object_match_deg;
+  int best = -1;
+  double best_d2 = r2;
+  for (std::size_t k = 0; k < object_count_; ++k) {
+    const ObjectRecord& r = objects_[k];
+    if (r.station != station_ || r.group != o.group) continue;
+    const double dy = b.yaw_deg - r.bearing.yaw_deg;
+    const double dp = b.pitch_deg - r.bearing.pitch_deg;
+    const double d2 = dy * dy + dp * dp;
+    if (d2 <= best_d2) {
+      best = static_cast<int>(k);
+      best_d2 = d2;
+    }
+  }
+  if (best < 0) {
+    // New object. When the table is full the oldest record goes: the cost is at most
+    // max_object_attempts more tries at an object already given up.
+    std::size_t slot = object_count_;
+    if (object_count_ < kMaxObjectRecords) {
+      ++object_count_;
+    } else {
+      slot = object_next_;
+      object_next_ = (object_next_ + 1) % kMaxObjectRecords;
+    }
+    objects_[slot] = ObjectRecord{station_, o.group, b, 0};
+    best = static_cast<int>(slot);
+  }
+  ++objects_[static_cast<std::size_t>(best)].attempts;
+  return best;
+}
+
+void TaskController::give_up_current() noexcept {
+  if (fsm_.max_object_attempts <= 0 || current_object_ < 0) return;
+  ObjectRecord& r = objects_[static_cast<std::size_t>(current_object_)];
+  r.attempts = std::max(r.attempts, fsm_.max_object_attempts);
+}
+
+void TaskController::end_attempt(TickOutput& out) noexcept {
+  if (current_object_ < 0) return;
+  if (fsm_.max_object_attempts > 0 &&
+      objects_[static_cast<std::size_t>(current_object_)].attempts >= fsm_.max_object_attempts) {
+    ++objects_given_up_;
+    out.flags |= kFlagObjectGivenUp;
+  }
+  current_object_ = -1;
+}
+
+const GantryTarget& TaskController::place_target_for(int group) const noexcept {
+  const GroupTask& g = task_.groups[static_cast<std::size_t>(std::max(0, group))];
+  if (g.place_slot_count == 0) return g.place_target;
+  const std::uint32_t n = std::min<std::uint32_t>(g.place_slot_count, static_cast<std::uint32_t>(kMaxPlaceSlots));
+  return g.place_slots[placed_[static_cast<std::size_t>(std::max(0, group))] % n];
+}
+
 GroupMask TaskController::eligible_groups() const noexcept {
   const GroupMask all = task_.group_count >= 32 ? ~GroupMask{0} : ((GroupMask{1} << task_.group_count) - 1);
   return all & ~resolved_;
@@ -249,6 +355,7 @@ void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexce
     empty_stations_ = 0;
     station_since_us_ = now_us;
     const auto g = static_cast<std::size_t>(active_group_);
+    current_object_ = -1;  // delivered: not a give-up (its record still counts the attempt)
     ++placed_[g];
     ++placed_total_;
     const std::uint16_t max = task_.groups[g].max_objects;
@@ -297,6 +404,9 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
   }
   if (state_ == TaskState::kSearch && station_ready_us_ >= 0) out.flags |= kFlagStationReady;
+  // Back in SEARCH without a delivery: the attempt at the object worked on has ended (before this
+  // frame's selection, which must not keep that object as a candidate any more).
+  if (state_ == TaskState::kSearch) end_attempt(out);
   // In SEARCH only frames captured at the station, after it settled, describe what is there.
   const bool frame_usable =
       state_ != TaskState::kSearch || (station_ready_us_ >= 0 && in.detections.capture_us >= station_ready_us_);
@@ -321,7 +431,15 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       if (!is_valid_observation(o) || o.group >= task_.group_count) out.flags |= kFlagRejectedObservation;
     }
     if (is_seeking(state_) && frame_usable) {
-      sel = selector_.select(in.detections, eligible_groups());
+      // Given-up objects are not candidates while looking for or centring on one (in APPROACH
+      // the gantry has moved off the station height, where the bearings were measured).
+      const DetectionFrame* frame = &in.detections;
+      DetectionFrame kept;
+      if (fsm_.max_object_attempts > 0 && object_count_ > 0 && state_ != TaskState::kApproach) {
+        out.ignored_observations = drop_given_up(in.detections, kept, current_object_);
+        frame = &kept;
+      }
+      sel = selector_.select(*frame, eligible_groups());
       if (sel) {
         missed_frames_ = 0;
         empty_stations_ = 0;
@@ -372,12 +490,22 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
         aligned_frames_ = 0;
         lost_frames_ = 0;
         open_loop_adjusted_ = false;
+        if (fsm_.max_object_attempts > 0) current_object_ = note_attempt(sel->target, in.detections.capture_us);
+        acquired_us_ = now;
       } else if (missed_frames_ >= fsm_.terminate_missed_frames) {
         station_exhausted(now, out);
         return;
       }
     }
     if (state_ == TaskState::kSearch) return;
+  }
+
+  if ((state_ == TaskState::kAlign || state_ == TaskState::kApproach) && fsm_.object_timeout_us > 0 &&
+      acquired_us_ >= 0 && now - acquired_us_ >= fsm_.object_timeout_us) {
+    // Not grasped in time (never centred, never close): give this object up, look for others.
+    give_up_current();
+    enter_search(now);
+    return;
   }
 
   if (state_ == TaskState::kAlign) {
@@ -442,9 +570,15 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
           grasp_box_ = sel->target.box;
           enter(TaskState::kGrasp, now);
         } else {
-          // Out of reach from here: raise (RELEASE with an open claw) and try the next station.
+          // Out of reach from here: raise (RELEASE with an open claw). With the object memory the
+          // object is given up at this station and the sweep goes on here (others may be in
+          // reach); without it, the next station (this one would find the same object again).
           carrying_ = false;
-          station_advance_pending_ = true;
+          if (fsm_.max_object_attempts > 0 && current_object_ >= 0) {
+            give_up_current();
+          } else {
+            station_advance_pending_ = true;
+          }
           enter(TaskState::kRelease, now);
         }
       }
@@ -516,7 +650,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
   }
 
   if (state_ == TaskState::kPlace) {
-    const GantryTarget& pt = task_.groups[static_cast<std::size_t>(std::max(0, active_group_))].place_target;
+    const GantryTarget& pt = place_target_for(active_group_);
     if (phase_ == 0) {
       // Travel at lift height first so the carried object clears the table.
       target_[idx(Joint::kGantryX)] = pt.x_m;
@@ -639,6 +773,7 @@ TickOutput TaskController::step(const TickInput& in) noexcept {
   out.placed_total = placed_total_;
   out.station = station_;
   out.grasp_retries = static_cast<std::uint32_t>(grasp_retries_);
+  out.objects_given_up = objects_given_up_;
   return out;
 }
 

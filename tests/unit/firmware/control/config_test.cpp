@@ -226,5 +226,13 @@ TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
             "fsm.station_timeout_ms: must be in [0, 86400000], got -5");
 }
 
+TEST(ControlConfigRejects, ObjectMemoryRanges) {
+  EXPECT_EQ(rejection({{"fsm", {{"max_object_attempts", -1}}}}),
+            "fsm.max_object_attempts: must be an integer in [0, 1000], got -1");
+  EXPECT_EQ(rejection({{"fsm", {{"object_match_deg", 0}}}}), "fsm.object_match_deg: must be in [0.1, 90], got 0");
+  EXPECT_EQ(rejection({{"fsm", {{"object_timeout_ms", -1}}}}),
+            "fsm.object_timeout_ms: must be in [0, 86400000], got -1");
+}
+
 }  // namespace
 }  // namespace grasp::control

@@ -1,7 +1,9 @@
 // The task FSM transition table, driven tick by tick with an injected clock.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -59,6 +61,14 @@ class Rig {
 
   // One tick with a fresh frame holding `obs`.
   TickOutput tick(std::initializer_list<Observation> obs = {}) {
+    now += kTickUs;
+    in.now_us = now;
+    in.detections.clear();
+    in.detections.capture_us = now - kLatencyUs;
+    for (const auto& o : obs) in.detections.push(o);
+    return last = ctl.step(in);
+  }
+  TickOutput tick(const std::vector<Observation>& obs) {
     now += kTickUs;
     in.now_us = now;
     in.detections.clear();
@@ -849,9 +859,10 @@ TEST(TaskFsmStations, StationTimeoutAbandonsAStationWhereNothingGetsGrasped) {
   EXPECT_LE(r.now - t0, cfg.fsm.station_timeout_us + kTickUs);
 }
 
-TEST(TaskFsmStations, ExhaustedApproachMovesOnWhenNotGraspingFromThere) {
+TEST(TaskFsmStations, ExhaustedApproachMovesOnWhenNotGraspingFromThereWithoutObjectMemory) {
   ControlConfig cfg = stations_config(2);
   cfg.fsm.grasp_when_exhausted = false;
+  cfg.fsm.max_object_attempts = 0;
   Rig r(cfg);
   r.drive_to(TaskState::kApproach);
   // The box never grows to tau_close: the target is beyond reach from station 0.
@@ -981,6 +992,212 @@ TEST(TaskFsmVerify, GripperReportedMissesCountAsRetries) {
   ASSERT_TRUE(r.run_until(TaskState::kDone));
   EXPECT_TRUE(r.last.has(kFlagTerminatedByMissedFrames));
   EXPECT_EQ(r.last.placed_total, 0u);
+}
+
+// --- object memory: give up on an object by where it was seen ---
+
+// An object fixed in the world at bearing (yaw, pitch): the eye-in-hand camera sees it move as the
+// arm turns, and grow as the approach axis descends (s_yaw = s_pitch = +1 in test_config). The
+// frame is captured half a tick ago, i.e. at the previous tick's command.
+struct WorldObject {
+  double yaw_deg = 10.0;
+  double pitch_deg = -30.0;  // the default search pitch: centred vertically while sweeping
+  std::uint8_t group = 0;
+};
+
+std::vector<Observation> seen(const Rig& r, std::initializer_list<WorldObject> objects) {
+  std::vector<Observation> out;
+  const JointVector& q = r.last.joints;
+  const double z = q[idx(Joint::kGantryZ)];
+  const double size = std::clamp(0.1 + 2.0 * (0.35 - z), 0.1, 0.6);
+  for (const WorldObject& w : objects) {
+    const double cx = 0.5 + (w.yaw_deg - q[idx(Joint::kYaw)]) / r.cfg.fsm.camera_hfov_deg;
+    const double cy = 0.5 + (w.pitch_deg - q[idx(Joint::kPitch)]) / r.cfg.fsm.camera_vfov_deg;
+    if (cx < 0.0 || cx > 1.0 || cy < 0.0 || cy > 1.0) continue;
+    out.push_back(Observation{w.group, Box{cx, cy, size, size}, 0.9});
+  }
+  return out;
+}
+
+struct Tally {
+  int acquisitions = 0;  // SEARCH -> ALIGN
+  int grasps = 0;        // entries into GRASP
+  int ignored_frames = 0;
+};
+
+// Ticks until `until` (or max ticks), showing `objects` in every frame.
+Tally run_seeing(Rig& r, std::initializer_list<WorldObject> objects, TaskState until, int max = 60000) {
+  Tally t;
+  for (int i = 0; i < max && r.last.state != until; ++i) {
+    const TaskState before = r.last.state;
+    const TickOutput o = r.tick(seen(r, objects));
+    if (before == TaskState::kSearch && o.state == TaskState::kAlign) ++t.acquisitions;
+    if (before != TaskState::kGrasp && o.state == TaskState::kGrasp) ++t.grasps;
+    if (o.ignored_observations > 0) ++t.ignored_frames;
+  }
+  return t;
+}
+
+ControlConfig memory_config() {
+  ControlConfig c = test_config();
+  c.fsm.max_object_attempts = 3;
+  c.fsm.object_match_deg = 8.0;
+  return c;
+}
+
+TEST(TaskFsmObjectMemory, OutOfReachObjectIsGivenUpAndTheTaskEnds) {
+  ControlConfig cfg = memory_config();
+  cfg.fsm.grasp_when_exhausted = false;
+  cfg.fsm.tau_close = 0.9;  // never close: beyond reach
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const Tally t = run_seeing(r, {WorldObject{}}, TaskState::kDone);
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_TRUE(r.last.has(kFlagTerminatedByMissedFrames));
+  EXPECT_EQ(t.acquisitions, 1);  // given up at once: out of reach from this station
+  EXPECT_EQ(t.grasps, 0);
+  EXPECT_GT(t.ignored_frames, 0);
+  EXPECT_EQ(r.last.objects_given_up, 1u);
+  EXPECT_EQ(r.last.placed_total, 0u);
+}
+
+TEST(TaskFsmObjectMemory, ObjectMissedEveryTimeIsGivenUpAfterMaxAttempts) {
+  ControlConfig cfg = memory_config();
+  cfg.fsm.verify_frames = 2;          // the camera sees it left on the table after each LIFT
+  cfg.fsm.max_grasp_retries = 100;    // so the station is not given up first
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  bool flagged = false;
+  Tally t;
+  for (int i = 0; i < 100000 && r.last.state != TaskState::kDone; ++i) {
+    const TaskState before = r.last.state;
+    const TickOutput o = r.tick(seen(r, {WorldObject{}}));
+    if (before == TaskState::kSearch && o.state == TaskState::kAlign) ++t.acquisitions;
+    if (before != TaskState::kGrasp && o.state == TaskState::kGrasp) ++t.grasps;
+    flagged |= o.has(kFlagObjectGivenUp);
+  }
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_EQ(t.acquisitions, 3);
+  EXPECT_EQ(t.grasps, 3);
+  EXPECT_TRUE(flagged);
+  EXPECT_EQ(r.last.objects_given_up, 1u);
+  EXPECT_EQ(r.last.placed_total, 0u);
+}
+
+TEST(TaskFsmObjectMemory, WithoutMemoryOnlyTheStationRetryLimitEndsTheAttempts) {
+  ControlConfig cfg = memory_config();
+  cfg.fsm.max_object_attempts = 0;
+  cfg.fsm.verify_frames = 2;
+  cfg.fsm.max_grasp_retries = 10;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const Tally t = run_seeing(r, {WorldObject{}}, TaskState::kDone);
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_EQ(t.grasps, 11);  // max_grasp_retries + 1, then the (only) station is given up
+  EXPECT_EQ(r.last.objects_given_up, 0u);
+}
+
+TEST(TaskFsmObjectMemory, AnotherObjectElsewhereIsStillPursued) {
+  ControlConfig cfg = memory_config();
+  cfg.fsm.grasp_when_exhausted = false;
+  cfg.fsm.tau_close = 0.9;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const WorldObject a{10.0, -30.0, 0};
+  run_seeing(r, {a}, TaskState::kRelease);
+  ASSERT_TRUE(r.run_until(TaskState::kSearch, 2000, [&](Rig& rr) { return rr.tick(seen(rr, {a})); }));
+  // Back at the station, b (30 degrees further) appears next to the given-up a.
+  const WorldObject b{-25.0, -30.0, 0};
+  const Tally t = run_seeing(r, {a, b}, TaskState::kAlign);
+  ASSERT_EQ(r.last.state, TaskState::kAlign);
+  EXPECT_GT(t.ignored_frames, 0);
+  EXPECT_LT(r.last.target.box.cx, 0.5 + 25.0 / cfg.fsm.camera_hfov_deg);  // b, not a
+  // ... and centring on b still drops a (the yaw now points at b).
+  const TickOutput o = r.tick(seen(r, {a, b}));
+  EXPECT_EQ(o.state, TaskState::kAlign);
+}
+
+TEST(TaskFsmObjectMemory, TheSameBearingAtAnotherStationIsAnotherObject) {
+  ControlConfig cfg = stations_config(2);
+  cfg.fsm.max_object_attempts = 3;
+  cfg.fsm.grasp_when_exhausted = false;
+  cfg.fsm.tau_close = 0.9;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const WorldObject a{};
+  const Tally t = run_seeing(r, {a}, TaskState::kSearch, 1);
+  (void)t;
+  // Given up at station 0, the sweep there comes up empty and moves to station 1, where an
+  // object at the same bearing is someone else.
+  int acquisitions_at_1 = 0;
+  for (int i = 0; i < 60000 && r.last.state != TaskState::kDone && acquisitions_at_1 == 0; ++i) {
+    const TaskState before = r.last.state;
+    const TickOutput o = r.tick(seen(r, {a}));
+    if (before == TaskState::kSearch && o.state == TaskState::kAlign && o.station == 1u) ++acquisitions_at_1;
+  }
+  EXPECT_EQ(acquisitions_at_1, 1);
+  EXPECT_EQ(r.last.objects_given_up, 1u);
+}
+
+TEST(TaskFsmObjectMemory, ObjectTimeoutGivesUpAnObjectThatNeverCentres) {
+  ControlConfig cfg = memory_config();
+  cfg.fsm.search_yaw_max_deg = 80.0;
+  cfg.fsm.terminate_missed_frames = 200;  // the sweep reaches 80 degrees before the station is empty
+  cfg.fsm.object_timeout_us = 500'000;
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const WorldObject beyond{110.0, -30.0, 0};  // the yaw joint stops at 90: never centred
+  run_seeing(r, {beyond}, TaskState::kAlign);
+  ASSERT_EQ(r.last.state, TaskState::kAlign);
+  const std::int64_t t0 = r.now;
+  const Tally t = run_seeing(r, {beyond}, TaskState::kDone);
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_EQ(t.acquisitions, 0);  // never acquired again
+  EXPECT_EQ(r.last.objects_given_up, 1u);
+  EXPECT_GE(r.now - t0, cfg.fsm.object_timeout_us - 2 * kTickUs);
+}
+
+// --- place slots ---
+
+TEST(TaskFsmPlaceSlots, SuccessiveObjectsOfAGroupGoToSuccessiveSlots) {
+  ControlConfig cfg = test_config();
+  cfg.fsm.max_object_attempts = 0;
+  Rig r(cfg);
+  Task task = make_task(1, 3);
+  task.groups[0].place_slot_count = 2;
+  task.groups[0].place_slots[0] = GantryTarget{0.20, 0.25, 0.30};
+  task.groups[0].place_slots[1] = GantryTarget{0.40, 0.25, 0.30};
+  r.drive_to(TaskState::kRelease, task);
+  std::vector<double> released_x{r.last.joints[idx(Joint::kGantryX)]};
+  for (int k = 1; k < 3; ++k) {
+    ASSERT_TRUE(r.run_until(TaskState::kSearch));
+    r.settle_search();
+    r.tick({small()});
+    r.tick({small()});
+    ASSERT_EQ(r.tick({big()}).state, TaskState::kGrasp);
+    ASSERT_TRUE(r.run_until(TaskState::kRelease));
+    released_x.push_back(r.last.joints[idx(Joint::kGantryX)]);
+  }
+  ASSERT_EQ(released_x.size(), 3u);
+  EXPECT_NEAR(released_x[0], 0.20, 1e-9);
+  EXPECT_NEAR(released_x[1], 0.40, 1e-9);
+  EXPECT_NEAR(released_x[2], 0.20, 1e-9);  // wraps around
+  EXPECT_TRUE(r.run_until(TaskState::kDone));
+  EXPECT_EQ(r.last.placed_total, 3u);
+}
+
+TEST(TaskFsmPlaceSlots, StartRefusesBadSlots) {
+  Rig r;
+  r.tick();
+  Task task = make_task(1);
+  task.groups[0].place_slot_count = 1;
+  task.groups[0].place_slots[0] = GantryTarget{std::numeric_limits<double>::quiet_NaN(), 0.2, 0.2};
+  EXPECT_FALSE(r.ctl.start(task, r.now));
+  task.groups[0].place_slots[0] = GantryTarget{0.3, 0.2, 0.2};
+  task.groups[0].place_slot_count = kMaxPlaceSlots + 1;
+  EXPECT_FALSE(r.ctl.start(task, r.now));
+  task.groups[0].place_slot_count = kMaxPlaceSlots;
+  EXPECT_TRUE(r.ctl.start(task, r.now));
 }
 
 TEST(TaskFsm, StateNamesAreDistinct) {

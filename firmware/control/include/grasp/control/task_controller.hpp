@@ -111,6 +111,18 @@ struct FsmConfig {
   // from this station: raise and move on to the next station (the station counts as empty).
   bool grasp_when_exhausted = true;
   bool latency_compensation = true;
+  // Object memory (extension): an object the arm cannot deliver (too thin, flat, out of reach,
+  // never centred) stays on the table and is seen again at every sweep, so without a memory a
+  // task never comes up empty and never ends. Each acquisition (SEARCH -> ALIGN) counts an
+  // attempt against the object, identified by where it was seen: the search station, its group
+  // and its bearing (the yaw/pitch that would centre it, from the pose at capture time and the
+  // camera's field of view) within object_match_deg. After max_object_attempts attempts that
+  // did not deliver it, SEARCH and ALIGN ignore it for the rest of the task. 0 = no memory.
+  int max_object_attempts = 3;
+  double object_match_deg = 8.0;
+  // An object not grasped within this long of its acquisition is given up at once (ALIGN that
+  // never converges, APPROACH that never gets close). 0 = never.
+  std::int64_t object_timeout_us = 0;
   double camera_hfov_deg = 62.2;  // PiCam v2
   double camera_vfov_deg = 48.8;
   // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
@@ -120,11 +132,17 @@ struct FsmConfig {
   double lift_to = 0.35;
 };
 
+inline constexpr std::size_t kMaxPlaceSlots = 8;
+
 // One group of the task: where its objects go, and how many to place (0 = until no
-// more are seen).
+// more are seen). With place_slot_count > 0 the n-th object of the group goes to
+// place_slots[n % place_slot_count] (spread over the goal region, so objects are not dropped
+// onto each other); otherwise every object goes to place_target.
 struct GroupTask {
   GantryTarget place_target;
   std::uint16_t max_objects = 0;
+  std::uint32_t place_slot_count = 0;
+  std::array<GantryTarget, kMaxPlaceSlots> place_slots{};
 };
 
 struct Task {
@@ -164,6 +182,7 @@ enum TickFlag : std::uint32_t {
   kFlagStationChanged = 1u << 14,        // SEARCH moved on to the next search station
   kFlagGraspVerified = 1u << 15,         // after LIFT the camera saw the object in the claw
   kFlagStationReady = 1u << 16,          // SEARCH: the gantry has settled at the station
+  kFlagObjectGivenUp = 1u << 17,         // an object was given up this tick (object memory)
 };
 
 struct TickOutput {
@@ -181,6 +200,8 @@ struct TickOutput {
   std::uint32_t placed_total = 0;             // objects released at a place target this task
   std::uint32_t station = 0;                  // current search station index
   std::uint32_t grasp_retries = 0;            // consecutive missed grasps at this station
+  std::uint32_t objects_given_up = 0;         // objects given up this task (object memory)
+  std::uint32_t ignored_observations = 0;     // this frame's boxes of given-up objects
   [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
 };
 
@@ -238,6 +259,22 @@ class TaskController {
   // station in a row was. Returns true when the task ended.
   bool station_exhausted(std::int64_t now_us, TickOutput& out) noexcept;
   void grasp_missed(std::int64_t now_us, TickOutput& out) noexcept;
+  // Object memory. The bearing (yaw, pitch in degrees) that would centre `box`, seen in the
+  // frame captured at capture_us.
+  struct Bearing {
+    double yaw_deg = 0.0;
+    double pitch_deg = 0.0;
+  };
+  [[nodiscard]] Bearing bearing_of(const Box& box, std::int64_t capture_us) const noexcept;
+  // Copies `in` without the boxes of given-up objects at this station (all but `keep`, the
+  // object being worked on); returns how many were dropped.
+  std::uint32_t drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept;
+  // Counts an attempt at the object `o` seen at capture_us; returns its record index.
+  int note_attempt(const Observation& o, std::int64_t capture_us) noexcept;
+  void give_up_current() noexcept;  // the object being worked on gets no more attempts
+  // The attempt at current_object_ ended without a delivery (SEARCH again): report a give-up.
+  void end_attempt(TickOutput& out) noexcept;
+  [[nodiscard]] const GantryTarget& place_target_for(int group) const noexcept;
 
   FsmConfig fsm_;
   ArmModel arm_;
@@ -271,6 +308,19 @@ class TaskController {
   std::int64_t verify_after_us_ = -1;      // only frames captured after this count
   bool station_advance_pending_ = false;   // abandon the station once the claw is open again
   Box grasp_box_{};                        // the target's box when GRASP began
+  struct ObjectRecord {
+    std::uint32_t station = 0;
+    std::uint8_t group = 0;
+    Bearing bearing{};
+    int attempts = 0;
+  };
+  static constexpr std::size_t kMaxObjectRecords = 32;
+  std::array<ObjectRecord, kMaxObjectRecords> objects_{};
+  std::size_t object_count_ = 0;
+  std::size_t object_next_ = 0;            // ring position to overwrite when the table is full
+  int current_object_ = -1;                // record of the object being worked on (-1: none)
+  std::int64_t acquired_us_ = -1;          // when current_object_ was acquired
+  std::uint32_t objects_given_up_ = 0;
   // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
   static constexpr std::size_t kPoseHistory = 1024;
   std::array<PoseSample, kPoseHistory> history_{};
