@@ -97,7 +97,13 @@ Result<Scenario> generate_scenario(const ScenarioSpec& spec) {
   };
   auto add_anywhere = [&](std::string_view name) -> Result<bool> {
     for (int attempt = 0; attempt < 400; ++attempt) {
-      auto r = add(name, rng.uniform(kXMin, kXMax), rng.uniform(kYMin, kYMax));
+      // Two draws as two statements: as two arguments of one call their order is unspecified,
+      // and GCC evaluated them right to left on x86-64 but left to right on aarch64, so the
+      // same seed laid out a different table on the Pi. y first keeps the x86-64 layouts
+      // (and the figures recorded with them).
+      const double y = rng.uniform(kYMin, kYMax);
+      const double x = rng.uniform(kXMin, kXMax);
+      auto r = add(name, x, y);
       if (!r) return r.error();
       if (*r > 0.0) return true;
     }

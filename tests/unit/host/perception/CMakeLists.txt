@@ -33,13 +33,7 @@ if(TARGET grasp_gdino)
 endif()
 
 # The embedded detector on the simulator's renders, when firmware/sim is in the build.
-# The sorting frames are native only: under the aarch64 build (qemu) the detector finds 3 of the
-# 4 objects there (best IoU 0.14-0.31 against >= 0.5) while the native build finds all: a
-# cross-architecture numeric difference, reported with issue 6, not a qemu timing effect.
 if(TARGET grasp_sim)
-  set(_sim_frame_sources sim_frames_test.cpp)
-  if(NOT CMAKE_CROSSCOMPILING)
-    list(APPEND _sim_frame_sources sim_sorting_frames_test.cpp)
-  endif()
-  grasp_add_test(perception_sim_frames_test SOURCES ${_sim_frame_sources} LIBS grasp_perception grasp_sim)
+  grasp_add_test(perception_sim_frames_test SOURCES sim_frames_test.cpp sim_sorting_frames_test.cpp
+    LIBS grasp_perception grasp_sim)
 endif()
