@@ -2,17 +2,10 @@
 
 #include <cmath>
 
+#include "grasp/calib/place_slots.hpp"
+
 namespace grasp::link {
 
-namespace {
-bool set_axis(control::GantryTarget& t, const std::string& axis, double v) {
-  if (axis == "gantry_x_m") t.x_m = v;
-  else if (axis == "gantry_y_m") t.y_m = v;
-  else if (axis == "gantry_z_m") t.z_m = v;
-  else return false;
-  return true;
-}
-}  // namespace
 
 Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   const auto& groups = msg.goal.groups;
@@ -25,19 +18,16 @@ Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   task.group_count = static_cast<std::uint32_t>(groups.size());
   std::vector<std::string> queries;
   for (std::size_t i = 0; i < groups.size(); ++i) {
-    const Bounds& b = groups[i].region.bounds;
-    const Eigen::Vector2d centre{(b.x_min + b.x_max) / 2.0, (b.y_min + b.y_max) / 2.0};
-    const Eigen::Vector2d p = calib_.shelf_to_gantry.apply(centre);
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) {
-      return make_error(ErrorCode::kInvalidArgument,
-                        "task: groups[" + std::to_string(i) + "] region centre maps outside the gantry plane");
+    const std::vector<Eigen::Vector2d> slots =
+        calib::place_slot_points(groups[i].region, calib::kSlotsPerBox, control::kMaxPlaceSlots);
+    control::GroupTask& g = task.groups[i];
+    g.place_slot_count = 0;
+    for (const Eigen::Vector2d& uv : slots) {
+      auto p = calib::to_gantry(calib_, uv);
+      if (!p) return make_error(p.error().code, "task: groups[" + std::to_string(i) + "] region: " + p.error().message);
+      g.place_slots[g.place_slot_count++] = control::GantryTarget{p->x_m, p->y_m, p->z_m};
     }
-    control::GantryTarget t;
-    if (!set_axis(t, calib_.plane_axes[0], p.x()) || !set_axis(t, calib_.plane_axes[1], p.y()) ||
-        !set_axis(t, calib_.fixed_axis, calib_.fixed_m)) {
-      return make_error(ErrorCode::kInvalidArgument, "task: calibration names an unknown gantry axis");
-    }
-    task.groups[i].place_target = t;
+    g.place_target = g.place_slots[0];
     task.groups[i].max_objects = 0;
     queries.push_back(groups[i].query);
   }

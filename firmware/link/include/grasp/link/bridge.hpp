@@ -2,9 +2,10 @@
 // Link messages -> the control FSM's inputs (pure; start-up/link-thread code, it allocates only
 // in set_task).
 //
-//   TaskMsg (a GoalState)  -> control::Task: one GroupTask per goal group, its place target the
-//                             centre of the group's region phi mapped from shelf-image
-//                             coordinates to the gantry through the shelf calibration.
+//   TaskMsg (a GoalState)  -> control::Task: one GroupTask per goal group, its place slots
+//                             spread over the group's region boxes (calib::place_slot_points)
+//                             and mapped from shelf-image coordinates to the gantry through the
+//                             shelf calibration; place_target is the first slot.
 //   DetectionsMsg          -> control::DetectionFrame: each detection's label is matched to the
 //                             task's group queries (the detector only returns query labels), so
 //                             Observation::group is that group's index; labels of no group are
@@ -27,7 +28,7 @@ class TaskBridge {
   explicit TaskBridge(calib::ShelfCalibration calibration) : calib_(std::move(calibration)) {}
 
   // Builds the control task for `msg` and remembers its group queries. Errors: no groups, too
-  // many groups, or a region whose centre maps outside the plane (NaN).
+  // many groups, or a region point that maps outside the plane (NaN).
   Result<control::Task> set_task(const proto::TaskMsg& msg);
 
   // RT-safe apart from string comparisons (no allocation).
