@@ -1,6 +1,5 @@
 #include "grasp/app/config.hpp"
 
-#include <fstream>
 #include <initializer_list>
 #include <set>
 
@@ -239,16 +238,6 @@ Result<FwConfig> parse_fw_config(const json& j) {
     cfg.control = std::move(*control);
   }
   if (Status s = validate(cfg.loop); !s) return s.error();
-  return cfg;
-}
-
-Result<FwConfig> load_fw_config(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) return make_error(ErrorCode::kNotFound, "config: cannot open " + file.string());
-  json j = json::parse(in, nullptr, /*allow_exceptions=*/false, /*ignore_comments=*/true);
-  if (j.is_discarded()) return make_error(ErrorCode::kBadJson, "config: " + file.string() + " is not valid JSON");
-  auto cfg = parse_fw_config(j);
-  if (!cfg) return make_error(cfg.error().code, file.string() + ": " + cfg.error().message);
   return cfg;
 }
 

@@ -36,13 +36,26 @@ int main(int argc, char** argv) {
   bl->add_option("--histogram-max-us", bench.histogram_max_us, "histogram range (1 us buckets)")
       ->check(CLI::Range(100, 100000));
 
-  std::string config_path;
-  auto* cc = app.add_subcommand("check-config", "validate a config file and print the effective config");
-  cc->add_option("file", config_path, "JSON config")->required();
+  // check-config and probe read the file exactly as `run` does (grasp::link::load_daemon_config),
+  // with the same overrides, so checking /etc/grasp/firmware.json checks what the service loads.
+  auto add_overrides = [](CLI::App* sub, grasp::link::RunOptions& o) {
+    sub->add_option("--backend", o.backend, "config (default), sim, replay or hardware")
+        ->check(CLI::IsMember({"config", "sim", "replay", "hardware"}));
+    sub->add_option("--host", o.host, "grasp-host address (overrides link.host)");
+    sub->add_option("--port", o.port, "grasp-host port (overrides link.port)")->check(CLI::Range(1, 65535));
+    sub->add_option("--robot-name", o.robot_name, "this robot's name (overrides link.robot_name)");
+    sub->add_option("--psk-file", o.psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  };
+  grasp::link::RunOptions check_opts;
+  auto* cc = app.add_subcommand("check-config",
+                                "validate a whole grasp-fw run config file (every section) and print the effective config");
+  cc->add_option("file", check_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
+  add_overrides(cc, check_opts);
 
-  std::string probe_path;
+  grasp::link::RunOptions probe_opts;
   auto* pr = app.add_subcommand("probe", "open the servo and cameras a config names and report");
-  pr->add_option("file", probe_path, "JSON config")->required();
+  pr->add_option("file", probe_opts.config_path, "JSON config")->required();
+  add_overrides(pr, probe_opts);
 
   // run: the daemon (firmware/link/daemon.hpp; exit codes 0 ok, 1 runtime, 2 config).
   grasp::link::RunOptions run_opts;
@@ -65,7 +78,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e9));
   rn->add_option("--sim-result", run_opts.sim_result, "sim backend: write the world's ground truth (JSON) here at exit");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // CLI11's own codes (106 for a missing argument, ...) would break the documented contract:
+    // every usage error is exit 2, like a config error (--help and --version stay 0).
+    const int rc = app.exit(e);
+    return rc == 0 ? grasp::link::kExitOk : grasp::link::kExitConfig;
+  }
 
   if (*rn) return grasp::link::run_daemon(run_opts);
 
@@ -84,20 +104,22 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*cc) {
-    auto cfg = grasp::app::load_fw_config(config_path);
-    if (!cfg) {
-      spdlog::error("{}", cfg.error().message);
-      return 2;
+    const auto loaded = grasp::link::load_daemon_config(check_opts);
+    if (!loaded.config) {
+      for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", check_opts.config_path, e);
+      fmt::print(stderr, "{}: {} error(s)\n", check_opts.config_path, loaded.errors.size());
+      return grasp::link::kExitConfig;
     }
-    std::cout << grasp::app::to_json(*cfg).dump(2) << "\n";
-    return 0;
+    std::cout << grasp::link::to_json(*loaded.config).dump(2) << "\n";
+    return grasp::link::kExitOk;
   }
   if (*pr) {
-    auto cfg = grasp::app::load_fw_config(probe_path);
-    if (!cfg) {
-      spdlog::error("{}", cfg.error().message);
-      return 2;
+    const auto loaded = grasp::link::load_daemon_config(probe_opts);
+    if (!loaded.config) {
+      for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", probe_opts.config_path, e);
+      return grasp::link::kExitConfig;
     }
+    const grasp::app::FwConfig* cfg = &loaded.config->fw;
     grasp::hal::SteadyClock clock;
     int failures = 0;
     auto servo = grasp::app::make_hardware_servo(cfg->servo, clock);

@@ -1,5 +1,6 @@
 #include "grasp/link/daemon.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <chrono>
@@ -33,19 +34,6 @@
 
 namespace grasp::link {
 namespace {
-
-struct RunSection {
-  std::string backend = "config";
-  std::int64_t sim_seed = 1;
-  std::int64_t shutdown_timeout_ms = 3'000;
-  std::int64_t telemetry_period_ms = 200;
-  std::int64_t stats_interval_s = 30;
-  std::string log_level = "info";
-  bool sim_realtime = false;                // sim backend: pace the world in real time (for watching)
-  std::int64_t sim_reply_latency_ms = 100;  // lockstep: capture -> reply, simulated
-  std::int64_t sim_reply_timeout_ms = 2'000;  // lockstep: real time to wait for a reply
-  bool exit_when_done = false;              // shut down (safe pose first) when a task ends DONE
-};
 
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
   constexpr std::string_view p = "run";
@@ -172,77 +160,157 @@ Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint
   return {};
 }
 
+
 Result<nlohmann::json> read_json(const std::string& path) {
   std::ifstream in(path);
-  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot read");
+  if (!in) return make_error(ErrorCode::kNotFound, "cannot read the file");
   auto j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_discarded()) return make_error(ErrorCode::kBadJson, path + ": not valid JSON");
-  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, path + ": must be a JSON object");
+  if (j.is_discarded()) return make_error(ErrorCode::kBadJson, "not valid JSON");
+  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, "must be a JSON object");
   return j;
 }
 
 }  // namespace
 
+DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& o) {
+  DaemonConfigLoad out;
+  auto& errors = out.errors;
+  if (!file.is_object()) {
+    errors.push_back("config: must be a JSON object");
+    return out;
+  }
+  DaemonConfig cfg;
+  // The daemon's own sections are taken out here; the rest is grasp-fw's (app/config.hpp).
+  static constexpr std::string_view kDaemonKeys[] = {"link", "run", "calibration"};
+  static constexpr std::string_view kFwKeys[] = {"loop", "servo", "cameras", "jpeg", "control"};
+  nlohmann::json fw_j = nlohmann::json::object();
+  for (const auto& [key, value] : file.items()) {
+    const auto is = [&](const auto& keys) { return std::find(std::begin(keys), std::end(keys), key) != std::end(keys); };
+    if (is(kFwKeys)) {
+      fw_j[key] = value;
+    } else if (!is(kDaemonKeys)) {
+      errors.push_back(key + ": unknown key (allowed: link, run, calibration, loop, servo, cameras, jpeg, control)");
+    }
+  }
+
+  // run
+  const nlohmann::json run_j = file.contains("run") ? file.at("run") : nlohmann::json::object();
+  bool run_ok = true;
+  if (auto s = parse_run_section(run_j, cfg.run); !s) {
+    errors.push_back(s.error().message);
+    run_ok = false;
+  }
+  if (!o.backend.empty()) cfg.run.backend = o.backend;
+  if (!o.log_level.empty()) cfg.run.log_level = o.log_level;
+  if (o.realtime) cfg.run.sim_realtime = true;
+  if (o.exit_when_done) cfg.run.exit_when_done = true;
+  if (run_ok && !valid_backend(cfg.run.backend)) {
+    errors.push_back("run.backend: must be config, sim, replay or hardware; got \"" + cfg.run.backend + "\"");
+  }
+  if (run_ok && !valid_level(cfg.run.log_level)) {
+    errors.push_back("run.log_level: must be trace, debug, info, warn, error, critical or off; got \"" +
+                     cfg.run.log_level + "\"");
+  }
+
+  // link (flags > environment > file, as documented in docs/DAEMONS.md)
+  nlohmann::json link_j = file.contains("link") ? file.at("link") : nlohmann::json::object();
+  if (link_j.is_object()) {
+    if (!o.host.empty()) link_j["host"] = o.host;
+    if (o.port >= 0) link_j["port"] = o.port;
+    if (!o.robot_name.empty()) link_j["robot_name"] = o.robot_name;
+    if (!o.psk_file.empty()) {
+      link_j.erase("psk_hex");
+      link_j["psk_file"] = o.psk_file;
+    } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
+      link_j.erase("psk_file");
+      link_j["psk_hex"] = env;
+    }
+  }
+  if (auto l = parse_client_config(link_j); l) {
+    cfg.link = std::move(*l);
+  } else {
+    const bool about_key = l.error().message.find("psk") != std::string::npos;
+    errors.push_back(l.error().message + (about_key ? " (generate a key with: openssl rand -hex 32)" : ""));
+  }
+
+  // calibration
+  if (file.contains("calibration")) {
+    if (auto c = calib::shelf_calibration_from_json(file.at("calibration")); c) {
+      cfg.calibration = *c;
+    } else {
+      errors.push_back(c.error().message);
+    }
+  }
+
+  // grasp-fw's sections: parse_fw_config stops at its first problem, so on failure each section
+  // is parsed alone to report the first problem of every one of them.
+  if (auto fw = app::parse_fw_config(fw_j); fw) {
+    cfg.fw = std::move(*fw);
+  } else {
+    const std::size_t before = errors.size();
+    for (const auto& [key, value] : fw_j.items()) {
+      if (auto one = app::parse_fw_config(nlohmann::json{{key, value}}); !one) errors.push_back(one.error().message);
+    }
+    if (errors.size() == before) errors.push_back(fw.error().message);  // a rule across sections
+  }
+
+  if (errors.empty()) {
+    if (cfg.run.backend == "sim") {
+      cfg.fw.servo.backend = app::ServoBackend::kSim;
+      cfg.fw.effector_camera.backend = app::CameraBackend::kSim;
+      if (cfg.fw.shelf_camera.backend != app::CameraBackend::kNone) cfg.fw.shelf_camera.backend = app::CameraBackend::kSim;
+    } else if (cfg.run.backend == "replay") {
+      for (auto* cam : {&cfg.fw.effector_camera, &cfg.fw.shelf_camera}) {
+        if (cam->backend != app::CameraBackend::kNone) cam->backend = app::CameraBackend::kReplay;
+      }
+    } else if (cfg.run.backend == "hardware" && cfg.fw.servo.backend == app::ServoBackend::kSim) {
+      errors.push_back("servo.backend: \"sim\" with --backend hardware (run.backend)");
+    }
+  }
+  if (!o.sim_result.empty() && cfg.run.backend != "sim") errors.push_back("--sim-result needs --backend sim");
+  if (errors.empty()) out.config = std::move(cfg);
+  return out;
+}
+
+DaemonConfigLoad load_daemon_config(const RunOptions& o) {
+  auto j = read_json(o.config_path);
+  if (!j) {
+    DaemonConfigLoad out;
+    out.errors.push_back(j.error().message);
+    return out;
+  }
+  return parse_daemon_config(*j, o);
+}
+
+nlohmann::json to_json(const DaemonConfig& c) {
+  nlohmann::json j = app::to_json(c.fw);
+  j["link"] = to_json(c.link);
+  j["calibration"] = calib::to_json(c.calibration);
+  j["run"] = {{"backend", c.run.backend},
+              {"sim_seed", c.run.sim_seed},
+              {"shutdown_timeout_ms", c.run.shutdown_timeout_ms},
+              {"telemetry_period_ms", c.run.telemetry_period_ms},
+              {"stats_interval_s", c.run.stats_interval_s},
+              {"log_level", c.run.log_level},
+              {"sim_realtime", c.run.sim_realtime},
+              {"sim_reply_latency_ms", c.run.sim_reply_latency_ms},
+              {"sim_reply_timeout_ms", c.run.sim_reply_timeout_ms},
+              {"exit_when_done", c.run.exit_when_done}};
+  return j;
+}
+
 int run_daemon(const RunOptions& o) {
   // ---- configuration (all errors: exit 2) ----
-  auto file = read_json(o.config_path);
-  if (!file) {
-    spdlog::error("{}", file.error().message);
+  auto loaded = load_daemon_config(o);
+  if (!loaded.config) {
+    for (const auto& e : loaded.errors) spdlog::error("{}: {}", o.config_path, e);
     return kExitConfig;
   }
-  nlohmann::json j = std::move(*file);
-  auto fail_config = [&](const std::string& m) {
-    spdlog::error("{}: {}", o.config_path, m);
-    return kExitConfig;
-  };
-  nlohmann::json link_j = j.contains("link") ? j["link"] : nlohmann::json::object();
-  nlohmann::json calib_j = j.contains("calibration") ? j["calibration"] : nlohmann::json();
-  nlohmann::json run_j = j.contains("run") ? j["run"] : nlohmann::json::object();
-  j.erase("link");
-  j.erase("calibration");
-  j.erase("run");
-  RunSection run;
-  if (auto s = parse_run_section(run_j, run); !s) return fail_config(s.error().message);
-  if (!o.backend.empty()) run.backend = o.backend;
-  if (!o.log_level.empty()) run.log_level = o.log_level;
-  if (o.realtime) run.sim_realtime = true;
-  if (o.exit_when_done) run.exit_when_done = true;
-  if (!valid_backend(run.backend)) return fail_config("run.backend: must be config, sim, replay or hardware; got \"" + run.backend + "\"");
-  if (!valid_level(run.log_level)) return fail_config("run.log_level: must be trace, debug, info, warn, error, critical or off");
+  const RunSection run = loaded.config->run;
+  const ClientConfig link_cfg = loaded.config->link;
+  const calib::ShelfCalibration calibration = loaded.config->calibration;
+  app::FwConfig* fw = &loaded.config->fw;
   spdlog::set_level(spdlog::level::from_str(run.log_level));
-
-  if (!o.host.empty()) link_j["host"] = o.host;
-  if (o.port >= 0) link_j["port"] = o.port;
-  if (!o.robot_name.empty()) link_j["robot_name"] = o.robot_name;
-  if (!o.psk_file.empty()) {
-    link_j.erase("psk_hex");
-    link_j["psk_file"] = o.psk_file;
-  } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
-    link_j.erase("psk_file");
-    link_j["psk_hex"] = env;
-  }
-  auto link_cfg = parse_client_config(link_j);
-  if (!link_cfg) return fail_config(link_cfg.error().message + " (generate a key with: openssl rand -hex 32)");
-  calib::ShelfCalibration calibration;
-  if (!calib_j.is_null()) {
-    auto c = calib::shelf_calibration_from_json(calib_j);
-    if (!c) return fail_config(c.error().message);
-    calibration = *c;
-  }
-  auto fw = app::parse_fw_config(j);
-  if (!fw) return fail_config(fw.error().message);
-  if (run.backend == "sim") {
-    fw->servo.backend = app::ServoBackend::kSim;
-    fw->effector_camera.backend = app::CameraBackend::kSim;
-    if (fw->shelf_camera.backend != app::CameraBackend::kNone) fw->shelf_camera.backend = app::CameraBackend::kSim;
-  } else if (run.backend == "replay") {
-    for (auto* cam : {&fw->effector_camera, &fw->shelf_camera}) {
-      if (cam->backend != app::CameraBackend::kNone) cam->backend = app::CameraBackend::kReplay;
-    }
-  } else if (run.backend == "hardware") {
-    if (fw->servo.backend == app::ServoBackend::kSim) return fail_config("servo.backend: \"sim\" with --backend hardware");
-  }
-  if (!o.sim_result.empty() && run.backend != "sim") return fail_config("--sim-result needs --backend sim");
 
   // ---- backends (errors: exit 1) ----
   hal::SteadyClock clock;
@@ -360,7 +428,7 @@ int run_daemon(const RunOptions& o) {
       io.similarity.put(app::SimilarityReading{u.msg.goal_similarity, u.capture_us});
     }
   };
-  ClientConfig cc = *link_cfg;
+  ClientConfig cc = link_cfg;
   cc.now_us = [&clock] { return clock.now_us(); };
   auto client = Client::create(cc, hooks);
   if (!client) {

@@ -1,11 +1,8 @@
 #include <gtest/gtest.h>
 
-#include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "grasp/app/config.hpp"
-#include "../hal/temp_dir.hpp"
 
 using namespace grasp::app;
 using nlohmann::json;
@@ -75,25 +72,4 @@ TEST(FwConfig, ToJsonRoundTrips) {
   EXPECT_EQ(to_json(*a), to_json(*b));
   EXPECT_EQ(b->servo.sysfs_channels.size(), 2u);
   EXPECT_EQ(b->servo.sysfs_channels[1].chip, 1u);
-}
-
-TEST(FwConfig, LoadNamesTheFileOnErrors) {
-  grasp::hal::testing::TempDir d;
-  const auto bad = d.path() / "fw.json";
-  std::ofstream(bad) << R"({"loop": {"rate_hz": 0}})";
-  auto r = load_fw_config(bad);
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find(bad.string() + ": loop.rate_hz"), std::string::npos);
-  std::ofstream(d.path() / "broken.json") << "{ nope";
-  auto j = load_fw_config(d.path() / "broken.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_NE(j.error().message.find("not valid JSON"), std::string::npos);
-  EXPECT_FALSE(load_fw_config(d.path() / "absent.json").ok());
-}
-
-TEST(FwConfig, ShippedExampleConfigParses) {
-  auto r = load_fw_config(GRASP_FW_EXAMPLE_CONFIG);
-  ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_EQ(r->servo.backend, ServoBackend::kPca9685);
-  EXPECT_EQ(r->servo.pca9685_channels, r->control.arm.actuator_count);
 }

@@ -5,6 +5,9 @@
 //   "servo.backend: must be one of sim, gpiod, sysfs_pwm, pca9685, got \"pwm\""
 // Unknown keys are errors so a typo cannot pass silently. Missing keys keep their defaults.
 // The "control" section is parsed by grasp::control::parse_control_config.
+// These are grasp-fw's sections of the daemon's config file; the file itself (with the daemon's
+// "link", "run" and "calibration" sections) is read by grasp::link::load_daemon_config
+// (firmware/link/daemon.hpp), the one parser that run, check-config and probe share.
 //
 //   { "loop":    { "rate_hz": 50, "rt_priority": 50, "lock_memory": true, "cpu": -1 },
 //     "servo":   { "backend": "sim",
@@ -69,7 +72,6 @@ struct FwConfig {
 };
 
 Result<FwConfig> parse_fw_config(const nlohmann::json& j);
-Result<FwConfig> load_fw_config(const std::filesystem::path& file);  // names the file in errors
 nlohmann::json to_json(const FwConfig& config);
 
 }  // namespace grasp::app

@@ -26,9 +26,20 @@
 //
 // Exit codes: 0 clean shutdown; 1 runtime failure (a device or the loop could not start);
 // 2 bad config or flags.
+//
+// load_daemon_config is the one parser of that file: `run`, `check-config` and `probe` all use it,
+// so a file check-config accepts is a file run accepts, and the other way round.
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "grasp/app/config.hpp"
+#include "grasp/calib/homography.hpp"
+#include "grasp/link/client.hpp"
 
 namespace grasp::link {
 
@@ -51,6 +62,43 @@ struct RunOptions {
                                  // this long on the loop clock (simulated time in lockstep)
   std::string sim_result;   // sim backend: write the world's ground truth here at exit (JSON)
 };
+
+// The "run" section (see above).
+struct RunSection {
+  std::string backend = "config";
+  std::int64_t sim_seed = 1;
+  std::int64_t shutdown_timeout_ms = 3'000;
+  std::int64_t telemetry_period_ms = 200;
+  std::int64_t stats_interval_s = 30;
+  std::string log_level = "info";
+  bool sim_realtime = false;                  // sim backend: pace the world in real time (for watching)
+  std::int64_t sim_reply_latency_ms = 100;    // lockstep: capture -> reply, simulated
+  std::int64_t sim_reply_timeout_ms = 2'000;  // lockstep: real time to wait for a reply
+  bool exit_when_done = false;                // shut down (safe pose first) when a task ends DONE
+};
+
+// The whole config file, validated, with RunOptions' overrides applied (backend, host, port,
+// robot name, key; GRASP_LINK_PSK from the environment as documented).
+struct DaemonConfig {
+  RunSection run;
+  ClientConfig link;
+  calib::ShelfCalibration calibration;  // identity when the file has no "calibration"
+  app::FwConfig fw;
+};
+
+// Every section is checked even after an earlier one failed, so one pass over a file lists its
+// problems: one message per section at fault (the first problem in it), each naming the key,
+// e.g. "link.port: must be an integer in [1, 65535], got 0". `config` is set iff `errors` is empty.
+struct DaemonConfigLoad {
+  std::optional<DaemonConfig> config;
+  std::vector<std::string> errors;
+};
+
+// Reads options.config_path (strict JSON, an object) and parses it; file errors name the file.
+DaemonConfigLoad load_daemon_config(const RunOptions& options);
+DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& options);
+// The effective config as JSON (check-config prints it); never the key material.
+nlohmann::json to_json(const DaemonConfig& config);
 
 int run_daemon(const RunOptions& options);
 
