@@ -264,10 +264,18 @@ Status write_chart_png(const std::filesystem::path& path, const std::vector<Epis
 }
 
 std::string progress_bar(std::size_t done, std::size_t total, const std::string& note, int width) {
-  const double f = total == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total);
-  const int filled = static_cast<int>(std::lround(f * width));
-  std::string bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
-                    std::string(static_cast<std::size_t>(width - filled), '.') + "] ";
+  // Built by appending, not as "[" + std::string(...): GCC 12 inlines that operator+ into an
+  // insert at 0 and reports a false -Wrestrict (GCC bug 105329). Clamped: done > total (a resumed
+  // run) must not make the '.' count negative, which would throw std::length_error.
+  const double f = total == 0 ? 1.0 : std::clamp(static_cast<double>(done) / static_cast<double>(total), 0.0, 1.0);
+  const std::size_t w = width > 0 ? static_cast<std::size_t>(width) : 0;
+  const std::size_t filled = std::min(w, static_cast<std::size_t>(std::lround(f * static_cast<double>(w))));
+  std::string bar;
+  bar.reserve(w + 3);
+  bar += '[';
+  bar.append(filled, '#');
+  bar.append(w - filled, '.');
+  bar += "] ";
   char counts[32];
   std::snprintf(counts, sizeof counts, "%4zu/%-4zu ", done, total);
   std::string n = note.size() > 60 ? note.substr(0, 59) + "." : note;
