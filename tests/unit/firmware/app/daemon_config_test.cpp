@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "grasp/link/daemon.hpp"
 #include "../hal/temp_dir.hpp"
+#include "grasp/link/daemon.hpp"
 
 using grasp::link::DaemonConfigLoad;
 using grasp::link::load_daemon_config;
@@ -96,7 +96,8 @@ TEST_F(DaemonConfigTest, AllSectionsTogetherAreAccepted) {
 }
 
 TEST_F(DaemonConfigTest, BadValueInEachDaemonSectionIsNamed) {
-  EXPECT_EQ(joined(parse(json{{"link", {{"port", 0}}}}).errors), "link.port: must be an integer in [1, 65535], got 0\n");
+  EXPECT_EQ(joined(parse(json{{"link", {{"port", 0}}}}).errors),
+            "link.port: must be an integer in [1, 65535], got 0\n");
   EXPECT_EQ(joined(parse(json{{"link", {{"backoff", {{"jitter", 2.0}}}}}}).errors),
             "link.backoff.jitter: must be in [0, 1], got 2.0\n");
   EXPECT_EQ(joined(parse(json{{"run", {{"telemetry_period_ms", 5}}}}).errors),
@@ -107,7 +108,8 @@ TEST_F(DaemonConfigTest, BadValueInEachDaemonSectionIsNamed) {
   calib["shelf_to_gantry"][1] = {0, 1};
   EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors),
             "calibration.shelf_to_gantry[1]: must be an array of 3 numbers\n");
-  EXPECT_EQ(joined(parse(json{{"loop", {{"rate_hz", 2000}}}}).errors), "loop.rate_hz: must be in [1, 1000], got 2000\n");
+  EXPECT_EQ(joined(parse(json{{"loop", {{"rate_hz", 2000}}}}).errors),
+            "loop.rate_hz: must be in [1, 1000], got 2000\n");
 }
 
 TEST_F(DaemonConfigTest, EverySectionAtFaultIsReportedInOnePass) {
@@ -184,7 +186,9 @@ TEST_F(DaemonConfigTest, FileProblemsAreErrors) {
 }
 
 TEST_F(DaemonConfigTest, EffectiveConfigParsesBackToTheSameConfig) {
-  const auto a = parse(json{{"link", {{"port", 7701}}}, {"run", {{"sim_seed", 3}}}, {"calibration", kCalibration},
+  const auto a = parse(json{{"link", {{"port", 7701}}},
+                            {"run", {{"sim_seed", 3}}},
+                            {"calibration", kCalibration},
                             {"loop", {{"rate_hz", 100}}}});
   ASSERT_TRUE(a.config) << joined(a.errors);
   const json effective = grasp::link::to_json(*a.config);
