@@ -160,7 +160,6 @@ Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint
   return {};
 }
 
-
 Result<nlohmann::json> read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) return make_error(ErrorCode::kNotFound, "cannot read the file");
