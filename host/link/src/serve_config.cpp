@@ -23,13 +23,14 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   if (auto s = check_known_keys(j, p, {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions",
                                        "heartbeat_period_ms", "heartbeat_miss_limit", "handshake_timeout_ms",
                                        "frame_timeout_ms", "max_payload", "max_errors_per_session", "max_image_width",
-                                       "max_image_height"});
+                                       "max_image_height", "io_threads"});
       !s) {
     return s;
   }
   std::int64_t port = c.port, max_sessions = static_cast<std::int64_t>(c.max_sessions), hb = c.heartbeat.period_ms,
                miss = c.heartbeat.miss_limit, max_payload = c.max_payload, max_err = c.max_errors_per_session,
-               mw = c.jpeg_limits.max_width, mh = c.jpeg_limits.max_height;
+               mw = c.jpeg_limits.max_width, mh = c.jpeg_limits.max_height,
+               io_threads = static_cast<std::int64_t>(c.io_threads);
   std::string psk_hex, psk_file;
   Status s;
   if (!(s = read_string(j, p, "bind", 64, c.bind_address))) return s;
@@ -47,8 +48,10 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   if (!(s = read_int(j, p, "max_errors_per_session", 1, 1'000'000, max_err))) return s;
   if (!(s = read_int(j, p, "max_image_width", 16, 8192, mw))) return s;
   if (!(s = read_int(j, p, "max_image_height", 16, 8192, mh))) return s;
+  if (!(s = read_int(j, p, "io_threads", 1, 64, io_threads))) return s;
   c.port = static_cast<std::uint16_t>(port);
   c.max_sessions = static_cast<std::size_t>(max_sessions);
+  c.io_threads = static_cast<std::size_t>(io_threads);
   c.heartbeat = {hb, static_cast<int>(miss)};
   c.max_payload = static_cast<std::uint32_t>(max_payload);
   c.max_errors_per_session = static_cast<int>(max_err);

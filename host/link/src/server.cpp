@@ -41,7 +41,7 @@ void bump(Counter& c, std::uint64_t n = 1) { c.fetch_add(n, std::memory_order_re
 struct Counters {
   Counter connections_accepted{0}, connections_refused{0}, sessions_up{0}, sessions_closed{0}, active_connections{0},
       live_session_objects{0}, handshake_failures{0}, handshake_timeouts{0}, slow_peer_timeouts{0},
-      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_dropped{0},
+      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0}, frames_dropped{0},
       jpeg_errors{0}, detector_errors{0}, detections_sent{0}, tasks_sent{0}, operator_tasks{0},
       telemetry_received{0};
   std::array<Counter, 32> by_code{};
@@ -67,8 +67,25 @@ struct FrameJob {
 
 using Reply = std::variant<proto::DetectionsMsg, proto::ErrorMsg>;
 
-// The inference side of one robot session. Shared by the session (network thread) and its
-// worker thread; the worker outlives a closed session until its current frame is done.
+// How many I/O pool threads may run inference inline at once: io_threads - 1, so at least one
+// pool thread is always free for socket I/O, heartbeats and timeouts of every session.
+struct InlineBudget {
+  std::atomic<int> busy{0};
+  int limit = 0;
+  bool try_claim() noexcept {
+    int b = busy.load(std::memory_order_relaxed);
+    while (b < limit) {
+      if (busy.compare_exchange_weak(b, b + 1, std::memory_order_acq_rel)) return true;
+    }
+    return false;
+  }
+  void release() noexcept { busy.fetch_sub(1, std::memory_order_acq_rel); }
+};
+
+// The inference side of one robot session. Shared by the session (network strand), its worker
+// thread and, when inference runs inline, the I/O pool thread that read the frame; it outlives a
+// closed session until its current frame is done. Exactly one runner at a time (`busy`): the
+// detector and decoder are not thread-safe, and replies of one session leave in frame order.
 struct Worker {
   std::mutex mu;
   std::condition_variable cv;
@@ -78,6 +95,7 @@ struct Worker {
   std::size_t last_served = 1;
   std::vector<std::uint8_t> spare;  // recycled payload buffer
   bool stop = false;
+  bool busy = false;  // a runner (the worker thread or an inline pool thread) owns the slots' next frame
   std::shared_ptr<const GoalState> goal;
   std::uint32_t task_id = 0;
   std::vector<std::string> queries;
@@ -85,13 +103,14 @@ struct Worker {
 
   std::unique_ptr<perception::Detector> detector;
   std::optional<perception::JpegDecoder> jpeg;
+  perception::RgbImage image;  // decode target, owned by the current runner
   perception::SimilarityConfig similarity;
   std::atomic<std::uint64_t> last_send_us{0};
-  std::function<void(Reply)> deliver;  // writes the reply (Session::deliver_reply), on this thread
+  std::function<void(Reply)> deliver;  // writes the reply (Session::deliver_reply), on the runner's thread
   std::shared_ptr<Counters> counters;
   std::shared_ptr<ServerObserver> observer;
   std::string robot;
-  std::atomic<std::uint64_t> processed{0}, dropped{0};
+  std::atomic<std::uint64_t> processed{0}, dropped{0}, inlined{0};
 
   void set_goal(const GoalState& g, std::uint32_t id) {
     auto shared = std::make_shared<const GoalState>(g);
@@ -108,11 +127,17 @@ struct Worker {
     goal_boxes = std::move(boxes);
   }
 
-  // Network thread. Returns true when an unprocessed frame of the same camera was overwritten.
-  bool push(FrameJob job) {
-    // The camera is the payload's first byte; anything else is the worker's parse error to report.
+  enum class Route {
+    kQueued,   // a runner is busy with this session: it takes the frame when done
+    kInline,   // the caller claimed an inline slot of `budget` and must call run_inline()
+    kHandOff,  // the worker thread was woken
+  };
+
+  // Network strand. `dropped_one`: an unprocessed frame of the same camera was overwritten.
+  Route push(FrameJob job, InlineBudget* budget, bool& dropped_one) {
+    // The camera is the payload's first byte; anything else is the runner's parse error to report.
     const std::size_t cam = !job.payload.empty() && job.payload[0] == 1 ? 1 : 0;
-    bool dropped_one = false;
+    dropped_one = false;
     {
       std::lock_guard<std::mutex> lock(mu);
       auto& slot = slots[cam];
@@ -121,9 +146,14 @@ struct Worker {
         spare.swap(slot->payload);
       }
       slot = std::move(job);
+      if (busy) return Route::kQueued;
+      if (budget != nullptr && budget->try_claim()) {
+        busy = true;
+        return Route::kInline;
+      }
     }
     cv.notify_one();
-    return dropped_one;
+    return Route::kHandOff;
   }
 
   void shutdown() {
@@ -134,38 +164,91 @@ struct Worker {
     cv.notify_one();
   }
 
+  // Dedicated worker thread: the fallback when no inline slot is free (and the only runner with
+  // io_threads = 1).
   void run() {
-    perception::RgbImage image;
     for (;;) {
-      FrameJob job;
-      std::shared_ptr<const GoalState> g;
-      std::uint32_t id = 0;
-      std::vector<std::string> q;
-      std::vector<perception::LabeledBox> boxes;
+      Taken t;
       {
         std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return stop || slots[0].has_value() || slots[1].has_value(); });
+        cv.wait(lock, [&] { return stop || (!busy && (slots[0].has_value() || slots[1].has_value())); });
         if (stop) return;
-        const std::size_t other = 1 - last_served;
-        const std::size_t pick = slots[other].has_value() ? other : last_served;
-        last_served = pick;
-        job = std::move(*slots[pick]);
-        slots[pick].reset();
-        g = goal;
-        id = task_id;
-        q = queries;
-        boxes = goal_boxes;
+        busy = true;
+        take_locked(t);
       }
-      Reply reply = process(job, image, g, id, q, boxes);
-      // Counted before the reply leaves: whoever sees the reply sees the count.
-      processed.fetch_add(1, std::memory_order_relaxed);
-      bump(counters->frames_processed);
-      deliver(std::move(reply));
-      std::lock_guard<std::mutex> lock(mu);
-      if (spare.capacity() < job.payload.capacity()) spare.swap(job.payload);
+      if (!serve_until_empty(t)) return;
     }
   }
 
+  // An I/O pool thread that claimed an inline slot in push(): serve this session's frames until
+  // its slots are empty, then give the slot back. Frames arriving meanwhile are read by the other
+  // pool threads and only replace the latest-frame slots (counted as dropped when overwritten).
+  void run_inline(InlineBudget& budget) {
+    Taken t;
+    bool have = false;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!stop && (slots[0] || slots[1])) {
+        take_locked(t);
+        have = true;
+      } else {
+        busy = false;
+      }
+    }
+    if (have) serve_until_empty(t, /*inline_runner=*/true);
+    budget.release();
+  }
+
+ private:
+  struct Taken {
+    FrameJob job;
+    std::shared_ptr<const GoalState> goal;
+    std::uint32_t id = 0;
+    std::vector<std::string> queries;
+    std::vector<perception::LabeledBox> boxes;
+  };
+
+  // mu held, a slot is full.
+  void take_locked(Taken& t) {
+    const std::size_t other = 1 - last_served;
+    const std::size_t pick = slots[other].has_value() ? other : last_served;
+    last_served = pick;
+    t.job = std::move(*slots[pick]);
+    slots[pick].reset();
+    t.goal = goal;
+    t.id = task_id;
+    t.queries = queries;
+    t.boxes = goal_boxes;
+  }
+
+  // busy held by the caller. Processes `t`, then every frame that arrived meanwhile; clears busy
+  // when the slots are empty. False when stopped.
+  bool serve_until_empty(Taken& t, bool inline_runner = false) {
+    for (;;) {
+      Reply reply = process(t.job, image, t.goal, t.id, t.queries, t.boxes);
+      // Counted before the reply leaves: whoever sees the reply sees the count.
+      processed.fetch_add(1, std::memory_order_relaxed);
+      bump(counters->frames_processed);
+      if (inline_runner) {
+        inlined.fetch_add(1, std::memory_order_relaxed);
+        bump(counters->frames_inline);
+      }
+      deliver(std::move(reply));
+      std::lock_guard<std::mutex> lock(mu);
+      if (spare.capacity() < t.job.payload.capacity()) spare.swap(t.job.payload);
+      if (stop) {
+        busy = false;
+        return false;
+      }
+      if (!slots[0] && !slots[1]) {
+        busy = false;
+        return true;
+      }
+      take_locked(t);
+    }
+  }
+
+ public:
   Reply process(const FrameJob& job, perception::RgbImage& image, const std::shared_ptr<const GoalState>& g,
                 std::uint32_t id, const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes) {
     const std::int64_t t0 = now_us();
@@ -232,18 +315,29 @@ Status validate(const ServerConfig& cfg) {
   if (cfg.frame_timeout_ms < 1) return bad("link.frame_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return bad("link.max_payload: must be >= 1024");
   if (cfg.max_errors_per_session < 1) return bad("link.max_errors_per_session: must be >= 1");
+  if (cfg.io_threads < 1 || cfg.io_threads > 64) {
+    return bad("link.io_threads: must be in [1, 64], got " + std::to_string(cfg.io_threads));
+  }
   return {};
 }
 
 class Session;
 
 struct Server::Impl {
+  explicit Impl(ServerConfig c) : cfg(std::move(c)), io(static_cast<int>(cfg.io_threads)) {
+    budget->limit = static_cast<int>(cfg.io_threads) - 1;
+  }
   ServerConfig cfg;
   DetectorFactory factory;
-  asio::io_context io{1};
+  // io_threads threads run `io`. All network state (sessions, sockets, timers, the maps below)
+  // lives on one strand, `net`, so it is touched by one thread at a time exactly as with a single
+  // network thread; only inference (run_inline) runs off the strand.
+  asio::io_context io;
+  asio::strand<asio::io_context::executor_type> net{asio::make_strand(io)};
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard;
-  tcp::acceptor acceptor{io};
-  std::thread thread;
+  tcp::acceptor acceptor{net};  // accepted sockets (and so all their handlers) use the strand
+  std::vector<std::thread> threads;
+  std::shared_ptr<InlineBudget> budget = std::make_shared<InlineBudget>();
   std::shared_ptr<Counters> counters = std::make_shared<Counters>();
   std::shared_ptr<WorkerRegistry> workers = std::make_shared<WorkerRegistry>();
   std::shared_ptr<ServerObserver> observer;  // set before start(), read-only afterwards
@@ -275,7 +369,7 @@ class Session : public std::enable_shared_from_this<Session> {
   enum class State { kHandshake, kConfirming, kUp, kClosed };
 
   Session(Server::Impl& srv, tcp::socket socket, std::uint64_t id)
-      : srv_(srv), c_(srv.counters), socket_(std::move(socket)), timer_(srv.io), id_(id), peer_(describe(socket_)),
+      : srv_(srv), c_(srv.counters), socket_(std::move(socket)), timer_(srv.net), id_(id), peer_(describe(socket_)),
         watchdog_(srv.cfg.heartbeat) {
     bump(c_->live_session_objects);
   }
@@ -372,7 +466,7 @@ class Session : public std::enable_shared_from_this<Session> {
     bytes.erase(bytes.begin(), bytes.begin() + std::max<ssize_t>(n, 0));
     tx_.push_back({std::move(bytes), measure_from_us});
     writing_ = true;  // reserved: nobody may write until the rest is out
-    asio::post(srv_.io, [self = shared_from_this()] {
+    asio::post(srv_.net, [self = shared_from_this()] {
       std::lock_guard<std::mutex> relock(self->tx_mu_);
       self->write_next_locked();
     });
@@ -387,6 +481,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (worker_) {
       i.frames_processed = worker_->processed.load();
       i.frames_dropped = worker_->dropped.load();
+      i.frames_inline = worker_->inlined.load();
     }
     i.detections_sent = detections_sent_.load(std::memory_order_relaxed);
     i.errors = errors_.load(std::memory_order_relaxed);
@@ -567,7 +662,7 @@ class Session : public std::enable_shared_from_this<Session> {
       w->observer = srv_.observer;
       w->robot = robot_;
       std::weak_ptr<Session> weak = shared_from_this();
-      auto exec = srv_.io.get_executor();
+      auto exec = srv_.net;
       w->deliver = [weak, exec, wp = w.get()](Reply r) {
         auto s = weak.lock();
         if (!s) return;
@@ -609,9 +704,18 @@ class Session : public std::enable_shared_from_this<Session> {
       ++frames_received_;
       bump(c_->frames_received);
       FrameJob job{raw.header.sequence, std::move(raw.payload), receive_us};
-      if (worker_ && worker_->push(std::move(job))) {
+      if (!worker_) return;
+      bool dropped = false;
+      const auto route = worker_->push(std::move(job), srv_.budget.get(), dropped);
+      if (dropped) {
         worker_->dropped.fetch_add(1, std::memory_order_relaxed);
         bump(c_->frames_dropped);
+      }
+      if (route == Worker::Route::kInline) {
+        // Leader/follower: this pool thread runs the inference itself, right after this handler
+        // returns and leaves the strand (defer = this thread's own queue, no wake-up); another
+        // pool thread carries on with the I/O meanwhile. Saves the wake-up of the worker thread.
+        asio::defer(srv_.io.get_executor(), [w = worker_, budget = srv_.budget] { w->run_inline(*budget); });
       }
       return;
     }
@@ -695,7 +799,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // Any thread: close on the network thread.
   void post_close(std::string why) {
-    asio::post(srv_.io, [self = shared_from_this(), why = std::move(why)] { self->close(why); });
+    asio::post(srv_.net, [self = shared_from_this(), why = std::move(why)] { self->close(why); });
   }
 
   struct Out {
@@ -783,8 +887,7 @@ void Server::Impl::close_all() {
 Result<std::unique_ptr<Server>> Server::create(ServerConfig config, DetectorFactory detectors) {
   if (auto s = validate(config); !s) return s.error();
   if (!detectors) return make_error(ErrorCode::kInvalidArgument, "server: a detector factory is required");
-  auto impl = std::make_unique<Impl>();
-  impl->cfg = std::move(config);
+  auto impl = std::make_unique<Impl>(std::move(config));
   impl->factory = std::move(detectors);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
@@ -815,17 +918,19 @@ Status Server::start() {
   d.guard.emplace(d.io.get_executor());
   d.running.store(true);
   d.accept();
-  d.thread = std::thread([&d] {
-    for (;;) {
-      try {
-        d.io.run();
-        return;
-      } catch (const std::exception& e) {
-        // Handlers are written not to throw; if one does, log it and keep serving the others.
-        spdlog::error("link server: handler threw: {}", e.what());
+  for (std::size_t i = 0; i < d.cfg.io_threads; ++i) {
+    d.threads.emplace_back([&d] {
+      for (;;) {
+        try {
+          d.io.run();
+          return;
+        } catch (const std::exception& e) {
+          // Handlers are written not to throw; if one does, log it and keep serving the others.
+          spdlog::error("link server: handler threw: {}", e.what());
+        }
       }
-    }
-  });
+    });
+  }
   spdlog::info("link: listening on {}:{} ({})", d.cfg.bind_address, d.bound_port.load(),
                d.cfg.psk.empty() ? "UNSIGNED: development only" : "authenticated with the pre-shared key");
   return {};
@@ -834,8 +939,9 @@ Status Server::start() {
 void Server::stop() noexcept {
   Impl& d = *impl_;
   if (!d.running.exchange(false)) return;
-  asio::post(d.io, [&d] { d.close_all(); });
-  d.thread.join();
+  asio::post(d.net, [&d] { d.close_all(); });
+  for (auto& t : d.threads) t.join();
+  d.threads.clear();
   // Workers finish their current frame and exit (their replies are dropped: the io is done).
   std::unique_lock<std::mutex> lock(d.workers->mu);
   d.workers->cv.wait_for(lock, std::chrono::seconds(30), [&] { return d.workers->live == 0; });
@@ -845,7 +951,7 @@ std::uint16_t Server::port() const noexcept { return impl_->bound_port.load(); }
 
 void Server::set_default_task(proto::TaskMsg task) {
   auto d = impl_;
-  asio::post(d->io, [d, task = std::move(task)] {
+  asio::post(d->net, [d, task = std::move(task)] {
     d->default_task = task;
     for (auto& [name, weak] : d->robots) {
       auto s = weak.lock();
@@ -862,7 +968,7 @@ std::future<Status> Server::send_task(std::string robot, proto::TaskMsg task) {
     return fut;
   }
   auto d = impl_;
-  asio::post(d->io, [d, promise, robot = std::move(robot), task = std::move(task)] {
+  asio::post(d->net, [d, promise, robot = std::move(robot), task = std::move(task)] {
     promise->set_value(d->deliver_task(robot, task));
   });
   return fut;
@@ -886,6 +992,7 @@ ServerStats Server::stats() const {
   for (std::size_t i = 0; i < s.errors_by_code.size(); ++i) s.errors_by_code[i] = g(c.by_code[i]);
   s.frames_received = g(c.frames_received);
   s.frames_processed = g(c.frames_processed);
+  s.frames_inline = g(c.frames_inline);
   s.frames_dropped = g(c.frames_dropped);
   s.jpeg_errors = g(c.jpeg_errors);
   s.detector_errors = g(c.detector_errors);
@@ -901,7 +1008,7 @@ std::vector<SessionInfo> Server::sessions() const {
   auto d = impl_;
   auto promise = std::make_shared<std::promise<std::vector<SessionInfo>>>();
   auto fut = promise->get_future();
-  asio::post(d->io, [d, promise] {
+  asio::post(d->net, [d, promise] {
     std::vector<SessionInfo> out;
     for (auto& [id, weak] : d->connections) {
       if (auto s = weak.lock()) out.push_back(s->info());

@@ -2,25 +2,30 @@
 // grasp-host's link server: many robots at once, one isolated session per connection.
 //
 // Lifecycle: create(config, detector_factory) -> start() (binds, listens, spawns the network
-// thread) -> ... -> stop() (closes every session, joins every thread; also the destructor).
+// thread(s)) -> ... -> stop() (closes every session, joins every thread; also the destructor).
 //
-// Threads: one network thread (an io_context) does all socket I/O, framing, authentication,
-// heartbeats and timeouts for every session. Each robot session has its own inference worker
-// thread with its own Detector (made by the factory), JPEG decoder and latest-frame slot: when
-// inference is slower than the frame rate the newest frame wins and the overwritten ones are
-// counted as dropped, and a slow robot never delays another. Operator connections (Hello with
-// role "host" and capability "operator") only carry Tasks to a named robot.
+// Threads: io_threads network threads (default 1) run one io_context. All socket I/O, framing,
+// authentication, heartbeats and timeouts of every session run serialized on one strand (as on a
+// single network thread). Each robot session has its own Detector (made by the factory), JPEG
+// decoder, latest-frame slots and worker thread, and one inference runner at a time. By default
+// the worker runs every frame. With io_threads > 1, when a pool thread completes a frame and the
+// session is idle, that thread runs decode + inference itself (leader/follower: no hand-off),
+// provided at most io_threads - 1 pool threads run inference, so one is always free for I/O;
+// otherwise the worker is woken. When inference is slower than the frame rate the newest frame wins
+// and the overwritten ones are counted as dropped, and a slow robot never delays another or any
+// heartbeat. Operator connections (Hello with role "host" and capability "operator") only carry
+// Tasks to a named robot.
 //
-// Per frame (worker): decode the JPEG (bounded dimensions) -> detect with the session's current
+// Per frame (the runner): decode the JPEG (bounded dimensions) -> detect with the session's current
 // queries (its task's group queries) -> for shelf frames, the goal similarity S against the
 // session's goal -> Detections{frame_sequence, detections, S, timings}. A corrupt JPEG gets an
 // Error reply and the session goes on.
 //
 // Observer (optional, set before start()): sees every frame the server answered and every robot
 // Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on that
-// robot's worker thread right after its reply was made (before it is sent), on_telemetry on the
-// network thread: an observer must be thread-safe and quick, because it delays that robot's next
-// frame. The JPEG bytes are only valid during the call.
+// robot's inference runner (its worker thread or a pool thread) right after its reply was made
+// (before it is sent), on_telemetry on the network strand: an observer must be thread-safe and
+// quick, because it delays that robot's next frame. The JPEG bytes are only valid during the call.
 //
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
@@ -59,6 +64,12 @@ struct ServerConfig {
   std::int64_t frame_timeout_ms = 2'000;  // a started frame must complete within this
   std::uint32_t max_payload = proto::kDefaultMaxPayload;
   int max_errors_per_session = 8;
+  // I/O pool size, [1, 64]. 1 (default): one network thread, every frame is handed to its
+  // session's worker thread. N > 1: up to N - 1 sessions at a time run inference inline on the
+  // pool thread that read their frame (no hand-off). Measured on a 2-vCPU VM, inline was slower:
+  // inference alternates between the pool threads and loses its CPU's caches (decode +45%,
+  // inference +70%), more than the ~40 us wake-up it saves (docs/PERFORMANCE.md).
+  std::size_t io_threads = 1;
   perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
   perception::SimilarityConfig similarity;
 };
@@ -99,6 +110,7 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
+  std::uint64_t frames_inline = 0;   // of those, run on an I/O pool thread (no worker hand-off)
   std::uint64_t frames_dropped = 0;  // overwritten in a session's latest-frame slot
   std::uint64_t jpeg_errors = 0;
   std::uint64_t detector_errors = 0;
@@ -119,6 +131,7 @@ struct SessionInfo {
   bool up = false;
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
+  std::uint64_t frames_inline = 0;
   std::uint64_t frames_dropped = 0;
   std::uint64_t detections_sent = 0;
   std::uint64_t errors = 0;
