@@ -15,6 +15,12 @@ add_library(grasp_sim
 )
 target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_sim PUBLIC grasp_proto Eigen3::Eigen Threads::Threads)
+# Same seed, same frames on the laptop and on the Pi: GCC contracts a*b+c into one fused
+# multiply-add on aarch64 by default (not on x86-64 without -mfma), which rounds differently, so
+# scene layouts drifted by an ulp and rendered frames by a few pixels. Off here it costs the
+# aarch64 renderer a few percent and changes nothing on x86-64. (Eigen's NEON products fuse
+# regardless; render.cpp writes its float maths out for that reason.)
+target_compile_options(grasp_sim PRIVATE -ffp-contract=off)
 
 # hal/ backends over the world (SimServoOutput, SimCamera); separate so grasp_sim itself
 # needs nothing but Eigen and proto.

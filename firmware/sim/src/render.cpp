@@ -53,6 +53,40 @@ namespace {
 
 using V3 = Eigen::Vector3f;
 
+// The renderer's float arithmetic is written out coefficient by coefficient, not as Eigen
+// products, dot products or norms. Eigen's NEON kernels (aarch64, the Pi) compute a product with
+// fused multiply-add intrinsics (vfmaq_f32, whatever -ffp-contract says) and sum a 3-vector as
+// (a0 + a1) + a2, while on x86-64 (SSE2) it multiplies and adds separately and sums a0 + (a1 + a2).
+// So an Eigen product rounded differently on the two machines: a vertex, an edge function or a
+// shade one ulp apart flipped an edge pixel or a brightness step, 10-30 pixels per frame. Written
+// out, with grasp_sim built with -ffp-contract=off (firmware/sim/CMakeLists.txt), every float
+// operation here rounds the same on both: frames are bit-identical across architectures. The
+// association is the one Eigen used on x86-64, so x86-64 frames are unchanged by this.
+// Element-wise Eigen operations (+, -, scalar *, cwiseProduct) stay: they are exact per lane.
+inline float dot(const V3& a, const V3& b) noexcept { return a.x() * b.x() + (a.y() * b.y() + a.z() * b.z()); }
+inline V3 mul(const Eigen::Matrix3f& m, const V3& v) noexcept {
+  return {m(0, 0) * v.x() + (m(0, 1) * v.y() + m(0, 2) * v.z()), m(1, 0) * v.x() + (m(1, 1) * v.y() + m(1, 2) * v.z()),
+          m(2, 0) * v.x() + (m(2, 1) * v.y() + m(2, 2) * v.z())};
+}
+inline V3 cross(const V3& a, const V3& b) noexcept {
+  return {a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x()};
+}
+inline V3 normalized(const V3& v) noexcept {
+  const float n2 = dot(v, v);
+  if (!(n2 > 0.0f)) return v;
+  const float n = std::sqrt(n2);
+  return {v.x() / n, v.y() / n, v.z() / n};
+}
+// Float to int for pixel bounds, clamped first: converting a float outside int's range is
+// undefined (x86-64 gives INT_MIN, aarch64 saturates), so a vertex projected far off screen
+// would cull a triangle on one machine and draw it on the other.
+inline int to_int_clamped(float x) noexcept {
+  constexpr float kLimit = 1.0e9f;
+  if (!(x > -kLimit)) return -1000000000;  // also NaN
+  if (x > kLimit) return 1000000000;
+  return static_cast<int>(x);
+}
+
 template <typename MeshT>
 void finish_mesh(MeshT& m) {
   m.normals.clear();
@@ -60,13 +94,13 @@ void finish_mesh(MeshT& m) {
     const V3& a = m.vertices[t[0]];
     const V3& b = m.vertices[t[1]];
     const V3& c = m.vertices[t[2]];
-    V3 n = (b - a).cross(c - a);
+    V3 n = cross(b - a, c - a);
     const V3 centroid = (a + b + c) / 3.0f;
-    if (n.dot(centroid) < 0.0f) {  // convex, centred meshes: outward means away from the origin
+    if (dot(n, centroid) < 0.0f) {  // convex, centred meshes: outward means away from the origin
       std::swap(t[1], t[2]);
       n = -n;
     }
-    m.normals.push_back(n.normalized());
+    m.normals.push_back(normalized(n));
   }
 }
 
@@ -247,7 +281,12 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
   const Eigen::Matrix3f Rwc = world_to_cam.R.cast<float>();
   const V3 twc = world_to_cam.t.cast<float>();
   const V3 cam_pos = camera.pose.t.cast<float>();
-  const V3 to_light = light.to_light.normalized().cast<float>();
+  // Normalized in double ((x² + y²) + z², Eigen's order for a double 3-vector on x86-64), then
+  // rounded to float.
+  const Eigen::Vector3d& tl = light.to_light;
+  const double tl_n = std::sqrt(tl.x() * tl.x() + tl.y() * tl.y() + tl.z() * tl.z());
+  const V3 to_light(static_cast<float>(tl.x() / tl_n), static_cast<float>(tl.y() / tl_n),
+                    static_cast<float>(tl.z() / tl_n));
   const auto fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
   const auto cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
   const auto near = static_cast<float>(camera.near_m);
@@ -262,15 +301,15 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
     const V3 tw = it.pose.t.cast<float>();
     // Cheap whole-item cull: bounding sphere entirely behind the near plane.
     {
-      const V3 c = Rwc * tw + twc;
-      if (c.z() + 0.5f * scale.norm() < near) continue;
+      const V3 c = mul(Rwc, tw) + twc;
+      if (c.z() + 0.5f * std::sqrt(dot(scale, scale)) < near) continue;
     }
     cam_vertices_.resize(mesh.vertices.size());
     local_vertices_.resize(mesh.vertices.size());
     for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
       const V3 l = mesh.vertices[i].cwiseProduct(scale);
       local_vertices_[i] = l;
-      cam_vertices_[i] = Rwc * (Rw * l + tw) + twc;
+      cam_vertices_[i] = mul(Rwc, mul(Rw, l) + tw) + twc;
     }
     const float albedo[3] = {static_cast<float>(it.colour.r), static_cast<float>(it.colour.g),
                              static_cast<float>(it.colour.b)};
@@ -281,10 +320,10 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
     for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
       const auto& tri = mesh.triangles[ti];
       // World normal of a scaled part: R · (n / s).
-      const V3 nw = (Rw * mesh.normals[ti].cwiseQuotient(scale)).normalized();
-      const V3 p0w = Rw * local_vertices_[tri[0]] + tw;
-      if (nw.dot(p0w - cam_pos) >= 0.0f) continue;  // back face
-      const float lambert = std::max(0.0f, nw.dot(to_light));
+      const V3 nw = normalized(mul(Rw, mesh.normals[ti].cwiseQuotient(scale)));
+      const V3 p0w = mul(Rw, local_vertices_[tri[0]]) + tw;
+      if (dot(nw, p0w - cam_pos) >= 0.0f) continue;  // back face
+      const float lambert = std::max(0.0f, dot(nw, to_light));
       const float shade = static_cast<float>(light.ambient) + static_cast<float>(light.diffuse) * lambert;
       float col[3];
       std::uint8_t col8[3];
@@ -326,10 +365,10 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
           std::swap(v[1], v[2]);
           area = -area;
         }
-        const int u_lo = std::max(0, static_cast<int>(std::floor(std::min({sx[0], sx[1], sx[2]}))));
-        const int u_hi = std::min(static_cast<int>(W) - 1, static_cast<int>(std::ceil(std::max({sx[0], sx[1], sx[2]}))));
-        const int v_lo = std::max(0, static_cast<int>(std::floor(std::min({sy[0], sy[1], sy[2]}))));
-        const int v_hi = std::min(static_cast<int>(H) - 1, static_cast<int>(std::ceil(std::max({sy[0], sy[1], sy[2]}))));
+        const int u_lo = std::max(0, to_int_clamped(std::floor(std::min({sx[0], sx[1], sx[2]}))));
+        const int u_hi = std::min(static_cast<int>(W) - 1, to_int_clamped(std::ceil(std::max({sx[0], sx[1], sx[2]}))));
+        const int v_lo = std::max(0, to_int_clamped(std::floor(std::min({sy[0], sy[1], sy[2]}))));
+        const int v_hi = std::min(static_cast<int>(H) - 1, to_int_clamped(std::ceil(std::max({sy[0], sy[1], sy[2]}))));
         if (u_lo > u_hi || v_lo > v_hi) continue;
         ++stats.triangles_drawn;
         const float inv_area = 1.0f / area;
@@ -356,8 +395,8 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
             else if (Rs[k] < 0.0f) empty = true;
           }
           if (empty || x_lo > x_hi) continue;
-          const int s_lo = std::max(u_lo, static_cast<int>(std::ceil(x_lo - 0.5f)));
-          const int s_hi = std::min(u_hi, static_cast<int>(std::floor(x_hi - 0.5f)));
+          const int s_lo = std::max(u_lo, to_int_clamped(std::ceil(x_lo - 0.5f)));
+          const int s_hi = std::min(u_hi, to_int_clamped(std::floor(x_hi - 0.5f)));
           if (s_lo > s_hi) continue;
           const float px0 = static_cast<float>(s_lo) + 0.5f;
           // 1/z and the perspective-weighted texture coordinates are affine in screen x,

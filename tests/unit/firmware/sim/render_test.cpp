@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "grasp/sim/render.hpp"
+#include "grasp/sim/scenario.hpp"
 #include "grasp/sim/world.hpp"
 
 namespace grasp::sim {
@@ -205,6 +208,47 @@ TEST(WorldRender, ObjectOnTheTableProjectsWhereTheEffectorCameraPointsAtIt) {
   EXPECT_NEAR(b->visible_box.cy, 0.5, 0.05);
   EXPECT_GT(b->visible_box.w, 0.3);  // 4.5 cm at ~7.3 cm from the lens
   EXPECT_GT(b->visible_fraction(), 0.99);
+}
+
+// The sim's determinism promise across machines: the same seed gives the same bytes on x86-64
+// and on aarch64 (the Pi), where this test runs under qemu in `./grasp test`. The hashes were
+// recorded on x86-64; before the fixes, aarch64 differed in every frame, first because the
+// sorting scene's layout drew x and y in the opposite order (scenario.cpp), then by 10-30 pixels
+// per frame because Eigen's NEON products fuse multiply-adds (render.cpp). A deliberate change to
+// the renderer, the world or the scenarios changes these hashes: record the new ones from either
+// machine, and check that the other one agrees.
+TEST(CrossArchitecture, SortingSceneFramesAreTheSameBytesOnEveryMachine) {
+  auto sc = sorting_scenario(1);
+  ASSERT_TRUE(sc.ok());
+  auto w = World::create(WorldConfig{}, *sc);  // the daemon's 640x480 cameras, wood table
+  ASSERT_TRUE(w.ok());
+  Renderer r;
+  Image img;
+  struct View {
+    double x_m, y_m, yaw_deg;
+    std::uint64_t hash;
+  };
+  // Sorting search stations (experiments' sort_search_stations), as the demo's daemon renders them.
+  const View views[] = {{0.30, 0.10, -40.0, 0xe400d144539adddeULL}, {0.16, 0.10, 40.0, 0x0db40d86455d804cULL},
+                         {0.38, 0.20, 0.0, 0x5a21079ad52d711eULL}};
+  for (const View& v : views) {
+    JointState q;
+    q.gantry_x_m = v.x_m;
+    q.gantry_y_m = v.y_m;
+    q.gantry_z_m = 0.30;
+    q.pitch_deg = 55.0;
+    q.yaw_deg = v.yaw_deg;
+    w->reset_arm(q);
+    w->render(CameraId::kEffector, r, img);
+    char got[32];
+    std::snprintf(got, sizeof got, "0x%016llxULL", static_cast<unsigned long long>(image_hash(img)));
+    EXPECT_EQ(image_hash(img), v.hash) << "effector view at x=" << v.x_m << " y=" << v.y_m << " yaw=" << v.yaw_deg
+                                       << ": hash " << got;
+  }
+  w->render(CameraId::kShelf, r, img);
+  char got[32];
+  std::snprintf(got, sizeof got, "0x%016llxULL", static_cast<unsigned long long>(image_hash(img)));
+  EXPECT_EQ(image_hash(img), 0x373d13c295fb8973ULL) << "shelf view: hash " << got;
 }
 
 }  // namespace

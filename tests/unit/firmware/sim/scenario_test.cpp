@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
 #include <set>
 #include <string>
 
@@ -145,6 +146,32 @@ TEST(Scenario, SortingSceneHasBlueObjectsAndMetalThings) {
   EXPECT_EQ(blue, 3);
   EXPECT_GE(metal, 3);
   EXPECT_TRUE(sc->target.empty());
+}
+
+// The layout of a seed is the same on every machine. Recorded on x86-64; aarch64 used to lay
+// out another table for the same seed, because add_anywhere drew x and y as two arguments of
+// one call, whose evaluation order is unspecified (GCC: right to left on x86-64, left to right
+// on aarch64). This runs under qemu in the aarch64 build.
+TEST(Scenario, SortingSceneLayoutOfASeedIsTheSameOnEveryMachine) {
+  struct Expected {
+    const char* name;
+    double x_m, y_m;
+  };
+  const Expected expected[] = {
+      {"blue cup", 0.094063421266368019, 0.26738613874600842},    {"blue block", 0.37142494521958808, 0.2662935484442267},
+      {"blue ball", 0.20337572066402976, 0.18340892915185822},    {"metal can", 0.13406303537506487, 0.12197272613877291},
+      {"wrench", 0.44262203739483719, 0.13170638454020545},       {"spoon", 0.53295510316627925, 0.28101201977308543},
+      {"pink bottle", 0.19874117267437649, 0.29898026298741021},  {"yellow tape", 0.31843394662587943, 0.10380526350038677},
+  };
+  auto sc = sorting_scenario(1);
+  ASSERT_TRUE(sc.ok());
+  ASSERT_EQ(sc->objects.size(), std::size(expected));
+  for (std::size_t i = 0; i < std::size(expected); ++i) {
+    EXPECT_EQ(sc->objects[i].name, expected[i].name);
+    // 1e-12 m: far below any layout difference, above an ulp of rounding.
+    EXPECT_NEAR(sc->objects[i].x_m, expected[i].x_m, 1e-12) << expected[i].name;
+    EXPECT_NEAR(sc->objects[i].y_m, expected[i].y_m, 1e-12) << expected[i].name;
+  }
 }
 
 TEST(Scenario, UnknownTargetIsAnError) {
