@@ -295,6 +295,11 @@ Result<std::unique_ptr<EmbeddedDetector>> EmbeddedDetector::create(EmbeddedDetec
     return make_error(ErrorCode::kInvalidArgument, "embedded.grey_background_bin_fraction: must be in (0,1]");
   if (!config.on_warning) config.on_warning = [](std::string_view msg) { spdlog::warn("{}", msg); };
   if (!config.on_note) config.on_note = [](std::string_view msg) { spdlog::info("{}", msg); };
+  if (!config.on_repeat_note) config.on_repeat_note = [](std::string_view msg) { spdlog::debug("{}", msg); };
+  if (!config.note_once) {
+    static const std::shared_ptr<NoteOnce> process_wide = std::make_shared<NoteOnce>();
+    config.note_once = process_wide;
+  }
   return std::unique_ptr<EmbeddedDetector>(new EmbeddedDetector(std::move(config)));
 }
 
@@ -355,9 +360,12 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
                                                         config_.grey_background_bin_fraction);
           if (removed > 0.0 && !grey_background_noted_) {
             grey_background_noted_ = true;
-            config_.on_note("embedded detector: grey/metal queries: the frame's dominant grey tones (" +
-                            std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
-                            "% of it: table, shelf boards, wall) are background and are not reported as objects");
+            const std::string note = "embedded detector: grey/metal queries: the frame's dominant grey tones (" +
+                                     std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
+                                     "% of it: table, shelf boards, wall) are background and are not reported "
+                                     "as objects";
+            if (config_.note_once->first()) config_.on_note(note);
+            else config_.on_repeat_note(note);
           }
         }
         w.have_mask[ci] = true;

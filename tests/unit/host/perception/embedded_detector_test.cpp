@@ -25,6 +25,8 @@ struct Fixture {
   explicit Fixture(EmbeddedDetectorConfig cfg = {}) {
     cfg.on_warning = [this](std::string_view w) { warnings.emplace_back(w); };
     if (!cfg.on_note) cfg.on_note = [](std::string_view) {};
+    if (!cfg.on_repeat_note) cfg.on_repeat_note = [](std::string_view) {};
+    if (!cfg.note_once) cfg.note_once = std::make_shared<NoteOnce>();  // not the process's: tests stay independent
     det = EmbeddedDetector::create(cfg).value();
   }
   std::vector<Detection> run(const RgbImage& img, std::vector<std::string> q) {
@@ -235,6 +237,30 @@ TEST(EmbeddedDetector, MetalOnAGreyTableIsFoundAndTheTableIsNot) {
   ASSERT_EQ(notes.size(), 1U) << "the background guard is reported once, not per frame";
   EXPECT_NE(notes[0].find("background"), std::string::npos);
   EXPECT_TRUE(f.warnings.empty());
+}
+
+TEST(EmbeddedDetector, GreyBackgroundNoteIsSaidOnceAcrossDetectorsSharingANoteOnce) {
+  // An experiment creates one detector per episode; the note must not repeat at info level.
+  cv::Mat m = flat_grey_table();
+  cv::rectangle(m, cv::Rect(200, 150, 60, 160), {186, 190, 198}, cv::FILLED);
+  lighting_and_noise(m, 3.0, 21, 1.0, 1.0);
+  const RgbImage img = to_rgb_image(m);
+  std::vector<std::string> notes, repeats;
+  EmbeddedDetectorConfig cfg;
+  cfg.on_note = [&](std::string_view n) { notes.emplace_back(n); };
+  cfg.on_repeat_note = [&](std::string_view n) { repeats.emplace_back(n); };
+  cfg.note_once = std::make_shared<NoteOnce>();
+  for (int episode = 0; episode < 3; ++episode) {
+    Fixture f(cfg);
+    for (int frame = 0; frame < 2; ++frame) EXPECT_EQ(f.run(img, {"metal things"}).size(), 1U);
+  }
+  EXPECT_EQ(notes.size(), 1U) << "said at info level by the first detector only";
+  EXPECT_EQ(repeats.size(), 2U) << "the later detectors say it once each, at debug level";
+  // A detector with its own NoteOnce (another process, in effect) says it again.
+  cfg.note_once = std::make_shared<NoteOnce>();
+  Fixture other(cfg);
+  other.run(img, {"metal things"});
+  EXPECT_EQ(notes.size(), 2U);
 }
 
 TEST(EmbeddedDetector, GreyTableAloneIsNotMetal) {

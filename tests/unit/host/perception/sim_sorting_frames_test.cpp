@@ -52,6 +52,7 @@ class SortingFrames : public ::testing::Test {
     EmbeddedDetectorConfig cfg;
     cfg.on_warning = [this](std::string_view w) { warnings_.emplace_back(w); };
     cfg.on_note = [this](std::string_view n) { notes_.emplace_back(n); };
+    cfg.note_once = std::make_shared<NoteOnce>();  // this test's own, not the process's
     det_ = EmbeddedDetector::create(cfg).value();
   }
 

@@ -39,7 +39,7 @@
 // with the same paint in other light (see remove_grey_background); grey pixels near those tones
 // are dropped before the components are formed (tones, not components: a can standing on a
 // board touches it). Grey blobs must then fill 45 % of their rotated rectangle, be at most 7:1
-// and not sit in a frame corner. Said once per detector through on_note.
+// and not sit in a frame corner. Said once per process (see NoteOnce), at debug level after that.
 //
 // Method, per frame: downscale to work_width (INTER_AREA, which also averages sensor noise),
 // one RGB->HSV conversion shared by all queries, one inRange mask per colour (cached across the
@@ -49,6 +49,7 @@
 // 0.45, or value for white/black, or greyness), and it drops when a shape word matches only
 // weakly or the blob is cut by the frame edge.
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <span>
@@ -60,6 +61,19 @@
 #include "grasp/perception/detector.hpp"
 
 namespace grasp::perception {
+
+// Whether a one-time note was said yet, shared by the detectors that should say it once between
+// them. A config without one gets the process's (experiments create a detector per episode, and
+// the log said the same note every episode); a test gives its detectors their own, so nothing
+// global has to be reset between tests.
+class NoteOnce {
+ public:
+  // True exactly once per object, from any thread.
+  bool first() noexcept { return !said_.exchange(true, std::memory_order_relaxed); }
+
+ private:
+  std::atomic<bool> said_{false};
+};
 
 struct EmbeddedDetectorConfig {
   int work_width = 160;              // internal processing width in pixels (aspect preserved)
@@ -73,8 +87,12 @@ struct EmbeddedDetectorConfig {
   double grey_background_bin_fraction = 0.03;
   // Called once per distinct query the detector cannot ground. Defaults to spdlog::warn.
   std::function<void(std::string_view)> on_warning;
-  // Called once per detector when the grey background guard first removes something. spdlog::info.
+  // The grey background note, when the guard first removes something in this detector: through
+  // on_note (default spdlog::info) if it is the first of the detectors sharing note_once, else
+  // through on_repeat_note (default spdlog::debug). At most once per detector either way.
   std::function<void(std::string_view)> on_note;
+  std::function<void(std::string_view)> on_repeat_note;
+  std::shared_ptr<NoteOnce> note_once;  // empty: the process-wide one
 };
 
 // The parsed meaning of a query (exposed for tests and for `grasp-host detect --explain`).
