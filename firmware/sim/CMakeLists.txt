@@ -17,9 +17,10 @@ target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_sim PUBLIC grasp_proto Eigen3::Eigen Threads::Threads)
 # Same seed, same frames on the laptop and on the Pi: GCC contracts a*b+c into one fused
 # multiply-add on aarch64 by default (not on x86-64 without -mfma), which rounds differently, so
-# scene layouts drifted by an ulp and rendered frames by a few pixels. Off here it costs the
-# aarch64 renderer a few percent and changes nothing on x86-64. (Eigen's NEON products fuse
-# regardless; render.cpp writes its float maths out for that reason.)
+# scene layouts drifted by an ulp and rendered frames by a few pixels. Off, x86-64 code is
+# unchanged (it had nothing to fuse) and aarch64 rounds like it; the per-pixel loop has few
+# multiply-adds to lose (not measured on a Pi). Eigen's NEON products fuse regardless: render.cpp
+# writes its float maths out for that reason.
 target_compile_options(grasp_sim PRIVATE -ffp-contract=off)
 
 # hal/ backends over the world (SimServoOutput, SimCamera); separate so grasp_sim itself
