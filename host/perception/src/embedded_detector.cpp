@@ -364,8 +364,10 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
                                      std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
                                      "% of it: table, shelf boards, wall) are background and are not reported "
                                      "as objects";
-            if (config_.note_once->first()) config_.on_note(note);
-            else config_.on_repeat_note(note);
+            if (config_.note_once->first())
+              config_.on_note(note);
+            else
+              config_.on_repeat_note(note);
           }
         }
         w.have_mask[ci] = true;

@@ -229,8 +229,9 @@ TEST(CrossArchitecture, SortingSceneFramesAreTheSameBytesOnEveryMachine) {
     std::uint64_t hash;
   };
   // Sorting search stations (experiments' sort_search_stations), as the demo's daemon renders them.
-  const View views[] = {{0.30, 0.10, -40.0, 0xe400d144539adddeULL}, {0.16, 0.10, 40.0, 0x0db40d86455d804cULL},
-                         {0.38, 0.20, 0.0, 0x5a21079ad52d711eULL}};
+  const View views[] = {{0.30, 0.10, -40.0, 0xe400d144539adddeULL},
+                        {0.16, 0.10, 40.0, 0x0db40d86455d804cULL},
+                        {0.38, 0.20, 0.0, 0x5a21079ad52d711eULL}};
   for (const View& v : views) {
     JointState q;
     q.gantry_x_m = v.x_m;
