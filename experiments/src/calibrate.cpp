@@ -116,15 +116,4 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
   return r;
 }
 
-control::GantryTarget place_target_for(const PlaceCalibration& calibration, const Region& region) {
-  Eigen::Vector2d uv(0.5, 0.5);
-  if (!region.boxes.empty()) uv = {region.boxes.front().cx, region.boxes.front().cy};
-  const Eigen::Vector2d p = calibration.shelf.shelf_to_gantry.apply(uv);
-  control::GantryTarget t;
-  t.x_m = p.x();
-  t.y_m = calibration.shelf.fixed_m;
-  t.z_m = p.y();
-  return t;
-}
-
 }  // namespace grasp::experiments

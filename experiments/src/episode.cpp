@@ -1,5 +1,7 @@
 #include "grasp/experiments/episode.hpp"
 
+#include "grasp/link/bridge.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/stats.hpp"
+#include "grasp/link/bridge.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/planner/rule_compiler.hpp"
 
@@ -148,12 +151,12 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       local = c->calibration;
       calibration = &local;
     }
-    task.group_count = static_cast<std::uint32_t>(res.goal.groups.size());
-    for (std::size_t g = 0; g < res.goal.groups.size(); ++g) {
-      queries.push_back(res.goal.groups[g].query);
-      task.groups[g].place_target = place_target_for(*calibration, res.goal.groups[g].region);
-      task.groups[g].max_objects = 0;  // until no more are seen: the robot does not know the count
-    }
+    // The firmware's own task bridge: the same place slots as grasp-fw computes over the link.
+    link::TaskBridge bridge(calibration->shelf);
+    auto t = bridge.set_task(proto::TaskMsg{0, res.goal});
+    if (!t) return t.error();
+    task = *t;  // max_objects 0 per group: until no more are seen (the robot does not know the count)
+    queries = bridge.queries();
   }
 
   // --- control (the real firmware code) ---

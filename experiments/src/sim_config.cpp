@@ -173,6 +173,24 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // A z-approach that bottoms out before the box is "close" has a target out of this station's
   // reach (the claw reaches ~16 cm from the pivot): move on instead of closing on nothing.
   c.fsm.grasp_when_exhausted = false;
+  // Object memory: three acquisitions of one object (by where it was seen) without a delivery and
+  // it is ignored, so a sort with an object the claw cannot hold still ends (DONE). An object not
+  // grasped within ~30 detection cycles (at least 20 s) of being acquired is given up at once:
+  // a delivery takes 10-25 cycles (ALIGN, a 20-frame descent, GRASP).
+  c.fsm.max_object_attempts = 3;
+  // Where objects lie on the table needs the camera on the claw (the sim's OpenCV-axes offset is
+  // behind the jaw midpoint along the approach axis: -y is back).
+  const sim::ArmGeometry& geo = arm.geometry;
+  c.fsm.camera_forward_m = geo.wrist_to_jaw_m + geo.camera_offset_m.y();
+  c.fsm.camera_up_m = geo.camera_offset_m.z();
+  c.fsm.camera_tilt_deg = geo.camera_tilt_deg;
+  c.fsm.camera_hfov_deg = geo.camera_hfov_deg;
+  c.fsm.table_z_m = 0.0;
+  // A box centre is on the object, up to ~5 cm above the table, so its table point moves a few cm
+  // with the viewpoint (yaw turns the camera on a 9 cm radius); the sorting scenes keep objects
+  // >= 10 cm apart.
+  c.fsm.object_match_m = 0.07;
+  c.fsm.object_timeout_us = static_cast<std::int64_t>(std::max(20000.0, 30.0 * cycle_ms) * 1000.0);
   return c;
 }
 

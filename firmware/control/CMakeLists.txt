@@ -9,6 +9,7 @@ add_library(grasp_control
   src/selection.cpp
   src/arm.cpp
   src/task_controller.cpp
+  src/table_point.cpp
   src/config.cpp
 )
 target_include_directories(grasp_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

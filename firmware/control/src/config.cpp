@@ -150,7 +150,8 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
         {"stale_after_ms", "hold_timeout_ms", "tau_similarity", "terminate_missed_frames", "lost_frames",
          "align_frames", "align_tolerance", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms",
          "safe_pose_keeps_claw", "search", "search_stations", "station_timeout_ms", "verify_frames", "verify_radius",
-         "verify_area_ratio", "max_grasp_retries", "max_object_attempts", "object_match_deg", "object_timeout_ms",
+         "verify_area_ratio", "max_grasp_retries", "max_object_attempts", "object_match_m", "object_timeout_ms",
+         "table_z_m", "camera_forward_m", "camera_up_m", "camera_tilt_deg",
          "latency_compensation", "grasp_when_exhausted", "camera_hfov_deg", "camera_vfov_deg",
          "approach"});
   o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
@@ -172,7 +173,11 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   o.num("verify_area_ratio", c.verify_area_ratio, 0.0, 100.0);
   o.integer("max_grasp_retries", c.max_grasp_retries, 0, 1000);
   o.integer("max_object_attempts", c.max_object_attempts, 0, 1000);
-  o.num("object_match_deg", c.object_match_deg, 0.1, 90.0);
+  o.num("object_match_m", c.object_match_m, 0.001, 1.0);
+  o.num("table_z_m", c.table_z_m, -10.0, 10.0);
+  o.num("camera_forward_m", c.camera_forward_m, -1.0, 1.0);
+  o.num("camera_up_m", c.camera_up_m, -1.0, 1.0);
+  o.num("camera_tilt_deg", c.camera_tilt_deg, -90.0, 90.0);
   o.ms("object_timeout_ms", c.object_timeout_us, 0.0, 86400000.0);
   o.boolean("latency_compensation", c.latency_compensation);
   o.boolean("grasp_when_exhausted", c.grasp_when_exhausted);
@@ -368,7 +373,11 @@ nlohmann::json to_json(const ControlConfig& cfg) {
               {"verify_area_ratio", f.verify_area_ratio},
               {"max_grasp_retries", f.max_grasp_retries},
               {"max_object_attempts", f.max_object_attempts},
-              {"object_match_deg", f.object_match_deg},
+              {"object_match_m", f.object_match_m},
+              {"table_z_m", f.table_z_m},
+              {"camera_forward_m", f.camera_forward_m},
+              {"camera_up_m", f.camera_up_m},
+              {"camera_tilt_deg", f.camera_tilt_deg},
               {"object_timeout_ms", ms_json(f.object_timeout_us)},
               {"latency_compensation", f.latency_compensation},
               {"grasp_when_exhausted", f.grasp_when_exhausted},

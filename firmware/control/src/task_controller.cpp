@@ -208,13 +208,21 @@ void TaskController::grasp_missed(std::int64_t now_us, TickOutput& out) noexcept
   enter(TaskState::kRelease, now_us);
 }
 
-TaskController::Bearing TaskController::bearing_of(const Box& box, std::int64_t capture_us) const noexcept {
-  // A turn of s·F·e degrees centres a box at image error e (F = the field of view): the same
-  // small-angle model the target lock's prediction uses.
+std::optional<Eigen::Vector2d> TaskController::table_point_of(const Box& box, std::int64_t capture_us) const noexcept {
+  // SEARCH and ALIGN keep the gantry at the station, so its commanded position is the one at capture.
   const PoseSample p = pose_at(capture_us);
   const ControllerConfig& cc = controller_.config();
-  return Bearing{p.yaw_deg + cc.s_yaw * (box.cx - 0.5) * fsm_.camera_hfov_deg,
-                 p.pitch_deg + cc.s_pitch * (box.cy - 0.5) * fsm_.camera_vfov_deg};
+  ArmView view;
+  view.x_m = commanded_[idx(Joint::kGantryX)];
+  view.y_m = commanded_[idx(Joint::kGantryY)];
+  view.z_m = commanded_[idx(Joint::kGantryZ)];
+  view.yaw_deg = p.yaw_deg;
+  view.pitch_deg = p.pitch_deg;
+  view.s_yaw = cc.s_yaw;
+  view.s_pitch = cc.s_pitch;
+  const CameraMount mount{fsm_.camera_forward_m, fsm_.camera_up_m, fsm_.camera_tilt_deg, fsm_.camera_hfov_deg,
+                          fsm_.camera_vfov_deg};
+  return table_point(view, mount, box.cx, box.cy, fsm_.table_z_m);
 }
 
 std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept {
@@ -222,22 +230,15 @@ std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionF
   out.count = 0;
   std::uint32_t dropped = 0;
   const std::uint32_t n = std::min<std::uint32_t>(in.count, kMaxObservations);
-  const double r2 = fsm_.object_match_deg * fsm_.object_match_deg;
+  const double r2 = fsm_.object_match_m * fsm_.object_match_m;
   for (std::uint32_t i = 0; i < n; ++i) {
     const Observation& o = in.items[i];
     bool given_up = false;
-    if (is_valid_observation(o)) {
-      const Bearing b = bearing_of(o.box, in.capture_us);
-      for (std::size_t k = 0; k < object_count_ && !given_up; ++k) {
-        const ObjectRecord& r = objects_[k];
-        if (static_cast<int>(k) == keep || r.attempts < fsm_.max_object_attempts || r.station != station_ ||
-            r.group != o.group) {
-          continue;
-        }
-        const double dy = b.yaw_deg - r.bearing.yaw_deg;
-        const double dp = b.pitch_deg - r.bearing.pitch_deg;
-        given_up = dy * dy + dp * dp <= r2;
-      }
+    const std::optional<Eigen::Vector2d> at = is_valid_observation(o) ? table_point_of(o.box, in.capture_us) : std::nullopt;
+    for (std::size_t k = 0; at && k < object_count_ && !given_up; ++k) {
+      const ObjectRecord& r = objects_[k];
+      if (static_cast<int>(k) == keep || r.group != o.group || !given_up_here(r)) continue;
+      given_up = (*at - r.at_m).squaredNorm() <= r2;
     }
     if (given_up) {
       ++dropped;
@@ -248,49 +249,66 @@ std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionF
   return dropped;
 }
 
-int TaskController::note_attempt(const Observation& o, std::int64_t capture_us) noexcept {
-  const Bearing b = bearing_of(o.box, capture_us);
-  const double r2 = fsm_.object_match_deg * fsm_.object_match_deg;
+int TaskController::find_object(const Observation& o, std::int64_t capture_us) noexcept {
+  const std::optional<Eigen::Vector2d> at = table_point_of(o.box, capture_us);
+  if (!at) return -1;
   int best = -1;
-  double best_d2 = r2;
+  double best_d2 = fsm_.object_match_m * fsm_.object_match_m;
   for (std::size_t k = 0; k < object_count_; ++k) {
     const ObjectRecord& r = objects_[k];
-    if (r.station != station_ || r.group != o.group) continue;
-    const double dy = b.yaw_deg - r.bearing.yaw_deg;
-    const double dp = b.pitch_deg - r.bearing.pitch_deg;
-    const double d2 = dy * dy + dp * dp;
+    if (r.group != o.group) continue;
+    const double d2 = (*at - r.at_m).squaredNorm();
     if (d2 <= best_d2) {
       best = static_cast<int>(k);
       best_d2 = d2;
     }
   }
-  if (best < 0) {
-    // New object. When the table is full the oldest record goes: the cost is at most
-    // max_object_attempts more tries at an object already given up.
-    std::size_t slot = object_count_;
-    if (object_count_ < kMaxObjectRecords) {
-      ++object_count_;
-    } else {
-      slot = object_next_;
-      object_next_ = (object_next_ + 1) % kMaxObjectRecords;
+  if (best >= 0) return best;
+  // New object. When the table is full, a record never attempted (a sighting that was never
+  // centred, often a false positive) is overwritten first, else the oldest: the cost is at
+  // most max_object_attempts more tries at an object already given up.
+  std::size_t slot = object_count_;
+  if (object_count_ < kMaxObjectRecords) {
+    ++object_count_;
+  } else {
+    slot = object_next_;
+    for (std::size_t k = 0; k < kMaxObjectRecords; ++k) {
+      const std::size_t i = (object_next_ + k) % kMaxObjectRecords;
+      if (objects_[i].attempts == 0) {
+        slot = i;
+        break;
+      }
     }
-    objects_[slot] = ObjectRecord{station_, o.group, b, 0};
-    best = static_cast<int>(slot);
+    object_next_ = (slot + 1) % kMaxObjectRecords;
   }
-  ++objects_[static_cast<std::size_t>(best)].attempts;
-  return best;
+  objects_[slot] = ObjectRecord{o.group, *at, 0, 0};
+  return static_cast<int>(slot);
 }
 
-void TaskController::give_up_current() noexcept {
+void TaskController::confirm_target() noexcept {
+  // Centred on it: there is something at this station. An attempt at the object begins.
+  missed_frames_ = 0;
+  empty_stations_ = 0;
+  if (current_object_ >= 0) ++objects_[static_cast<std::size_t>(current_object_)].attempts;
+}
+
+bool TaskController::given_up_here(const ObjectRecord& r) const noexcept {
+  return r.attempts >= fsm_.max_object_attempts || (r.unreachable_from & (1u << station_)) != 0;
+}
+
+void TaskController::give_up_current(bool from_this_station_only) noexcept {
   if (fsm_.max_object_attempts <= 0 || current_object_ < 0) return;
   ObjectRecord& r = objects_[static_cast<std::size_t>(current_object_)];
-  r.attempts = std::max(r.attempts, fsm_.max_object_attempts);
+  if (from_this_station_only) {
+    r.unreachable_from |= 1u << station_;
+  } else {
+    r.attempts = std::max(r.attempts, fsm_.max_object_attempts);
+  }
 }
 
 void TaskController::end_attempt(TickOutput& out) noexcept {
   if (current_object_ < 0) return;
-  if (fsm_.max_object_attempts > 0 &&
-      objects_[static_cast<std::size_t>(current_object_)].attempts >= fsm_.max_object_attempts) {
+  if (fsm_.max_object_attempts > 0 && given_up_here(objects_[static_cast<std::size_t>(current_object_)])) {
     ++objects_given_up_;
     out.flags |= kFlagObjectGivenUp;
   }
@@ -394,9 +412,12 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     target_[idx(Joint::kGantryX)] = st.x_m;
     target_[idx(Joint::kGantryY)] = st.y_m;
     target_[idx(Joint::kGantryZ)] = st.z_m;
+    target_[idx(Joint::kPitch)] = fsm_.search_pitch_deg;
     target_ = arm_.clamp_to_limits(target_, commanded_);
+    // Settled once the gantry is there and the camera tilted back to the search pitch (after an
+    // approach that corrected pitch, frames on the way show the wrong place too).
     if (station_ready_us_ < 0 &&
-        settled(reached(target_, {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ}), fsm_.settle_us)) {
+        settled(reached(target_, {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ, Joint::kPitch}), fsm_.settle_us)) {
       station_ready_us_ = now;
       sweep_start_us_ = now;
       phase_started_us_ = -1;
@@ -432,7 +453,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
     if (is_seeking(state_) && frame_usable) {
       // Given-up objects are not candidates while looking for or centring on one (in APPROACH
-      // the gantry has moved off the station height, where the bearings were measured).
+      // the gantry has moved off the station height, and table points need the gantry at capture).
       const DetectionFrame* frame = &in.detections;
       DetectionFrame kept;
       if (fsm_.max_object_attempts > 0 && object_count_ > 0 && state_ != TaskState::kApproach) {
@@ -441,8 +462,8 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       }
       sel = selector_.select(*frame, eligible_groups());
       if (sel) {
-        missed_frames_ = 0;
-        empty_stations_ = 0;
+        // A sighting alone does not make the station non-empty: a one-frame false positive would
+        // restart the count for ever. confirm_target() does, once the arm has centred on it.
         has_target_ = true;
         target_obs_ = sel->target;
         if (sel->switched) out.flags |= kFlagTargetSwitched;
@@ -490,7 +511,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
         aligned_frames_ = 0;
         lost_frames_ = 0;
         open_loop_adjusted_ = false;
-        if (fsm_.max_object_attempts > 0) current_object_ = note_attempt(sel->target, in.detections.capture_us);
+        if (fsm_.max_object_attempts > 0) current_object_ = find_object(sel->target, in.detections.capture_us);
         acquired_us_ = now;
       } else if (missed_frames_ >= fsm_.terminate_missed_frames) {
         station_exhausted(now, out);
@@ -502,8 +523,9 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
 
   if ((state_ == TaskState::kAlign || state_ == TaskState::kApproach) && fsm_.object_timeout_us > 0 &&
       acquired_us_ >= 0 && now - acquired_us_ >= fsm_.object_timeout_us) {
-    // Not grasped in time (never centred, never close): give this object up, look for others.
-    give_up_current();
+    // Not grasped in time (never centred, never close): give this object up from this station
+    // (another may see or reach it better), look for others.
+    give_up_current(/*from_this_station_only=*/true);
     enter_search(now);
     return;
   }
@@ -515,7 +537,15 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     }
     if (!new_frame) return;
     if (!sel) {
-      if (++lost_frames_ >= fsm_.lost_frames) enter_search(now);
+      if (++lost_frames_ >= fsm_.lost_frames) {
+        // Lost before it was centred on: if that makes N frames without a confirmed object,
+        // the station is empty (sightings that keep flickering never reach SEARCH's own check).
+        if (missed_frames_ >= fsm_.terminate_missed_frames) {
+          station_exhausted(now, out);
+        } else {
+          enter_search(now);
+        }
+      }
       return;
     }
     lost_frames_ = 0;
@@ -525,6 +555,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
         apply_increment_at(out.increment, in.detections.capture_us);
         open_loop_adjusted_ = true;
       }
+      confirm_target();
       enter(TaskState::kApproach, now);
       return;
     }
@@ -535,7 +566,10 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     const bool centred =
         std::fabs(out.increment.ex) < fsm_.align_tolerance && std::fabs(out.increment.ey) < fsm_.align_tolerance;
     aligned_frames_ = centred ? aligned_frames_ + 1 : 0;
-    if (aligned_frames_ >= fsm_.align_frames) enter(TaskState::kApproach, now);
+    if (aligned_frames_ >= fsm_.align_frames) {
+      confirm_target();
+      enter(TaskState::kApproach, now);
+    }
     return;
   }
 
@@ -575,7 +609,7 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
           // reach); without it, the next station (this one would find the same object again).
           carrying_ = false;
           if (fsm_.max_object_attempts > 0 && current_object_ >= 0) {
-            give_up_current();
+            give_up_current(/*from_this_station_only=*/true);
           } else {
             station_advance_pending_ = true;
           }

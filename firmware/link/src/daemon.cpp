@@ -517,6 +517,10 @@ int run_daemon(const RunOptions& o) {
       if (io.telemetry.refresh()) {
         const auto& out = io.telemetry.latest();
         if (out.state != last.state) spdlog::info("fsm: {} -> {}", control::to_string(last.state), control::to_string(out.state));
+        if (out.station != last.station) spdlog::info("fsm: search station {}", out.station);
+        if (out.objects_given_up > last.objects_given_up) {
+          spdlog::info("fsm: gave up on an object at station {} ({} this task)", out.station, out.objects_given_up);
+        }
         last = out;
         proto::TelemetryMsg tm;
         tm.fsm_state = std::string(control::to_string(out.state));

@@ -41,7 +41,4 @@ struct SimCalibrationResult {
 
 Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options = {});
 
-// The place target for a goal region: the centre of its first box through the homography.
-control::GantryTarget place_target_for(const PlaceCalibration& calibration, const Region& region);
-
 }  // namespace grasp::experiments

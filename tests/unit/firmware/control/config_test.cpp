@@ -229,7 +229,8 @@ TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
 TEST(ControlConfigRejects, ObjectMemoryRanges) {
   EXPECT_EQ(rejection({{"fsm", {{"max_object_attempts", -1}}}}),
             "fsm.max_object_attempts: must be an integer in [0, 1000], got -1");
-  EXPECT_EQ(rejection({{"fsm", {{"object_match_deg", 0}}}}), "fsm.object_match_deg: must be in [0.1, 90], got 0");
+  EXPECT_EQ(rejection({{"fsm", {{"object_match_m", 0}}}}), "fsm.object_match_m: must be in [0.001, 1], got 0");
+  EXPECT_EQ(rejection({{"fsm", {{"camera_tilt_deg", 95}}}}), "fsm.camera_tilt_deg: must be in [-90, 90], got 95");
   EXPECT_EQ(rejection({{"fsm", {{"object_timeout_ms", -1}}}}),
             "fsm.object_timeout_ms: must be in [0, 86400000], got -1");
 }

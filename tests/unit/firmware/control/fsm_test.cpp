@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "grasp/control/config.hpp"
+#include "grasp/control/table_point.hpp"
 #include "grasp/control/task_controller.hpp"
 
 namespace grasp::control {
@@ -217,14 +218,33 @@ TEST(TaskFsm, SearchTerminatesAfterNMissedFrames) {
   EXPECT_EQ(o.missed_frames, static_cast<std::uint32_t>(r.cfg.fsm.terminate_missed_frames));
 }
 
-TEST(TaskFsm, SeenObjectResetsMissedFrameCount) {
+TEST(TaskFsm, OnlyAnObjectCentredOnResetsMissedFrameCount) {
   Rig r;
   r.drive_to(TaskState::kSearch);
   r.tick();
   r.tick();
   EXPECT_EQ(r.last.missed_frames, 3u);
-  r.tick({small(0, 0.9, 0.5)});
+  EXPECT_EQ(r.tick({small(0, 0.9, 0.5)}).state, TaskState::kAlign);
+  EXPECT_EQ(r.last.missed_frames, 3u);  // seen, not yet confirmed
+  r.tick({small()});
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kApproach);
   EXPECT_EQ(r.last.missed_frames, 0u);
+}
+
+TEST(TaskFsm, FlickeringFalsePositivesDoNotKeepTheSearchAlive) {
+  Rig r;
+  r.drive_to(TaskState::kSearch);
+  // Something shows up every third frame and is gone before it can be centred.
+  int i = 0;
+  for (; i < 2000 && r.last.state != TaskState::kDone; ++i) {
+    if (i % 3 == 0) {
+      r.tick({small(0, 0.8, 0.3)});
+    } else {
+      r.tick();
+    }
+  }
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_TRUE(r.last.has(kFlagTerminatedByMissedFrames));
 }
 
 TEST(TaskFsm, InvalidObservationsAreIgnoredAndFlagged) {
@@ -790,7 +810,9 @@ TEST(TaskFsmStations, SightingRestartsTheRunOfEmptyStations) {
   r.drive_to(TaskState::kSearch);
   ASSERT_TRUE(empty_until_station_change(r).has(kFlagStationChanged));  // station 0 empty (1 of 2)
   r.settle_search();
-  EXPECT_EQ(r.tick({small(0, 0.7, 0.5)}).state, TaskState::kAlign);  // something at station 1
+  EXPECT_EQ(r.tick({small(0, 0.7, 0.5)}).state, TaskState::kAlign);  // something at station 1,
+  r.tick({small()});
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kApproach);          // centred on,
   ASSERT_TRUE(r.run_until(TaskState::kSearch));                      // ... lost again
   r.settle_search();
   r.tick();
@@ -996,25 +1018,41 @@ TEST(TaskFsmVerify, GripperReportedMissesCountAsRetries) {
 
 // --- object memory: give up on an object by where it was seen ---
 
-// An object fixed in the world at bearing (yaw, pitch): the eye-in-hand camera sees it move as the
-// arm turns, and grow as the approach axis descends (s_yaw = s_pitch = +1 in test_config). The
-// frame is captured half a tick ago, i.e. at the previous tick's command.
+// An object fixed on the table at (x, y): the eye-in-hand camera sees it move as the arm turns
+// (image_point, the same camera model the memory uses), and grow as the approach axis descends.
 struct WorldObject {
-  double yaw_deg = 10.0;
-  double pitch_deg = -30.0;  // the default search pitch: centred vertically while sweeping
+  double x_m = 0.32;
+  double y_m = 0.45;
   std::uint8_t group = 0;
 };
 
+CameraMount mount_of(const ControlConfig& c) {
+  return CameraMount{c.fsm.camera_forward_m, c.fsm.camera_up_m, c.fsm.camera_tilt_deg, c.fsm.camera_hfov_deg,
+                     c.fsm.camera_vfov_deg};
+}
+
+ArmView view_of(const ControlConfig& c, const JointVector& q) {
+  ArmView v;
+  v.x_m = q[idx(Joint::kGantryX)];
+  v.y_m = q[idx(Joint::kGantryY)];
+  v.z_m = q[idx(Joint::kGantryZ)];
+  v.yaw_deg = q[idx(Joint::kYaw)];
+  v.pitch_deg = q[idx(Joint::kPitch)];
+  v.s_yaw = c.controller.s_yaw;
+  v.s_pitch = c.controller.s_pitch;
+  return v;
+}
+
+// The frame is captured half a tick ago, i.e. at the previous tick's command.
 std::vector<Observation> seen(const Rig& r, std::initializer_list<WorldObject> objects) {
   std::vector<Observation> out;
   const JointVector& q = r.last.joints;
   const double z = q[idx(Joint::kGantryZ)];
   const double size = std::clamp(0.1 + 2.0 * (0.35 - z), 0.1, 0.6);
   for (const WorldObject& w : objects) {
-    const double cx = 0.5 + (w.yaw_deg - q[idx(Joint::kYaw)]) / r.cfg.fsm.camera_hfov_deg;
-    const double cy = 0.5 + (w.pitch_deg - q[idx(Joint::kPitch)]) / r.cfg.fsm.camera_vfov_deg;
-    if (cx < 0.0 || cx > 1.0 || cy < 0.0 || cy > 1.0) continue;
-    out.push_back(Observation{w.group, Box{cx, cy, size, size}, 0.9});
+    const auto uv = image_point(view_of(r.cfg, q), mount_of(r.cfg), Eigen::Vector3d(w.x_m, w.y_m, 0.0));
+    if (!uv || uv->x() < 0.0 || uv->x() > 1.0 || uv->y() < 0.0 || uv->y() > 1.0) continue;
+    out.push_back(Observation{w.group, Box{uv->x(), uv->y(), size, size}, 0.9});
   }
   return out;
 }
@@ -1038,10 +1076,12 @@ Tally run_seeing(Rig& r, std::initializer_list<WorldObject> objects, TaskState u
   return t;
 }
 
+// The search looks down at the table: with the default -30 degrees the camera would look up.
 ControlConfig memory_config() {
   ControlConfig c = test_config();
   c.fsm.max_object_attempts = 3;
-  c.fsm.object_match_deg = 8.0;
+  c.fsm.object_match_m = 0.04;
+  c.fsm.search_pitch_deg = 35.0;
   return c;
 }
 
@@ -1103,32 +1143,33 @@ TEST(TaskFsmObjectMemory, AnotherObjectElsewhereIsStillPursued) {
   cfg.fsm.tau_close = 0.9;
   Rig r(cfg);
   r.drive_to(TaskState::kSearch);
-  const WorldObject a{10.0, -30.0, 0};
+  const WorldObject a{};
   run_seeing(r, {a}, TaskState::kRelease);
   ASSERT_TRUE(r.run_until(TaskState::kSearch, 2000, [&](Rig& rr) { return rr.tick(seen(rr, {a})); }));
-  // Back at the station, b (30 degrees further) appears next to the given-up a.
-  const WorldObject b{-25.0, -30.0, 0};
+  // Back at the station, b (10 cm to the side) appears next to the given-up a.
+  const WorldObject b{0.22, 0.45, 0};
   const Tally t = run_seeing(r, {a, b}, TaskState::kAlign);
   ASSERT_EQ(r.last.state, TaskState::kAlign);
   EXPECT_GT(t.ignored_frames, 0);
-  EXPECT_LT(r.last.target.box.cx, 0.5 + 25.0 / cfg.fsm.camera_hfov_deg);  // b, not a
-  // ... and centring on b still drops a (the yaw now points at b).
-  const TickOutput o = r.tick(seen(r, {a, b}));
-  EXPECT_EQ(o.state, TaskState::kAlign);
+  // The target is b: centring on it turns the arm toward b's side (x < a's).
+  for (int i = 0; i < 50 && r.last.state == TaskState::kAlign; ++i) r.tick(seen(r, {a, b}));
+  const auto at = table_point(view_of(cfg, r.last.joints), mount_of(cfg), 0.5, 0.5, 0.0);
+  ASSERT_TRUE(at);
+  EXPECT_NEAR(at->x(), b.x_m, 0.03);
+  EXPECT_NEAR(at->y(), b.y_m, 0.03);
 }
 
-TEST(TaskFsmObjectMemory, TheSameBearingAtAnotherStationIsAnotherObject) {
+TEST(TaskFsmObjectMemory, AnObjectGivenUpAtOneStationIsTriedAgainFromAnother) {
   ControlConfig cfg = stations_config(2);
   cfg.fsm.max_object_attempts = 3;
+  cfg.fsm.search_pitch_deg = 35.0;
   cfg.fsm.grasp_when_exhausted = false;
   cfg.fsm.tau_close = 0.9;
   Rig r(cfg);
   r.drive_to(TaskState::kSearch);
   const WorldObject a{};
-  const Tally t = run_seeing(r, {a}, TaskState::kSearch, 1);
-  (void)t;
-  // Given up at station 0, the sweep there comes up empty and moves to station 1, where an
-  // object at the same bearing is someone else.
+  // Given up at station 0 (out of reach from there), the sweep there comes up empty and moves to
+  // station 1, which may reach it.
   int acquisitions_at_1 = 0;
   for (int i = 0; i < 60000 && r.last.state != TaskState::kDone && acquisitions_at_1 == 0; ++i) {
     const TaskState before = r.last.state;
@@ -1139,6 +1180,30 @@ TEST(TaskFsmObjectMemory, TheSameBearingAtAnotherStationIsAnotherObject) {
   EXPECT_EQ(r.last.objects_given_up, 1u);
 }
 
+TEST(TaskFsmObjectMemory, AnObjectThatKeepsSlippingIsIgnoredFromEveryStation) {
+  ControlConfig cfg = stations_config(2);
+  cfg.fsm.max_object_attempts = 3;
+  cfg.fsm.search_pitch_deg = 35.0;
+  cfg.fsm.verify_frames = 2;        // seen left on the table after each LIFT
+  cfg.fsm.max_grasp_retries = 100;  // so station 0 is not given up first
+  cfg.fsm.search_stations[1] = GantryTarget{0.20, 0.12, 0.30};  // sees the object too
+  Rig r(cfg);
+  r.drive_to(TaskState::kSearch);
+  const WorldObject a{0.20, 0.40, 0};
+  int grasps = 0, acquisitions_at_1 = 0, ignored_at_1 = 0;
+  for (int i = 0; i < 100000 && r.last.state != TaskState::kDone; ++i) {
+    const TaskState before = r.last.state;
+    const TickOutput o = r.tick(seen(r, {a}));
+    if (before != TaskState::kGrasp && o.state == TaskState::kGrasp) ++grasps;
+    if (before == TaskState::kSearch && o.state == TaskState::kAlign && o.station == 1u) ++acquisitions_at_1;
+    if (o.station == 1u && o.ignored_observations > 0) ++ignored_at_1;
+  }
+  EXPECT_EQ(r.last.state, TaskState::kDone);
+  EXPECT_EQ(grasps, 3);
+  EXPECT_EQ(acquisitions_at_1, 0);
+  EXPECT_GT(ignored_at_1, 0);
+}
+
 TEST(TaskFsmObjectMemory, ObjectTimeoutGivesUpAnObjectThatNeverCentres) {
   ControlConfig cfg = memory_config();
   cfg.fsm.search_yaw_max_deg = 80.0;
@@ -1146,7 +1211,9 @@ TEST(TaskFsmObjectMemory, ObjectTimeoutGivesUpAnObjectThatNeverCentres) {
   cfg.fsm.object_timeout_us = 500'000;
   Rig r(cfg);
   r.drive_to(TaskState::kSearch);
-  const WorldObject beyond{110.0, -30.0, 0};  // the yaw joint stops at 90: never centred
+  // Far round to the right, 105 degrees from ahead: seen at the image edge from yaw 80, but the yaw
+  // joint stops at 90, so it is never centred.
+  const WorldObject beyond{0.30 + 0.39, 0.20 - 0.10, 0};
   run_seeing(r, {beyond}, TaskState::kAlign);
   ASSERT_EQ(r.last.state, TaskState::kAlign);
   const std::int64_t t0 = r.now;

@@ -21,11 +21,13 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 
 #include "grasp/control/arm.hpp"
 #include "grasp/control/controller.hpp"
 #include "grasp/control/selection.hpp"
+#include "grasp/control/table_point.hpp"
 #include "grasp/control/types.hpp"
 
 namespace grasp::control {
@@ -78,7 +80,8 @@ struct FsmConfig {
   // Multi-station search (extension): the claw reaches only a few cm around the gantry
   // pivot, so SEARCH sweeps at station i, and after terminate_missed_frames frames with no
   // object of interest moves the gantry to station i+1 (slew-limited, settle_us) and sweeps
-  // again. The task ends (DONE) only when every station came up empty in a row. Frames
+  // again. Frames that see one do not count, but only an object the arm centred on (ALIGN ->
+  // APPROACH) restarts the count: a flickering false positive cannot keep a station alive. The task ends (DONE) only when every station came up empty in a row. Frames
   // captured before the gantry settled at a station describe another place and are ignored
   // in SEARCH. Count 0 = the single station search_position.
   std::uint32_t search_station_count = 0;
@@ -113,13 +116,20 @@ struct FsmConfig {
   bool latency_compensation = true;
   // Object memory (extension): an object the arm cannot deliver (too thin, flat, out of reach,
   // never centred) stays on the table and is seen again at every sweep, so without a memory a
-  // task never comes up empty and never ends. Each acquisition (SEARCH -> ALIGN) counts an
-  // attempt against the object, identified by where it was seen: the search station, its group
-  // and its bearing (the yaw/pitch that would centre it, from the pose at capture time and the
-  // camera's field of view) within object_match_deg. After max_object_attempts attempts that
-  // did not deliver it, SEARCH and ALIGN ignore it for the rest of the task. 0 = no memory.
+  // task never comes up empty and never ends. An object is identified by its group and where
+  // its box centre lies on the table (table_point.hpp: the camera ray from the pose at capture
+  // time, through the camera mount below, meets the plane z = table_z_m), within
+  // object_match_m. An attempt at it begins when the arm has centred on it (ALIGN -> APPROACH).
+  // After max_object_attempts attempts that did not deliver it, SEARCH and ALIGN ignore it for
+  // the rest of the task, from every station. One found out of reach, or not grasped within
+  // object_timeout, is ignored from that station only. 0 = no memory.
   int max_object_attempts = 3;
-  double object_match_deg = 8.0;
+  double object_match_m = 0.04;
+  double table_z_m = 0.0;
+  // The effector camera on the claw (see table_point.hpp; fields of view below).
+  double camera_forward_m = 0.09;
+  double camera_up_m = 0.02;
+  double camera_tilt_deg = 15.95;
   // An object not grasped within this long of its acquisition is given up at once (ALIGN that
   // never converges, APPROACH that never gets close). 0 = never.
   std::int64_t object_timeout_us = 0;
@@ -259,19 +269,20 @@ class TaskController {
   // station in a row was. Returns true when the task ended.
   bool station_exhausted(std::int64_t now_us, TickOutput& out) noexcept;
   void grasp_missed(std::int64_t now_us, TickOutput& out) noexcept;
-  // Object memory. The bearing (yaw, pitch in degrees) that would centre `box`, seen in the
-  // frame captured at capture_us.
-  struct Bearing {
-    double yaw_deg = 0.0;
-    double pitch_deg = 0.0;
-  };
-  [[nodiscard]] Bearing bearing_of(const Box& box, std::int64_t capture_us) const noexcept;
+  // Object memory: where `box`, seen in the frame captured at capture_us, lies on the table
+  // (nullopt: the ray misses the table; such a sighting cannot be remembered).
+  [[nodiscard]] std::optional<Eigen::Vector2d> table_point_of(const Box& box, std::int64_t capture_us) const noexcept;
   // Copies `in` without the boxes of given-up objects at this station (all but `keep`, the
   // object being worked on); returns how many were dropped.
   std::uint32_t drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept;
-  // Counts an attempt at the object `o` seen at capture_us; returns its record index.
-  int note_attempt(const Observation& o, std::int64_t capture_us) noexcept;
-  void give_up_current() noexcept;  // the object being worked on gets no more attempts
+  // The record of the object `o` seen at capture_us (a new one if none matches): its index, or
+  // -1 if it cannot be placed on the table.
+  int find_object(const Observation& o, std::int64_t capture_us) noexcept;
+  // ALIGN -> APPROACH: the station is not empty, and an attempt at current_object_ begins.
+  void confirm_target() noexcept;
+  // The object being worked on gets no more attempts: anywhere, or only from this station
+  // (out of reach, or not grasped within object_timeout: another station may do better).
+  void give_up_current(bool from_this_station_only) noexcept;
   // The attempt at current_object_ ended without a delivery (SEARCH again): report a give-up.
   void end_attempt(TickOutput& out) noexcept;
   [[nodiscard]] const GantryTarget& place_target_for(int group) const noexcept;
@@ -309,11 +320,12 @@ class TaskController {
   bool station_advance_pending_ = false;   // abandon the station once the claw is open again
   Box grasp_box_{};                        // the target's box when GRASP began
   struct ObjectRecord {
-    std::uint32_t station = 0;
     std::uint8_t group = 0;
-    Bearing bearing{};
-    int attempts = 0;
+    Eigen::Vector2d at_m = Eigen::Vector2d::Zero();  // on the table
+    int attempts = 0;                   // anywhere: missed grasps and lost approaches
+    std::uint32_t unreachable_from = 0; // bit i: given up from station i
   };
+  [[nodiscard]] bool given_up_here(const ObjectRecord& r) const noexcept;
   static constexpr std::size_t kMaxObjectRecords = 32;
   std::array<ObjectRecord, kMaxObjectRecords> objects_{};
   std::size_t object_count_ = 0;
