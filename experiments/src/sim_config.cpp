@@ -173,11 +173,11 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // A z-approach that bottoms out before the box is "close" has a target out of this station's
   // reach (the claw reaches ~16 cm from the pivot): move on instead of closing on nothing.
   c.fsm.grasp_when_exhausted = false;
-  // Object memory: three acquisitions of one object (by where it was seen) without a delivery and
-  // it is ignored, so a sort with an object the claw cannot hold still ends (DONE). An object not
-  // grasped within ~30 detection cycles (at least 20 s) of being acquired is given up at once:
-  // a delivery takes 10-25 cycles (ALIGN, a 20-frame descent, GRASP).
-  c.fsm.max_object_attempts = 3;
+  // Object memory: four attempts at one object (by where it lies) without a delivery and it is
+  // ignored, so a sort with an object the claw cannot hold still ends (DONE). An object not
+  // grasped within ~60 detection cycles (at least 20 s) of being acquired is given up from that
+  // station: a delivery takes 10-40 cycles (ALIGN, a ~20-frame descent, GRASP).
+  c.fsm.max_object_attempts = 4;
   // Where objects lie on the table needs the camera on the claw (the sim's OpenCV-axes offset is
   // behind the jaw midpoint along the approach axis: -y is back).
   const sim::ArmGeometry& geo = arm.geometry;
@@ -190,7 +190,7 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // with the viewpoint (yaw turns the camera on a 9 cm radius); the sorting scenes keep objects
   // >= 10 cm apart.
   c.fsm.object_match_m = 0.07;
-  c.fsm.object_timeout_us = static_cast<std::int64_t>(std::max(20000.0, 30.0 * cycle_ms) * 1000.0);
+  c.fsm.object_timeout_us = static_cast<std::int64_t>(std::max(20000.0, 60.0 * cycle_ms) * 1000.0);
   return c;
 }
 
