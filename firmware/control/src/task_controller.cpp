@@ -208,21 +208,30 @@ void TaskController::grasp_missed(std::int64_t now_us, TickOutput& out) noexcept
   enter(TaskState::kRelease, now_us);
 }
 
+CameraMount camera_mount(const FsmConfig& f) noexcept {
+  return CameraMount{f.camera_forward_m, f.camera_up_m, f.camera_tilt_deg, f.camera_hfov_deg, f.camera_vfov_deg};
+}
+
+ArmView arm_view(const JointVector& q, const ControllerConfig& c) noexcept {
+  ArmView v;
+  v.x_m = q[idx(Joint::kGantryX)];
+  v.y_m = q[idx(Joint::kGantryY)];
+  v.z_m = q[idx(Joint::kGantryZ)];
+  v.yaw_deg = q[idx(Joint::kYaw)];
+  v.pitch_deg = q[idx(Joint::kPitch)];
+  v.s_yaw = c.s_yaw;
+  v.s_pitch = c.s_pitch;
+  return v;
+}
+
 std::optional<Eigen::Vector2d> TaskController::table_point_of(const Box& box, std::int64_t capture_us) const noexcept {
-  // SEARCH and ALIGN keep the gantry at the station, so its commanded position is the one at capture.
+  // SEARCH and ALIGN keep the gantry at the station, so its commanded position is the one at
+  // capture; yaw and pitch come from the pose history.
   const PoseSample p = pose_at(capture_us);
-  const ControllerConfig& cc = controller_.config();
-  ArmView view;
-  view.x_m = commanded_[idx(Joint::kGantryX)];
-  view.y_m = commanded_[idx(Joint::kGantryY)];
-  view.z_m = commanded_[idx(Joint::kGantryZ)];
+  ArmView view = arm_view(commanded_, controller_.config());
   view.yaw_deg = p.yaw_deg;
   view.pitch_deg = p.pitch_deg;
-  view.s_yaw = cc.s_yaw;
-  view.s_pitch = cc.s_pitch;
-  const CameraMount mount{fsm_.camera_forward_m, fsm_.camera_up_m, fsm_.camera_tilt_deg, fsm_.camera_hfov_deg,
-                          fsm_.camera_vfov_deg};
-  return table_point(view, mount, box.cx, box.cy, fsm_.table_z_m);
+  return table_point(view, camera_mount(fsm_), box.cx, box.cy, fsm_.table_z_m);
 }
 
 std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "grasp/control/table_point.hpp"
+#include "grasp/control/task_controller.hpp"
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/sim/arm.hpp"
 #include "grasp/sim/render.hpp"
@@ -16,8 +17,7 @@ TEST(TablePointInSim, ControlsCameraModelMatchesTheSimulatedEffectorCamera) {
   const sim::WorldConfig world;
   const control::ControlConfig cfg = control_config_for_sim(world, LatencyConfig{});
   const sim::ArmGeometry& geo = world.arm.geometry;
-  const control::CameraMount mount{cfg.fsm.camera_forward_m, cfg.fsm.camera_up_m, cfg.fsm.camera_tilt_deg,
-                                   cfg.fsm.camera_hfov_deg, cfg.fsm.camera_vfov_deg};
+  const control::CameraMount mount = control::camera_mount(cfg.fsm);
   int checked = 0;
   for (double yaw : {-40.0, 0.0, 35.0}) {
     for (double pitch : {40.0, 55.0}) {

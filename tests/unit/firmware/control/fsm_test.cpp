@@ -1026,22 +1026,8 @@ struct WorldObject {
   std::uint8_t group = 0;
 };
 
-CameraMount mount_of(const ControlConfig& c) {
-  return CameraMount{c.fsm.camera_forward_m, c.fsm.camera_up_m, c.fsm.camera_tilt_deg, c.fsm.camera_hfov_deg,
-                     c.fsm.camera_vfov_deg};
-}
-
-ArmView view_of(const ControlConfig& c, const JointVector& q) {
-  ArmView v;
-  v.x_m = q[idx(Joint::kGantryX)];
-  v.y_m = q[idx(Joint::kGantryY)];
-  v.z_m = q[idx(Joint::kGantryZ)];
-  v.yaw_deg = q[idx(Joint::kYaw)];
-  v.pitch_deg = q[idx(Joint::kPitch)];
-  v.s_yaw = c.controller.s_yaw;
-  v.s_pitch = c.controller.s_pitch;
-  return v;
-}
+CameraMount mount_of(const ControlConfig& c) { return camera_mount(c.fsm); }
+ArmView view_of(const ControlConfig& c, const JointVector& q) { return arm_view(q, c.controller); }
 
 // The frame is captured half a tick ago, i.e. at the previous tick's command.
 std::vector<Observation> seen(const Rig& r, std::initializer_list<WorldObject> objects) {

@@ -215,6 +215,11 @@ struct TickOutput {
   [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
 };
 
+// The camera model of the object memory, from the config (mount and fields of view), and the
+// view from a commanded pose (gantry, yaw, pitch; the controller's axis signs).
+CameraMount camera_mount(const FsmConfig& f) noexcept;
+ArmView arm_view(const JointVector& q, const ControllerConfig& c) noexcept;
+
 struct ControlConfig;  // config.hpp
 
 class TaskController {
