@@ -216,7 +216,8 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
     s.fail("fsm.search.yaw_max_deg", "must be >= fsm.search.yaw_min_deg (" + fmt_num(c.search_yaw_min_deg) +
                                          "), got " + fmt_num(c.search_yaw_max_deg));
 
-  Obj a(o.get("approach"), "fsm.approach", err, {"axis", "step_per_frame", "lift_to"});
+  Obj a(o.get("approach"), "fsm.approach", err,
+        {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m", "jaw_reach_m"});
   if (const json* ax = a.get("axis")) {
     if (!ax->is_string() || !parse_joint_name(ax->get<std::string>(), c.approach_axis))
       a.fail(a.path("axis"),
@@ -228,6 +229,12 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   if (!err && c.approach_step_per_frame == 0.0)
     a.fail(a.path("step_per_frame"), "must be non-zero in [-1, 1], got 0");
   a.num("lift_to", c.lift_to, -1000.0, 1000.0);
+  a.boolean("floor_enabled", c.approach_floor_enabled);
+  a.num("floor_jaw_z_m", c.approach_floor_jaw_z_m, -10.0, 10.0);
+  a.num("jaw_reach_m", c.jaw_reach_m, 0.0, 10.0);
+  if (!err && c.approach_floor_enabled && c.approach_axis != Joint::kGantryZ)
+    a.fail(a.path("floor_enabled"), "needs fsm.approach.axis gantry_z_m (the floor is a jaw height), got axis " +
+                                        std::string(joint_name(c.approach_axis)));
 }
 
 void parse_arm(const json* j, ArmConfig& c, std::optional<Error>& err) {
@@ -378,7 +385,10 @@ nlohmann::json to_json(const ControlConfig& cfg) {
               {"approach",
                {{"axis", std::string(joint_name(f.approach_axis))},
                 {"step_per_frame", f.approach_step_per_frame},
-                {"lift_to", f.lift_to}}}};
+                {"lift_to", f.lift_to},
+                {"floor_enabled", f.approach_floor_enabled},
+                {"floor_jaw_z_m", f.approach_floor_jaw_z_m},
+                {"jaw_reach_m", f.jaw_reach_m}}}};
   json joints = json::object();
   for (std::size_t i = 0; i < kNumJoints; ++i) {
     const JointLimits& l = cfg.arm.joints[i];

@@ -11,6 +11,7 @@ namespace {
 constexpr double kClawOpen = 0.0;
 constexpr double kClawClosed = 1.0;
 constexpr double kReachTolerance = 1e-9;
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 bool is_active(TaskState s) noexcept {
   switch (s) {
@@ -422,7 +423,11 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       out.increment = controller_.update(sel->target.box.cx, sel->target.box.cy);
       apply_increment_at(out.increment, in.detections.capture_us);
     }
-    if (is_close(sel->target.box, fsm_.tau_close)) {
+    // Work-surface stop: the jaws' height from the commanded joints.
+    const double floor_axis =
+        fsm_.approach_floor_jaw_z_m + fsm_.jaw_reach_m * std::sin(commanded_[idx(Joint::kPitch)] * kDegToRad);
+    const bool at_floor = fsm_.approach_floor_enabled && commanded_[axis] <= floor_axis + kReachTolerance;
+    if (is_close(sel->target.box, fsm_.tau_close) || at_floor) {
       out.flags |= kFlagClose;
       active_group_ = sel->target.group;
       grasp_box_ = sel->target.box;
@@ -430,7 +435,8 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
       return;
     }
     const JointLimits& l = arm_.limits(fsm_.approach_axis);
-    const double want = target_[axis] + fsm_.approach_step_per_frame;
+    double want = target_[axis] + fsm_.approach_step_per_frame;
+    if (fsm_.approach_floor_enabled) want = std::max(want, floor_axis);  // never below the surface
     if (want < l.min || want > l.max) {
       // The axis is at its end of travel: grasp from as close as we can get.
       const double end = want < l.min ? l.min : l.max;

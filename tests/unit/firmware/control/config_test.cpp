@@ -217,6 +217,27 @@ TEST(ControlConfigRejects, SearchStationsNameTheBadIndex) {
             0u);
 }
 
+TEST(ControlConfig, ApproachFloorRoundTrips) {
+  const json j = {{"fsm", {{"approach", {{"floor_enabled", true}, {"floor_jaw_z_m", 0.012}, {"jaw_reach_m", 0.16}}}}}};
+  const auto r = parse_control_config(j);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->fsm.approach_floor_enabled);
+  EXPECT_EQ(r->fsm.approach_floor_jaw_z_m, 0.012);
+  EXPECT_EQ(r->fsm.jaw_reach_m, 0.16);
+  EXPECT_FALSE(ControlConfig{}.fsm.approach_floor_enabled);  // the paper's area rule alone by default
+  const auto again = parse_control_config(to_json(*r));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(to_json(*again), to_json(*r));
+}
+
+TEST(ControlConfigRejects, ApproachFloorNeedsTheGantryZAxis) {
+  EXPECT_EQ(rejection({{"fsm", {{"approach", {{"axis", "gantry_y_m"}, {"floor_enabled", true}}}}}}),
+            "fsm.approach.floor_enabled: needs fsm.approach.axis gantry_z_m (the floor is a jaw height), got axis "
+            "gantry_y_m");
+  EXPECT_EQ(rejection({{"fsm", {{"approach", {{"jaw_reach_m", -0.1}}}}}}),
+            "fsm.approach.jaw_reach_m: must be in [0, 10], got -0.1");
+}
+
 TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
   EXPECT_EQ(rejection({{"fsm", {{"align_tolerance", 0}}}}), "fsm.align_tolerance: must be in [0.001, 0.5], got 0");
   EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}), "fsm.verify_frames: must be an integer in [0, 1000], got -1");

@@ -292,6 +292,53 @@ TEST(TaskFsm, ApproachExhaustedGraspsAtAxisLimit) {
   EXPECT_NEAR(r.last.joints[idx(Joint::kGantryZ)], r.ctl.arm().limits(Joint::kGantryZ).min, 1e-9);
 }
 
+// Work-surface stop: pitched 30 deg down, jaws 0.16 m ahead of the pivot, so they are
+// 0.08 m below it; a floor at jaw height 0.10 m is gantry z 0.18 m.
+ControlConfig floor_config(double step_per_frame) {
+  ControlConfig c = test_config();
+  c.fsm.search_pitch_deg = 30.0;
+  c.fsm.approach_step_per_frame = step_per_frame;
+  c.fsm.approach_floor_enabled = true;
+  c.fsm.approach_floor_jaw_z_m = 0.10;
+  c.fsm.jaw_reach_m = 0.16;
+  return c;
+}
+
+TEST(TaskFsm, ApproachClosesWhenTheJawsReachTheWorkSurface) {
+  Rig r(floor_config(-0.01));
+  r.drive_to(TaskState::kApproach);
+  // The box stays small (never A >= tau_close): only the surface can end the descent.
+  const bool grasped = r.run_until(TaskState::kGrasp, 5000, [](Rig& rig) { return rig.tick({small()}); });
+  ASSERT_TRUE(grasped);
+  EXPECT_TRUE(r.last.has(kFlagClose));
+  EXPECT_FALSE(r.last.has(kFlagApproachExhausted));
+  const double jaw_z = r.last.joints[idx(Joint::kGantryZ)] - 0.16 * std::sin(r.last.joints[idx(Joint::kPitch)] * 3.14159265358979323846 / 180.0);
+  EXPECT_NEAR(jaw_z, 0.10, 1e-6);
+}
+
+TEST(TaskFsm, ApproachNeverStepsTheJawsBelowTheWorkSurface) {
+  // 0.35 - 0.18 = 0.17 m is not a multiple of 0.03 m: the last step is cut short at the floor.
+  Rig r(floor_config(-0.03));
+  r.drive_to(TaskState::kApproach);
+  double lowest = 1.0;
+  const bool grasped = r.run_until(TaskState::kGrasp, 5000, [&lowest](Rig& rig) {
+    const TickOutput o = rig.tick({small()});
+    lowest = std::min(lowest, o.joints[idx(Joint::kGantryZ)]);
+    return o;
+  });
+  ASSERT_TRUE(grasped);
+  EXPECT_GE(lowest, 0.18 - 1e-6);
+  EXPECT_NEAR(r.last.joints[idx(Joint::kGantryZ)], 0.18, 1e-6);
+}
+
+TEST(TaskFsm, ApproachStillClosesOnTheBoxAreaAboveTheWorkSurface) {
+  Rig r(floor_config(-0.01));
+  r.drive_to(TaskState::kApproach);
+  const TickOutput o = r.tick({Observation{0, Box{0.5, 0.5, 0.4, 0.5}, 0.9}});  // A = 0.2 = tau_close
+  EXPECT_EQ(o.state, TaskState::kGrasp);
+  EXPECT_GT(o.joints[idx(Joint::kGantryZ)], 0.30);  // long before the floor
+}
+
 TEST(TaskFsm, ApproachBackToSearchAfterLostFrames) {
   Rig r;
   r.drive_to(TaskState::kApproach);

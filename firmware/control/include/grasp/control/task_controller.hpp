@@ -118,6 +118,16 @@ struct FsmConfig {
   Joint approach_axis = Joint::kGantryZ;
   double approach_step_per_frame = -0.01;
   double lift_to = 0.35;
+  // Work-surface stop (extension; needs approach_axis = gantry z): "close" also when the jaw
+  // midpoint has come down to approach_floor_jaw_z_m, its height computed from the joints as
+  // gantry_z - jaw_reach_m * sin(pitch) (the jaws sit jaw_reach_m ahead of the wrist pivot
+  // along the approach direction; +pitch tilts it down). The descent stops there. The box
+  // area is a poor depth cue for long, flat or partly detected objects (a 13 cm marker fills
+  // the frame 7 cm short of the jaws; the scissors' handles never do), while an object on a
+  // table lies on a surface whose height the arm knows. Off by default (the paper's area rule).
+  bool approach_floor_enabled = false;
+  double approach_floor_jaw_z_m = 0.0;
+  double jaw_reach_m = 0.16;
 };
 
 // One group of the task: where its objects go, and how many to place (0 = until no
