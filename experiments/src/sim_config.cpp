@@ -173,6 +173,12 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // A z-approach that bottoms out before the box is "close" has a target out of this station's
   // reach (the claw reaches ~16 cm from the pivot): move on instead of closing on nothing.
   c.fsm.grasp_when_exhausted = false;
+  // The table top is the work surface: close the jaws at the latest when their midpoint is
+  // 12 mm above it (the centre height of a 2-3 cm object lying on the table), whatever the
+  // box looks like. The jaws sit wrist_to_jaw_m ahead of the pivot.
+  c.fsm.approach_floor_enabled = true;
+  c.fsm.approach_floor_jaw_z_m = 0.012;
+  c.fsm.jaw_reach_m = arm.geometry.wrist_to_jaw_m;
   return c;
 }
 

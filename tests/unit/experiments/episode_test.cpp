@@ -94,6 +94,10 @@ TEST(SimControlConfig, SearchesEverySortStationAndLoadsAsAFirmwareConfig) {
   EXPECT_EQ(c.fsm.search_stations[0].x_m, search_start_pose().gantry_x_m);
   // Without a deadband the no-smoothing ablation must still be able to finish ALIGN.
   EXPECT_GT(c.fsm.align_tolerance, 0.0);
+  // The work-surface stop uses the sim arm's own jaw reach, with the jaws above the table top (z = 0).
+  EXPECT_TRUE(c.fsm.approach_floor_enabled);
+  EXPECT_EQ(c.fsm.jaw_reach_m, experiment_world_config().arm.geometry.wrist_to_jaw_m);
+  EXPECT_GT(c.fsm.approach_floor_jaw_z_m, 0.0);
   // What the daemon would load: the same config through the firmware's JSON parser.
   const auto parsed = control::parse_control_config(control::to_json(c));
   ASSERT_TRUE(parsed.ok()) << parsed.error().message;
