@@ -11,6 +11,8 @@
 #include <numeric>
 
 #include "grasp/control/task_controller.hpp"
+#include "grasp/control/config.hpp"
+#include <nlohmann/json.hpp>
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/ground_truth.hpp"
 #include "grasp/experiments/sim_config.hpp"
@@ -167,6 +169,17 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   ccfg.selection.lock_enabled = spec.ablation.target_lock;
   ccfg.fsm.latency_compensation = spec.ablation.latency_compensation;
   ccfg.selection.seed = spec.seed * 2654435761ULL + 17;
+  // GRASP_BENCH_CONTROL_PATCH: a JSON merge patch over the control config (what-if runs without
+  // a rebuild, e.g. '{"fsm":{"align_tolerance":0.06}}'); validated by the firmware's parser.
+  if (const char* patch = std::getenv("GRASP_BENCH_CONTROL_PATCH")) {
+    nlohmann::json j = control::to_json(ccfg);
+    const nlohmann::json p = nlohmann::json::parse(patch, nullptr, /*allow_exceptions=*/false);
+    if (p.is_discarded()) return make_error(ErrorCode::kInvalidArgument, "GRASP_BENCH_CONTROL_PATCH: not JSON");
+    j.merge_patch(p);
+    auto parsed = control::parse_control_config(j);
+    if (!parsed) return parsed.error();
+    ccfg = *parsed;
+  }
   control::TaskController ctl(ccfg);
 
   // --- host side ---
@@ -205,6 +218,13 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   double latest_s = -1.0;
 
   if (!ctl.start(task, 0)) return make_error(ErrorCode::kInternal, "TaskController refused the task");
+  if (std::getenv("GRASP_BENCH_DEBUG") && std::string(std::getenv("GRASP_BENCH_DEBUG")) == "2") {
+    for (std::size_t i = 0; i < world.objects().size(); ++i) {
+      const auto& o = world.objects()[i];
+      std::fprintf(stderr, "scene obj %zu %s at %.3f %.3f yaw %.0f%s\n", i, o.spec->name.c_str(), o.pose.t.x(), o.pose.t.y(),
+                   o.yaw_rad * 57.29578, static_cast<int>(i) == target_index ? " (target)" : "");
+    }
+  }
 
   const auto limit_us = static_cast<std::int64_t>(spec.time_limit_s * 1e6);
   TaskState prev_state = TaskState::kIdle;
@@ -334,6 +354,17 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
                    out.joints[0], out.joints[1], out.joints[5], out.has_target ? 1 : 0, out.increment.ex, out.increment.ey,
                    out.increment.d_yaw_deg, out.increment.d_pitch_deg, out.target.box.cx, out.target.box.cy, out.target.box.w,
                    out.target.box.h, in.detections.count);
+      if (spec.kind == EpisodeKind::kGraspLift && target_index >= 0) {
+        // Ground truth: what the jaws would do with the target if they closed now, and which
+        // object the controller's box is on.
+        const auto& o = world.objects()[static_cast<std::size_t>(target_index)];
+        const auto chk = sim::check_capture(wcfg.arm.geometry, world.claw(), *o.spec, o.pose, wcfg.arm.geometry.max_opening_m);
+        const int on = out.has_target ? match_object(out.target.box, current_gt) : -1;
+        std::fprintf(stderr, "    gt: target d=(%.3f,%.3f,%.3f) width %.3f -> %s; box on obj %d%s roll %.1f obj_yaw %.0f\n",
+                     chk.offset_m.x(), chk.offset_m.y(), chk.offset_m.z(), chk.width_m,
+                     std::string(sim::to_string(chk.result)).c_str(), on, on == target_index ? " (target)" : "",
+                     out.joints[2], o.yaw_rad * 57.29578);
+      }
     }
     if (std::getenv("GRASP_BENCH_DEBUG") && out.has(control::kFlagNewFrame) &&
         (out.state == TaskState::kLift || out.state == TaskState::kGrasp || prev_state == TaskState::kLift)) {
