@@ -217,7 +217,7 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
                                          "), got " + fmt_num(c.search_yaw_max_deg));
 
   Obj a(o.get("approach"), "fsm.approach", err,
-        {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m", "jaw_reach_m"});
+        {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m", "jaw_reach_m", "orient_aspect"});
   if (const json* ax = a.get("axis")) {
     if (!ax->is_string() || !parse_joint_name(ax->get<std::string>(), c.approach_axis))
       a.fail(a.path("axis"),
@@ -232,6 +232,9 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   a.boolean("floor_enabled", c.approach_floor_enabled);
   a.num("floor_jaw_z_m", c.approach_floor_jaw_z_m, -10.0, 10.0);
   a.num("jaw_reach_m", c.jaw_reach_m, 0.0, 10.0);
+  a.num("orient_aspect", c.orient_aspect, 0.0, 100.0);
+  if (!err && c.orient_aspect > 0.0 && c.orient_aspect < 1.0)
+    a.fail(a.path("orient_aspect"), "must be 0 (off) or >= 1, got " + fmt_num(c.orient_aspect));
   if (!err && c.approach_floor_enabled && c.approach_axis != Joint::kGantryZ)
     a.fail(a.path("floor_enabled"), "needs fsm.approach.axis gantry_z_m (the floor is a jaw height), got axis " +
                                         std::string(joint_name(c.approach_axis)));
@@ -388,7 +391,8 @@ nlohmann::json to_json(const ControlConfig& cfg) {
                 {"lift_to", f.lift_to},
                 {"floor_enabled", f.approach_floor_enabled},
                 {"floor_jaw_z_m", f.approach_floor_jaw_z_m},
-                {"jaw_reach_m", f.jaw_reach_m}}}};
+                {"jaw_reach_m", f.jaw_reach_m},
+                {"orient_aspect", f.orient_aspect}}}};
   json joints = json::object();
   for (std::size_t i = 0; i < kNumJoints; ++i) {
     const JointLimits& l = cfg.arm.joints[i];

@@ -413,7 +413,24 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
   }
 
   if (state_ == TaskState::kApproach) {
+    if (phase_ == 1) {
+      // Quarter turn under way: wait until yaw and gantry are there, then for a frame captured
+      // after it (earlier frames show the old orientation and their pose history would pull
+      // the arm back).
+      if (settled(reached(target_, {Joint::kYaw, Joint::kGantryX, Joint::kGantryY}), fsm_.settle_us)) {
+        phase_ = 2;
+        phase_started_us_ = -1;
+        turn_done_us_ = now;
+        selector_.reset();  // the lock's remembered box is from before the turn
+        controller_.reset();
+      }
+      return;
+    }
     if (!new_frame) return;
+    if (phase_ == 2) {
+      if (in.detections.capture_us < turn_done_us_) return;
+      phase_ = 3;
+    }
     if (!sel) {
       if (++lost_frames_ >= fsm_.lost_frames) enter_search(now);
       return;
@@ -427,7 +444,30 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
     const double floor_axis =
         fsm_.approach_floor_jaw_z_m + fsm_.jaw_reach_m * std::sin(commanded_[idx(Joint::kPitch)] * kDegToRad);
     const bool at_floor = fsm_.approach_floor_enabled && commanded_[axis] <= floor_axis + kReachTolerance;
-    if (is_close(sel->target.box, fsm_.tau_close) || at_floor) {
+    const bool close = is_close(sel->target.box, fsm_.tau_close) || at_floor;
+    if (close && phase_ == 0 && fsm_.orient_aspect > 0.0 && sel->target.box.w >= fsm_.orient_aspect * sel->target.box.h) {
+      // The object lies along the jaws: turn yaw 90 deg about the jaw midpoint J. Seen from
+      // above the jaws are r = jaw_reach * cos(pitch) ahead of the pivot G along
+      // (-sin yaw, cos yaw) (+yaw turns left), so G' = J - r * (-sin yaw', cos yaw').
+      const double yaw = commanded_[idx(Joint::kYaw)];
+      const JointLimits& yl = arm_.limits(Joint::kYaw);
+      const double turned = yaw + 90.0 <= yl.max && (yaw <= 0.0 || yaw - 90.0 < yl.min) ? yaw + 90.0 : yaw - 90.0;
+      if (turned >= yl.min && turned <= yl.max) {
+        const double r = fsm_.jaw_reach_m * std::cos(commanded_[idx(Joint::kPitch)] * kDegToRad);
+        const double jx = commanded_[idx(Joint::kGantryX)] - r * std::sin(yaw * kDegToRad);
+        const double jy = commanded_[idx(Joint::kGantryY)] + r * std::cos(yaw * kDegToRad);
+        target_ = commanded_;
+        target_[idx(Joint::kYaw)] = turned;
+        target_[idx(Joint::kGantryX)] = jx + r * std::sin(turned * kDegToRad);
+        target_[idx(Joint::kGantryY)] = jy - r * std::cos(turned * kDegToRad);
+        target_ = arm_.clamp_to_limits(target_, commanded_);
+        out.flags |= kFlagQuarterTurn;
+        phase_ = 1;
+        phase_started_us_ = -1;
+        return;
+      }
+    }
+    if (close) {
       out.flags |= kFlagClose;
       active_group_ = sel->target.group;
       grasp_box_ = sel->target.box;

@@ -218,12 +218,16 @@ TEST(ControlConfigRejects, SearchStationsNameTheBadIndex) {
 }
 
 TEST(ControlConfig, ApproachFloorRoundTrips) {
-  const json j = {{"fsm", {{"approach", {{"floor_enabled", true}, {"floor_jaw_z_m", 0.012}, {"jaw_reach_m", 0.16}}}}}};
+  const json j = {{"fsm",
+                   {{"approach",
+                     {{"floor_enabled", true}, {"floor_jaw_z_m", 0.012}, {"jaw_reach_m", 0.16}, {"orient_aspect", 1.3}}}}}};
   const auto r = parse_control_config(j);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_TRUE(r->fsm.approach_floor_enabled);
   EXPECT_EQ(r->fsm.approach_floor_jaw_z_m, 0.012);
   EXPECT_EQ(r->fsm.jaw_reach_m, 0.16);
+  EXPECT_EQ(r->fsm.orient_aspect, 1.3);
+  EXPECT_EQ(ControlConfig{}.fsm.orient_aspect, 0.0);  // no quarter turn by default
   EXPECT_FALSE(ControlConfig{}.fsm.approach_floor_enabled);  // the paper's area rule alone by default
   const auto again = parse_control_config(to_json(*r));
   ASSERT_TRUE(again.ok());
@@ -236,6 +240,8 @@ TEST(ControlConfigRejects, ApproachFloorNeedsTheGantryZAxis) {
             "gantry_y_m");
   EXPECT_EQ(rejection({{"fsm", {{"approach", {{"jaw_reach_m", -0.1}}}}}}),
             "fsm.approach.jaw_reach_m: must be in [0, 10], got -0.1");
+  EXPECT_EQ(rejection({{"fsm", {{"approach", {{"orient_aspect", 0.5}}}}}}),
+            "fsm.approach.orient_aspect: must be 0 (off) or >= 1, got 0.5");
 }
 
 TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {

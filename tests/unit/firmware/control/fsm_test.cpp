@@ -339,6 +339,75 @@ TEST(TaskFsm, ApproachStillClosesOnTheBoxAreaAboveTheWorkSurface) {
   EXPECT_GT(o.joints[idx(Joint::kGantryZ)], 0.30);  // long before the floor
 }
 
+// Quarter turn: pitched 30 deg down, the jaws are 0.16 * cos(30 deg) ahead of the pivot seen from
+// above, along (-sin yaw, cos yaw).
+ControlConfig turn_config() {
+  ControlConfig c = test_config();
+  c.fsm.search_pitch_deg = 30.0;
+  c.fsm.jaw_reach_m = 0.16;
+  c.fsm.orient_aspect = 1.5;
+  return c;
+}
+
+Eigen::Vector2d jaws_from_above(const TickOutput& o) {
+  const double kDeg = 3.14159265358979323846 / 180.0;
+  const double r = 0.16 * std::cos(o.joints[idx(Joint::kPitch)] * kDeg);
+  const double yaw = o.joints[idx(Joint::kYaw)] * kDeg;
+  return {o.joints[idx(Joint::kGantryX)] - r * std::sin(yaw), o.joints[idx(Joint::kGantryY)] + r * std::cos(yaw)};
+}
+
+const Observation kWideClose{0, Box{0.5, 0.5, 0.8, 0.3}, 0.9};    // A = 0.24, along the jaws
+const Observation kNarrowClose{0, Box{0.5, 0.5, 0.3, 0.8}, 0.9};  // A = 0.24, across them
+
+TEST(TaskFsm, WideCloseBoxTurnsAQuarterAboutTheJawsBeforeClosing) {
+  Rig r(turn_config());
+  r.drive_to(TaskState::kApproach);
+  const double yaw0 = r.last.joints[idx(Joint::kYaw)];
+  const Eigen::Vector2d jaws0 = jaws_from_above(r.last);
+  const TickOutput o = r.tick({kWideClose});
+  EXPECT_EQ(o.state, TaskState::kApproach);  // not GRASP yet
+  EXPECT_TRUE(o.has(kFlagQuarterTurn));
+  // Frames during the turn are not acted on; once it is done, the next frame closes.
+  int ticks = 0;
+  while (r.tick({kWideClose}).state == TaskState::kApproach && ticks < 2000) {
+    EXPECT_FALSE(r.last.has(kFlagClose));
+    ++ticks;
+  }
+  ASSERT_EQ(r.last.state, TaskState::kGrasp);
+  EXPECT_GT(ticks, 30);  // a 90 deg yaw turn at 3 deg per tick
+  EXPECT_NEAR(std::fabs(r.last.joints[idx(Joint::kYaw)] - yaw0), 90.0, 1e-6);
+  EXPECT_NEAR((jaws_from_above(r.last) - jaws0).norm(), 0.0, 1e-6);  // the jaws stayed over the object
+}
+
+TEST(TaskFsm, QuarterTurnHappensOnceThenTheNextFrameCloses) {
+  Rig r(turn_config());
+  r.drive_to(TaskState::kApproach);
+  r.tick({kWideClose});
+  bool grasped = false;
+  int turns = 0;
+  for (int i = 0; i < 2000 && !grasped; ++i) {
+    const TickOutput o = r.tick({kWideClose});  // still wide after the turn: close anyway
+    turns += o.has(kFlagQuarterTurn) ? 1 : 0;
+    grasped = o.state == TaskState::kGrasp;
+  }
+  EXPECT_TRUE(grasped);
+  EXPECT_EQ(turns, 0);
+}
+
+TEST(TaskFsm, BoxAcrossTheJawsClosesWithoutTurning) {
+  Rig r(turn_config());
+  r.drive_to(TaskState::kApproach);
+  const TickOutput o = r.tick({kNarrowClose});
+  EXPECT_EQ(o.state, TaskState::kGrasp);
+  EXPECT_FALSE(o.has(kFlagQuarterTurn));
+}
+
+TEST(TaskFsm, QuarterTurnOffByDefault) {
+  Rig r;
+  r.drive_to(TaskState::kApproach);
+  EXPECT_EQ(r.tick({kWideClose}).state, TaskState::kGrasp);
+}
+
 TEST(TaskFsm, ApproachBackToSearchAfterLostFrames) {
   Rig r;
   r.drive_to(TaskState::kApproach);

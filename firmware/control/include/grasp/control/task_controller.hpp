@@ -128,6 +128,14 @@ struct FsmConfig {
   bool approach_floor_enabled = false;
   double approach_floor_jaw_z_m = 0.0;
   double jaw_reach_m = 0.16;
+  // Quarter turn before closing (extension): roll is fixed, so the jaws close along the image's
+  // x axis. When APPROACH is about to close and the target's box is at least orient_aspect times
+  // wider than tall, the object lies along the jaws (the box cannot say which way it is tilted,
+  // but a quarter turn puts it within 45 deg of across them either way): turn yaw by 90 deg
+  // about the jaw midpoint (the gantry moves so the jaws stay over the object, using jaw_reach_m
+  // and pitch), wait for a frame captured after the turn, then close. Once per approach.
+  // 0 = off (the paper).
+  double orient_aspect = 0.0;
 };
 
 // One group of the task: where its objects go, and how many to place (0 = until no
@@ -174,6 +182,7 @@ enum TickFlag : std::uint32_t {
   kFlagStationChanged = 1u << 14,        // SEARCH moved on to the next search station
   kFlagGraspVerified = 1u << 15,         // after LIFT the camera saw the object in the claw
   kFlagStationReady = 1u << 16,          // SEARCH: the gantry has settled at the station
+  kFlagQuarterTurn = 1u << 17,           // APPROACH: a wide box started a 90 deg turn about the jaws
 };
 
 struct TickOutput {
@@ -281,6 +290,7 @@ class TaskController {
   std::int64_t verify_after_us_ = -1;      // only frames captured after this count
   bool station_advance_pending_ = false;   // abandon the station once the claw is open again
   Box grasp_box_{};                        // the target's box when GRASP began
+  std::int64_t turn_done_us_ = -1;         // APPROACH: the quarter turn finished (phase_ 2/3)
   // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
   static constexpr std::size_t kPoseHistory = 1024;
   std::array<PoseSample, kPoseHistory> history_{};
