@@ -179,6 +179,11 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.fsm.approach_floor_enabled = true;
   c.fsm.approach_floor_jaw_z_m = 0.012;
   c.fsm.jaw_reach_m = arm.geometry.wrist_to_jaw_m;
+  // A close box 1.3x wider than tall lies along the jaws (the hard level's marker and
+  // screwdriver, whose boxes were 1.5-6x wider than tall at GRASP when they failed as too
+  // large): turn a quarter about the jaws before closing. The brown block's box is about square
+  // there (0.69 x 0.77), so it closes directly.
+  c.fsm.orient_aspect = 1.3;
   return c;
 }
 

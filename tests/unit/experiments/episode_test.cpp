@@ -98,6 +98,7 @@ TEST(SimControlConfig, SearchesEverySortStationAndLoadsAsAFirmwareConfig) {
   EXPECT_TRUE(c.fsm.approach_floor_enabled);
   EXPECT_EQ(c.fsm.jaw_reach_m, experiment_world_config().arm.geometry.wrist_to_jaw_m);
   EXPECT_GT(c.fsm.approach_floor_jaw_z_m, 0.0);
+  EXPECT_GE(c.fsm.orient_aspect, 1.0);  // the quarter turn for boxes along the jaws
   // What the daemon would load: the same config through the firmware's JSON parser.
   const auto parsed = control::parse_control_config(control::to_json(c));
   ASSERT_TRUE(parsed.ok()) << parsed.error().message;
