@@ -259,8 +259,38 @@ void World::release_held() noexcept {
     o.pose.t = {centre.x(), centre.y(), kFloorZ};
   }
   o.pose.R = rot_z(o.yaw_rad);
+  o.on_object = -1;
+  if (o.support == Support::kTable || o.support == Support::kShelf) {
+    // No interpenetration: rest on the highest top among the objects on the same surface whose
+    // footprint (axis-aligned box of the turned extents) overlaps this one's.
+    auto footprint = [](const ObjectState& x, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
+      const Eigen::Vector3d e = x.spec->extents_m();
+      const Eigen::Vector3d c = x.pose.apply(x.spec->centre_m());
+      const double cs = std::abs(std::cos(x.yaw_rad)), sn = std::abs(std::sin(x.yaw_rad));
+      const Eigen::Vector2d half(0.5 * (cs * e.x() + sn * e.y()), 0.5 * (sn * e.x() + cs * e.y()));
+      lo = c.head<2>() - half;
+      hi = c.head<2>() + half;
+    };
+    Eigen::Vector2d lo, hi;
+    footprint(o, lo, hi);
+    double top_z = o.pose.t.z();
+    for (std::size_t i = 0; i < objects_.size(); ++i) {
+      const ObjectState& b = objects_[i];
+      if (i == *held_ || b.support != o.support || b.shelf != o.shelf) continue;
+      Eigen::Vector2d blo, bhi;
+      footprint(b, blo, bhi);
+      if (blo.x() >= hi.x() || lo.x() >= bhi.x() || blo.y() >= hi.y() || lo.y() >= bhi.y()) continue;
+      const double t = b.pose.t.z() + b.spec->extents_m().z();
+      if (t > top_z) {
+        top_z = t;
+        o.on_object = static_cast<int>(i);
+      }
+    }
+    o.pose.t.z() = top_z;
+  }
   e.support = o.support;
   e.shelf = o.shelf;
+  e.on_object = o.on_object;
   held_.reset();
   closing_ = false;
   if (events_.size() >= kMaxEvents) events_.erase(events_.begin());
@@ -380,6 +410,7 @@ Status World::place_object(std::size_t index, double x_m, double y_m, double yaw
   o.yaw_rad = deg_to_rad(yaw_deg);
   o.support = Support::kTable;
   o.shelf = -1;
+  o.on_object = -1;
   o.pose.R = rot_z(o.yaw_rad);
   o.pose.t = {x_m, y_m, 0.0};
   return {};
@@ -395,6 +426,7 @@ std::uint64_t World::state_hash() const noexcept {
     for (int k = 0; k < 3; ++k) h = mix64(h, bits(o.pose.t[k]));
     for (int k = 0; k < 9; ++k) h = mix64(h, bits(o.pose.R.data()[k]));
     h = mix64(h, static_cast<std::uint64_t>(o.support));
+    h = mix64(h, static_cast<std::uint64_t>(o.on_object + 1));
   }
   return h;
 }

@@ -219,6 +219,50 @@ TEST(Grasp, ReleaseOverTheTableDropsItThere) {
   EXPECT_EQ(o.support, Support::kTable);
   EXPECT_NEAR(o.pose.t.x(), 0.40, 0.005);
   EXPECT_DOUBLE_EQ(o.pose.t.z(), 0.0);
+  EXPECT_EQ(o.on_object, -1);
+}
+
+// Two blocks 10 cm apart on the table; the first is grasped and carried over the second.
+Rig two_blocks(double second_x) {
+  WorldConfig cfg;
+  cfg.effector = {64, 48, 62.2};
+  cfg.shelf_camera = {160, 120, 58.0};
+  Scenario sc;
+  sc.objects = {{"blue block", 0.30, 0.20, 0.0}, {"brown block", second_x, 0.20, 0.0}};
+  auto w = World::create(cfg, sc);
+  EXPECT_TRUE(w.ok());
+  return Rig{std::move(*w)};
+}
+
+void carry_sideways_and_open(Rig& rig, double dx_m) {
+  rig.world.reset_arm(rig.at_object());
+  rig.go(rig.at_object(0.0, 1.0), 1.0);
+  ASSERT_TRUE(rig.world.held_object().has_value());
+  JointState moved = rig.at_object(0.0, 1.0);
+  moved.gantry_x_m += dx_m;
+  rig.go(moved, 2.0);
+  moved.claw = 0.0;
+  rig.go(moved, 1.0);
+  ASSERT_FALSE(rig.world.held_object().has_value());
+}
+
+TEST(Grasp, ReleaseOverAnotherObjectRestsOnTopOfIt) {
+  Rig rig = two_blocks(0.40);
+  carry_sideways_and_open(rig, 0.10);
+  const ObjectState& top = rig.world.objects()[0];
+  const ObjectState& below = rig.world.objects()[1];
+  EXPECT_EQ(top.support, Support::kTable);  // the stack stands on the table
+  EXPECT_EQ(top.on_object, 1);
+  EXPECT_NEAR(top.pose.t.z(), below.spec->extents_m().z(), 1e-12);  // on the brown block, not in it
+  EXPECT_EQ(rig.world.events().back().kind, GraspEvent::Kind::kReleased);
+  EXPECT_EQ(rig.world.events().back().on_object, 1);
+}
+
+TEST(Grasp, ReleaseBesideAnotherObjectRestsOnTheTable) {
+  Rig rig = two_blocks(0.50);  // 10 cm past the drop point: footprints do not overlap
+  carry_sideways_and_open(rig, 0.10);
+  EXPECT_EQ(rig.world.objects()[0].on_object, -1);
+  EXPECT_DOUBLE_EQ(rig.world.objects()[0].pose.t.z(), 0.0);
 }
 
 }  // namespace

@@ -80,6 +80,10 @@ struct ObjectState {
   double yaw_rad = 0.0;      // resting yaw
   Support support = Support::kTable;
   int shelf = -1;            // shelf index from the top when support == kShelf
+  // Released over other objects on that surface, it rests on the highest one under its
+  // footprint (index into objects(); -1 = directly on the table/shelf board). `support`
+  // stays the surface the stack stands on.
+  int on_object = -1;
 };
 
 struct GraspEvent {
@@ -90,6 +94,7 @@ struct GraspEvent {
   CaptureCheck check;        // for kCaptured / kMissed: the nearest object's check
   Support support = Support::kTable;  // for kReleased: where it landed
   int shelf = -1;
+  int on_object = -1;                 // for kReleased: the object it landed on, -1 = the surface
 };
 
 class World {
