@@ -191,6 +191,17 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // >= 10 cm apart.
   c.fsm.object_match_m = 0.07;
   c.fsm.object_timeout_us = static_cast<std::int64_t>(std::max(20000.0, 60.0 * cycle_ms) * 1000.0);
+  // The table top is the work surface: close the jaws at the latest when their midpoint is
+  // 12 mm above it (the centre height of a 2-3 cm object lying on the table), whatever the
+  // box looks like. The jaws sit wrist_to_jaw_m ahead of the pivot.
+  c.fsm.approach_floor_enabled = true;
+  c.fsm.approach_floor_jaw_z_m = 0.012;
+  c.fsm.jaw_reach_m = arm.geometry.wrist_to_jaw_m;
+  // A close box 1.3x wider than tall lies along the jaws (the hard level's marker and
+  // screwdriver, whose boxes were 1.5-6x wider than tall at GRASP when they failed as too
+  // large): turn a quarter about the jaws before closing. The brown block's box is about square
+  // there (0.69 x 0.77), so it closes directly.
+  c.fsm.orient_aspect = 1.3;
   return c;
 }
 

@@ -140,6 +140,24 @@ struct FsmConfig {
   Joint approach_axis = Joint::kGantryZ;
   double approach_step_per_frame = -0.01;
   double lift_to = 0.35;
+  // Work-surface stop (extension; needs approach_axis = gantry z): "close" also when the jaw
+  // midpoint has come down to approach_floor_jaw_z_m, its height computed from the joints as
+  // gantry_z - jaw_reach_m * sin(pitch) (the jaws sit jaw_reach_m ahead of the wrist pivot
+  // along the approach direction; +pitch tilts it down). The descent stops there. The box
+  // area is a poor depth cue for long, flat or partly detected objects (a 13 cm marker fills
+  // the frame 7 cm short of the jaws; the scissors' handles never do), while an object on a
+  // table lies on a surface whose height the arm knows. Off by default (the paper's area rule).
+  bool approach_floor_enabled = false;
+  double approach_floor_jaw_z_m = 0.0;
+  double jaw_reach_m = 0.16;
+  // Quarter turn before closing (extension): roll is fixed, so the jaws close along the image's
+  // x axis. When APPROACH is about to close and the target's box is at least orient_aspect times
+  // wider than tall, the object lies along the jaws (the box cannot say which way it is tilted,
+  // but a quarter turn puts it within 45 deg of across them either way): turn yaw by 90 deg
+  // about the jaw midpoint (the gantry moves so the jaws stay over the object, using jaw_reach_m
+  // and pitch), wait for a frame captured after the turn, then close. Once per approach.
+  // 0 = off (the paper).
+  double orient_aspect = 0.0;
 };
 
 inline constexpr std::size_t kMaxPlaceSlots = 8;
@@ -193,6 +211,7 @@ enum TickFlag : std::uint32_t {
   kFlagGraspVerified = 1u << 15,         // after LIFT the camera saw the object in the claw
   kFlagStationReady = 1u << 16,          // SEARCH: the gantry has settled at the station
   kFlagObjectGivenUp = 1u << 17,         // an object was given up this tick (object memory)
+  kFlagQuarterTurn = 1u << 18,           // APPROACH: a wide box started a 90 deg turn about the jaws
 };
 
 struct TickOutput {
@@ -338,6 +357,7 @@ class TaskController {
   int current_object_ = -1;                // record of the object being worked on (-1: none)
   std::int64_t acquired_us_ = -1;          // when current_object_ was acquired
   std::uint32_t objects_given_up_ = 0;
+  std::int64_t turn_done_us_ = -1;         // APPROACH: the quarter turn finished (phase_ 2/3)
   // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
   static constexpr std::size_t kPoseHistory = 1024;
   std::array<PoseSample, kPoseHistory> history_{};
