@@ -510,10 +510,17 @@ int run_daemon(const RunOptions& o) {
   boost::asio::steady_timer telemetry_timer(main_io);
   control::TickOutput last{};
   std::int64_t last_stats_us = clock.now_us();
+  // --exit-when-done stops one telemetry period after DONE was sent, so the host has seen it
+  // (stopping at once could close the link with the DONE telemetry still queued).
+  bool stop_after_this_period = false;
   std::function<void()> arm_telemetry = [&] {
     telemetry_timer.expires_after(std::chrono::milliseconds(run.telemetry_period_ms));
     telemetry_timer.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
+      if (stop_after_this_period) {
+        main_io.stop();
+        return;
+      }
       if (io.telemetry.refresh()) {
         const auto& out = io.telemetry.latest();
         if (out.state != last.state) spdlog::info("fsm: {} -> {}", control::to_string(last.state), control::to_string(out.state));
@@ -536,7 +543,8 @@ int run_daemon(const RunOptions& o) {
         (*client)->submit_telemetry(tm);
         if (run.exit_when_done && task_started.load() && out.state == control::TaskState::kDone) {
           spdlog::info("task done ({} placed): going to the safe pose, then shutting down", out.placed_total);
-          main_io.stop();
+          stop_after_this_period = true;
+          arm_telemetry();
           return;
         }
         const std::int64_t started = task_start_loop_us.load();
