@@ -61,14 +61,7 @@ class Rig {
   explicit Rig(const ControlConfig& cfg = test_config()) : cfg(cfg), ctl(cfg) { in.link_up = true; }
 
   // One tick with a fresh frame holding `obs`.
-  TickOutput tick(std::initializer_list<Observation> obs = {}) {
-    now += kTickUs;
-    in.now_us = now;
-    in.detections.clear();
-    in.detections.capture_us = now - kLatencyUs;
-    for (const auto& o : obs) in.detections.push(o);
-    return last = ctl.step(in);
-  }
+  TickOutput tick(std::initializer_list<Observation> obs = {}) { return tick(std::vector<Observation>(obs)); }
   TickOutput tick(const std::vector<Observation>& obs) {
     now += kTickUs;
     in.now_us = now;
