@@ -625,6 +625,11 @@ void Client::submit_telemetry(const proto::TelemetryMsg& telemetry) {
   impl_->telemetry = telemetry;
 }
 
+bool Client::telemetry_pending() const {
+  std::lock_guard<std::mutex> lock(impl_->telemetry_mu);
+  return impl_->telemetry.has_value();
+}
+
 hal::LatestBox<DetectionUpdate>& Client::detections(CameraId camera) noexcept {
   return impl_->det_boxes[cam_index(camera)];
 }

@@ -510,15 +510,23 @@ int run_daemon(const RunOptions& o) {
   boost::asio::steady_timer telemetry_timer(main_io);
   control::TickOutput last{};
   std::int64_t last_stats_us = clock.now_us();
-  // --exit-when-done stops one telemetry period after DONE was sent, so the host has seen it
-  // (stopping at once could close the link with the DONE telemetry still queued).
-  bool stop_after_this_period = false;
+  // --exit-when-done: the DONE telemetry goes out with the link's next heartbeat, so stop only
+  // once the link has taken it, one period later (the write to finish), or after 2 s at most.
+  bool stopping = false;
+  int stop_quiet_periods = 0;
+  std::int64_t stop_deadline_us = 0;
   std::function<void()> arm_telemetry = [&] {
     telemetry_timer.expires_after(std::chrono::milliseconds(run.telemetry_period_ms));
     telemetry_timer.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
-      if (stop_after_this_period) {
-        main_io.stop();
+      if (stopping) {
+        // Taken by the link thread at least one full period ago: its write has finished.
+        stop_quiet_periods = (*client)->telemetry_pending() ? 0 : stop_quiet_periods + 1;
+        if (stop_quiet_periods >= 2 || clock.now_us() >= stop_deadline_us) {
+          main_io.stop();
+        } else {
+          arm_telemetry();
+        }
         return;
       }
       if (io.telemetry.refresh()) {
@@ -543,7 +551,8 @@ int run_daemon(const RunOptions& o) {
         (*client)->submit_telemetry(tm);
         if (run.exit_when_done && task_started.load() && out.state == control::TaskState::kDone) {
           spdlog::info("task done ({} placed): going to the safe pose, then shutting down", out.placed_total);
-          stop_after_this_period = true;
+          stopping = true;
+          stop_deadline_us = clock.now_us() + 2'000'000;
           arm_telemetry();
           return;
         }

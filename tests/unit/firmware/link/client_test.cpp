@@ -214,6 +214,21 @@ TEST(LinkClient, HeartbeatsKeepTheLinkUp) {
   EXPECT_GE(client->stats().heartbeats_received, 9u);
 }
 
+TEST(LinkClient, TelemetryIsPendingUntilItGoesOutWithAHeartbeat) {
+  FakeHost host(kPsk);
+  auto client = Client::create(test_config(host.port(), kPsk, 100)).value();
+  EXPECT_FALSE(client->telemetry_pending());
+  proto::TelemetryMsg tm;
+  tm.fsm_state = "DONE";
+  client->submit_telemetry(tm);  // link down: it waits
+  EXPECT_TRUE(client->telemetry_pending());
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.recv_type(proto::MessageType::kTelemetry, 2000));
+  EXPECT_FALSE(client->telemetry_pending());
+}
+
 TEST(LinkClient, WrongKeyNeverBringsTheLinkUp) {
   FakeHost host(std::vector<std::uint8_t>(32, 0x77));  // the host has another key
   auto client = Client::create(test_config(host.port())).value();

@@ -125,6 +125,9 @@ class Client {
                     std::span<const std::uint8_t> jpeg);
   // Any non-RT thread. Sent when the link is up; a newer one replaces an unsent one.
   void submit_telemetry(const proto::TelemetryMsg& telemetry);
+  // True while the last submitted telemetry waits for the link thread (it goes out with the
+  // next heartbeat): a daemon that stops on DONE waits for this so the host sees DONE.
+  [[nodiscard]] bool telemetry_pending() const;
 
   // RT reader.
   hal::LatestBox<DetectionUpdate>& detections(CameraId camera) noexcept;
