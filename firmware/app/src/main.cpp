@@ -61,12 +61,7 @@ int main(int argc, char** argv) {
   grasp::link::RunOptions run_opts;
   auto* rn = app.add_subcommand("run", "run the daemon: cameras -> host link -> RT control loop -> servos");
   rn->add_option("--config", run_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
-  rn->add_option("--backend", run_opts.backend, "config (default), sim, replay or hardware")
-      ->check(CLI::IsMember({"config", "sim", "replay", "hardware"}));
-  rn->add_option("--host", run_opts.host, "grasp-host address (overrides link.host)");
-  rn->add_option("--port", run_opts.port, "grasp-host port (overrides link.port)")->check(CLI::Range(1, 65535));
-  rn->add_option("--robot-name", run_opts.robot_name, "this robot's name (overrides link.robot_name)");
-  rn->add_option("--psk-file", run_opts.psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  add_overrides(rn, run_opts);
   rn->add_option("--log-level", run_opts.log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   rn->add_option("--duration", run_opts.duration_s, "shut down (safe pose first) after this many seconds")
