@@ -259,7 +259,9 @@ TEST_F(LinkFaults, ThousandConnectDisconnectCyclesKeepMemoryBounded) {
     cycle(i);
     // The well-behaved robot keeps talking (and is served) throughout, so a slow run -- a loaded
     // CI machine, a sanitizer build -- never lets its heartbeat window lapse.
-    if (i % 100 == 99) ASSERT_TRUE(good_served()) << "after cycle " << i;
+    if (i % 100 == 99) {
+      ASSERT_TRUE(good_served()) << "after cycle " << i;
+    }
   }
   ASSERT_TRUE(wait_until([&] { return server_->stats().active_connections == 1; }, 20'000));
   ASSERT_TRUE(wait_until([&] { return server_->stats().live_session_objects == 1; }, 20'000));

@@ -148,6 +148,11 @@ TEST(LinkFsm, HostKilledMidApproachHoldsWithinOneTickThenRestartResumes) {
     EXPECT_TRUE(out.joints.isApprox(held)) << "moved while holding";
   }
 
+  // The hold above came from the detection age on the test's clock, which can run ahead of the
+  // client's link thread noticing the closed connection: wait for that, or "up" below could still
+  // be the old session.
+  ASSERT_TRUE(wait_until([&] { return !robot.client->status().up; }));
+
   // Restart the host on the same port: the client reconnects by itself, gets the same task
   // (not restarted), and fresh detections resume the approach.
   host = start_host(port);
