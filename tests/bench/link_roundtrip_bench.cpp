@@ -37,7 +37,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -54,10 +53,6 @@
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/jpeg.hpp"
 
-static std::atomic<long long> g_st[12];
-extern "C" void grasp_stamp(int i) { g_st[i].store(std::chrono::steady_clock::now().time_since_epoch().count()); }
-static std::vector<double> g_d[12];
-static const int kOrder[] = {0,1,2,3,4,5,9,6,7,10,11,8};
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -211,14 +206,12 @@ void BM_FrameRoundTrip(benchmark::State& state) {
     detections = box.latest().msg.detections.size();
     state.SetIterationTime(total / 1e6);
     trip.push_back(total);
-    for (int k = 1; k < 12; ++k) g_d[k].push_back((g_st[kOrder[k]].load() - g_st[kOrder[k-1]].load()) / 1000.0);
     link.push_back(total - encode_us - static_cast<double>(tm.decode_us) - static_cast<double>(tm.inference_us));
     enc_v.push_back(encode_us);
     recv_v.push_back(static_cast<double>(tm.receive_us));
     dec_v.push_back(static_cast<double>(tm.decode_us));
     inf_v.push_back(static_cast<double>(tm.inference_us));
   }
-  for (int k = 1; k < 12; ++k) { std::printf("  stamp %d-%d p50 %.1f us\n", kOrder[k-1], kOrder[k], percentile(g_d[k], 0.5)); g_d[k].clear(); }
   const double p50 = percentile(trip, 0.5), p99 = percentile(trip, 0.99), lp50 = percentile(link, 0.5);
   state.counters["p50_us"] = p50;
   state.counters["p99_us"] = p99;
