@@ -9,6 +9,7 @@ add_library(grasp_proto
   src/frame.cpp
   src/hmac.cpp
   src/messages.cpp
+  src/detections_json.cpp
 )
 target_include_directories(grasp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_proto PUBLIC nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)

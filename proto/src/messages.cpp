@@ -1,5 +1,7 @@
 #include "grasp/proto/messages.hpp"
 
+#include "grasp/proto/detail/detections_json.hpp"
+
 #include <openssl/rand.h>
 
 #include <cmath>
@@ -317,7 +319,10 @@ std::vector<std::uint8_t> encode_frame(const FrameMsg& m) {
   return out;
 }
 
-std::vector<std::uint8_t> encode_detections(const DetectionsMsg& m) {
+std::vector<std::uint8_t> encode_detections(const DetectionsMsg& m) { return detail::encode_detections_fast(m); }
+
+// The reference encoder (nlohmann DOM); encode_detections writes the same bytes without the DOM.
+std::vector<std::uint8_t> detail::encode_detections_dom(const DetectionsMsg& m) {
   json dets = json::array();
   for (const Detection& d : m.detections) {
     dets.push_back({{"label", d.label}, {"box", {d.box.cx, d.box.cy, d.box.w, d.box.h}}, {"logit", d.logit}});
@@ -451,6 +456,13 @@ Result<FrameMsg> parse_frame(std::span<const std::uint8_t> payload) {
 }
 
 Result<DetectionsMsg> parse_detections(std::span<const std::uint8_t> payload) {
+  DetectionsMsg fast;
+  if (detail::parse_detections_fast(payload, fast)) return fast;
+  return detail::parse_detections_dom(payload);  // declined: the DOM parser decides and explains
+}
+
+// The reference parser (nlohmann DOM): every rule and error message of the Detections payload.
+Result<DetectionsMsg> detail::parse_detections_dom(std::span<const std::uint8_t> payload) {
   return guarded<DetectionsMsg>("detections", [&]() -> Result<DetectionsMsg> {
     auto parsed = parse_object(payload, "detections");
     if (!parsed) return parsed.error();

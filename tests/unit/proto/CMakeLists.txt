@@ -2,7 +2,7 @@ grasp_add_test(proto_result_test SOURCES result_test.cpp LIBS grasp_proto)
 grasp_add_test(proto_goal_test SOURCES goal_test.cpp LIBS grasp_proto)
 # -- wire protocol (issue 2) --
 # One binary for the rules of proto/PROTOCOL.md, so RuleIndex can check every rule has a suite.
-grasp_add_test(proto_wire_test SOURCES frame_test.cpp messages_test.cpp rule_index_test.cpp
+grasp_add_test(proto_wire_test SOURCES frame_test.cpp messages_test.cpp rule_index_test.cpp detections_json_test.cpp
                LIBS grasp_proto OpenSSL::Crypto)
 target_include_directories(proto_wire_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
 target_compile_definitions(proto_wire_test PRIVATE GRASP_PROTOCOL_MD="${CMAKE_SOURCE_DIR}/proto/PROTOCOL.md")
