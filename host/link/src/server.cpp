@@ -42,7 +42,7 @@ void bump(Counter& c, std::uint64_t n = 1) { c.fetch_add(n, std::memory_order_re
 struct Counters {
   Counter connections_accepted{0}, connections_refused{0}, sessions_up{0}, sessions_closed{0}, active_connections{0},
       live_session_objects{0}, handshake_failures{0}, handshake_timeouts{0}, slow_peer_timeouts{0},
-      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0}, frames_dropped{0},
+      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0}, frames_handed_off{0}, frames_dropped{0},
       jpeg_errors{0}, detector_errors{0}, detections_sent{0}, tasks_sent{0}, operator_tasks{0},
       telemetry_received{0};
   std::array<Counter, 32> by_code{};
@@ -274,9 +274,13 @@ struct Worker {
         inlined.fetch_add(1, std::memory_order_relaxed);
         bump(counters->frames_inline);
       }
+      {
+        // Timed before the reply leaves: the robot's next frame may arrive the moment it does.
+        std::lock_guard<std::mutex> lock(mu);
+        recent_run_us[runs++ % kRecentRuns] = run_us;
+      }
       deliver(std::move(reply));
       std::lock_guard<std::mutex> lock(mu);
-      recent_run_us[runs++ % kRecentRuns] = run_us;
       if (spare.capacity() < t.job.payload.capacity()) spare.swap(t.job.payload);
       if (stop) {
         busy = false;
@@ -758,6 +762,7 @@ class Session : public std::enable_shared_from_this<Session> {
         worker_->dropped.fetch_add(1, std::memory_order_relaxed);
         bump(c_->frames_dropped);
       }
+      if (route == Worker::Route::kHandOff) bump(c_->frames_handed_off);
       if (route == Worker::Route::kHere) {
         // Fast frames run on this thread: the hand-off would cost more than the wait it causes
         // the other sessions (at most inline_budget_us).
@@ -1044,6 +1049,7 @@ ServerStats Server::stats() const {
   s.frames_received = g(c.frames_received);
   s.frames_processed = g(c.frames_processed);
   s.frames_inline = g(c.frames_inline);
+  s.frames_handed_off = g(c.frames_handed_off);
   s.frames_dropped = g(c.frames_dropped);
   s.jpeg_errors = g(c.jpeg_errors);
   s.detector_errors = g(c.detector_errors);

@@ -316,17 +316,29 @@ TEST(LinkServer, FastFramesRunOnTheNetworkThreadOnceEightWereTimed) {
     ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
     ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
     std::int64_t capture = 0;
-    send_answered(robot, 12, capture);
+    send_answered(robot, 8, capture);
+    // Their time is unknown until 8 ran: every one went to the worker. (A frame can also find the
+    // worker still finishing the last one and be taken by it without a wake-up.)
+    const auto s8 = f.server->stats();
+    EXPECT_EQ(s8.frames_inline, 0u) << "budget " << budget_us;
+    EXPECT_GE(s8.frames_handed_off, 1u) << "budget " << budget_us;
+    send_answered(robot, 4, capture);
     const auto s = f.server->stats();
     EXPECT_EQ(s.frames_processed, 12u) << "budget " << budget_us;
-    // The first 8 go to the worker while their time is unknown; with no budget, all of them do.
-    EXPECT_EQ(s.frames_inline, budget_us > 0 ? 4u : 0u) << "budget " << budget_us;
+    if (budget_us > 0) {
+      EXPECT_EQ(s.frames_handed_off, s8.frames_handed_off);  // the worker was never woken again
+      EXPECT_GE(s.frames_inline, 1u);
+    } else {
+      EXPECT_EQ(s.frames_inline, 0u);
+      EXPECT_GT(s.frames_handed_off, s8.frames_handed_off);
+    }
   }
 }
 
 TEST(LinkServer, AFrameOverTheInlineBudgetSendsTheSessionBackToItsWorker) {
   auto gate = std::make_shared<Gate>();  // open: fast
-  GatedFixture f({gate}, /*io_threads=*/1, /*inline_budget_us=*/20'000);
+  // The largest budget, so no ungated frame exceeds it even on a loaded CI machine.
+  GatedFixture f({gate}, /*io_threads=*/1, /*inline_budget_us=*/100'000);
   RawPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
@@ -334,22 +346,25 @@ TEST(LinkServer, AFrameOverTheInlineBudgetSendsTheSessionBackToItsWorker) {
   send_answered(robot, 8, capture);
   const auto jpeg = test_jpeg();
   gate->close();
-  robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);  // runs on the network thread
+  robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);  // frame 9 (inline, or the worker)
   ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 9; }));
   // Held for longer than the budget (a real duration, not a race: the run cannot end before open()).
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
   gate->open();
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
-  EXPECT_EQ(f.server->stats().frames_inline, 1u);
+  const std::uint64_t inline_after_slow = f.server->stats().frames_inline;
   gate->close();
   robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);
   ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 10; }));
-  EXPECT_TRUE(heartbeats_flow(robot, 2));  // this one is in the worker: the network thread is free
+  EXPECT_TRUE(heartbeats_flow(robot, 2));  // frame 10 is in the worker: the network thread is free
   gate->open();
   EXPECT_TRUE(robot.recv_type(proto::MessageType::kDetections));
+  EXPECT_EQ(f.server->stats().frames_inline, inline_after_slow);
+  // 8 fast frames later the slow one has left the window, and frames run inline again.
+  send_answered(robot, 12, capture);
   const auto s = f.server->stats();
-  EXPECT_EQ(s.frames_inline, 1u);
-  EXPECT_EQ(s.frames_processed, 10u);
+  EXPECT_GT(s.frames_inline, inline_after_slow);
+  EXPECT_EQ(s.frames_processed, 22u);
   EXPECT_EQ(s.heartbeat_timeouts, 0u);
 }
 
@@ -372,8 +387,10 @@ TEST(LinkServer, WhileAnotherRobotInfersFastFramesAreHandedToTheirWorker) {
   EXPECT_EQ(f.server->stats().frames_inline, 0u);
   gate_a->open();
   ASSERT_TRUE(a.recv_type(proto::MessageType::kDetections));
-  send_answered(b, 1, capture_b);  // nobody infers now: b's fast frame runs on the network thread
-  EXPECT_EQ(f.server->stats().frames_inline, 1u);
+  // Nobody infers now: b's fast frames run on the network thread (the first may still find b's
+  // worker finishing the last one and be taken by it, without a wake-up).
+  send_answered(b, 4, capture_b);
+  EXPECT_GE(f.server->stats().frames_inline, 1u);
 }
 
 TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {

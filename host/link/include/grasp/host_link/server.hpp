@@ -121,7 +121,8 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_inline = 0;   // of those, run on an I/O pool thread (no worker hand-off)
+  std::uint64_t frames_inline = 0;   // of those, run on the I/O thread that read them (no hand-off)
+  std::uint64_t frames_handed_off = 0;  // of those, woke the session's worker thread to run them
   std::uint64_t frames_dropped = 0;  // overwritten in a session's latest-frame slot
   std::uint64_t jpeg_errors = 0;
   std::uint64_t detector_errors = 0;
