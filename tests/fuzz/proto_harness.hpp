@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "grasp/proto/detail/detections_json.hpp"
 #include "grasp/proto/frame.hpp"
 #include "grasp/proto/messages.hpp"
 
@@ -107,6 +108,18 @@ inline std::string check_messages(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return {};
   const auto type = static_cast<MessageType>(data[0] % kMaxMessageType + 1);
   const std::span<const std::uint8_t> payload(data + 1, size - 1);
+  if (type == MessageType::kDetections) {
+    // The hot-path codec against its DOM reference: the fast parser accepts only what the DOM
+    // parser reads the same way, and the fast encoder writes the DOM encoder's bytes.
+    DetectionsMsg fast;
+    const bool fast_ok = detail::parse_detections_fast(payload, fast);
+    const auto dom = detail::parse_detections_dom(payload);
+    if (fast_ok && !dom.ok()) return "fast Detections parser accepted what the DOM parser refuses: " + dom.error().describe();
+    if (fast_ok && !(fast == dom.value())) return "fast and DOM Detections parsers read different messages";
+    if (dom.ok() && detail::encode_detections_fast(dom.value()) != detail::encode_detections_dom(dom.value())) {
+      return "fast Detections encoder wrote other bytes than the DOM encoder";
+    }
+  }
   auto parsed = parse_message(type, payload);
   if (!parsed.ok()) return parsed.error().message.empty() ? "parse error without a message" : "";
   const auto again = encode_payload(parsed.value());
