@@ -73,14 +73,16 @@ struct ServerConfig {
   // inference alternates between the pool threads and loses its CPU's caches (decode +45%,
   // inference +70%), more than the ~40 us wake-up it saves (docs/PERFORMANCE.md).
   std::size_t io_threads = 1;
-  // [0, 100000] us. When no frame of any session is being inferred, a session whose last 8 frames
-  // each took at most this long (decode + inference) has its next frame run on the network thread
-  // that read it instead of being handed to its worker thread: the hand-off is a wake-up of
-  // another CPU, ~15 us of the ~120 us the link costs (docs/PERFORMANCE.md). Every other session's
-  // I/O then waits at most about this long, and robots' inference never serializes (with one
-  // running, frames go to the workers). A slow detector (GroundingDINO: 100s of ms) is never
-  // inline; one frame over budget sends the session back to its worker. 0: always hand off.
-  std::int64_t inline_budget_us = 5'000;
+  // [0, 100000] us; 0 (default): every frame goes to its session's worker thread. Otherwise, when
+  // no frame of any session is being inferred and a session's last 8 frames each took at most this
+  // long (decode + inference), its next frame runs on the network thread that read it: no hand-off
+  // (a wake-up of another CPU, ~15 us). Other sessions' I/O then waits at most about this long,
+  // robots' inference never serializes (with one running, frames go to the workers), a slow
+  // detector (GroundingDINO: 100s of ms) is never inline, and one frame over budget sends the
+  // session back to its worker. Off by default: on the 2-vCPU loopback bench it saved 0-15 us of
+  // link time but made decode + inference slower (the network thread runs on the CPU the robot's
+  // thread just used), so the round trip got longer (docs/PERFORMANCE.md, link section).
+  std::int64_t inline_budget_us = 0;
   perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
   perception::SimilarityConfig similarity;
 };
