@@ -88,22 +88,30 @@ class DetectionsSax {
 
   bool start_object(std::size_t) {
     switch (at_) {
-      case At::kStart: at_ = At::kTop; return true;
+      case At::kStart:
+        at_ = At::kTop;
+        return true;
       case At::kDetArray:
         if (m_.detections.size() >= kMaxDetections) return false;
         m_.detections.emplace_back();
         det_seen_ = 0;
         at_ = At::kDet;
         return true;
-      case At::kTopTimings: at_ = At::kTimings; return true;
-      default: return false;
+      case At::kTopTimings:
+        at_ = At::kTimings;
+        return true;
+      default:
+        return false;
     }
   }
 
   bool key(json::string_t& k) {
-    if (at_ == At::kTop) return take_key(k, kTopKeys, top_seen_, {At::kTopCamera, At::kTopDetections, At::kTopSequence, At::kTopSimilarity, At::kTopTimings});
+    if (at_ == At::kTop)
+      return take_key(k, kTopKeys, top_seen_,
+                      {At::kTopCamera, At::kTopDetections, At::kTopSequence, At::kTopSimilarity, At::kTopTimings});
     if (at_ == At::kDet) return take_key(k, kDetKeys, det_seen_, {At::kDetBox, At::kDetLabel, At::kDetLogit});
-    if (at_ == At::kTimings) return take_key(k, kTimingKeys, timing_seen_, {At::kTiming, At::kTiming, At::kTiming, At::kTiming});
+    if (at_ == At::kTimings)
+      return take_key(k, kTimingKeys, timing_seen_, {At::kTiming, At::kTiming, At::kTiming, At::kTiming});
     return false;
   }
 
@@ -122,7 +130,8 @@ class DetectionsSax {
         if (timing_seen_ != 0b1111) return false;
         at_ = At::kTop;
         return true;
-      default: return false;
+      default:
+        return false;
     }
   }
 
@@ -149,11 +158,26 @@ class DetectionsSax {
 
  private:
   enum class At {
-    kStart, kTop, kTopCamera, kTopDetections, kTopSequence, kTopSimilarity, kTopTimings,
-    kDetArray, kDet, kDetBox, kDetLabel, kDetLogit, kBox, kTimings, kTiming, kEnd,
+    kStart,
+    kTop,
+    kTopCamera,
+    kTopDetections,
+    kTopSequence,
+    kTopSimilarity,
+    kTopTimings,
+    kDetArray,
+    kDet,
+    kDetBox,
+    kDetLabel,
+    kDetLogit,
+    kBox,
+    kTimings,
+    kTiming,
+    kEnd,
   };
   // Keys in the order of their bit in the *_seen_ masks.
-  static constexpr std::array<std::string_view, 5> kTopKeys{"camera", "detections", "frame_sequence", "goal_similarity", "timings_us"};
+  static constexpr std::array<std::string_view, 5> kTopKeys{"camera", "detections", "frame_sequence", "goal_similarity",
+                                                            "timings_us"};
   static constexpr std::array<std::string_view, 3> kDetKeys{"box", "label", "logit"};
   static constexpr std::array<std::string_view, 4> kTimingKeys{"decode", "inference", "receive", "send"};
 
@@ -206,7 +230,8 @@ class DetectionsSax {
         *fields[key_] = u;
         return value_done(At::kTimings);
       }
-      default: return false;
+      default:
+        return false;
     }
   }
 

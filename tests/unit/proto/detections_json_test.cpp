@@ -12,26 +12,46 @@
 namespace grasp::proto {
 namespace {
 
-const std::vector<std::string> kLabels = {
-    "red objects", "blue cup", "a\"quoted\" one", "back\\slash", "tab\there", "\x01" "ctrl", "ünïcödé grüße",
-    "\xff\xfe invalid utf-8", std::string(128, 'x'), "metal things"};
+const std::vector<std::string> kLabels = {"red objects",
+                                          "blue cup",
+                                          "a\"quoted\" one",
+                                          "back\\slash",
+                                          "tab\there",
+                                          "\x01"
+                                          "ctrl",
+                                          "ünïcödé grüße",
+                                          "\xff\xfe invalid utf-8",
+                                          std::string(128, 'x'),
+                                          "metal things"};
 
 double random_value(std::mt19937& rng, bool finite_unit) {
   std::uniform_int_distribution<int> kind(0, finite_unit ? 5 : 11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   switch (kind(rng)) {
-    case 0: return 0.0;
-    case 1: return 1.0;
-    case 2: return 1e-7;
-    case 3: return 1.0 / 3.0;
-    case 4: return 0.5;
-    case 5: return u(rng);
-    case 6: return std::numeric_limits<double>::quiet_NaN();
-    case 7: return -0.0;
-    case 8: return 2.5;
-    case 9: return 1e300;
-    case 10: return -u(rng);
-    default: return std::numeric_limits<double>::infinity();
+    case 0:
+      return 0.0;
+    case 1:
+      return 1.0;
+    case 2:
+      return 1e-7;
+    case 3:
+      return 1.0 / 3.0;
+    case 4:
+      return 0.5;
+    case 5:
+      return u(rng);
+    case 6:
+      return std::numeric_limits<double>::quiet_NaN();
+    case 7:
+      return -0.0;
+    case 8:
+      return 2.5;
+    case 9:
+      return 1e300;
+    case 10:
+      return -u(rng);
+    default:
+      return std::numeric_limits<double>::infinity();
   }
 }
 
@@ -95,8 +115,24 @@ TEST(DetectionsJson, FastParserReadsEveryValidMessageAsTheDomParserDoes) {
 // accepts with the same values; parse_detections always gives the DOM parser's verdict and message.
 TEST(DetectionsJson, OnMutatedPayloadsTheFastParserNeverDisagreesWithTheDom) {
   std::mt19937 rng(13);
-  const std::vector<std::string> edits = {" ", "\n", ",", "\"", "{", "}", "[", "]", "0", "-1", "1.5", "null", "true",
-                                          "\"x\":1,", "\"label\":\"y\",", "\"frame_sequence\":2,", "1e2", "\\u0041"};
+  const std::vector<std::string> edits = {" ",
+                                          "\n",
+                                          ",",
+                                          "\"",
+                                          "{",
+                                          "}",
+                                          "[",
+                                          "]",
+                                          "0",
+                                          "-1",
+                                          "1.5",
+                                          "null",
+                                          "true",
+                                          "\"x\":1,",
+                                          "\"label\":\"y\",",
+                                          "\"frame_sequence\":2,",
+                                          "1e2",
+                                          "\\u0041"};
   int fast_accepts = 0, dom_accepts = 0;
   for (int i = 0; i < 6000; ++i) {
     const DetectionsMsg m = random_message(rng, /*finite_unit=*/i % 3 != 0);
@@ -106,10 +142,18 @@ TEST(DetectionsJson, OnMutatedPayloadsTheFastParserNeverDisagreesWithTheDom) {
     }();
     const std::size_t pos = rng() % (text.size() + 1);
     switch (rng() % 4) {
-      case 0: text.resize(pos); break;                                            // truncated
-      case 1: if (pos < text.size()) text[pos] = static_cast<char>(rng()); break;  // one byte changed
-      case 2: text.insert(pos, edits[rng() % edits.size()]); break;               // something inserted
-      default: if (pos < text.size()) text.erase(pos, 1 + rng() % 8); break;       // some bytes cut
+      case 0:
+        text.resize(pos);
+        break;  // truncated
+      case 1:
+        if (pos < text.size()) text[pos] = static_cast<char>(rng());
+        break;  // one byte changed
+      case 2:
+        text.insert(pos, edits[rng() % edits.size()]);
+        break;  // something inserted
+      default:
+        if (pos < text.size()) text.erase(pos, 1 + rng() % 8);
+        break;  // some bytes cut
     }
     const std::vector<std::uint8_t> payload(text.begin(), text.end());
     DetectionsMsg fast;
