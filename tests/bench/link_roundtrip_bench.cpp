@@ -12,9 +12,8 @@
 //     firmware's RT loop POLLS the mailbox at its tick (ControlTick::read -> refresh()), nobody is
 //     woken. The bench thread is still woken to send the next frame, but that wake-up is not in
 //     the figure; woken_p50_us reports the trip up to it (the figure before 2026-12-13 21:00).
-//     GRASP_BENCH_IO_THREADS=N sets ServerConfig::io_threads (N > 1: pool-inline inference),
-//     GRASP_BENCH_INLINE_BUDGET_US=U sets ServerConfig::inline_budget_us (0: every frame is handed
-//     to the session's worker), and inline_frac shows the share of frames that ran inline.
+//     GRASP_BENCH_IO_THREADS=N sets ServerConfig::io_threads (N > 1: inline inference) and
+//     inline_frac shows the share of frames that ran inline.
 //   BM_RawTcpSameWork/W/H: the same trip without the link: blocking sockets, one thread each
 //     side, no framing, crypto, JSON or event loop. The client thread encodes the same frame
 //     (hal::JpegEncoder) and sends the framed frame's number of bytes (the JPEG first); the
@@ -134,7 +133,6 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   sc.port = 0;
   sc.psk = kPsk;
   if (const char* e = std::getenv("GRASP_BENCH_IO_THREADS")) sc.io_threads = std::strtoul(e, nullptr, 10);
-  if (const char* e = std::getenv("GRASP_BENCH_INLINE_BUDGET_US")) sc.inline_budget_us = std::strtoll(e, nullptr, 10);
   sc.jpeg_limits = bench_jpeg_limits();
   auto server = grasp::host_link::Server::create(sc, []() -> grasp::Result<std::unique_ptr<grasp::perception::Detector>> {
                   return std::unique_ptr<grasp::perception::Detector>(make_detector());

@@ -23,7 +23,7 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   if (auto s = check_known_keys(j, p, {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions",
                                        "heartbeat_period_ms", "heartbeat_miss_limit", "handshake_timeout_ms",
                                        "frame_timeout_ms", "max_payload", "max_errors_per_session", "max_image_width",
-                                       "max_image_height", "io_threads", "inline_budget_us"});
+                                       "max_image_height", "io_threads"});
       !s) {
     return s;
   }
@@ -49,7 +49,6 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   if (!(s = read_int(j, p, "max_image_width", 16, 8192, mw))) return s;
   if (!(s = read_int(j, p, "max_image_height", 16, 8192, mh))) return s;
   if (!(s = read_int(j, p, "io_threads", 1, 64, io_threads))) return s;
-  if (!(s = read_int(j, p, "inline_budget_us", 0, 100'000, c.inline_budget_us))) return s;
   c.port = static_cast<std::uint16_t>(port);
   c.max_sessions = static_cast<std::size_t>(max_sessions);
   c.io_threads = static_cast<std::size_t>(io_threads);

@@ -4,7 +4,6 @@
 
 #include <sys/socket.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <condition_variable>
 #include <cstring>
@@ -42,7 +41,8 @@ void bump(Counter& c, std::uint64_t n = 1) { c.fetch_add(n, std::memory_order_re
 struct Counters {
   Counter connections_accepted{0}, connections_refused{0}, sessions_up{0}, sessions_closed{0}, active_connections{0},
       live_session_objects{0}, handshake_failures{0}, handshake_timeouts{0}, slow_peer_timeouts{0},
-      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0}, frames_handed_off{0}, frames_dropped{0},
+      heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0},
+      frames_handed_off{0}, frames_dropped{0},
       jpeg_errors{0}, detector_errors{0}, detections_sent{0}, tasks_sent{0}, operator_tasks{0},
       telemetry_received{0};
   std::array<Counter, 32> by_code{};
@@ -73,9 +73,6 @@ using Reply = std::variant<proto::DetectionsMsg, proto::ErrorMsg>;
 struct InlineBudget {
   std::atomic<int> busy{0};
   int limit = 0;
-  // Frames being decoded + inferred right now, by any runner of any session: a fast frame runs on
-  // the network thread only when this is 0, so inline frames never serialize robots' inference.
-  std::atomic<int> running{0};
   bool try_claim() noexcept {
     int b = busy.load(std::memory_order_relaxed);
     while (b < limit) {
@@ -115,13 +112,6 @@ struct Worker {
   std::shared_ptr<ServerObserver> observer;
   std::string robot;
   std::atomic<std::uint64_t> processed{0}, dropped{0}, inlined{0};
-  // The longest decode + inference of the last kRecentRuns frames (unknown until that many ran),
-  // which decides whether a frame may run on the network thread (ServerConfig::inline_budget_us).
-  static constexpr std::size_t kRecentRuns = 8;
-  std::array<std::int64_t, kRecentRuns> recent_run_us{};
-  std::size_t runs = 0;  // frames timed, under mu
-  std::int64_t inline_budget_us = 0;
-  std::shared_ptr<std::atomic<int>> running;  // InlineBudget::running, shared by every session
 
   void set_goal(const GoalState& g, std::uint32_t id) {
     auto shared = std::make_shared<const GoalState>(g);
@@ -140,13 +130,12 @@ struct Worker {
 
   enum class Route {
     kQueued,   // a runner is busy with this session: it takes the frame when done
-    kHere,     // this session's frames are fast (inline_budget_us): the caller runs it now, run_here()
     kInline,   // the caller claimed an inline slot of `budget` and must call run_inline()
     kHandOff,  // the worker thread was woken
   };
 
   // Network strand. `dropped_one`: an unprocessed frame of the same camera was overwritten.
-  Route push(FrameJob job, InlineBudget& budget, bool& dropped_one) {
+  Route push(FrameJob job, InlineBudget* budget, bool& dropped_one) {
     // The camera is the payload's first byte; anything else is the runner's parse error to report.
     const std::size_t cam = !job.payload.empty() && job.payload[0] == 1 ? 1 : 0;
     dropped_one = false;
@@ -159,11 +148,7 @@ struct Worker {
       }
       slot = std::move(job);
       if (busy) return Route::kQueued;
-      if (fast_locked() && budget.running.load(std::memory_order_acquire) == 0) {
-        busy = true;
-        return Route::kHere;
-      }
-      if (budget.try_claim()) {
+      if (budget != nullptr && budget->try_claim()) {
         busy = true;
         return Route::kInline;
       }
@@ -196,21 +181,6 @@ struct Worker {
     }
   }
 
-  // The network thread, after push() returned kHere: decode + infer this frame right here, with
-  // no hand-off. Only one frame is waiting (nothing is read meanwhile on this thread).
-  void run_here() {
-    Taken t;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      if (stop || (!slots[0] && !slots[1])) {
-        busy = false;
-        return;
-      }
-      take_locked(t);
-    }
-    serve_until_empty(t, /*inline_runner=*/true);
-  }
-
   // An I/O pool thread that claimed an inline slot in push(): serve this session's frames until
   // its slots are empty, then give the slot back. Frames arriving meanwhile are read by the other
   // pool threads and only replace the latest-frame slots (counted as dropped when overwritten).
@@ -239,12 +209,6 @@ struct Worker {
     std::vector<perception::LabeledBox> boxes;
   };
 
-  // mu held. Every one of the last kRecentRuns frames took at most inline_budget_us.
-  [[nodiscard]] bool fast_locked() const {
-    if (inline_budget_us <= 0 || runs < kRecentRuns) return false;
-    return *std::max_element(recent_run_us.begin(), recent_run_us.end()) <= inline_budget_us;
-  }
-
   // mu held, a slot is full.
   void take_locked(Taken& t) {
     const std::size_t other = 1 - last_served;
@@ -262,22 +226,13 @@ struct Worker {
   // when the slots are empty. False when stopped.
   bool serve_until_empty(Taken& t, bool inline_runner = false) {
     for (;;) {
-      const std::int64_t start_us = now_us();
-      running->fetch_add(1, std::memory_order_acq_rel);
       Reply reply = process(t.job, image, t.goal, t.id, t.queries, t.boxes);
-      running->fetch_sub(1, std::memory_order_acq_rel);
-      const std::int64_t run_us = now_us() - start_us;
       // Counted before the reply leaves: whoever sees the reply sees the count.
       processed.fetch_add(1, std::memory_order_relaxed);
       bump(counters->frames_processed);
       if (inline_runner) {
         inlined.fetch_add(1, std::memory_order_relaxed);
         bump(counters->frames_inline);
-      }
-      {
-        // Timed before the reply leaves: the robot's next frame may arrive the moment it does.
-        std::lock_guard<std::mutex> lock(mu);
-        recent_run_us[runs++ % kRecentRuns] = run_us;
       }
       deliver(std::move(reply));
       std::lock_guard<std::mutex> lock(mu);
@@ -361,9 +316,6 @@ Status validate(const ServerConfig& cfg) {
   if (cfg.frame_timeout_ms < 1) return bad("link.frame_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return bad("link.max_payload: must be >= 1024");
   if (cfg.max_errors_per_session < 1) return bad("link.max_errors_per_session: must be >= 1");
-  if (cfg.inline_budget_us < 0 || cfg.inline_budget_us > 100'000) {
-    return bad("link.inline_budget_us: must be in [0, 100000], got " + std::to_string(cfg.inline_budget_us));
-  }
   if (cfg.io_threads < 1 || cfg.io_threads > 64) {
     return bad("link.io_threads: must be in [1, 64], got " + std::to_string(cfg.io_threads));
   }
@@ -707,8 +659,6 @@ class Session : public std::enable_shared_from_this<Session> {
       w->detector = std::move(*det);
       w->jpeg.emplace(std::move(*jpeg));
       w->similarity = srv_.cfg.similarity;
-      w->inline_budget_us = srv_.cfg.inline_budget_us;
-      w->running = std::shared_ptr<std::atomic<int>>(srv_.budget, &srv_.budget->running);
       w->counters = c_;
       w->observer = srv_.observer;
       w->robot = robot_;
@@ -757,17 +707,13 @@ class Session : public std::enable_shared_from_this<Session> {
       FrameJob job{raw.header.sequence, std::move(raw.payload), receive_us};
       if (!worker_) return;
       bool dropped = false;
-      const auto route = worker_->push(std::move(job), *srv_.budget, dropped);
+      const auto route = worker_->push(std::move(job), srv_.budget.get(), dropped);
       if (dropped) {
         worker_->dropped.fetch_add(1, std::memory_order_relaxed);
         bump(c_->frames_dropped);
       }
       if (route == Worker::Route::kHandOff) bump(c_->frames_handed_off);
-      if (route == Worker::Route::kHere) {
-        // Fast frames run on this thread: the hand-off would cost more than the wait it causes
-        // the other sessions (at most inline_budget_us).
-        worker_->run_here();
-      } else if (route == Worker::Route::kInline) {
+      if (route == Worker::Route::kInline) {
         // Leader/follower: this pool thread runs the inference itself, right after this handler
         // returns and leaves the strand (defer = this thread's own queue, no wake-up); another
         // pool thread carries on with the I/O meanwhile. Saves the wake-up of the worker thread.

@@ -20,7 +20,7 @@ std::string error_of(const nlohmann::json& j) {
 
 TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
   auto r = parse_serve_config({{"log_level", "debug"},
-                               {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}, {"io_threads", 3}, {"inline_budget_us", 2500}}},
+                               {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}, {"io_threads", 3}}},
                                {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
                                {"task", {{"instruction", "put the red cups on the top shelf"}}},
                                {"planner", nlohmann::json::object()}});
@@ -30,7 +30,6 @@ TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
   EXPECT_EQ(r->server.max_sessions, 4u);
   EXPECT_EQ(r->server.frame_timeout_ms, 500);
   EXPECT_EQ(r->server.io_threads, 3u);
-  EXPECT_EQ(r->server.inline_budget_us, 2500);
   EXPECT_EQ(r->server.heartbeat.period_ms, 200);
   EXPECT_EQ(r->server.psk.size(), 32u);
   EXPECT_DOUBLE_EQ(r->server.similarity.tau, 0.3);
@@ -43,8 +42,6 @@ TEST(ServeConfig, ErrorsNameTheKey) {
   EXPECT_NE(error_of({{"lnk", 1}}).find("config.lnk: unknown key"), std::string::npos);
   EXPECT_NE(error_of({{"link", {{"max_sessions", 0}}}}).find("link.max_sessions"), std::string::npos);
   EXPECT_NE(error_of({{"link", {{"psk_hex", kHex}, {"io_threads", 0}}}}).find("link.io_threads"), std::string::npos);
-  EXPECT_NE(error_of({{"link", {{"psk_hex", kHex}, {"inline_budget_us", -1}}}}).find("link.inline_budget_us"),
-            std::string::npos);
   EXPECT_NE(error_of({{"log_level", "loud"}}).find("log_level"), std::string::npos);
   EXPECT_NE(error_of({{"detector", "yolo"}}).find("detector"), std::string::npos);
   EXPECT_NE(error_of({{"task", {{"planner", "oracle"}}}}).find("task.planner"), std::string::npos);

@@ -1,9 +1,7 @@
 #include "grasp/host_link/server.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <mutex>
-#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -185,8 +183,7 @@ TEST(LinkServer, AShelfFrameNeverDropsTheEffectorFrameWaitingForInference) {
 // A server whose first `gated` sessions get a detector held by their own gate (in connection
 // order) and the rest an ungated one, so one robot can be "in slow inference" while others run.
 struct GatedFixture {
-  GatedFixture(std::vector<std::shared_ptr<Gate>> gates, std::size_t io_threads,
-               std::int64_t inline_budget_us = ServerConfig{}.inline_budget_us) {
+  GatedFixture(std::vector<std::shared_ptr<Gate>> gates, std::size_t io_threads) {
     ServerConfig cfg;
     cfg.bind_address = "127.0.0.1";
     cfg.port = 0;
@@ -194,7 +191,6 @@ struct GatedFixture {
     cfg.heartbeat = {100, 5};
     cfg.handshake_timeout_ms = 1000;
     cfg.io_threads = io_threads;
-    cfg.inline_budget_us = inline_budget_us;
     auto next = std::make_shared<std::atomic<std::size_t>>(0);
     server = Server::create(cfg, [gates, next]() -> Result<std::unique_ptr<perception::Detector>> {
                const std::size_t i = next->fetch_add(1);
@@ -277,6 +273,7 @@ TEST(LinkServer, WithTheInlineSlotTakenAnotherRobotIsServedByItsWorkerAndHeartbe
   const auto s = f.server->stats();
   EXPECT_EQ(s.frames_processed, 3u);
   EXPECT_EQ(s.frames_inline, 1u);  // a only: b and c were handed to their workers
+  EXPECT_EQ(s.frames_handed_off, 2u);
   EXPECT_EQ(s.heartbeat_timeouts, 0u);
 }
 
@@ -295,102 +292,7 @@ TEST(LinkServer, WithOneIoThreadEveryFrameIsHandedToTheSessionWorker) {
   EXPECT_TRUE(robot.recv_type(proto::MessageType::kDetections));
   EXPECT_EQ(f.server->stats().frames_processed, 1u);
   EXPECT_EQ(f.server->stats().frames_inline, 0u);
-}
-
-// One frame at a time, each answered before the next is sent.
-void send_answered(RawPeer& robot, int n, std::int64_t& capture) {
-  const auto jpeg = test_jpeg();
-  for (int i = 0; i < n; ++i) {
-    robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);
-    ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections)) << "frame " << capture;
-  }
-}
-
-TEST(LinkServer, FastFramesRunOnTheNetworkThreadOnceEightWereTimed) {
-  for (const std::int64_t budget_us : {std::int64_t{100'000}, std::int64_t{0}}) {
-    ServerConfig cfg;
-    cfg.inline_budget_us = budget_us;
-    Fixture f(nullptr, cfg);
-    f.server->set_default_task(task_for("red objects"));
-    RawPeer robot;
-    ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
-    ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
-    std::int64_t capture = 0;
-    send_answered(robot, 8, capture);
-    // Their time is unknown until 8 ran: every one went to the worker. (A frame can also find the
-    // worker still finishing the last one and be taken by it without a wake-up.)
-    const auto s8 = f.server->stats();
-    EXPECT_EQ(s8.frames_inline, 0u) << "budget " << budget_us;
-    EXPECT_GE(s8.frames_handed_off, 1u) << "budget " << budget_us;
-    send_answered(robot, 4, capture);
-    const auto s = f.server->stats();
-    EXPECT_EQ(s.frames_processed, 12u) << "budget " << budget_us;
-    if (budget_us > 0) {
-      EXPECT_EQ(s.frames_handed_off, s8.frames_handed_off);  // the worker was never woken again
-      EXPECT_GE(s.frames_inline, 1u);
-    } else {
-      EXPECT_EQ(s.frames_inline, 0u);
-      EXPECT_GT(s.frames_handed_off, s8.frames_handed_off);
-    }
-  }
-}
-
-TEST(LinkServer, AFrameOverTheInlineBudgetSendsTheSessionBackToItsWorker) {
-  auto gate = std::make_shared<Gate>();  // open: fast
-  // The largest budget, so no ungated frame exceeds it even on a loaded CI machine.
-  GatedFixture f({gate}, /*io_threads=*/1, /*inline_budget_us=*/100'000);
-  RawPeer robot;
-  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
-  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
-  std::int64_t capture = 0;
-  send_answered(robot, 8, capture);
-  const auto jpeg = test_jpeg();
-  gate->close();
-  robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);  // frame 9 (inline, or the worker)
-  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 9; }));
-  // Held for longer than the budget (a real duration, not a race: the run cannot end before open()).
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
-  gate->open();
-  ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
-  const std::uint64_t inline_after_slow = f.server->stats().frames_inline;
-  gate->close();
-  robot.send_frame(CameraId::kEffector, ++capture, 64, 48, jpeg);
-  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 10; }));
-  EXPECT_TRUE(heartbeats_flow(robot, 2));  // frame 10 is in the worker: the network thread is free
-  gate->open();
-  EXPECT_TRUE(robot.recv_type(proto::MessageType::kDetections));
-  EXPECT_EQ(f.server->stats().frames_inline, inline_after_slow);
-  // 8 fast frames later the slow one has left the window, and frames run inline again.
-  send_answered(robot, 12, capture);
-  const auto s = f.server->stats();
-  EXPECT_GT(s.frames_inline, inline_after_slow);
-  EXPECT_EQ(s.frames_processed, 22u);
-  EXPECT_EQ(s.heartbeat_timeouts, 0u);
-}
-
-TEST(LinkServer, WhileAnotherRobotInfersFastFramesAreHandedToTheirWorker) {
-  auto gate_a = std::make_shared<Gate>();
-  GatedFixture f({gate_a}, /*io_threads=*/1, /*inline_budget_us=*/100'000);
-  RawPeer a, b;
-  ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
-  ASSERT_TRUE(a.recv_type(proto::MessageType::kTask));
-  ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
-  ASSERT_TRUE(b.recv_type(proto::MessageType::kTask));
-  std::int64_t capture_b = 0;
-  send_answered(b, 8, capture_b);  // b's frames are now known to be fast
-  gate_a->close();
-  a.send_frame(CameraId::kEffector, 1, 64, 48, test_jpeg());
-  ASSERT_TRUE(wait_until([&] { return gate_a->entered_count() == 1; }));  // a infers in its worker
-  send_answered(b, 1, capture_b);
-  // Inline would have serialized b's inference behind nothing here, but the rule is global: one
-  // robot inferring means every frame goes to its own worker, so robots never queue on one thread.
-  EXPECT_EQ(f.server->stats().frames_inline, 0u);
-  gate_a->open();
-  ASSERT_TRUE(a.recv_type(proto::MessageType::kDetections));
-  // Nobody infers now: b's fast frames run on the network thread (the first may still find b's
-  // worker finishing the last one and be taken by it, without a wake-up).
-  send_answered(b, 4, capture_b);
-  EXPECT_GE(f.server->stats().frames_inline, 1u);
+  EXPECT_EQ(f.server->stats().frames_handed_off, 1u);
 }
 
 TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {

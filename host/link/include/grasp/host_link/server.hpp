@@ -7,10 +7,8 @@
 // Threads: io_threads network threads (default 1) run one io_context. All socket I/O, framing,
 // authentication, heartbeats and timeouts of every session run serialized on one strand (as on a
 // single network thread). Each robot session has its own Detector (made by the factory), JPEG
-// decoder, latest-frame slots and worker thread, and one inference runner at a time. The worker
-// runs a frame unless the session's frames are known to be fast (inline_budget_us) and no other
-// frame is being inferred: then the network thread that read it runs it, with no hand-off. With
-// io_threads > 1, when a pool thread completes a frame and the
+// decoder, latest-frame slots and worker thread, and one inference runner at a time. By default
+// the worker runs every frame. With io_threads > 1, when a pool thread completes a frame and the
 // session is idle, that thread runs decode + inference itself (leader/follower: no hand-off),
 // provided at most io_threads - 1 pool threads run inference, so one is always free for I/O;
 // otherwise the worker is woken. When inference is slower than the frame rate the newest frame wins
@@ -25,10 +23,9 @@
 //
 // Observer (optional, set before start()): sees every frame the server answered and every robot
 // Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on that
-// robot's inference runner (its worker thread, a pool thread or the network thread) right after
-// its reply was made (before it is sent), on_telemetry on the network strand: an observer must be
-// thread-safe and quick, because it delays that robot's next frame. The JPEG bytes are only valid
-// during the call.
+// robot's inference runner (its worker thread or a pool thread) right after its reply was made
+// (before it is sent), on_telemetry on the network strand: an observer must be thread-safe and
+// quick, because it delays that robot's next frame. The JPEG bytes are only valid during the call.
 //
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
@@ -73,16 +70,6 @@ struct ServerConfig {
   // inference alternates between the pool threads and loses its CPU's caches (decode +45%,
   // inference +70%), more than the ~40 us wake-up it saves (docs/PERFORMANCE.md).
   std::size_t io_threads = 1;
-  // [0, 100000] us; 0 (default): every frame goes to its session's worker thread. Otherwise, when
-  // no frame of any session is being inferred and a session's last 8 frames each took at most this
-  // long (decode + inference), its next frame runs on the network thread that read it: no hand-off
-  // (a wake-up of another CPU, ~15 us). Other sessions' I/O then waits at most about this long,
-  // robots' inference never serializes (with one running, frames go to the workers), a slow
-  // detector (GroundingDINO: 100s of ms) is never inline, and one frame over budget sends the
-  // session back to its worker. Off by default: on the 2-vCPU loopback bench it saved 0-15 us of
-  // link time but made decode + inference slower (the network thread runs on the CPU the robot's
-  // thread just used), so the round trip got longer (docs/PERFORMANCE.md, link section).
-  std::int64_t inline_budget_us = 0;
   perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
   perception::SimilarityConfig similarity;
 };
@@ -123,7 +110,7 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_inline = 0;   // of those, run on the I/O thread that read them (no hand-off)
+  std::uint64_t frames_inline = 0;   // of those, run on an I/O pool thread (no worker hand-off)
   std::uint64_t frames_handed_off = 0;  // of those, woke the session's worker thread to run them
   std::uint64_t frames_dropped = 0;  // overwritten in a session's latest-frame slot
   std::uint64_t jpeg_errors = 0;
