@@ -56,9 +56,14 @@ TEST_P(SimFrames, EasyTargetIsFoundInsideItsGroundTruthBox) {
     // Diagnose: what does the colour alone find?
     const std::vector<std::string> colour_only = {std::string(c.query).substr(0, std::string(c.query).find(' '))};
     std::string seen;
-    for (const auto& d : *det->detect(img, colour_only))
-      seen += " [" + std::to_string(d.box.cx) + "," + std::to_string(d.box.cy) + "," + std::to_string(d.box.w) + "," +
-              std::to_string(d.box.h) + "]";
+    // Held in a local: a range-for over *temporary would iterate a destroyed Result.
+    const auto colour_dets = det->detect(img, colour_only);
+    if (colour_dets) {
+      for (const auto& d : *colour_dets) {
+        seen += " [" + std::to_string(d.box.cx) + "," + std::to_string(d.box.cy) + "," + std::to_string(d.box.w) +
+                "," + std::to_string(d.box.h) + "]";
+      }
+    }
     FAIL() << c.query << ": nothing found; colour alone finds" << seen << "; truth [" << truth->visible_box.cx << ","
            << truth->visible_box.cy << "," << truth->visible_box.w << "," << truth->visible_box.h << "]";
   }
