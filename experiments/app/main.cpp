@@ -19,9 +19,9 @@
 #include "grasp/experiments/demo.hpp"
 #include "grasp/experiments/episode.hpp"
 #include "grasp/experiments/fw_sim_config.hpp"
-#include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/report.hpp"
 #include "grasp/experiments/sim_config.hpp"
+#include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/suites.hpp"
 
 using namespace grasp;
@@ -45,19 +45,32 @@ Result<Ablation> parse_ablation(const std::string& name) {
 }
 
 nlohmann::json result_json(const EpisodeResult& r) {
-  return {{"seed", r.seed},          {"level", r.level},
-          {"target", r.target},      {"query", r.query},
-          {"config", r.config},      {"detector", r.detector},
-          {"success", r.success},    {"outcome", r.outcome},
-          {"detected", r.detected},  {"aligned", r.aligned},
-          {"grasped", r.grasped},    {"lifted", r.lifted},
-          {"final_state", r.final_state}, {"total_s", r.total_s},
-          {"first_detection_s", r.first_detection_s}, {"aligned_s", r.aligned_s},
-          {"network_mean_s", r.network_mean_s}, {"inference_p95_s", r.inference_p95_s},
-          {"host_ms_mean", r.host_ms_mean}, {"frames", r.frames},
-          {"objects_of_interest", r.objects_of_interest}, {"placed_correctly", r.placed_correctly},
-          {"misplaced", r.misplaced}, {"similarity_final", r.similarity_final},
-          {"placement_check", r.placement_check}, {"trajectory_hash", std::to_string(r.trajectory_hash)},
+  return {{"seed", r.seed},
+          {"level", r.level},
+          {"target", r.target},
+          {"query", r.query},
+          {"config", r.config},
+          {"detector", r.detector},
+          {"success", r.success},
+          {"outcome", r.outcome},
+          {"detected", r.detected},
+          {"aligned", r.aligned},
+          {"grasped", r.grasped},
+          {"lifted", r.lifted},
+          {"final_state", r.final_state},
+          {"total_s", r.total_s},
+          {"first_detection_s", r.first_detection_s},
+          {"aligned_s", r.aligned_s},
+          {"network_mean_s", r.network_mean_s},
+          {"inference_p95_s", r.inference_p95_s},
+          {"host_ms_mean", r.host_ms_mean},
+          {"frames", r.frames},
+          {"objects_of_interest", r.objects_of_interest},
+          {"placed_correctly", r.placed_correctly},
+          {"misplaced", r.misplaced},
+          {"similarity_final", r.similarity_final},
+          {"placement_check", r.placement_check},
+          {"trajectory_hash", std::to_string(r.trajectory_hash)},
           {"wall_s", r.wall_s}};
 }
 
@@ -106,7 +119,8 @@ int run_experiments(const std::string& which, const Common& c, const fs::path& o
   if (which == "table2" || which == "all") suites.push_back({"table2", table2_specs(*opts), {}});
   if (which == "sorting" || which == "all") suites.push_back({"sorting", sorting_specs(*opts), {}});
   if (suites.empty()) {
-    std::fprintf(stderr, "grasp-bench experiment: unknown experiment '%s' (table1, table2, sorting, all)\n", which.c_str());
+    std::fprintf(stderr, "grasp-bench experiment: unknown experiment '%s' (table1, table2, sorting, all)\n",
+                 which.c_str());
     return 2;
   }
   std::size_t total = 0;
@@ -116,8 +130,8 @@ int run_experiments(const std::string& which, const Common& c, const fs::path& o
   const bool tty = isatty(fileno(stderr)) != 0;
   for (auto& s : suites) {
     auto r = run_suite(s.specs, opts->jobs, [&](std::size_t done, std::size_t, const EpisodeResult& e) {
-      const std::string note = s.name + " " + e.level + " " + (e.target.empty() ? e.query : e.target) + " [" +
-                               e.config + "]: " + e.outcome;
+      const std::string note =
+          s.name + " " + e.level + " " + (e.target.empty() ? e.query : e.target) + " [" + e.config + "]: " + e.outcome;
       std::fprintf(stderr, "%s%s%s", tty ? "\r\033[K" : "", progress_bar(base + done, total, note).c_str(),
                    tty ? "" : "\n");
       std::fflush(stderr);
@@ -133,9 +147,10 @@ int run_experiments(const std::string& which, const Common& c, const fs::path& o
   std::vector<EpisodeResult> t1, t2, so;
   std::string md = "# GRASP experiments (simulated)\n\n";
   md += "Latency profile `" + opts->latency.name + "`, detector `" + c.detector + "`" +
-        (c.jpeg ? " with JPEG round trip" : "") + (c.no_noise ? ", no error injection" : ", error injection per level") +
-        ", " + std::to_string(c.trials) + " trials per cell, seed " + std::to_string(c.seed) + ", " +
-        std::to_string(opts->jobs) + " jobs, " + std::to_string(static_cast<int>(wall_s)) + " s wall.\n\n";
+        (c.jpeg ? " with JPEG round trip" : "") +
+        (c.no_noise ? ", no error injection" : ", error injection per level") + ", " + std::to_string(c.trials) +
+        " trials per cell, seed " + std::to_string(c.seed) + ", " + std::to_string(opts->jobs) + " jobs, " +
+        std::to_string(static_cast<int>(wall_s)) + " s wall.\n\n";
   for (auto& s : suites) {
     if (s.name == "table1") {
       t1 = s.results;
@@ -211,12 +226,15 @@ int main(int argc, char** argv) {
   std::string sc_host_out;
   sc->add_option("--host-out", sc_host_out, "also write the matching grasp-host serve config (planner workspace) here");
   sc->add_option("--reply-latency-ms", sc_opts.reply_latency_ms, "lockstep: capture -> reply, simulated")
-      ->check(CLI::Range(0, 60000))->capture_default_str();
+      ->check(CLI::Range(0, 60000))
+      ->capture_default_str();
   sc->add_option("--sim-seed", sc_opts.sim_seed, "the sim world's scenario seed")->capture_default_str();
 
   auto* score = app.add_subcommand("score", "score a daemon run's task report against the sim's ground truth");
   std::string score_metrics, score_sim;
-  score->add_option("--metrics", score_metrics, "the report's metrics.json (grasp-host serve --report); updated in place")
+  score
+      ->add_option("--metrics", score_metrics,
+                   "the report's metrics.json (grasp-host serve --report); updated in place")
       ->required();
   score->add_option("--sim-result", score_sim, "grasp-fw run --sim-result file")->required();
 
@@ -254,13 +272,14 @@ int main(int argc, char** argv) {
     if (as_json) {
       std::cout << result_json(*r).dump(2) << '\n';
     } else {
-      std::printf("%s %s [%s]: %s  total %.1fs  network %.2fs  inference p95 %.2fs  frames %u  host %.1f ms  wall %.2fs\n",
-                  r->level.c_str(), r->target.empty() ? r->query.c_str() : r->target.c_str(), r->config.c_str(),
-                  r->outcome.c_str(), r->total_s, r->network_mean_s, r->inference_p95_s, r->frames, r->host_ms_mean,
-                  r->wall_s);
+      std::printf(
+          "%s %s [%s]: %s  total %.1fs  network %.2fs  inference p95 %.2fs  frames %u  host %.1f ms  wall %.2fs\n",
+          r->level.c_str(), r->target.empty() ? r->query.c_str() : r->target.c_str(), r->config.c_str(),
+          r->outcome.c_str(), r->total_s, r->network_mean_s, r->inference_p95_s, r->frames, r->host_ms_mean, r->wall_s);
       if (spec.kind == EpisodeKind::kSort) {
         std::printf("  placed correctly %zu/%zu, misplaced %zu, S %.2f, placement check %s\n", r->placed_correctly,
-                    r->objects_of_interest, r->misplaced, r->similarity_final, r->placement_check ? "passed" : "failed");
+                    r->objects_of_interest, r->misplaced, r->similarity_final,
+                    r->placement_check ? "passed" : "failed");
       }
     }
     return 0;
@@ -311,7 +330,8 @@ int main(int argc, char** argv) {
       return f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json(nlohmann::json::value_t::discarded);
     };
     nlohmann::json m = read(score_metrics);
-    if (m.is_discarded() || !m.is_object() || !m.contains("goal")) return fail(score_metrics + ": not a task report's metrics.json");
+    if (m.is_discarded() || !m.is_object() || !m.contains("goal"))
+      return fail(score_metrics + ": not a task report's metrics.json");
     const nlohmann::json sr = read(score_sim);
     if (sr.is_discarded()) return fail(score_sim + ": not valid JSON");
     auto goal = goal_state_from_json(m["goal"]);
@@ -346,10 +366,12 @@ int main(int argc, char** argv) {
     std::ifstream mf(*dir / "metrics.json");
     const auto m = nlohmann::json::parse(mf, nullptr, false);
     if (!m.is_discarded()) {
-      std::fprintf(stderr, "[demo] %s: %d/%d objects placed correctly, S=%.2f, placement check %s, %.0f s simulated, %.1f s wall\n",
-                   m.value("outcome", "?").c_str(), m.value("placed_correctly", 0), m.value("objects_of_interest", 0),
-                   m.value("similarity_final", 0.0), m.value("placement_check", false) ? "passed" : "failed",
-                   m.value("sim_time_s", 0.0), m.value("wall_s", 0.0));
+      std::fprintf(
+          stderr,
+          "[demo] %s: %d/%d objects placed correctly, S=%.2f, placement check %s, %.0f s simulated, %.1f s wall\n",
+          m.value("outcome", "?").c_str(), m.value("placed_correctly", 0), m.value("objects_of_interest", 0),
+          m.value("similarity_final", 0.0), m.value("placement_check", false) ? "passed" : "failed",
+          m.value("sim_time_s", 0.0), m.value("wall_s", 0.0));
     }
     std::printf("%s\n", dir->string().c_str());
     return 0;

@@ -10,7 +10,7 @@ namespace grasp::experiments {
 namespace {
 
 constexpr sim::Rgb kMarkerColour{214, 30, 34};  // the embedded detector's "red"
-constexpr double kMarkerSize_m = 0.06;  // ~30 px across in the 640 px shelf view at 1.1 m
+constexpr double kMarkerSize_m = 0.06;          // ~30 px across in the 640 px shelf view at 1.1 m
 
 // The arm out of the shelf camera's view (front-left corner, low), so it hides no marker.
 sim::JointState parked_pose() {
@@ -64,7 +64,8 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
     marker.size_m = Eigen::Vector3d::Constant(kMarkerSize_m);
     marker.colour = kMarkerColour;
     items.push_back(marker);
-    renderer.render(items, world->camera(CameraId::kShelf), world->lighting(), world->frame_seed(CameraId::kShelf), img);
+    renderer.render(items, world->camera(CameraId::kShelf), world->lighting(), world->frame_seed(CameraId::kShelf),
+                    img);
     rgb.resize(static_cast<int>(img.width), static_cast<int>(img.height));
     std::copy(img.rgb.begin(), img.rgb.end(), rgb.pixels.begin());
     auto d = (*det)->detect(rgb, query);

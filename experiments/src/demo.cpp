@@ -25,8 +25,8 @@ cv::Mat annotate(const KeyFrame& k, const GoalState& goal) {
 
 cv::Mat final_shelf_view(const EpisodeResult& r) {
   char caption[160];
-  std::snprintf(caption, sizeof caption, "final shelf view: S=%.2f, placement check %s, %zu/%zu placed", r.similarity_final,
-                r.placement_check ? "passed" : "failed", r.placed_correctly, r.objects_of_interest);
+  std::snprintf(caption, sizeof caption, "final shelf view: S=%.2f, placement check %s, %zu/%zu placed",
+                r.similarity_final, r.placement_check ? "passed" : "failed", r.placed_correctly, r.objects_of_interest);
   cv::Mat shelf = to_bgr(r.final_shelf);
   auto v = render::shelf_view_with_goal(shelf, r.goal, r.final_shelf_detections, caption);
   return v ? *v : shelf;
@@ -104,7 +104,8 @@ Status write_demo_report(const EpisodeResult& r, const std::filesystem::path& di
   return {};
 }
 
-Result<std::filesystem::path> run_demo(const DemoOptions& options, const std::function<void(const Progress&)>& progress) {
+Result<std::filesystem::path> run_demo(const DemoOptions& options,
+                                       const std::function<void(const Progress&)>& progress) {
   EpisodeSpec spec;
   spec.kind = EpisodeKind::kSort;
   spec.seed = options.seed;
@@ -118,9 +119,10 @@ Result<std::filesystem::path> run_demo(const DemoOptions& options, const std::fu
   if (!r) return r.error();
   const std::filesystem::path dir =
       options.out_dir.empty() ? timestamped_report_dir(std::filesystem::current_path()) : options.out_dir;
-  if (auto s = write_demo_report(*r, dir, "in-process lockstep runner (grasp-bench demo): sim World + firmware "
-                                          "TaskController + host detector/similarity/planner, latency profile '" +
-                                              options.latency.name + "'");
+  if (auto s = write_demo_report(*r, dir,
+                                 "in-process lockstep runner (grasp-bench demo): sim World + firmware "
+                                 "TaskController + host detector/similarity/planner, latency profile '" +
+                                     options.latency.name + "'");
       !s) {
     return s.error();
   }

@@ -12,9 +12,9 @@
 #include <memory>
 #include <numeric>
 
-#include "grasp/control/task_controller.hpp"
-#include "grasp/control/config.hpp"
 #include <nlohmann/json.hpp>
+#include "grasp/control/config.hpp"
+#include "grasp/control/task_controller.hpp"
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/ground_truth.hpp"
 #include "grasp/experiments/sim_config.hpp"
@@ -32,7 +32,7 @@ using control::TaskState;
 Ablation make_ablation(std::string name) {
   Ablation a;
   a.name = std::move(name);
-  a.target_lock = false;  // the paper's system had no lock; only our full system keeps it
+  a.target_lock = false;           // the paper's system had no lock; only our full system keeps it
   a.latency_compensation = false;  // nor latency compensation
   return a;
 }
@@ -224,8 +224,8 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   if (std::getenv("GRASP_BENCH_DEBUG") && std::string(std::getenv("GRASP_BENCH_DEBUG")) == "2") {
     for (std::size_t i = 0; i < world.objects().size(); ++i) {
       const auto& o = world.objects()[i];
-      std::fprintf(stderr, "scene obj %zu %s at %.3f %.3f yaw %.0f%s\n", i, o.spec->name.c_str(), o.pose.t.x(), o.pose.t.y(),
-                   o.yaw_rad * 57.29578, static_cast<int>(i) == target_index ? " (target)" : "");
+      std::fprintf(stderr, "scene obj %zu %s at %.3f %.3f yaw %.0f%s\n", i, o.spec->name.c_str(), o.pose.t.x(),
+                   o.pose.t.y(), o.yaw_rad * 57.29578, static_cast<int>(i) == target_index ? " (target)" : "");
     }
   }
 
@@ -350,20 +350,25 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       k.state = std::string(control::to_string(out.state));
       spec.on_frame(k);
     }
-    static const bool kDebugEveryFrame = std::getenv("GRASP_BENCH_DEBUG") && std::string(std::getenv("GRASP_BENCH_DEBUG")) == "2";
+    static const bool kDebugEveryFrame =
+        std::getenv("GRASP_BENCH_DEBUG") && std::string(std::getenv("GRASP_BENCH_DEBUG")) == "2";
     if (kDebugEveryFrame && out.has(control::kFlagNewFrame)) {
-      std::fprintf(stderr, "t=%.1f %-8s yaw %.1f pitch %.1f z %.3f tgt=%d e=(%.3f,%.3f) d=(%.1f,%.1f) box %.2f,%.2f %.2fx%.2f n=%u\n",
-                   static_cast<double>(now) * 1e-6, std::string(control::to_string(out.state)).c_str(),
-                   out.joints[0], out.joints[1], out.joints[5], out.has_target ? 1 : 0, out.increment.ex, out.increment.ey,
-                   out.increment.d_yaw_deg, out.increment.d_pitch_deg, out.target.box.cx, out.target.box.cy, out.target.box.w,
-                   out.target.box.h, in.detections.count);
+      std::fprintf(
+          stderr,
+          "t=%.1f %-8s yaw %.1f pitch %.1f z %.3f tgt=%d e=(%.3f,%.3f) d=(%.1f,%.1f) box %.2f,%.2f %.2fx%.2f n=%u\n",
+          static_cast<double>(now) * 1e-6, std::string(control::to_string(out.state)).c_str(), out.joints[0],
+          out.joints[1], out.joints[5], out.has_target ? 1 : 0, out.increment.ex, out.increment.ey,
+          out.increment.d_yaw_deg, out.increment.d_pitch_deg, out.target.box.cx, out.target.box.cy, out.target.box.w,
+          out.target.box.h, in.detections.count);
       if (spec.kind == EpisodeKind::kGraspLift && target_index >= 0) {
         // Ground truth: what the jaws would do with the target if they closed now, and which
         // object the controller's box is on.
         const auto& o = world.objects()[static_cast<std::size_t>(target_index)];
-        const auto chk = sim::check_capture(wcfg.arm.geometry, world.claw(), *o.spec, o.pose, wcfg.arm.geometry.max_opening_m);
+        const auto chk =
+            sim::check_capture(wcfg.arm.geometry, world.claw(), *o.spec, o.pose, wcfg.arm.geometry.max_opening_m);
         const int on = out.has_target ? match_object(out.target.box, current_gt) : -1;
-        std::fprintf(stderr, "    gt: target d=(%.3f,%.3f,%.3f) width %.3f -> %s; box on obj %d%s roll %.1f obj_yaw %.0f\n",
+        std::fprintf(stderr,
+                     "    gt: target d=(%.3f,%.3f,%.3f) width %.3f -> %s; box on obj %d%s roll %.1f obj_yaw %.0f\n",
                      chk.offset_m.x(), chk.offset_m.y(), chk.offset_m.z(), chk.width_m,
                      std::string(sim::to_string(chk.result)).c_str(), on, on == target_index ? " (target)" : "",
                      out.joints[2], o.yaw_rad * 57.29578);
@@ -426,24 +431,36 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
     for (std::size_t i = grasp_event_mark; i < ev.size(); ++i) {
       if (ev[i].kind == sim::GraspEvent::Kind::kMissed && ev[i].object == target_index) {
         miss = ev[i].check.result;
-        if (std::getenv("GRASP_BENCH_DEBUG")) std::fprintf(stderr, "miss offset %.3f %.3f %.3f width %.3f\n", ev[i].check.offset_m.x(), ev[i].check.offset_m.y(), ev[i].check.offset_m.z(), ev[i].check.width_m);
+        if (std::getenv("GRASP_BENCH_DEBUG"))
+          std::fprintf(stderr, "miss offset %.3f %.3f %.3f width %.3f\n", ev[i].check.offset_m.x(),
+                       ev[i].check.offset_m.y(), ev[i].check.offset_m.z(), ev[i].check.width_m);
       }
     }
-    res.aligned = res.grasped || (miss && (*miss == sim::CaptureResult::kTooLarge || *miss == sim::CaptureResult::kTooThin));
+    res.aligned =
+        res.grasped || (miss && (*miss == sim::CaptureResult::kTooLarge || *miss == sim::CaptureResult::kTooThin));
     res.success = res.detected && res.grasped && res.lifted;
-    if (res.success) res.outcome = "success";
-    else if (prev_state != TaskState::kPlace && res.first_detection_s < 0.0) res.outcome = "no detection";
-    else if (prev_state != TaskState::kPlace && now >= limit_us) res.outcome = "timeout";
-    else if (prev_state != TaskState::kPlace) res.outcome = "gave up";
-    else if (!res.detected) res.outcome = "wrong object";
-    else if (!res.aligned) res.outcome = "misaligned (" + std::string(miss ? sim::to_string(*miss) : "no object near the jaws") + ")";
-    else if (!res.grasped) res.outcome = "grasp failed";
-    else res.outcome = "dropped";
+    if (res.success)
+      res.outcome = "success";
+    else if (prev_state != TaskState::kPlace && res.first_detection_s < 0.0)
+      res.outcome = "no detection";
+    else if (prev_state != TaskState::kPlace && now >= limit_us)
+      res.outcome = "timeout";
+    else if (prev_state != TaskState::kPlace)
+      res.outcome = "gave up";
+    else if (!res.detected)
+      res.outcome = "wrong object";
+    else if (!res.aligned)
+      res.outcome = "misaligned (" + std::string(miss ? sim::to_string(*miss) : "no object near the jaws") + ")";
+    else if (!res.grasped)
+      res.outcome = "grasp failed";
+    else
+      res.outcome = "dropped";
   } else {
     if (std::getenv("GRASP_BENCH_DEBUG")) {
       for (const auto& e : world.events()) {
-        std::fprintf(stderr, "event t=%.1f kind=%d object=%d support=%s shelf=%d\n", static_cast<double>(e.time_us) * 1e-6,
-                     static_cast<int>(e.kind), e.object, std::string(sim::to_string(e.support)).c_str(), e.shelf);
+        std::fprintf(stderr, "event t=%.1f kind=%d object=%d support=%s shelf=%d\n",
+                     static_cast<double>(e.time_us) * 1e-6, static_cast<int>(e.kind), e.object,
+                     std::string(sim::to_string(e.support)).c_str(), e.shelf);
       }
       for (const auto& o : world.objects()) {
         std::fprintf(stderr, "object %s at %.3f %.3f %.3f support=%s shelf=%d\n", o.spec->name.c_str(), o.pose.t.x(),

@@ -64,12 +64,10 @@ std::string singular(std::string w) {
 }
 
 constexpr std::array<std::string_view, 20> kFiller = {
-    "the", "a", "an", "all", "every", "each", "any", "objects", "object", "things", "thing",
-    "items", "item", "stuff", "and", "of", "ones", "one", "coloured", "colored"};
+    "the",   "a",     "an",   "all",   "every", "each", "any",  "objects", "object",   "things",
+    "thing", "items", "item", "stuff", "and",   "of",   "ones", "one",     "coloured", "colored"};
 
-bool is_filler(const std::string& w) {
-  return std::find(kFiller.begin(), kFiller.end(), w) != kFiller.end();
-}
+bool is_filler(const std::string& w) { return std::find(kFiller.begin(), kFiller.end(), w) != kFiller.end(); }
 
 std::set<std::string> object_words(const sim::ObjectSpec& spec) {
   std::set<std::string> words;

@@ -59,7 +59,8 @@ HostPipeline::HostPipeline(const LatencyConfig& cfg, std::uint64_t seed, std::in
     : cfg_(cfg),
       rng_(seed ^ 0x6C6174656E6379ULL),
       start_us_(start_us),
-      period_us_(std::max<std::int64_t>(1000, static_cast<std::int64_t>(std::llround(1e6 / std::max(0.1, cfg.camera_fps))))),
+      period_us_(
+          std::max<std::int64_t>(1000, static_cast<std::int64_t>(std::llround(1e6 / std::max(0.1, cfg.camera_fps))))),
       host_free_us_(start_us),
       next_capture_us_(start_us),
       next_uplink_ms_(0.0) {
@@ -93,8 +94,7 @@ Ticket HostPipeline::on_capture(std::int64_t now_us, double measured_inference_m
   // The host, once free, takes the newest frame that has reached it: the last camera tick t
   // with t + uplink <= host_free. Frames between are dropped, so we never render them.
   next_uplink_ms_ = draw_lognormal(cfg_.uplink_ms, cfg_.transport_sigma);
-  const std::int64_t latest_useful =
-      host_free_us_ - static_cast<std::int64_t>(std::llround(next_uplink_ms_ * 1000.0));
+  const std::int64_t latest_useful = host_free_us_ - static_cast<std::int64_t>(std::llround(next_uplink_ms_ * 1000.0));
   std::int64_t next = start_us_;
   if (latest_useful > start_us_) next = start_us_ + ((latest_useful - start_us_) / period_us_) * period_us_;
   next_capture_us_ = std::max(next, align_to_camera(now_us + 1));

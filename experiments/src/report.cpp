@@ -74,7 +74,8 @@ std::vector<const EpisodeResult*> select(const std::vector<EpisodeResult>& resul
 
 }  // namespace
 
-Status write_csv(const std::filesystem::path& path, const std::string& suite, const std::vector<EpisodeResult>& results) {
+Status write_csv(const std::filesystem::path& path, const std::string& suite,
+                 const std::vector<EpisodeResult>& results) {
   const bool exists = std::filesystem::exists(path);
   std::ofstream f(path, std::ios::app);
   if (!f) return make_error(ErrorCode::kIo, "cannot write " + path.string());
@@ -91,9 +92,8 @@ Status write_csv(const std::filesystem::path& path, const std::string& suite, co
       << fmt(r.total_s, 3) << ',' << fmt(r.first_detection_s, 3) << ',' << fmt(r.aligned_s, 3) << ','
       << fmt(r.network_mean_s, 3) << ',' << fmt(r.inference_p95_s, 3) << ',' << fmt(r.inference_mean_s, 3) << ','
       << fmt(r.host_ms_mean, 3) << ',' << fmt(r.host_ms_p95, 3) << ',' << r.frames << ',' << r.shelf_frames << ','
-      << r.objects_of_interest << ',' << r.placed_correctly << ',' << r.misplaced << ','
-      << fmt(r.similarity_final, 3) << ',' << r.placement_check << ',' << r.trajectory_hash << ','
-      << fmt(r.wall_s, 3) << '\n';
+      << r.objects_of_interest << ',' << r.placed_correctly << ',' << r.misplaced << ',' << fmt(r.similarity_final, 3)
+      << ',' << r.placement_check << ',' << r.trajectory_hash << ',' << fmt(r.wall_s, 3) << '\n';
   }
   if (!f) return make_error(ErrorCode::kIo, "write failed: " + path.string());
   return {};
@@ -151,8 +151,7 @@ std::string table2_markdown(const std::vector<EpisodeResult>& results) {
       << fmt(mean(field(rs, &EpisodeResult::network_mean_s))) << " | " << fmt(row.inference_s) << " / "
       << fmt(mean(field(rs, &EpisodeResult::inference_p95_s))) << " | " << fmt(row.total_s) << " / "
       << fmt(mean(field(rs, &EpisodeResult::total_s))) << " | " << failure_summary(rs) << " | "
-      << fmt(mean(field(rs, &EpisodeResult::host_ms_mean)), 1) << " / " << fmt(percentile(host_p95, 0.5), 1)
-      << " |\n";
+      << fmt(mean(field(rs, &EpisodeResult::host_ms_mean)), 1) << " / " << fmt(percentile(host_p95, 0.5), 1) << " |\n";
   }
   return o.str();
 }
@@ -249,14 +248,15 @@ Status write_chart_png(const std::filesystem::path& path, const std::vector<Epis
       const int x0 = margin + static_cast<int>(b) * slot + slot / 8;
       const int bw = slot * 3 / 8;
       if (bars[b].paper >= 0.0) {
-        cv::rectangle(img, {x0, base - static_cast<int>(plot_h * bars[b].paper)}, {x0 + bw - 2, base}, paper_c, cv::FILLED);
+        cv::rectangle(img, {x0, base - static_cast<int>(plot_h * bars[b].paper)}, {x0 + bw - 2, base}, paper_c,
+                      cv::FILLED);
       }
       cv::rectangle(img, {x0 + bw, base - static_cast<int>(plot_h * bars[b].ours)}, {x0 + 2 * bw - 2, base}, ours_c,
                     cv::FILLED);
       std::string label = bars[b].label;
       if (label.size() > 18) label = label.substr(0, 17) + ".";
-      cv::putText(img, label, {x0 - slot / 10, base + 18 + 14 * static_cast<int>(b % 2)}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
-                  ink, 1, cv::LINE_AA);
+      cv::putText(img, label, {x0 - slot / 10, base + 18 + 14 * static_cast<int>(b % 2)}, cv::FONT_HERSHEY_SIMPLEX,
+                  0.38, ink, 1, cv::LINE_AA);
     }
   }
   if (!cv::imwrite(path.string(), img)) return make_error(ErrorCode::kIo, "cannot write " + path.string());

@@ -17,18 +17,25 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 std::string_view to_string(DetectorMode m) noexcept {
   switch (m) {
-    case DetectorMode::kEmbedded: return "embedded";
-    case DetectorMode::kOracle: return "oracle";
-    case DetectorMode::kHybrid: return "hybrid";
+    case DetectorMode::kEmbedded:
+      return "embedded";
+    case DetectorMode::kOracle:
+      return "oracle";
+    case DetectorMode::kHybrid:
+      return "hybrid";
   }
   return "?";
 }
 
 bool parse_detector_mode(std::string_view text, DetectorMode& out) noexcept {
-  if (text == "embedded") out = DetectorMode::kEmbedded;
-  else if (text == "oracle") out = DetectorMode::kOracle;
-  else if (text == "hybrid") out = DetectorMode::kHybrid;
-  else return false;
+  if (text == "embedded")
+    out = DetectorMode::kEmbedded;
+  else if (text == "oracle")
+    out = DetectorMode::kOracle;
+  else if (text == "hybrid")
+    out = DetectorMode::kHybrid;
+  else
+    return false;
   return true;
 }
 
@@ -76,10 +83,13 @@ const std::vector<std::string>& SceneDetector::lookalikes_of(const std::string& 
 
 bool SceneDetector::uses_oracle(const std::string& query) const {
   switch (cfg_.mode) {
-    case DetectorMode::kEmbedded: return false;
-    case DetectorMode::kOracle: return true;
+    case DetectorMode::kEmbedded:
+      return false;
+    case DetectorMode::kOracle:
+      return true;
     // Colour and grey/metal queries are the embedded detector's; "bubble wrap", "letter T" the oracle's.
-    case DetectorMode::kHybrid: return !perception::parse_query(query).groundable;
+    case DetectorMode::kHybrid:
+      return !perception::parse_query(query).groundable;
   }
   return false;
 }

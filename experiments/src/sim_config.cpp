@@ -6,15 +6,17 @@
 namespace grasp::experiments {
 namespace {
 
-using control::Joint;
 using control::idx;
+using control::Joint;
 
 control::ActuatorConfig actuator_from(const sim::ChannelSpec& ch, const Eigen::Matrix2d& wrist_mix) {
   control::ActuatorConfig a;
   a.name = ch.actuator.name;
   a.mix.fill(0.0);
   switch (ch.role) {
-    case sim::Role::kYaw: a.mix[idx(Joint::kYaw)] = 1.0; break;
+    case sim::Role::kYaw:
+      a.mix[idx(Joint::kYaw)] = 1.0;
+      break;
     case sim::Role::kWristA:
       a.mix[idx(Joint::kPitch)] = wrist_mix(0, 0);
       a.mix[idx(Joint::kRoll)] = wrist_mix(0, 1);
@@ -23,10 +25,18 @@ control::ActuatorConfig actuator_from(const sim::ChannelSpec& ch, const Eigen::M
       a.mix[idx(Joint::kPitch)] = wrist_mix(1, 0);
       a.mix[idx(Joint::kRoll)] = wrist_mix(1, 1);
       break;
-    case sim::Role::kGantryX: a.mix[idx(Joint::kGantryX)] = 1.0; break;
-    case sim::Role::kGantryY: a.mix[idx(Joint::kGantryY)] = 1.0; break;
-    case sim::Role::kGantryZ: a.mix[idx(Joint::kGantryZ)] = 1.0; break;
-    case sim::Role::kClaw: a.mix[idx(Joint::kClaw)] = 1.0; break;
+    case sim::Role::kGantryX:
+      a.mix[idx(Joint::kGantryX)] = 1.0;
+      break;
+    case sim::Role::kGantryY:
+      a.mix[idx(Joint::kGantryY)] = 1.0;
+      break;
+    case sim::Role::kGantryZ:
+      a.mix[idx(Joint::kGantryZ)] = 1.0;
+      break;
+    case sim::Role::kClaw:
+      a.mix[idx(Joint::kClaw)] = 1.0;
+      break;
   }
   // Same map both ways: the sim servo reads value = (pulse - neutral) / us_per_unit.
   a.neutral_us = ch.actuator.neutral_us;
@@ -78,7 +88,8 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   const double loop_s = static_cast<double>(kLoopPeriodUs) * 1e-6;
 
   c.arm.actuator_count = static_cast<std::uint32_t>(std::min<std::size_t>(arm.channels.size(), control::kMaxActuators));
-  for (std::uint32_t i = 0; i < c.arm.actuator_count; ++i) c.arm.actuators[i] = actuator_from(arm.channels[i], arm.wrist_mix);
+  for (std::uint32_t i = 0; i < c.arm.actuator_count; ++i)
+    c.arm.actuators[i] = actuator_from(arm.channels[i], arm.wrist_mix);
 
   const sim::JointState start = search_start_pose();
   auto set_joint = [&](Joint j, double lo, double hi, double slew, double home) {
@@ -148,7 +159,8 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // Detection timing. A reply describes a frame ~RTT old and the next one comes ~inference
   // later, so the age seen by the loop peaks near RTT + inference: stale only beyond 2x that.
   const double infer_ms = latency.measured_inference ? 30.0 : latency.inference_ms;
-  const double cycle_ms = latency.uplink_ms + latency.downlink_ms + infer_ms + 1000.0 / std::max(1.0, latency.camera_fps);
+  const double cycle_ms =
+      latency.uplink_ms + latency.downlink_ms + infer_ms + 1000.0 / std::max(1.0, latency.camera_fps);
   c.fsm.stale_after_us = static_cast<std::int64_t>(std::max(1000.0, 2.5 * cycle_ms) * 1000.0);
   c.fsm.hold_timeout_us = c.fsm.stale_after_us + 3'000'000;
   // The sweep must be slow enough that a detection still points at something in view when it

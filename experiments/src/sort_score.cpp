@@ -37,8 +37,10 @@ Result<SortScore> score_sort(const GoalState& goal, std::span<const ObjectFinal>
       const auto& bounds = goal.groups[static_cast<std::size_t>(s.group)].region.bounds;
       s.placed_correctly = on_shelf && o.shelf_box && bounds.contains(o.shelf_box->cx, o.shelf_box->cy);
       s.misplaced = on_shelf && !s.placed_correctly;
-      if (s.placed_correctly) ++r.placed_correctly;
-      else all_ok = false;
+      if (s.placed_correctly)
+        ++r.placed_correctly;
+      else
+        all_ok = false;
     } else if (on_shelf || o.support == sim::Support::kFloor) {
       s.misplaced = true;
       all_ok = false;
@@ -52,7 +54,8 @@ Result<SortScore> score_sort(const GoalState& goal, std::span<const ObjectFinal>
 
 Result<std::vector<ObjectFinal>> objects_from_sim_result(const nlohmann::json& j) {
   auto bad = [](const std::string& m) { return make_error(ErrorCode::kInvalidArgument, "sim result: " + m); };
-  if (!j.is_object() || !j.contains("objects") || !j["objects"].is_array()) return bad("objects: missing or not an array");
+  if (!j.is_object() || !j.contains("objects") || !j["objects"].is_array())
+    return bad("objects: missing or not an array");
   std::vector<ObjectFinal> out;
   for (std::size_t i = 0; i < j["objects"].size(); ++i) {
     const auto& o = j["objects"][i];
@@ -78,8 +81,11 @@ Result<std::vector<ObjectFinal>> objects_from_sim_result(const nlohmann::json& j
 nlohmann::json to_json(const SortScore& s) {
   nlohmann::json objects = nlohmann::json::array();
   for (const auto& o : s.objects) {
-    objects.push_back({{"name", o.name}, {"group", o.group}, {"where", o.where},
-                       {"placed_correctly", o.placed_correctly}, {"misplaced", o.misplaced}});
+    objects.push_back({{"name", o.name},
+                       {"group", o.group},
+                       {"where", o.where},
+                       {"placed_correctly", o.placed_correctly},
+                       {"misplaced", o.misplaced}});
   }
   return {{"success", s.success},
           {"objects_of_interest", s.objects_of_interest},

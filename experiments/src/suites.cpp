@@ -43,7 +43,8 @@ const std::vector<std::string>& sorting_instructions() {
       kPaperInstruction,
       "Put the blue objects on the top shelf",
       "Put the metal things on the bottom shelf and the blue objects on the middle shelf",
-      "Put the blue objects on the left side of the top shelf and the metal things on the right side of the bottom shelf",
+      "Put the blue objects on the left side of the top shelf and the metal things on the right side of the bottom "
+      "shelf",
   };
   return v;
 }

@@ -9,8 +9,8 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
-#include <optional>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,7 +38,7 @@ struct DetectArgs {
   std::string vocab;
   std::string device;  // empty: from gdino.json, else cpu
   std::string gdino_json;
-  std::optional<double> box_threshold;  // unset: gdino.json's, else 0.35
+  std::optional<double> box_threshold;   // unset: gdino.json's, else 0.35
   std::optional<double> text_threshold;  // unset: gdino.json's, else 0.25
   std::optional<double> nms_iou;
   bool json = false;
@@ -113,8 +113,10 @@ Result<std::unique_ptr<gp::Detector>> make_detector(const DetectArgs& a) {
     return make_error(ErrorCode::kNotFound, json_path.string() + ": cannot open");
   }
   cfg.model = a.model;
-  if (!a.vocab.empty()) cfg.vocab = a.vocab;
-  else if (cfg.vocab.empty()) cfg.vocab = std::filesystem::path(a.model).parent_path() / "vocab.txt";
+  if (!a.vocab.empty())
+    cfg.vocab = a.vocab;
+  else if (cfg.vocab.empty())
+    cfg.vocab = std::filesystem::path(a.model).parent_path() / "vocab.txt";
   if (!a.device.empty()) cfg.device = a.device;
   if (a.box_threshold) cfg.post.box_threshold = *a.box_threshold;
   if (a.text_threshold) cfg.post.text_threshold = *a.text_threshold;
@@ -134,9 +136,8 @@ int run_detect(const DetectArgs& a) {
   auto det = make_detector(a);
   if (!det) {
     std::cerr << "grasp-host detect: " << det.error().message << '\n';
-    return det.error().code == ErrorCode::kInvalidArgument || det.error().code == ErrorCode::kUnsupported
-               ? kExitUsage
-               : kExitError;
+    return det.error().code == ErrorCode::kInvalidArgument || det.error().code == ErrorCode::kUnsupported ? kExitUsage
+                                                                                                          : kExitError;
   }
   auto img = load_image(a.image);
   if (!img) {
@@ -183,7 +184,8 @@ CommandRunner add_detect_command(CLI::App& app) {
   sub->add_option("--gdino-config", args->gdino_json,
                   "gdino.json from tools/export_groundingdino.py (default: next to the model)");
   sub->add_option("--box-threshold", args->box_threshold, "GroundingDINO box threshold")->check(CLI::Range(0.0, 1.0));
-  sub->add_option("--text-threshold", args->text_threshold, "GroundingDINO text threshold")->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--text-threshold", args->text_threshold, "GroundingDINO text threshold")
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--nms", args->nms_iou, "Per-label NMS IoU (0 = off)")->check(CLI::Range(0.0, 1.0));
   sub->add_flag("--json", args->json, "Print {\"detections\":[...]} only");
   sub->add_option("--png", args->png, "Write the image with labelled boxes to this PNG");

@@ -1,6 +1,6 @@
 // grasp-host serve [--config FILE] [--task "<instruction>"] ...: the robot link server.
-// Runs until SIGINT/SIGTERM (exit 0), or with --exit-after-task until the robot reports DONE. Exit 2: bad config/flags; exit 1: cannot start (port in use,
-// detector cannot load, the --task instruction does not plan).
+// Runs until SIGINT/SIGTERM (exit 0), or with --exit-after-task until the robot reports DONE. Exit 2: bad config/flags;
+// exit 1: cannot start (port in use, detector cannot load, the --task instruction does not plan).
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -11,8 +11,8 @@
 #include <memory>
 #include <string>
 
-#include <boost/asio.hpp>
 #include <spdlog/spdlog.h>
+#include <boost/asio.hpp>
 
 #include "commands.hpp"
 #include "grasp/host_link/serve_config.hpp"
@@ -40,7 +40,7 @@ struct ServeArgs {
   std::string log_level;
   std::string port_file;  // write the bound port here (useful with --port 0)
   bool allow_unsigned = false;
-  std::string report_dir;   // write the --task report here when the task ends (or at shutdown)
+  std::string report_dir;  // write the --task report here when the task ends (or at shutdown)
   bool exit_after_task = false;
   double progress_period_s = 0.0;  // > 0: log the task's progress this often
 };
@@ -170,9 +170,9 @@ int run_serve(const ServeArgs& a) {
     recorder = std::make_shared<host_report::TaskRecorder>(
         task->task_id, task->goal,
         [] {
-          return static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                               std::chrono::steady_clock::now().time_since_epoch())
-                                               .count());
+          return static_cast<std::int64_t>(
+              std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
+                  .count());
         },
         cfg.server.similarity);
     (*server)->set_observer(recorder);
@@ -200,10 +200,11 @@ int run_serve(const ServeArgs& a) {
     stats_timer.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
       const auto s = (*server)->stats();
-      spdlog::info("stats: {} connections, {} frames in, {} processed, {} dropped, {} detections out, {} errors "
-                   "({} jpeg), timeouts: {} handshake / {} slow / {} heartbeat",
-                   s.active_connections, s.frames_received, s.frames_processed, s.frames_dropped, s.detections_sent,
-                   s.protocol_errors, s.jpeg_errors, s.handshake_timeouts, s.slow_peer_timeouts, s.heartbeat_timeouts);
+      spdlog::info(
+          "stats: {} connections, {} frames in, {} processed, {} dropped, {} detections out, {} errors "
+          "({} jpeg), timeouts: {} handshake / {} slow / {} heartbeat",
+          s.active_connections, s.frames_received, s.frames_processed, s.frames_dropped, s.detections_sent,
+          s.protocol_errors, s.jpeg_errors, s.handshake_timeouts, s.slow_peer_timeouts, s.heartbeat_timeouts);
       arm_stats();
     });
   };
@@ -228,7 +229,8 @@ int run_serve(const ServeArgs& a) {
     task_timer.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
       elapsed_ms += 50;
-      if (a.progress_period_s > 0 && elapsed_ms - last_progress_ms >= static_cast<std::int64_t>(a.progress_period_s * 1000)) {
+      if (a.progress_period_s > 0 &&
+          elapsed_ms - last_progress_ms >= static_cast<std::int64_t>(a.progress_period_s * 1000)) {
         last_progress_ms = elapsed_ms;
         spdlog::info("progress: {}", recorder->progress());
       }
@@ -246,8 +248,10 @@ int run_serve(const ServeArgs& a) {
   };
   arm_task();
   io.run();
-  if (signal_number != 0) spdlog::info("signal {}: shutting down", signal_number);
-  else spdlog::info("task finished: shutting down (--exit-after-task)");
+  if (signal_number != 0)
+    spdlog::info("signal {}: shutting down", signal_number);
+  else
+    spdlog::info("task finished: shutting down (--exit-after-task)");
   (*server)->stop();
   if (recorder) write_report();
   return kExitOk;
@@ -264,14 +268,17 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
   sub->add_flag("--allow-unsigned", args->allow_unsigned, "run without a key (development only)");
   sub->add_option("--task", args->task, "plan this instruction and send it to every robot that connects");
-  sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")->check(CLI::IsMember({"rules", "llm"}));
-  sub->add_option("--detector", args->detector, "embedded (default) or gdino")->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")
+      ->check(CLI::IsMember({"rules", "llm"}));
+  sub->add_option("--detector", args->detector, "embedded (default) or gdino")
+      ->check(CLI::IsMember({"embedded", "gdino"}));
   sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
   sub->add_option("--log-level", args->log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   sub->add_option("--port-file", args->port_file, "write the bound port to this file once listening");
-  sub->add_option("--report", args->report_dir,
-                  "with --task: write the task report (goal.png, contact_sheet.png, final_shelf.png, metrics.json) here");
+  sub->add_option(
+      "--report", args->report_dir,
+      "with --task: write the task report (goal.png, contact_sheet.png, final_shelf.png, metrics.json) here");
   sub->add_flag("--exit-after-task", args->exit_after_task, "with --task: exit (0) once the robot reports DONE");
   sub->add_option("--progress", args->progress_period_s, "with --task: log the task's progress every this many seconds")
       ->check(CLI::Range(0.0, 3600.0));

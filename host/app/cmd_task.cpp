@@ -49,7 +49,8 @@ int run_task(const TaskArgs& a) {
   o.timeout_ms = a.timeout_ms;
   const char* env = std::getenv("GRASP_LINK_PSK");
   if (!a.psk_file.empty() || (env != nullptr && *env != '\0')) {
-    auto psk = a.psk_file.empty() ? link::resolve_psk("GRASP_LINK_PSK", env, "") : link::resolve_psk("--psk-file", "", a.psk_file);
+    auto psk = a.psk_file.empty() ? link::resolve_psk("GRASP_LINK_PSK", env, "")
+                                  : link::resolve_psk("--psk-file", "", a.psk_file);
     if (!psk) {
       std::cerr << "grasp-host task: " << psk.error().message << '\n';
       return kExitUsage;
@@ -72,9 +73,11 @@ int run_task(const TaskArgs& a) {
   }
   planner::apply_env(pc.llm, [](const char* name) { return std::getenv(name); });
   std::unique_ptr<planner::LlmPlanner> llm;
-  if (a.planner == "llm") llm = std::make_unique<planner::LlmPlanner>(pc.llm, pc.workspace, planner::make_curl_client());
-  auto outcome = planner::plan(a.instruction, pc, a.planner == "llm" ? planner::PlannerKind::kLlm : planner::PlannerKind::kRules,
-                               cfg.task_fallback_rules, llm.get());
+  if (a.planner == "llm")
+    llm = std::make_unique<planner::LlmPlanner>(pc.llm, pc.workspace, planner::make_curl_client());
+  auto outcome =
+      planner::plan(a.instruction, pc, a.planner == "llm" ? planner::PlannerKind::kLlm : planner::PlannerKind::kRules,
+                    cfg.task_fallback_rules, llm.get());
   if (!outcome) {
     std::cerr << "grasp-host task: " << outcome.error().message << '\n';
     return kExitError;
@@ -105,7 +108,8 @@ CommandRunner add_task_command(CLI::App& app) {
   sub->add_option("--config", args->config_path, "host JSON config (key, port, planner)");
   sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
   sub->add_option("--planner", args->planner, "rules (default) or llm")->check(CLI::IsMember({"rules", "llm"}));
-  sub->add_option("--timeout-ms", args->timeout_ms, "give up after this long (default 5000)")->check(CLI::Range(1, 600000));
+  sub->add_option("--timeout-ms", args->timeout_ms, "give up after this long (default 5000)")
+      ->check(CLI::Range(1, 600000));
   return [args] { return run_task(*args); };
 }
 

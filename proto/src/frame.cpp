@@ -60,14 +60,22 @@ int hex_digit(char c) noexcept {
 
 std::string_view to_string(MessageType type) noexcept {
   switch (type) {
-    case MessageType::kHello: return "hello";
-    case MessageType::kHelloAck: return "hello_ack";
-    case MessageType::kFrame: return "frame";
-    case MessageType::kDetections: return "detections";
-    case MessageType::kTask: return "task";
-    case MessageType::kTelemetry: return "telemetry";
-    case MessageType::kHeartbeat: return "heartbeat";
-    case MessageType::kError: return "error";
+    case MessageType::kHello:
+      return "hello";
+    case MessageType::kHelloAck:
+      return "hello_ack";
+    case MessageType::kFrame:
+      return "frame";
+    case MessageType::kDetections:
+      return "detections";
+    case MessageType::kTask:
+      return "task";
+    case MessageType::kTelemetry:
+      return "telemetry";
+    case MessageType::kHeartbeat:
+      return "heartbeat";
+    case MessageType::kError:
+      return "error";
   }
   return "unknown";
 }
@@ -263,10 +271,9 @@ Status ReplayWindow::check(std::uint8_t link_id, std::uint64_t timestamp_us, std
   if (timestamp_us > l.timestamp_us) return {};
   if (timestamp_us == l.timestamp_us && static_cast<std::int32_t>(sequence - l.sequence) > 0) return {};
   return make_error(ErrorCode::kReplay, "link " + std::to_string(link_id) + ": timestamp " +
-                                            std::to_string(timestamp_us) + " us, sequence " +
-                                            std::to_string(sequence) + " is not newer than the last accepted (" +
-                                            std::to_string(l.timestamp_us) + " us, " + std::to_string(l.sequence) +
-                                            ")");
+                                            std::to_string(timestamp_us) + " us, sequence " + std::to_string(sequence) +
+                                            " is not newer than the last accepted (" + std::to_string(l.timestamp_us) +
+                                            " us, " + std::to_string(l.sequence) + ")");
 }
 
 Status ReplayWindow::check_and_update(std::uint8_t link_id, std::uint64_t timestamp_us, std::uint32_t sequence) {
@@ -287,7 +294,7 @@ struct Decoder::Impl {
   DecoderConfig config;
   std::unique_ptr<detail::HmacSha256> hmac;
   std::vector<std::uint8_t> buf;
-  std::size_t head = 0;  // first undecoded byte in buf
+  std::size_t head = 0;     // first undecoded byte in buf
   bool in_garbage = false;  // an error was reported and no frame was delivered since
   DecoderStats stats;
   std::size_t limit = 0;
@@ -395,8 +402,9 @@ std::optional<Result<MessageView>> Decoder::next_view() {
                     "version: expected " + std::to_string(kProtocolVersion) + ", got " + std::to_string(h.version), 1);
     }
     if (h.payload_len > d.config.max_payload) {
-      return d.fail(ErrorCode::kTooLarge, "payload_len: " + std::to_string(h.payload_len) + " exceeds the maximum " +
-                                              std::to_string(d.config.max_payload),
+      return d.fail(ErrorCode::kTooLarge,
+                    "payload_len: " + std::to_string(h.payload_len) + " exceeds the maximum " +
+                        std::to_string(d.config.max_payload),
                     1);
     }
     const std::size_t total = frame_size(h.payload_len, h.is_signed());
@@ -416,9 +424,9 @@ std::optional<Result<MessageView>> Decoder::next_view() {
                     "type: unknown message type " + std::to_string(static_cast<unsigned>(h.type)), total);
     }
     if ((h.flags & kReservedFlagsMask) != 0) {
-      return d.fail(ErrorCode::kUnsupported, "flags: reserved bits set (0x" +
-                                                 std::string(1, "0123456789abcdef"[h.flags >> 4]) +
-                                                 std::string(1, "0123456789abcdef"[h.flags & 15]) + ")",
+      return d.fail(ErrorCode::kUnsupported,
+                    "flags: reserved bits set (0x" + std::string(1, "0123456789abcdef"[h.flags >> 4]) +
+                        std::string(1, "0123456789abcdef"[h.flags & 15]) + ")",
                     total);
     }
     bool authenticated = false;
@@ -441,8 +449,8 @@ std::optional<Result<MessageView>> Decoder::next_view() {
     d.head += total;
     d.in_garbage = false;
     d.stats.messages++;
-    return Result<MessageView>(MessageView{h, std::span<const std::uint8_t>(p + kHeaderSize, h.payload_len),
-                                           authenticated});
+    return Result<MessageView>(
+        MessageView{h, std::span<const std::uint8_t>(p + kHeaderSize, h.payload_len), authenticated});
   }
 }
 
@@ -451,8 +459,8 @@ std::optional<Result<RawMessage>> Decoder::next() {
   if (!v) return std::nullopt;
   if (!v->ok()) return Result<RawMessage>(v->error());
   const MessageView& m = v->value();
-  return Result<RawMessage>(RawMessage{m.header, std::vector<std::uint8_t>(m.payload.begin(), m.payload.end()),
-                                       m.authenticated});
+  return Result<RawMessage>(
+      RawMessage{m.header, std::vector<std::uint8_t>(m.payload.begin(), m.payload.end()), m.authenticated});
 }
 
 }  // namespace grasp::proto

@@ -67,8 +67,7 @@ class Reader {
     }
     const auto& s = j.get_ref<const std::string&>();
     if (s.size() > max_chars) {
-      fail(bad(path, "must be at most " + std::to_string(max_chars) + " characters, got " +
-                         std::to_string(s.size())));
+      fail(bad(path, "must be at most " + std::to_string(max_chars) + " characters, got " + std::to_string(s.size())));
       return {};
     }
     if (!allow_empty && s.empty()) {
@@ -108,8 +107,8 @@ class Reader {
       return false;
     }
     if (j.size() < min_items || j.size() > max_items) {
-      fail(bad(path, "must have " + std::to_string(min_items) + " to " + std::to_string(max_items) +
-                         " items, got " + std::to_string(j.size())));
+      fail(bad(path, "must have " + std::to_string(min_items) + " to " + std::to_string(max_items) + " items, got " +
+                         std::to_string(j.size())));
       return false;
     }
     return true;
@@ -127,9 +126,7 @@ class Reader {
   static std::string join(const std::string& path, const std::string& key) {
     return path.empty() ? key : path + "." + key;
   }
-  static std::string index(const std::string& path, std::size_t i) {
-    return path + "[" + std::to_string(i) + "]";
-  }
+  static std::string index(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
  private:
   std::optional<Error> error_;
@@ -138,8 +135,10 @@ class Reader {
 json words_json(const std::vector<std::string>& w) { return json(w); }
 
 json attributes_json(const Attributes& a) {
-  return json{{"colours", words_json(a.colours)},     {"materials", words_json(a.materials)},
-              {"shapes", words_json(a.shapes)},       {"sizes", words_json(a.sizes)},
+  return json{{"colours", words_json(a.colours)},
+              {"materials", words_json(a.materials)},
+              {"shapes", words_json(a.shapes)},
+              {"sizes", words_json(a.sizes)},
               {"categories", words_json(a.categories)}};
 }
 
@@ -168,8 +167,8 @@ Box read_box(Reader& r, const json& j, const std::string& path) {
   if (r.failed()) return b;
   if (b.w <= 0.0 || b.h <= 0.0) {
     r.fail(bad(path, "width and height must be > 0, got " + fmt_num(b.w) + " x " + fmt_num(b.h)));
-  } else if (b.x_min() < -kEdgeTolerance || b.x_max() > 1.0 + kEdgeTolerance ||
-             b.y_min() < -kEdgeTolerance || b.y_max() > 1.0 + kEdgeTolerance) {
+  } else if (b.x_min() < -kEdgeTolerance || b.x_max() > 1.0 + kEdgeTolerance || b.y_min() < -kEdgeTolerance ||
+             b.y_max() > 1.0 + kEdgeTolerance) {
     r.fail(bad(path, "box must lie inside the image [0,1]x[0,1], spans x [" + fmt_num(b.x_min()) + "," +
                          fmt_num(b.x_max()) + "] y [" + fmt_num(b.y_min()) + "," + fmt_num(b.y_max()) + "]"));
   }
@@ -184,8 +183,10 @@ Bounds read_bounds(Reader& r, const json& j, const std::string& path) {
   b.y_min = r.number(j["y_min"], path + ".y_min", 0.0, 1.0);
   b.y_max = r.number(j["y_max"], path + ".y_max", 0.0, 1.0);
   if (r.failed()) return b;
-  if (b.x_min > b.x_max) r.fail(bad(path, "x_min must be <= x_max, got " + fmt_num(b.x_min) + " > " + fmt_num(b.x_max)));
-  if (b.y_min > b.y_max) r.fail(bad(path, "y_min must be <= y_max, got " + fmt_num(b.y_min) + " > " + fmt_num(b.y_max)));
+  if (b.x_min > b.x_max)
+    r.fail(bad(path, "x_min must be <= x_max, got " + fmt_num(b.x_min) + " > " + fmt_num(b.x_max)));
+  if (b.y_min > b.y_max)
+    r.fail(bad(path, "y_min must be <= y_max, got " + fmt_num(b.y_min) + " > " + fmt_num(b.y_max)));
   return b;
 }
 
@@ -259,12 +260,12 @@ nlohmann::json to_json(const GoalState& goal) {
   for (const auto& g : goal.groups) {
     json boxes = json::array();
     for (const auto& b : g.region.boxes) boxes.push_back(json::array({b.cx, b.cy, b.w, b.h}));
-    groups.push_back(json{{"query", g.query},
-                          {"attributes", attributes_json(g.attributes)},
-                          {"exclude", words_json(g.exclude)},
-                          {"region", json{{"name", g.region.name},
-                                          {"boxes", std::move(boxes)},
-                                          {"bounds", bounds_json(g.region.bounds)}}}});
+    groups.push_back(
+        json{{"query", g.query},
+             {"attributes", attributes_json(g.attributes)},
+             {"exclude", words_json(g.exclude)},
+             {"region",
+              json{{"name", g.region.name}, {"boxes", std::move(boxes)}, {"bounds", bounds_json(g.region.bounds)}}}});
   }
   const auto& w = goal.workspace;
   return json{{"instruction", goal.instruction},

@@ -27,7 +27,8 @@ std::unique_ptr<HmacSha256> HmacSha256::create(std::span<const std::uint8_t> key
   h->s_->ctx = EVP_MAC_CTX_new(h->s_->mac);
   if (h->s_->ctx == nullptr) return nullptr;
   char digest[] = "SHA256";
-  OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0), OSSL_PARAM_construct_end()};
+  OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0),
+                         OSSL_PARAM_construct_end()};
   if (EVP_MAC_init(h->s_->ctx, key.data(), key.size(), params) != 1) return nullptr;
   return h;
 }

@@ -61,12 +61,16 @@ bool depth_ok(std::span<const std::uint8_t> text) noexcept {
   bool escape = false;
   for (std::uint8_t c : text) {
     if (in_string) {
-      if (escape) escape = false;
-      else if (c == '\\') escape = true;
-      else if (c == '"') in_string = false;
+      if (escape)
+        escape = false;
+      else if (c == '\\')
+        escape = true;
+      else if (c == '"')
+        in_string = false;
       continue;
     }
-    if (c == '"') in_string = true;
+    if (c == '"')
+      in_string = true;
     else if (c == '[' || c == '{') {
       if (++depth > kMaxJsonDepth) return false;
     } else if ((c == ']' || c == '}') && depth > 0) {
@@ -100,8 +104,7 @@ Status get_object(const json& obj, std::string_view path, std::string_view key, 
   return {};
 }
 
-Status get_array(const json& obj, std::string_view path, std::string_view key, std::size_t max_size,
-                 const json*& out) {
+Status get_array(const json& obj, std::string_view path, std::string_view key, std::size_t max_size, const json*& out) {
   const std::string p = join(path, key);
   out = find(obj, key);
   if (out == nullptr) return invalid(p, "missing");
@@ -168,16 +171,20 @@ Status get_number(const json& obj, std::string_view path, std::string_view key, 
 Status get_camera(const json& obj, std::string_view path, CameraId& out) {
   std::string s;
   if (Status st = get_string(obj, path, "camera", 1, kMaxNameLength, s); !st) return st;
-  if (!parse_camera_id(s, out)) return invalid(join(path, "camera"), "must be \"effector\" or \"shelf\", got \"" + s + "\"");
+  if (!parse_camera_id(s, out))
+    return invalid(join(path, "camera"), "must be \"effector\" or \"shelf\", got \"" + s + "\"");
   return {};
 }
 
 Status get_role(const json& obj, Role& out) {
   std::string s;
   if (Status st = get_string(obj, "", "role", 1, kMaxNameLength, s); !st) return st;
-  if (s == "fw") out = Role::kFirmware;
-  else if (s == "host") out = Role::kHost;
-  else return invalid("role", "must be \"fw\" or \"host\", got \"" + s + "\"");
+  if (s == "fw")
+    out = Role::kFirmware;
+  else if (s == "host")
+    out = Role::kHost;
+  else
+    return invalid("role", "must be \"fw\" or \"host\", got \"" + s + "\"");
   return {};
 }
 
@@ -246,8 +253,10 @@ Status parse_handshake(const json& j, M& m) {
 
 std::string_view to_string(Role role) noexcept {
   switch (role) {
-    case Role::kFirmware: return "fw";
-    case Role::kHost: return "host";
+    case Role::kFirmware:
+      return "fw";
+    case Role::kHost:
+      return "host";
   }
   return "unknown";
 }
@@ -298,8 +307,8 @@ std::vector<std::uint8_t> encode_hello_ack(const HelloAck& m) {
 }
 
 std::array<std::uint8_t, kFrameSubHeaderSize> encode_frame_subheader(CameraId camera, std::uint64_t capture_time_us,
-                                                                      std::uint16_t width,
-                                                                      std::uint16_t height) noexcept {
+                                                                     std::uint16_t width,
+                                                                     std::uint16_t height) noexcept {
   std::array<std::uint8_t, kFrameSubHeaderSize> h{};
   h[0] = static_cast<std::uint8_t>(camera);
   h[1] = kFrameFormatJpeg;
@@ -350,9 +359,8 @@ std::vector<std::uint8_t> encode_telemetry(const TelemetryMsg& m) {
   json j;
   j["fsm_state"] = m.fsm_state;
   j["joint_targets"] = m.joint_targets;
-  j["loop"] = {{"ticks", m.loop.ticks},
-               {"overruns", m.loop.overruns},
-               {"p99_wake_latency_us", m.loop.p99_wake_latency_us}};
+  j["loop"] = {
+      {"ticks", m.loop.ticks}, {"overruns", m.loop.overruns}, {"p99_wake_latency_us", m.loop.p99_wake_latency_us}};
   j["placed"] = m.placed;
   if (m.has_target) {
     j["target"] = {{"group", m.target_group},
@@ -540,13 +548,16 @@ Result<TelemetryMsg> parse_telemetry(std::span<const std::uint8_t> payload) {
       GRASP_TRY(get_object(j, "", "target", t));
       GRASP_TRY(get_unsigned(*t, "target", "group", m.target_group));
       if (m.target_group >= kMaxGroups) {
-        return invalid("target.group", "must be < " + std::to_string(kMaxGroups) + ", got " + std::to_string(m.target_group));
+        return invalid("target.group",
+                       "must be < " + std::to_string(kMaxGroups) + ", got " + std::to_string(m.target_group));
       }
       const json* box = find(*t, "box");
       if (box == nullptr) return invalid("target.box", "missing");
-      if (!box->is_array() || box->size() != 4) return invalid("target.box", "must be an array of 4 numbers [cx,cy,w,h]");
+      if (!box->is_array() || box->size() != 4)
+        return invalid("target.box", "must be an array of 4 numbers [cx,cy,w,h]");
       double* fields[4] = {&m.target_box.cx, &m.target_box.cy, &m.target_box.w, &m.target_box.h};
-      for (std::size_t k = 0; k < 4; ++k) GRASP_TRY(check_number((*box)[k], index("target.box", k), 0.0, 1.0, *fields[k]));
+      for (std::size_t k = 0; k < 4; ++k)
+        GRASP_TRY(check_number((*box)[k], index("target.box", k), 0.0, 1.0, *fields[k]));
       m.has_target = true;
     }
     return m;
@@ -582,14 +593,22 @@ Result<Message> parse_message(MessageType type, std::span<const std::uint8_t> pa
     return Message(std::move(r).value());
   };
   switch (type) {
-    case MessageType::kHello: return lift(parse_hello(payload));
-    case MessageType::kHelloAck: return lift(parse_hello_ack(payload));
-    case MessageType::kFrame: return lift(parse_frame(payload));
-    case MessageType::kDetections: return lift(parse_detections(payload));
-    case MessageType::kTask: return lift(parse_task(payload));
-    case MessageType::kTelemetry: return lift(parse_telemetry(payload));
-    case MessageType::kHeartbeat: return lift(parse_heartbeat(payload));
-    case MessageType::kError: return lift(parse_error(payload));
+    case MessageType::kHello:
+      return lift(parse_hello(payload));
+    case MessageType::kHelloAck:
+      return lift(parse_hello_ack(payload));
+    case MessageType::kFrame:
+      return lift(parse_frame(payload));
+    case MessageType::kDetections:
+      return lift(parse_detections(payload));
+    case MessageType::kTask:
+      return lift(parse_task(payload));
+    case MessageType::kTelemetry:
+      return lift(parse_telemetry(payload));
+    case MessageType::kHeartbeat:
+      return lift(parse_heartbeat(payload));
+    case MessageType::kError:
+      return lift(parse_error(payload));
   }
   return make_error(ErrorCode::kUnknownType,
                     "type: unknown message type " + std::to_string(static_cast<unsigned>(type)));

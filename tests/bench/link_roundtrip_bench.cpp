@@ -38,11 +38,11 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
-#include <mutex>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -57,9 +57,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 const std::vector<std::uint8_t> kPsk(32, 0x5e);
 
-double us_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-}
+double us_since(Clock::time_point t0) { return std::chrono::duration<double, std::micro>(Clock::now() - t0).count(); }
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -80,9 +78,17 @@ std::vector<std::uint8_t> make_rgb(int w, int h) {
     for (int x = 0; x < w; ++x) {
       std::uint8_t* p = &px[(static_cast<std::size_t>(y) * w + x) * 3];
       p[0] = p[1] = p[2] = 150;
-      if (x > w / 5 && x < w / 5 + w / 8 && y > h / 3 && y < h / 3 + h / 6) { p[0] = 210; p[1] = 30; p[2] = 30; }
+      if (x > w / 5 && x < w / 5 + w / 8 && y > h / 3 && y < h / 3 + h / 6) {
+        p[0] = 210;
+        p[1] = 30;
+        p[2] = 30;
+      }
       const int dx = x - 3 * w / 4, dy = y - h / 2, r = h / 10;
-      if (dx * dx + dy * dy < r * r) { p[0] = 30; p[1] = 40; p[2] = 200; }
+      if (dx * dx + dy * dy < r * r) {
+        p[0] = 30;
+        p[1] = 40;
+        p[2] = 200;
+      }
     }
   }
   return px;
@@ -134,9 +140,10 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   sc.psk = kPsk;
   if (const char* e = std::getenv("GRASP_BENCH_IO_THREADS")) sc.io_threads = std::strtoul(e, nullptr, 10);
   sc.jpeg_limits = bench_jpeg_limits();
-  auto server = grasp::host_link::Server::create(sc, []() -> grasp::Result<std::unique_ptr<grasp::perception::Detector>> {
-                  return std::unique_ptr<grasp::perception::Detector>(make_detector());
-                }).value();
+  auto server =
+      grasp::host_link::Server::create(sc, []() -> grasp::Result<std::unique_ptr<grasp::perception::Detector>> {
+        return std::unique_ptr<grasp::perception::Detector>(make_detector());
+      }).value();
   if (!server->start()) {
     state.SkipWithError("server start failed");
     return;
@@ -224,11 +231,13 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   state.counters["detections"] = static_cast<double>(detections);
   const auto ss = server->stats();
   // Share of frames whose inference ran on the I/O thread that read them (no worker hand-off).
-  state.counters["inline_frac"] = ss.frames_processed ? static_cast<double>(ss.frames_inline) / ss.frames_processed : 0.0;
+  state.counters["inline_frac"] =
+      ss.frames_processed ? static_cast<double>(ss.frames_inline) / ss.frames_processed : 0.0;
   const std::string key = std::to_string(w) + "x" + std::to_string(h);
   results()["trip_p50_" + key] = p50;
   results()["link_p50_" + key] = lp50;
-  results()["bytes_" + key] = static_cast<double>(grasp::proto::frame_size(jpeg_bytes + grasp::proto::kFrameSubHeaderSize, true));
+  results()["bytes_" + key] =
+      static_cast<double>(grasp::proto::frame_size(jpeg_bytes + grasp::proto::kFrameSubHeaderSize, true));
   client->stop();
   server->stop();
 }
@@ -371,13 +380,23 @@ int main(int argc, char** argv) {
     auto enc = grasp::hal::JpegEncoder::create(80).value();
     const auto jpeg = enc->encode(frame).value();
     const std::string key = std::to_string(w) + "x" + std::to_string(h);
-    framed[key] = static_cast<std::int64_t>(grasp::proto::frame_size(jpeg.size() + grasp::proto::kFrameSubHeaderSize, true));
+    framed[key] =
+        static_cast<std::int64_t>(grasp::proto::frame_size(jpeg.size() + grasp::proto::kFrameSubHeaderSize, true));
     benchmark::RegisterBenchmark(("BM_FrameRoundTrip/" + key).c_str(), BM_FrameRoundTrip)
-        ->Args({w, h})->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+        ->Args({w, h})
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond)
+        ->Iterations(300);
     benchmark::RegisterBenchmark(("BM_RawTcpSameWork/" + key).c_str(), BM_RawTcpSameWork)
-        ->Args({w, h, framed[key]})->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+        ->Args({w, h, framed[key]})
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond)
+        ->Iterations(300);
     benchmark::RegisterBenchmark(("BM_RawTcpRequestResponse/" + key).c_str(), BM_RawTcpRequestResponse)
-        ->Arg(framed[key])->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(300);
+        ->Arg(framed[key])
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond)
+        ->Iterations(300);
   }
   benchmark::RunSpecifiedBenchmarks();
   std::printf("\nsummary (same run):\n");
@@ -386,9 +405,10 @@ int main(int argc, char** argv) {
     const auto trip = r.find(std::string("trip_p50_") + key);
     if (trip == r.end()) continue;
     const double linkp = r.at(std::string("link_p50_") + key);
-    std::printf("  %-9s frame round trip p50 %.0f us%s; link share p50 %.0f us", key, trip->second,
-                std::string(key) == "640x480" ? (trip->second < 5000 ? " (goal < 5 ms: met)" : " (goal < 5 ms: MISSED)") : "",
-                linkp);
+    std::printf(
+        "  %-9s frame round trip p50 %.0f us%s; link share p50 %.0f us", key, trip->second,
+        std::string(key) == "640x480" ? (trip->second < 5000 ? " (goal < 5 ms: met)" : " (goal < 5 ms: MISSED)") : "",
+        linkp);
     const auto raw = r.find(std::string("raw_p50_") + key);
     if (raw != r.end() && raw->second > 0) {
       std::printf(" vs raw TCP with the same work %.0f us (%lld B): ratio %.2fx (goal <= 1.5x)", raw->second,

@@ -20,8 +20,9 @@ namespace {
 const gp::WordPieceTokenizer& tokenizer() {
   static const gp::WordPieceTokenizer tok = [] {
     std::vector<std::string> lines = {"[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", ".", "?"};
-    for (const char* w : {"blue", "objects", "metal", "things", "pink", "bottle", "yellow", "tape", "brown", "block",
-                          "rect", "prism", "letter", "t", "bubble", "wrap", "the", "on", "top", "shelf"})
+    for (const char* w :
+         {"blue", "objects", "metal",  "things", "pink",   "bottle", "yellow", "tape", "brown", "block",
+          "rect", "prism",   "letter", "t",      "bubble", "wrap",   "the",    "on",   "top",   "shelf"})
       lines.emplace_back(w);
     for (int i = 0; i < 30500; ++i) {
       std::string t = i < 30000 ? "w" : "##";  // built in steps: GCC 12 misfires -Wrestrict on "lit" + str
@@ -110,7 +111,8 @@ void BM_EmbeddedDetector640x480(benchmark::State& state) {
     cv::cvtColor(small, hsv, cv::COLOR_RGB2HSV);
     benchmark::DoNotOptimize(hsv.data);
   }
-  const double prep_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
+  const double prep_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
   state.SetItemsProcessed(state.iterations());  // frames/s
   state.counters["queries"] = static_cast<double>(q.size());
   state.counters["detections"] = static_cast<double>(n);
@@ -150,7 +152,8 @@ void BM_JpegDecode(benchmark::State& state) {
     std::memcpy(copy.data(), out.pixels.data(), copy.size());
     benchmark::ClobberMemory();
   }
-  const double memcpy_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
+  const double memcpy_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
   state.SetItemsProcessed(state.iterations());
   state.counters["jpeg_KB"] = static_cast<double>(jpg.size()) / 1024.0;
   state.counters["memcpy_us"] = memcpy_us;

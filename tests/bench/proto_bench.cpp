@@ -52,8 +52,8 @@ DetectionsMsg detections(std::size_t n) {
   d.camera = CameraId::kShelf;
   for (std::size_t i = 0; i < n; ++i) {
     const double f = static_cast<double>(i) / static_cast<double>(n);
-    d.detections.push_back(Detection{i % 2 ? "blue objects" : "metal things", Box{f, 1.0 - f, 0.0731, 0.1249},
-                                     0.3 + 0.6 * f});
+    d.detections.push_back(
+        Detection{i % 2 ? "blue objects" : "metal things", Box{f, 1.0 - f, 0.0731, 0.1249}, 0.3 + 0.6 * f});
   }
   d.goal_similarity = 0.734;
   d.timings = HostTimings{150, 2900, 38000, 120};
@@ -125,7 +125,8 @@ void BM_Memcpy(benchmark::State& state) {
 std::size_t detections_wire_bytes() { return frame_size(encode_detections(detections(50)).size(), false); }
 
 BENCHMARK(BM_Frame60K)->ArgName("signed")->Arg(0)->Arg(1);
-BENCHMARK(BM_Memcpy)->ArgName("bytes")->Arg(static_cast<std::int64_t>(frame_size(kJpegBytes + kFrameSubHeaderSize, false)));
+BENCHMARK(BM_Memcpy)->ArgName("bytes")->Arg(static_cast<std::int64_t>(frame_size(kJpegBytes + kFrameSubHeaderSize,
+                                                                                 false)));
 BENCHMARK(BM_Detections50)->ArgName("signed")->Arg(0)->Arg(1);
 BENCHMARK(BM_Memcpy)->ArgName("bytes")->Arg(static_cast<std::int64_t>(detections_wire_bytes()));
 
@@ -142,7 +143,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    const std::string frame_mc = "BM_Memcpy/bytes:" + std::to_string(frame_size(kJpegBytes + kFrameSubHeaderSize, false));
+    const std::string frame_mc =
+        "BM_Memcpy/bytes:" + std::to_string(frame_size(kJpegBytes + kFrameSubHeaderSize, false));
     const std::string det_mc = "BM_Memcpy/bytes:" + std::to_string(detections_wire_bytes());
     std::printf("\nsummary (MB = 1e6 bytes; ratio = memcpy throughput / codec throughput, same bytes, same run)\n");
     line("frame 60 KB, unsigned", "BM_Frame60K/signed:0", frame_mc);
@@ -156,8 +158,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     if (!rates_.count(codec) || !rates_.count(memcpy_name)) return;
     const auto [bps, mps] = rates_[codec];
     const double mc = rates_[memcpy_name].first;
-    std::printf("  %-26s %9.1f MB/s %11.0f msg/s   memcpy %9.1f MB/s   ratio %7.1fx\n", what, bps / 1e6, mps,
-                mc / 1e6, mc / bps);
+    std::printf("  %-26s %9.1f MB/s %11.0f msg/s   memcpy %9.1f MB/s   ratio %7.1fx\n", what, bps / 1e6, mps, mc / 1e6,
+                mc / bps);
   }
   std::map<std::string, std::pair<double, double>> rates_;
 };

@@ -86,7 +86,8 @@ void BM_WorldStep20ms(benchmark::State& state) {
     world.step(20'000);
     benchmark::DoNotOptimize(world.state_hash());
   }
-  state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["ticks_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 BENCHMARK(BM_RenderEffector640x480Hard)->Unit(benchmark::kMillisecond);

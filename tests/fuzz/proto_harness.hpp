@@ -114,7 +114,8 @@ inline std::string check_messages(const std::uint8_t* data, std::size_t size) {
     DetectionsMsg fast;
     const bool fast_ok = detail::parse_detections_fast(payload, fast);
     const auto dom = detail::parse_detections_dom(payload);
-    if (fast_ok && !dom.ok()) return "fast Detections parser accepted what the DOM parser refuses: " + dom.error().describe();
+    if (fast_ok && !dom.ok())
+      return "fast Detections parser accepted what the DOM parser refuses: " + dom.error().describe();
     if (fast_ok && !(fast == dom.value())) return "fast and DOM Detections parsers read different messages";
     if (dom.ok() && detail::encode_detections_fast(dom.value()) != detail::encode_detections_dom(dom.value())) {
       return "fast Detections encoder wrote other bytes than the DOM encoder";
@@ -167,15 +168,20 @@ inline std::vector<Message> sample_messages() {
   frame.height = 8;
   frame.jpeg = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x10, 'J', 'F', 'I', 'F', 0x00, 0xFF, 0xD9};
 
-  return {Hello{kProtocolVersion, Role::kHost, "grasp-host", {"detect", "plan"}, "00112233445566778899aabbccddeeff"},
-          HelloAck{kProtocolVersion, Role::kFirmware, "pi-arm", {"gantry"}, "ffeeddccbbaa99887766554433221100",
-                   "00112233445566778899aabbccddeeff"},
-          frame,
-          dets,
-          TaskMsg{3, goal},
-          TelemetryMsg{"approach", {10.0, -20.5, 90.0}, LoopStats{5000, 1, 80.25}, 2, true, 1, Box{0.5, 0.5, 0.2, 0.25}},
-          HeartbeatMsg{123456},
-          ErrorMsg{ErrorCode::kUnsupported, "no shelf camera"}};
+  return {
+      Hello{kProtocolVersion, Role::kHost, "grasp-host", {"detect", "plan"}, "00112233445566778899aabbccddeeff"},
+      HelloAck{kProtocolVersion,
+               Role::kFirmware,
+               "pi-arm",
+               {"gantry"},
+               "ffeeddccbbaa99887766554433221100",
+               "00112233445566778899aabbccddeeff"},
+      frame,
+      dets,
+      TaskMsg{3, goal},
+      TelemetryMsg{"approach", {10.0, -20.5, 90.0}, LoopStats{5000, 1, 80.25}, 2, true, 1, Box{0.5, 0.5, 0.2, 0.25}},
+      HeartbeatMsg{123456},
+      ErrorMsg{ErrorCode::kUnsupported, "no shelf camera"}};
 }
 
 using Seeds = std::vector<std::pair<std::string, std::vector<std::uint8_t>>>;

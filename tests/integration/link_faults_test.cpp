@@ -6,11 +6,11 @@
 
 #include "test_task.hpp"
 
+#include <unistd.h>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <random>
-#include <unistd.h>
 
 #include "fake_detector.hpp"
 #include "grasp/host_link/server.hpp"
@@ -63,7 +63,8 @@ class LinkFaults : public ::testing::Test {
     cfg.max_errors_per_session = 4;
     cfg.max_sessions = 64;
     server_ = host_link::Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-                return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.1, 0.1}, nullptr));
+                return std::unique_ptr<perception::Detector>(
+                    std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.1, 0.1}, nullptr));
               }).value();
     ASSERT_TRUE(server_->start().ok());
     server_->set_default_task(test_task());

@@ -37,10 +37,10 @@ std::unique_ptr<host_link::Server> start_host(std::uint16_t port, std::shared_pt
   cfg.port = port;
   cfg.psk = kPsk;
   // Centred and small: aligned at once, never "close", so the arm stays in APPROACH.
-  auto server = host_link::Server::create(cfg, [gate]() -> Result<std::unique_ptr<perception::Detector>> {
-                  return std::unique_ptr<perception::Detector>(
-                      std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, gate));
-                }).value();
+  auto server =
+      host_link::Server::create(cfg, [gate]() -> Result<std::unique_ptr<perception::Detector>> {
+        return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, gate));
+      }).value();
   if (!server->start()) return nullptr;
   server->set_default_task(test_task());
   return server;
@@ -82,10 +82,12 @@ struct Robot {
     const std::int64_t t = now.load();
     if (expect_reply && client->submit_frame(CameraId::kEffector, t, 64, 48, jpeg)) {
       auto& box = client->detections(CameraId::kEffector);
-      wait_until([&] {
-        box.refresh();
-        return box.latest().capture_us == t;
-      }, 3000);
+      wait_until(
+          [&] {
+            box.refresh();
+            return box.latest().capture_us == t;
+          },
+          3000);
     } else {
       client->detections(CameraId::kEffector).refresh();
     }
@@ -198,7 +200,7 @@ TEST(LinkFsm, SilentInferenceHoldsAtTheFirstTickPastStaleAfter) {
     if (out.state == control::TaskState::kHold) hold_at = clock.load();
   }
   ASSERT_GE(hold_at, 0);
-  EXPECT_TRUE(robot.in.link_up);                 // the link itself was fine
+  EXPECT_TRUE(robot.in.link_up);  // the link itself was fine
   EXPECT_TRUE(out.has(control::kFlagStale));
   EXPECT_GT(hold_at - last_capture, stale_after);            // not before the data was stale
   EXPECT_LE(hold_at - last_capture, stale_after + kTickUs);  // and within one tick of it
@@ -213,7 +215,8 @@ TEST(LinkFsm, ArmNeverMovesWhenTheHostCannotAuthenticate) {
   cfg.port = 0;
   cfg.psk = std::vector<std::uint8_t>(32, 0x99);  // not the robot's key
   auto rogue = host_link::Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-                 return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, nullptr));
+                 return std::unique_ptr<perception::Detector>(
+                     std::make_unique<FakeDetector>(Box{0.5, 0.5, 0.05, 0.05}, nullptr));
                }).value();
   ASSERT_TRUE(rogue->start().ok());
   rogue->set_default_task(test_task());

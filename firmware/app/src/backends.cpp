@@ -44,7 +44,8 @@ Result<std::unique_ptr<hal::ServoOutput>> make_hardware_servo(const ServoSetting
       if (!r) return r.error();
       return std::unique_ptr<hal::ServoOutput>(std::move(*r));
     }
-    case ServoBackend::kSim: break;
+    case ServoBackend::kSim:
+      break;
   }
   return make_error(ErrorCode::kInvalidArgument, "servo.backend sim: no hardware to open; the simulator provides it");
 }
@@ -69,8 +70,10 @@ Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& 
       return std::unique_ptr<hal::Camera>(std::move(*r));
     }
     case CameraBackend::kSim:
-      return make_error(ErrorCode::kInvalidArgument, "camera backend sim: no hardware to open; the simulator provides it");
-    case CameraBackend::kNone: break;
+      return make_error(ErrorCode::kInvalidArgument,
+                        "camera backend sim: no hardware to open; the simulator provides it");
+    case CameraBackend::kNone:
+      break;
   }
   return make_error(ErrorCode::kInvalidArgument, "camera backend none: this camera is disabled");
 }

@@ -70,7 +70,8 @@ Result<CyclictestResult> parse_cyclictest_histogram(std::string_view text) {
       const unsigned long long bucket = std::strtoull(line.c_str(), &after, 10);
       if (after == line.c_str()) continue;
       const unsigned long long count = std::strtoull(after, nullptr, 10);
-      if (bucket > 10'000'000) return make_error(ErrorCode::kInvalidArgument, "cyclictest: bucket out of range: " + line);
+      if (bucket > 10'000'000)
+        return make_error(ErrorCode::kInvalidArgument, "cyclictest: bucket out of range: " + line);
       if (r.buckets.size() <= bucket) r.buckets.resize(bucket + 1, 0);
       r.buckets[bucket] = count;
     }
@@ -155,7 +156,8 @@ std::string BenchLoopReport::text(const BenchLoopOptions& o) const {
   for (std::int64_t hi = 8; lo <= top && lo < static_cast<std::int64_t>(loop_buckets.size()); hi *= 2) {
     auto sum = [&](const std::vector<std::uint64_t>& b) {
       std::uint64_t t = 0;
-      for (std::int64_t i = lo; i < hi && i < static_cast<std::int64_t>(b.size()); ++i) t += b[static_cast<std::size_t>(i)];
+      for (std::int64_t i = lo; i < hi && i < static_cast<std::int64_t>(b.size()); ++i)
+        t += b[static_cast<std::size_t>(i)];
       return t;
     };
     s += fmt::format("  [{:>5}, {:>5}) {:>9} | {}\n", lo, hi, sum(loop_buckets),
@@ -172,7 +174,8 @@ Result<BenchLoopReport> run_bench_loop(const BenchLoopOptions& o) {
   cfg.rt_priority = o.priority;
   cfg.histogram_max_us = o.histogram_max_us;
   if (Status s = validate(cfg); !s) return s.error();
-  if (!(o.seconds >= 1 && o.seconds <= 3600)) return make_error(ErrorCode::kInvalidArgument, "bench-loop: --seconds must be in [1, 3600]");
+  if (!(o.seconds >= 1 && o.seconds <= 3600))
+    return make_error(ErrorCode::kInvalidArgument, "bench-loop: --seconds must be in [1, 3600]");
 
   std::atomic<bool> stop_load{false};
   std::vector<std::thread> load;
@@ -228,7 +231,8 @@ Result<BenchLoopReport> run_bench_loop(const BenchLoopOptions& o) {
     report.cyclictest_error = cyclic_out.error().message;
   }
   if (o.png) {
-    const std::int64_t top = std::max<std::int64_t>(report.loop.p999_us, report.cyclictest ? report.cyclictest->p999_us : 0);
+    const std::int64_t top =
+        std::max<std::int64_t>(report.loop.p999_us, report.cyclictest ? report.cyclictest->p999_us : 0);
     if (Status s = write_histogram_png(*o.png, report.loop_buckets, report.cyclictest_buckets,
                                        std::clamp<std::int64_t>(top * 3 / 2, 50, o.histogram_max_us));
         !s) {
@@ -261,7 +265,8 @@ Status write_histogram_png(const std::filesystem::path& file, const std::vector<
   };
   const auto ba = binned(a), bb = binned(b);
   std::uint64_t peak = 1;
-  for (int i = 0; i < kBars; ++i) peak = std::max({peak, ba[static_cast<std::size_t>(i)], bb[static_cast<std::size_t>(i)]});
+  for (int i = 0; i < kBars; ++i)
+    peak = std::max({peak, ba[static_cast<std::size_t>(i)], bb[static_cast<std::size_t>(i)]});
   const double log_peak = std::log10(static_cast<double>(peak) + 1.0);
   const int plot_w = kW - kLeft - kRight, plot_h = kH - kTop - kBottom;
   const int slot = plot_w / kBars;

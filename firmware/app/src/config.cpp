@@ -62,7 +62,8 @@ class Section {
     }
     const long long d = v.get<long long>();
     if (d < lo || d > hi) {
-      return fail(key_path(key), "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(d));
+      return fail(key_path(key),
+                  "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(d));
     }
     out = static_cast<Int>(d);
   }
@@ -106,15 +107,18 @@ class Section {
 void parse_camera(const json& j, const std::string& path, CameraSettings& cam, Status& st) {
   Section s(j, path, {"backend", "camera_id", "replay_dir", "width", "height", "fps", "format", "rotate_180"}, st);
   s.choice<CameraBackend>("backend", cam.backend,
-                          {{"sim", CameraBackend::kSim}, {"libcamera", CameraBackend::kLibcamera},
-                           {"replay", CameraBackend::kReplay}, {"none", CameraBackend::kNone}});
+                          {{"sim", CameraBackend::kSim},
+                           {"libcamera", CameraBackend::kLibcamera},
+                           {"replay", CameraBackend::kReplay},
+                           {"none", CameraBackend::kNone}});
   s.string("camera_id", cam.camera_id);
   s.string("replay_dir", cam.replay_dir);
   s.integer("width", cam.capture.width, 64, 4096);
   s.integer("height", cam.capture.height, 48, 3072);
   s.number("fps", cam.capture.fps, 1, 120);
   s.choice<hal::PixelFormat>("format", cam.capture.format,
-                             {{"yuv420", hal::PixelFormat::kYuv420}, {"rgb24", hal::PixelFormat::kRgb24},
+                             {{"yuv420", hal::PixelFormat::kYuv420},
+                              {"rgb24", hal::PixelFormat::kRgb24},
                               {"bgr24", hal::PixelFormat::kBgr24}});
   s.boolean("rotate_180", cam.rotate_180);
   if (st && cam.backend == CameraBackend::kReplay && cam.replay_dir.empty()) {
@@ -125,8 +129,10 @@ void parse_camera(const json& j, const std::string& path, CameraSettings& cam, S
 void parse_servo(const json& j, ServoSettings& sv, Status& st) {
   Section s(j, "servo", {"backend", "gpiod", "sysfs_pwm", "pca9685"}, st);
   s.choice<ServoBackend>("backend", sv.backend,
-                         {{"sim", ServoBackend::kSim}, {"gpiod", ServoBackend::kGpiod},
-                          {"sysfs_pwm", ServoBackend::kSysfsPwm}, {"pca9685", ServoBackend::kPca9685}});
+                         {{"sim", ServoBackend::kSim},
+                          {"gpiod", ServoBackend::kGpiod},
+                          {"sysfs_pwm", ServoBackend::kSysfsPwm},
+                          {"pca9685", ServoBackend::kPca9685}});
   if (s.has("gpiod")) {
     Section g(s.at("gpiod"), "servo.gpiod", {"chip", "lines", "rt_priority"}, st);
     g.string("chip", sv.gpiod_chip, 255);
@@ -139,7 +145,8 @@ void parse_servo(const json& j, ServoSettings& sv, Status& st) {
         sv.gpiod_lines.clear();
         for (std::size_t i = 0; i < l.size(); ++i) {
           if (!l[i].is_number_integer() || l[i].get<long long>() < 0 || l[i].get<long long>() > 511) {
-            g.fail("servo.gpiod.lines[" + std::to_string(i) + "]", "must be an integer in [0, 511], got " + l[i].dump());
+            g.fail("servo.gpiod.lines[" + std::to_string(i) + "]",
+                   "must be an integer in [0, 511], got " + l[i].dump());
             break;
           }
           sv.gpiod_lines.push_back(l[i].get<unsigned>());
@@ -162,7 +169,8 @@ void parse_servo(const json& j, ServoSettings& sv, Status& st) {
                           e[0].get<long long>() >= 0 && e[0].get<long long>() <= 63 && e[1].get<long long>() >= 0 &&
                           e[1].get<long long>() <= 63;
           if (!ok) {
-            p.fail("servo.sysfs_pwm.channels[" + std::to_string(i) + "]", "must be [chip, channel] with both in [0, 63], got " + e.dump());
+            p.fail("servo.sysfs_pwm.channels[" + std::to_string(i) + "]",
+                   "must be [chip, channel] with both in [0, 63], got " + e.dump());
             break;
           }
           sv.sysfs_channels.push_back({e[0].get<unsigned>(), e[1].get<unsigned>()});
@@ -182,27 +190,40 @@ void parse_servo(const json& j, ServoSettings& sv, Status& st) {
 
 const char* servo_name(ServoBackend b) {
   switch (b) {
-    case ServoBackend::kSim: return "sim";
-    case ServoBackend::kGpiod: return "gpiod";
-    case ServoBackend::kSysfsPwm: return "sysfs_pwm";
-    case ServoBackend::kPca9685: return "pca9685";
+    case ServoBackend::kSim:
+      return "sim";
+    case ServoBackend::kGpiod:
+      return "gpiod";
+    case ServoBackend::kSysfsPwm:
+      return "sysfs_pwm";
+    case ServoBackend::kPca9685:
+      return "pca9685";
   }
   return "sim";
 }
 const char* camera_name(CameraBackend b) {
   switch (b) {
-    case CameraBackend::kSim: return "sim";
-    case CameraBackend::kLibcamera: return "libcamera";
-    case CameraBackend::kReplay: return "replay";
-    case CameraBackend::kNone: return "none";
+    case CameraBackend::kSim:
+      return "sim";
+    case CameraBackend::kLibcamera:
+      return "libcamera";
+    case CameraBackend::kReplay:
+      return "replay";
+    case CameraBackend::kNone:
+      return "none";
   }
   return "none";
 }
 
 json camera_json(const CameraSettings& c) {
-  return {{"backend", camera_name(c.backend)}, {"camera_id", c.camera_id}, {"replay_dir", c.replay_dir},
-          {"width", c.capture.width}, {"height", c.capture.height}, {"fps", c.capture.fps},
-          {"format", std::string(hal::to_string(c.capture.format))}, {"rotate_180", c.rotate_180}};
+  return {{"backend", camera_name(c.backend)},
+          {"camera_id", c.camera_id},
+          {"replay_dir", c.replay_dir},
+          {"width", c.capture.width},
+          {"height", c.capture.height},
+          {"fps", c.capture.fps},
+          {"format", std::string(hal::to_string(c.capture.format))},
+          {"rotate_180", c.rotate_180}};
 }
 
 }  // namespace
@@ -245,14 +266,23 @@ json to_json(const FwConfig& c) {
   json channels = json::array();
   for (const auto& ch : c.servo.sysfs_channels) channels.push_back({ch.chip, ch.channel});
   return {
-      {"loop", {{"rate_hz", c.loop.rate_hz}, {"rt_priority", c.loop.rt_priority}, {"lock_memory", c.loop.lock_memory},
-                {"cpu", c.loop.cpu}, {"histogram_max_us", c.loop.histogram_max_us}}},
-      {"servo", {{"backend", servo_name(c.servo.backend)},
-                 {"gpiod", {{"chip", c.servo.gpiod_chip}, {"lines", c.servo.gpiod_lines}, {"rt_priority", c.servo.gpiod_rt_priority}}},
-                 {"sysfs_pwm", {{"root", c.servo.sysfs_root}, {"channels", channels}}},
-                 {"pca9685", {{"bus", c.servo.pca9685_bus}, {"address", c.servo.pca9685_address},
-                              {"osc_hz", c.servo.pca9685_osc_hz}, {"pwm_hz", c.servo.pca9685_pwm_hz},
-                              {"channels", c.servo.pca9685_channels}}}}},
+      {"loop",
+       {{"rate_hz", c.loop.rate_hz},
+        {"rt_priority", c.loop.rt_priority},
+        {"lock_memory", c.loop.lock_memory},
+        {"cpu", c.loop.cpu},
+        {"histogram_max_us", c.loop.histogram_max_us}}},
+      {"servo",
+       {{"backend", servo_name(c.servo.backend)},
+        {"gpiod",
+         {{"chip", c.servo.gpiod_chip}, {"lines", c.servo.gpiod_lines}, {"rt_priority", c.servo.gpiod_rt_priority}}},
+        {"sysfs_pwm", {{"root", c.servo.sysfs_root}, {"channels", channels}}},
+        {"pca9685",
+         {{"bus", c.servo.pca9685_bus},
+          {"address", c.servo.pca9685_address},
+          {"osc_hz", c.servo.pca9685_osc_hz},
+          {"pwm_hz", c.servo.pca9685_pwm_hz},
+          {"channels", c.servo.pca9685_channels}}}}},
       {"cameras", {{"effector", camera_json(c.effector_camera)}, {"shelf", camera_json(c.shelf_camera)}}},
       {"jpeg", {{"quality", c.jpeg_quality}}},
       {"control", control::to_json(c.control)},

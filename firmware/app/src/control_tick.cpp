@@ -33,21 +33,27 @@ void ControlTick::read(const TickInfo& info) noexcept {
   }
   in_.link_up = io_.link_up.load(std::memory_order_relaxed);
   const auto ext = static_cast<control::FaultCode>(io_.external_fault.load(std::memory_order_relaxed));
-  in_.fault = ext != control::FaultCode::kNone ? ext : (servo_fault_ ? control::FaultCode::kServo : control::FaultCode::kNone);
+  in_.fault =
+      ext != control::FaultCode::kNone ? ext : (servo_fault_ ? control::FaultCode::kServo : control::FaultCode::kNone);
 
   if (io_.commands.refresh()) {
     const TaskCommand& cmd = io_.commands.latest();
     if (cmd.seq != applied_command_seq_) {
       applied_command_seq_ = cmd.seq;
       switch (cmd.kind) {
-        case TaskCommand::Kind::kStart: (void)controller_.start(cmd.task, info.wake_us); break;
-        case TaskCommand::Kind::kStop: controller_.stop(); break;
+        case TaskCommand::Kind::kStart:
+          (void)controller_.start(cmd.task, info.wake_us);
+          break;
+        case TaskCommand::Kind::kStop:
+          controller_.stop();
+          break;
         case TaskCommand::Kind::kClearFault:
           servo_fault_ = false;
           in_.fault = ext;
           (void)controller_.clear_fault();
           break;
-        case TaskCommand::Kind::kNone: break;
+        case TaskCommand::Kind::kNone:
+          break;
       }
     }
   }

@@ -5,7 +5,8 @@
 
 namespace grasp::app {
 
-LatencyHistogram::LatencyHistogram(std::int64_t max_us) : buckets_(static_cast<std::size_t>(std::max<std::int64_t>(max_us, 1)), 0) {}
+LatencyHistogram::LatencyHistogram(std::int64_t max_us)
+    : buckets_(static_cast<std::size_t>(std::max<std::int64_t>(max_us, 1)), 0) {}
 
 void LatencyHistogram::record(std::int64_t value_us) noexcept {
   if (value_us < 0) value_us = 0;

@@ -2,10 +2,10 @@
 #include <cstdio>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
@@ -47,8 +47,8 @@ int main(int argc, char** argv) {
     sub->add_option("--psk-file", o.psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
   };
   grasp::link::RunOptions check_opts;
-  auto* cc = app.add_subcommand("check-config",
-                                "validate a whole grasp-fw run config file (every section) and print the effective config");
+  auto* cc = app.add_subcommand(
+      "check-config", "validate a whole grasp-fw run config file (every section) and print the effective config");
   cc->add_option("file", check_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
   add_overrides(cc, check_opts);
 
@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
   rn->add_option("--task-time-limit", run_opts.task_time_limit_s,
                  "shut down (safe pose first) if the task is not DONE after this many seconds of loop time")
       ->check(CLI::Range(0.0, 1e9));
-  rn->add_option("--sim-result", run_opts.sim_result, "sim backend: write the world's ground truth (JSON) here at exit");
+  rn->add_option("--sim-result", run_opts.sim_result,
+                 "sim backend: write the world's ground truth (JSON) here at exit");
 
   try {
     app.parse(argc, argv);

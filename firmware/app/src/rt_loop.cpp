@@ -16,13 +16,16 @@ namespace grasp::app {
 
 Status validate(const LoopConfig& c) {
   if (!(c.rate_hz >= 1.0 && c.rate_hz <= 1000.0)) {
-    return make_error(ErrorCode::kInvalidArgument, "loop.rate_hz: must be in [1, 1000], got " + std::to_string(c.rate_hz));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "loop.rate_hz: must be in [1, 1000], got " + std::to_string(c.rate_hz));
   }
   if (c.rt_priority < 1 || c.rt_priority > 99) {
-    return make_error(ErrorCode::kInvalidArgument, "loop.rt_priority: must be in [1, 99], got " + std::to_string(c.rt_priority));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "loop.rt_priority: must be in [1, 99], got " + std::to_string(c.rt_priority));
   }
   if (c.cpu < -1 || c.cpu > 1023) {
-    return make_error(ErrorCode::kInvalidArgument, "loop.cpu: must be -1 (no pinning) or in [0, 1023], got " + std::to_string(c.cpu));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "loop.cpu: must be -1 (no pinning) or in [0, 1023], got " + std::to_string(c.cpu));
   }
   if (c.histogram_max_us < 100 || c.histogram_max_us > 1'000'000) {
     return make_error(ErrorCode::kInvalidArgument, "loop.histogram_max_us: must be in [100, 1000000]");
@@ -105,8 +108,10 @@ RealtimeReport make_thread_realtime(const LoopConfig& config, std::size_t prefau
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
       r.memory_locked = true;
     } else {
-      spdlog::warn("rt: mlockall failed ({}); page faults may delay ticks (needs CAP_IPC_LOCK or a higher "
-                   "RLIMIT_MEMLOCK)", std::strerror(errno));
+      spdlog::warn(
+          "rt: mlockall failed ({}); page faults may delay ticks (needs CAP_IPC_LOCK or a higher "
+          "RLIMIT_MEMLOCK)",
+          std::strerror(errno));
     }
   }
   sched_param sp{};

@@ -150,8 +150,7 @@ Result<FitReport> fit_homography(std::span<const Correspondence> points, const F
   report.rms_error_m = err.rms_m;
   report.max_error_m = err.max_m;
   if (!std::isfinite(report.rms_error_m)) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "degenerate correspondences: a fitted point maps to infinity");
+    return make_error(ErrorCode::kInvalidArgument, "degenerate correspondences: a fitted point maps to infinity");
   }
   return report;
 }
@@ -171,18 +170,15 @@ nlohmann::json to_json(const ShelfCalibration& c) {
   for (int r = 0; r < 3; ++r) {
     h.push_back({c.shelf_to_gantry.matrix()(r, 0), c.shelf_to_gantry.matrix()(r, 1), c.shelf_to_gantry.matrix()(r, 2)});
   }
-  return {{"shelf_to_gantry", h},
-          {"plane_axes", {c.plane_axes[0], c.plane_axes[1]}},
-          {"fixed_axis", c.fixed_axis},
-          {"fixed_m", c.fixed_m},
-          {"rms_error_m", c.rms_error_m},
-          {"points", c.points}};
+  return {{"shelf_to_gantry", h},         {"plane_axes", {c.plane_axes[0], c.plane_axes[1]}},
+          {"fixed_axis", c.fixed_axis},   {"fixed_m", c.fixed_m},
+          {"rms_error_m", c.rms_error_m}, {"points", c.points}};
 }
 
 Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j) {
   if (!j.is_object()) return bad("", "must be an object");
-  static constexpr const char* kKeys[] = {"shelf_to_gantry", "plane_axes", "fixed_axis", "fixed_m", "rms_error_m",
-                                          "points"};
+  static constexpr const char* kKeys[] = {"shelf_to_gantry", "plane_axes",  "fixed_axis",
+                                          "fixed_m",         "rms_error_m", "points"};
   for (const auto& [key, value] : j.items()) {
     (void)value;
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) return bad(key, "unknown key");
@@ -220,8 +216,8 @@ Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j) {
   }
   for (int i = 0; i < 2; ++i) {
     if (!is_gantry_axis(c.plane_axes[static_cast<std::size_t>(i)])) {
-      return bad("plane_axes[" + std::to_string(i) + "]",
-                 "must be one of gantry_x_m, gantry_y_m, gantry_z_m, got \"" + c.plane_axes[static_cast<std::size_t>(i)] + "\"");
+      return bad("plane_axes[" + std::to_string(i) + "]", "must be one of gantry_x_m, gantry_y_m, gantry_z_m, got \"" +
+                                                              c.plane_axes[static_cast<std::size_t>(i)] + "\"");
     }
   }
   if (!is_gantry_axis(c.fixed_axis)) {
@@ -243,7 +239,8 @@ Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j) {
   if (auto s = number("rms_error_m", c.rms_error_m, 0.0, 10.0); !s) return s.error();
   if (j.contains("points")) {
     const auto& p = j.at("points");
-    if (!p.is_number_unsigned() || p.get<std::size_t>() > 100000) return bad("points", "must be an integer in [0, 100000]");
+    if (!p.is_number_unsigned() || p.get<std::size_t>() > 100000)
+      return bad("points", "must be an integer in [0, 100000]");
     c.points = p.get<std::size_t>();
   }
   return c;

@@ -33,10 +33,14 @@ std::vector<Eigen::Vector2d> place_slot_points(const Region& region, std::size_t
 
 namespace {
 bool set_axis(GantryPoint& p, const std::string& axis, double v) {
-  if (axis == "gantry_x_m") p.x_m = v;
-  else if (axis == "gantry_y_m") p.y_m = v;
-  else if (axis == "gantry_z_m") p.z_m = v;
-  else return false;
+  if (axis == "gantry_x_m")
+    p.x_m = v;
+  else if (axis == "gantry_y_m")
+    p.y_m = v;
+  else if (axis == "gantry_z_m")
+    p.z_m = v;
+  else
+    return false;
   return true;
 }
 }  // namespace

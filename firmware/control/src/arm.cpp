@@ -52,7 +52,8 @@ ArmModel::ArmModel(const ArmConfig& cfg) noexcept : cfg_(cfg) {
   const std::uint32_t n = std::min<std::uint32_t>(cfg_.actuator_count, kMaxActuators);
   cfg_.actuator_count = n;
   for (std::uint32_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < kNumJoints; ++j) mix_(static_cast<int>(i), static_cast<int>(j)) = cfg_.actuators[i].mix[j];
+    for (std::size_t j = 0; j < kNumJoints; ++j)
+      mix_(static_cast<int>(i), static_cast<int>(j)) = cfg_.actuators[i].mix[j];
   for (std::size_t j = 0; j < kNumJoints; ++j) {
     const JointLimits& l = cfg_.joints[j];
     home_[static_cast<int>(j)] = std::clamp(l.home, l.min, l.max);
@@ -111,7 +112,8 @@ JointVector ArmModel::slew_toward(const JointVector& previous, const JointVector
   return out;
 }
 
-Eigen::Matrix<double, static_cast<int>(kMaxActuators), 1> ArmModel::joints_to_actuators(const JointVector& q) const noexcept {
+Eigen::Matrix<double, static_cast<int>(kMaxActuators), 1> ArmModel::joints_to_actuators(
+    const JointVector& q) const noexcept {
   return mix_ * q;
 }
 

@@ -147,12 +147,37 @@ void parse_selection(const json* j, SelectionConfig& c, std::optional<Error>& er
 
 void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   Obj o(j, "fsm", err,
-        {"stale_after_ms", "hold_timeout_ms", "tau_similarity", "terminate_missed_frames", "lost_frames",
-         "align_frames", "align_tolerance", "open_loop", "tau_close", "grasp_ms", "release_ms", "settle_ms",
-         "safe_pose_keeps_claw", "search", "search_stations", "station_timeout_ms", "verify_frames", "verify_radius",
-         "verify_area_ratio", "max_grasp_retries", "max_object_attempts", "object_match_m", "object_timeout_ms",
-         "table_z_m", "camera_forward_m", "camera_up_m", "camera_tilt_deg",
-         "latency_compensation", "grasp_when_exhausted", "camera_hfov_deg", "camera_vfov_deg",
+        {"stale_after_ms",
+         "hold_timeout_ms",
+         "tau_similarity",
+         "terminate_missed_frames",
+         "lost_frames",
+         "align_frames",
+         "align_tolerance",
+         "open_loop",
+         "tau_close",
+         "grasp_ms",
+         "release_ms",
+         "settle_ms",
+         "safe_pose_keeps_claw",
+         "search",
+         "search_stations",
+         "station_timeout_ms",
+         "verify_frames",
+         "verify_radius",
+         "verify_area_ratio",
+         "max_grasp_retries",
+         "max_object_attempts",
+         "object_match_m",
+         "object_timeout_ms",
+         "table_z_m",
+         "camera_forward_m",
+         "camera_up_m",
+         "camera_tilt_deg",
+         "latency_compensation",
+         "grasp_when_exhausted",
+         "camera_hfov_deg",
+         "camera_vfov_deg",
          "approach"});
   o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
   o.ms("hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
@@ -186,8 +211,8 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   if (const json* st = o.get("search_stations")) {
     const std::string p = "fsm.search_stations";
     if (!st->is_array() || st->size() > kMaxSearchStations) {
-      o.fail(p, "must be an array of at most " + std::to_string(kMaxSearchStations) + " [x_m, y_m, z_m] gantry positions, got " +
-                    show(*st));
+      o.fail(p, "must be an array of at most " + std::to_string(kMaxSearchStations) +
+                    " [x_m, y_m, z_m] gantry positions, got " + show(*st));
     } else {
       c.search_station_count = 0;
       for (std::size_t i = 0; i < st->size() && !err; ++i) {
@@ -222,8 +247,8 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
   s.num("gantry_y_m", c.search_position.y_m, -10.0, 10.0);
   s.num("gantry_z_m", c.search_position.z_m, -10.0, 10.0);
   if (!err && c.search_yaw_min_deg > c.search_yaw_max_deg)
-    s.fail("fsm.search.yaw_max_deg", "must be >= fsm.search.yaw_min_deg (" + fmt_num(c.search_yaw_min_deg) +
-                                         "), got " + fmt_num(c.search_yaw_max_deg));
+    s.fail("fsm.search.yaw_max_deg", "must be >= fsm.search.yaw_min_deg (" + fmt_num(c.search_yaw_min_deg) + "), got " +
+                                         fmt_num(c.search_yaw_max_deg));
 
   Obj a(o.get("approach"), "fsm.approach", err,
         {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m", "jaw_reach_m", "orient_aspect"});
@@ -235,8 +260,7 @@ void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
       a.fail(a.path("axis"), "must be a motion joint, not the claw");
   }
   a.num("step_per_frame", c.approach_step_per_frame, -1.0, 1.0);
-  if (!err && c.approach_step_per_frame == 0.0)
-    a.fail(a.path("step_per_frame"), "must be non-zero in [-1, 1], got 0");
+  if (!err && c.approach_step_per_frame == 0.0) a.fail(a.path("step_per_frame"), "must be non-zero in [-1, 1], got 0");
   a.num("lift_to", c.lift_to, -1000.0, 1000.0);
   a.boolean("floor_enabled", c.approach_floor_enabled);
   a.num("floor_jaw_z_m", c.approach_floor_jaw_z_m, -10.0, 10.0);
@@ -275,7 +299,8 @@ void parse_arm(const json* j, ArmConfig& c, std::optional<Error>& err) {
   const json* acts = o.get("actuators");
   if (acts == nullptr || err) return;
   if (!acts->is_array() || acts->empty() || acts->size() > kMaxActuators) {
-    o.fail("arm.actuators", "must be an array of 1 to " + std::to_string(kMaxActuators) + " actuators, got " + show(*acts));
+    o.fail("arm.actuators",
+           "must be an array of 1 to " + std::to_string(kMaxActuators) + " actuators, got " + show(*acts));
     return;
   }
   c.actuator_count = static_cast<std::uint32_t>(acts->size());
@@ -291,8 +316,10 @@ void parse_arm(const json* j, ArmConfig& c, std::optional<Error>& err) {
     }
     const json* mix = ao.get("mix");
     if (!err && mix == nullptr) ao.fail(p + ".mix", "required: an object of joint name -> weight");
-    Obj mo(mix, p + ".mix", err, {"yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"});
-    for (std::size_t jn = 0; jn < kNumJoints; ++jn) mo.num(joint_name(static_cast<Joint>(jn)), a.mix[jn], -100.0, 100.0);
+    Obj mo(mix, p + ".mix", err,
+           {"yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"});
+    for (std::size_t jn = 0; jn < kNumJoints; ++jn)
+      mo.num(joint_name(static_cast<Joint>(jn)), a.mix[jn], -100.0, 100.0);
     ao.num("neutral_us", a.neutral_us, 0.0, 20000.0);
     ao.num("us_per_unit", a.us_per_unit, -100000.0, 100000.0);
     ao.num("pulse_min_us", a.pulse_min_us, 0.0, 20000.0);
@@ -328,18 +355,19 @@ Result<ControlConfig> parse_control_config(const nlohmann::json& j) {
     for (std::size_t k = 0; k < 3 && !err; ++k) {
       const JointLimits& l = cfg.arm.joints[static_cast<std::size_t>(js[k])];
       if (v[k] < l.min || v[k] > l.max)
-        err = make_error(ErrorCode::kInvalidArgument,
-                         "fsm.search_stations[" + std::to_string(i) + "][" + std::to_string(k) + "]: must be in [" +
-                             fmt_num(l.min) + ", " + fmt_num(l.max) + "] (arm.joints." + std::string(joint_name(js[k])) +
-                             "), got " + fmt_num(v[k]));
+        err = make_error(ErrorCode::kInvalidArgument, "fsm.search_stations[" + std::to_string(i) + "][" +
+                                                          std::to_string(k) + "]: must be in [" + fmt_num(l.min) +
+                                                          ", " + fmt_num(l.max) + "] (arm.joints." +
+                                                          std::string(joint_name(js[k])) + "), got " + fmt_num(v[k]));
     }
   }
   if (!err) {
     const JointLimits& a = cfg.arm.joints[static_cast<std::size_t>(cfg.fsm.approach_axis)];
     if (cfg.fsm.lift_to < a.min || cfg.fsm.lift_to > a.max)
-      err = make_error(ErrorCode::kInvalidArgument,
-                       "fsm.approach.lift_to: must be in [" + fmt_num(a.min) + ", " + fmt_num(a.max) + "] (arm.joints." +
-                           std::string(joint_name(cfg.fsm.approach_axis)) + "), got " + fmt_num(cfg.fsm.lift_to));
+      err =
+          make_error(ErrorCode::kInvalidArgument,
+                     "fsm.approach.lift_to: must be in [" + fmt_num(a.min) + ", " + fmt_num(a.max) + "] (arm.joints." +
+                         std::string(joint_name(cfg.fsm.approach_axis)) + "), got " + fmt_num(cfg.fsm.lift_to));
   }
   if (err) return *err;
   return cfg;
@@ -348,9 +376,9 @@ Result<ControlConfig> parse_control_config(const nlohmann::json& j) {
 nlohmann::json to_json(const ControlConfig& cfg) {
   json j;
   const auto& c = cfg.controller;
-  j["controller"] = {{"deadband", c.deadband}, {"alpha", c.alpha},         {"gain", c.gain},
-                     {"k_yaw_deg", c.k_yaw_deg}, {"k_pitch_deg", c.k_pitch_deg}, {"s_yaw", c.s_yaw},
-                     {"s_pitch", c.s_pitch}};
+  j["controller"] = {
+      {"deadband", c.deadband},       {"alpha", c.alpha}, {"gain", c.gain},      {"k_yaw_deg", c.k_yaw_deg},
+      {"k_pitch_deg", c.k_pitch_deg}, {"s_yaw", c.s_yaw}, {"s_pitch", c.s_pitch}};
   const auto& s = cfg.selection;
   j["selection"] = {{"strategy", std::string(to_string(s.strategy))},
                     {"seed", s.seed},

@@ -17,9 +17,12 @@ double centre_distance(const Box& a, const Box& b) noexcept { return std::hypot(
 
 std::string_view to_string(SelectionStrategy s) noexcept {
   switch (s) {
-    case SelectionStrategy::kHighestLogit: return "highest_logit";
-    case SelectionStrategy::kRandom: return "random";
-    case SelectionStrategy::kFirst: return "first";
+    case SelectionStrategy::kHighestLogit:
+      return "highest_logit";
+    case SelectionStrategy::kRandom:
+      return "random";
+    case SelectionStrategy::kFirst:
+      return "first";
   }
   return "?";
 }

@@ -47,7 +47,8 @@ std::optional<Eigen::Vector2d> table_point(const ArmView& view, const CameraMoun
   return p;
 }
 
-std::optional<Eigen::Vector2d> image_point(const ArmView& view, const CameraMount& mount, const Eigen::Vector3d& p) noexcept {
+std::optional<Eigen::Vector2d> image_point(const ArmView& view, const CameraMount& mount,
+                                           const Eigen::Vector3d& p) noexcept {
   const CameraFrame f = camera_frame(view, mount);
   const Eigen::Vector3d d = p - f.origin;
   const double z = d.dot(f.forward);

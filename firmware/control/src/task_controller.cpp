@@ -42,29 +42,46 @@ double triangle(double phase) noexcept {
 
 std::string_view to_string(TaskState s) noexcept {
   switch (s) {
-    case TaskState::kIdle: return "IDLE";
-    case TaskState::kSearch: return "SEARCH";
-    case TaskState::kAlign: return "ALIGN";
-    case TaskState::kApproach: return "APPROACH";
-    case TaskState::kGrasp: return "GRASP";
-    case TaskState::kLift: return "LIFT";
-    case TaskState::kPlace: return "PLACE";
-    case TaskState::kRelease: return "RELEASE";
-    case TaskState::kDone: return "DONE";
-    case TaskState::kHold: return "HOLD";
-    case TaskState::kFault: return "FAULT";
+    case TaskState::kIdle:
+      return "IDLE";
+    case TaskState::kSearch:
+      return "SEARCH";
+    case TaskState::kAlign:
+      return "ALIGN";
+    case TaskState::kApproach:
+      return "APPROACH";
+    case TaskState::kGrasp:
+      return "GRASP";
+    case TaskState::kLift:
+      return "LIFT";
+    case TaskState::kPlace:
+      return "PLACE";
+    case TaskState::kRelease:
+      return "RELEASE";
+    case TaskState::kDone:
+      return "DONE";
+    case TaskState::kHold:
+      return "HOLD";
+    case TaskState::kFault:
+      return "FAULT";
   }
   return "?";
 }
 
 std::string_view to_string(FaultCode f) noexcept {
   switch (f) {
-    case FaultCode::kNone: return "none";
-    case FaultCode::kServo: return "servo";
-    case FaultCode::kCamera: return "camera";
-    case FaultCode::kEmergencyStop: return "emergency_stop";
-    case FaultCode::kShutdown: return "shutdown";
-    case FaultCode::kOther: return "other";
+    case FaultCode::kNone:
+      return "none";
+    case FaultCode::kServo:
+      return "servo";
+    case FaultCode::kCamera:
+      return "camera";
+    case FaultCode::kEmergencyStop:
+      return "emergency_stop";
+    case FaultCode::kShutdown:
+      return "shutdown";
+    case FaultCode::kOther:
+      return "other";
   }
   return "?";
 }
@@ -244,7 +261,8 @@ std::uint32_t TaskController::drop_given_up(const DetectionFrame& in, DetectionF
   for (std::uint32_t i = 0; i < n; ++i) {
     const Observation& o = in.items[i];
     bool given_up = false;
-    const std::optional<Eigen::Vector2d> at = is_valid_observation(o) ? table_point_of(o.box, in.capture_us) : std::nullopt;
+    const std::optional<Eigen::Vector2d> at =
+        is_valid_observation(o) ? table_point_of(o.box, in.capture_us) : std::nullopt;
     for (std::size_t k = 0; at && k < object_count_ && !given_up; ++k) {
       const ObjectRecord& r = objects_[k];
       if (static_cast<int>(k) == keep || r.group != o.group || !given_up_here(r)) continue;
@@ -486,8 +504,8 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
 
   // Paper: the task ends when the host's similarity reaches τ_S. Only an S measured
   // after this task started counts, and never while an object is in the claw.
-  if (is_seeking(state_) && in.has_similarity && std::isfinite(in.similarity) &&
-      in.similarity_us >= task_started_us_ && in.similarity >= fsm_.tau_similarity) {
+  if (is_seeking(state_) && in.has_similarity && std::isfinite(in.similarity) && in.similarity_us >= task_started_us_ &&
+      in.similarity >= fsm_.tau_similarity) {
     out.flags |= kFlagTerminatedBySimilarity;
     enter(TaskState::kDone, now);
     has_target_ = false;
@@ -616,7 +634,8 @@ void TaskController::run_active(const TickInput& in, bool new_frame, TickOutput&
         fsm_.approach_floor_jaw_z_m + fsm_.jaw_reach_m * std::sin(commanded_[idx(Joint::kPitch)] * kDegToRad);
     const bool at_floor = fsm_.approach_floor_enabled && commanded_[axis] <= floor_axis + kReachTolerance;
     const bool close = is_close(sel->target.box, fsm_.tau_close) || at_floor;
-    if (close && phase_ == 0 && fsm_.orient_aspect > 0.0 && sel->target.box.w >= fsm_.orient_aspect * sel->target.box.h) {
+    if (close && phase_ == 0 && fsm_.orient_aspect > 0.0 &&
+        sel->target.box.w >= fsm_.orient_aspect * sel->target.box.h) {
       // The object lies along the jaws: turn yaw 90 deg about the jaw midpoint J. Seen from
       // above the jaws are r = jaw_reach * cos(pitch) ahead of the pivot G along
       // (-sin yaw, cos yaw) (+yaw turns left), so G' = J - r * (-sin yaw', cos yaw').

@@ -4,8 +4,8 @@
 
 namespace grasp::control {
 namespace {
-constexpr std::array<std::string_view, kNumJoints> kJointNames = {
-    "yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"};
+constexpr std::array<std::string_view, kNumJoints> kJointNames = {"yaw_deg",    "pitch_deg",  "roll_deg", "gantry_x_m",
+                                                                  "gantry_y_m", "gantry_z_m", "claw"};
 }  // namespace
 
 std::string_view joint_name(Joint j) noexcept {

@@ -31,16 +31,19 @@ Result<RgbImage> decode_jpeg(const std::filesystem::path& file, std::uint32_t ma
   RgbImage img;
   Status st;
   if (tjDecompressHeader3(h, bytes.data(), bytes.size(), &w, &hh, &subsamp, &colorspace) != 0) {
-    st = make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is not a readable JPEG: " + tjGetErrorStr2(h));
+    st = make_error(ErrorCode::kInvalidArgument,
+                    "camera: " + file.string() + " is not a readable JPEG: " + tjGetErrorStr2(h));
   } else if (w <= 0 || hh <= 0 || static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(hh) > max_pixels) {
     st = make_error(ErrorCode::kTooLarge, "camera: " + file.string() + " is " + std::to_string(w) + "x" +
-                                              std::to_string(hh) + ", above the limit of " + std::to_string(max_pixels) + " pixels");
+                                              std::to_string(hh) + ", above the limit of " +
+                                              std::to_string(max_pixels) + " pixels");
   } else {
     img.width = static_cast<std::uint32_t>(w);
     img.height = static_cast<std::uint32_t>(hh);
     img.rgb.resize(static_cast<std::size_t>(w) * hh * 3);
     if (tjDecompress2(h, bytes.data(), bytes.size(), img.rgb.data(), w, w * 3, hh, TJPF_RGB, 0) != 0) {
-      st = make_error(ErrorCode::kInvalidArgument, "camera: decoding " + file.string() + " failed: " + tjGetErrorStr2(h));
+      st = make_error(ErrorCode::kInvalidArgument,
+                      "camera: decoding " + file.string() + " failed: " + tjGetErrorStr2(h));
     }
   }
   tjDestroy(h);
@@ -52,7 +55,8 @@ Result<RgbImage> decode_png(const std::filesystem::path& file, std::uint32_t max
   png_image image{};
   image.version = PNG_IMAGE_VERSION;
   if (!png_image_begin_read_from_file(&image, file.c_str())) {
-    return make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is not a readable PNG: " + image.message);
+    return make_error(ErrorCode::kInvalidArgument,
+                      "camera: " + file.string() + " is not a readable PNG: " + image.message);
   }
   if (static_cast<std::uint64_t>(image.width) * image.height > max_pixels || image.width == 0) {
     png_image_free(&image);

@@ -28,7 +28,8 @@ Result<std::unique_ptr<JpegEncoder>> JpegEncoder::create(int quality) {
   if (!quality_valid(quality)) return quality_error(quality);
   auto impl = std::make_unique<Impl>();
   impl->handle = tjInitCompress();
-  if (!impl->handle) return make_error(ErrorCode::kInternal, std::string("jpeg: tjInitCompress failed: ") + tjGetErrorStr());
+  if (!impl->handle)
+    return make_error(ErrorCode::kInternal, std::string("jpeg: tjInitCompress failed: ") + tjGetErrorStr());
   impl->quality = quality;
   return std::unique_ptr<JpegEncoder>(new JpegEncoder(std::move(impl)));
 }
@@ -63,7 +64,8 @@ Result<std::span<const std::uint8_t>> JpegEncoder::encode(const FrameView& frame
   unsigned long size = impl_->capacity;
   int rc = 0;
   if (frame.format == PixelFormat::kYuv420) {
-    if (!frame.planes[1] || !frame.planes[2]) return make_error(ErrorCode::kInvalidArgument, "jpeg: YUV420 frame without chroma planes");
+    if (!frame.planes[1] || !frame.planes[2])
+      return make_error(ErrorCode::kInvalidArgument, "jpeg: YUV420 frame without chroma planes");
     std::array<const unsigned char*, 3> planes{frame.planes[0], frame.planes[1], frame.planes[2]};
     std::array<int, 3> strides{static_cast<int>(frame.strides_bytes[0]), static_cast<int>(frame.strides_bytes[1]),
                                static_cast<int>(frame.strides_bytes[2])};
@@ -74,7 +76,8 @@ Result<std::span<const std::uint8_t>> JpegEncoder::encode(const FrameView& frame
     rc = tjCompress2(impl_->handle, frame.planes[0], w, static_cast<int>(frame.strides_bytes[0]), h, pf, &out, &size,
                      TJSAMP_420, impl_->quality, TJFLAG_NOREALLOC);
   }
-  if (rc != 0) return make_error(ErrorCode::kInternal, std::string("jpeg: encode failed: ") + tjGetErrorStr2(impl_->handle));
+  if (rc != 0)
+    return make_error(ErrorCode::kInternal, std::string("jpeg: encode failed: ") + tjGetErrorStr2(impl_->handle));
   return std::span<const std::uint8_t>(out, size);
 }
 

@@ -55,9 +55,15 @@ class LibcameraCamera final : public Camera {
     lc::StreamConfiguration& sc = config_->at(0);
     // formats::RGB888 is B,G,R in memory and BGR888 is R,G,B (DRM fourcc naming).
     switch (requested.format) {
-      case PixelFormat::kYuv420: sc.pixelFormat = lc::formats::YUV420; break;
-      case PixelFormat::kBgr24: sc.pixelFormat = lc::formats::RGB888; break;
-      case PixelFormat::kRgb24: sc.pixelFormat = lc::formats::BGR888; break;
+      case PixelFormat::kYuv420:
+        sc.pixelFormat = lc::formats::YUV420;
+        break;
+      case PixelFormat::kBgr24:
+        sc.pixelFormat = lc::formats::RGB888;
+        break;
+      case PixelFormat::kRgb24:
+        sc.pixelFormat = lc::formats::BGR888;
+        break;
     }
     sc.size = lc::Size(requested.width, requested.height);
     sc.bufferCount = options_.buffer_count;
@@ -69,15 +75,19 @@ class LibcameraCamera final : public Camera {
 #endif
     }
     if (config_->validate() == lc::CameraConfiguration::Invalid) {
-      return make_error(ErrorCode::kUnsupported, "camera: " + cam_->id() + " rejects " + std::to_string(requested.width) +
-                                                     "x" + std::to_string(requested.height) + " " +
-                                                     std::string(to_string(requested.format)));
+      return make_error(ErrorCode::kUnsupported,
+                        "camera: " + cam_->id() + " rejects " + std::to_string(requested.width) + "x" +
+                            std::to_string(requested.height) + " " + std::string(to_string(requested.format)));
     }
     PixelFormat got = requested.format;
-    if (sc.pixelFormat == lc::formats::YUV420) got = PixelFormat::kYuv420;
-    else if (sc.pixelFormat == lc::formats::RGB888) got = PixelFormat::kBgr24;
-    else if (sc.pixelFormat == lc::formats::BGR888) got = PixelFormat::kRgb24;
-    else return make_error(ErrorCode::kUnsupported, "camera: " + cam_->id() + " only offers " + sc.pixelFormat.toString());
+    if (sc.pixelFormat == lc::formats::YUV420)
+      got = PixelFormat::kYuv420;
+    else if (sc.pixelFormat == lc::formats::RGB888)
+      got = PixelFormat::kBgr24;
+    else if (sc.pixelFormat == lc::formats::BGR888)
+      got = PixelFormat::kRgb24;
+    else
+      return make_error(ErrorCode::kUnsupported, "camera: " + cam_->id() + " only offers " + sc.pixelFormat.toString());
     if (cam_->configure(config_.get()) < 0) {
       return make_error(ErrorCode::kIo, "camera: configuring " + cam_->id() + " failed");
     }
@@ -121,7 +131,8 @@ class LibcameraCamera final : public Camera {
       ++restarts_;
       if (Status s = start(); !s) return s.error();
       req = wait_completed(timeout_us);
-      if (!req) return make_error(ErrorCode::kTimeout, "camera: " + cam_->id() + " delivered no frame (restarted once)");
+      if (!req)
+        return make_error(ErrorCode::kTimeout, "camera: " + cam_->id() + " delivered no frame (restarted once)");
     }
     const auto slot = static_cast<std::uint32_t>(req->cookie());
     const lc::FrameBuffer* fb = req->findBuffer(stream_);
@@ -202,7 +213,8 @@ class LibcameraCamera final : public Camera {
         base[fd] = static_cast<const std::uint8_t*>(m);
       }
       const auto& planes = fb->planes();
-      for (std::size_t p = 0; p < planes.size() && p < 3; ++p) mb.planes[p] = base[planes[p].fd.get()] + planes[p].offset;
+      for (std::size_t p = 0; p < planes.size() && p < 3; ++p)
+        mb.planes[p] = base[planes[p].fd.get()] + planes[p].offset;
       if (applied_.format == PixelFormat::kYuv420 && planes.size() == 1) {
         // Single-plane I420 (some UVC pipelines): chroma follows luma in the same plane.
         const std::size_t y_size = static_cast<std::size_t>(stride_) * applied_.height;
@@ -271,7 +283,8 @@ Result<std::unique_ptr<Camera>> create_libcamera_camera(const LibcameraOptions& 
       std::string ids;
       for (const auto& c : cameras) ids += (ids.empty() ? "" : ", ") + c->id();
       cm->stop();
-      return make_error(ErrorCode::kNotFound, "camera: libcamera camera '" + options.camera_id + "' not found; present: " + ids);
+      return make_error(ErrorCode::kNotFound,
+                        "camera: libcamera camera '" + options.camera_id + "' not found; present: " + ids);
     }
   }
   if (cam->acquire() < 0) {

@@ -67,8 +67,8 @@ Result<std::unique_ptr<I2cDevice>> open_linux_i2c(const std::string& bus_path, s
   if (::ioctl(fd, I2C_SLAVE, static_cast<unsigned long>(address)) < 0) {
     const int err = errno;
     ::close(fd);
-    return make_error(ErrorCode::kIo, "servo: " + bus_path + ": cannot select address 0x" +
-                                          std::to_string(address) + ": " + std::strerror(err));
+    return make_error(ErrorCode::kIo, "servo: " + bus_path + ": cannot select address 0x" + std::to_string(address) +
+                                          ": " + std::strerror(err));
   }
   return std::unique_ptr<I2cDevice>(new LinuxI2cDevice(fd, address));
 }
@@ -113,8 +113,8 @@ Status Pca9685Servo::start() {
   if (!ok) return make_error(ErrorCode::kIo, "servo: PCA9685 prescale write failed");
   // The oscillator needs 500 µs after leaving sleep; the datasheet's RESTART recipe waits 5 ms.
   clock_.sleep_until_us(clock_.now_us() + 5000);
-  const bool ok2 = w({kMode1, static_cast<std::uint8_t>(awake | kRestart | kAutoIncrement)}) &&
-                   w({kMode2, kOutDrv}) && w({kAllLedOnL, 0, 0, 0, kFullBit});
+  const bool ok2 = w({kMode1, static_cast<std::uint8_t>(awake | kRestart | kAutoIncrement)}) && w({kMode2, kOutDrv}) &&
+                   w({kAllLedOnL, 0, 0, 0, kFullBit});
   if (!ok2) return make_error(ErrorCode::kIo, "servo: PCA9685 mode write failed");
   started_ = true;
   return {};

@@ -101,7 +101,8 @@ Result<CameraConfig> ReplayCamera::configure(const CameraConfig& requested) {
   impl_->config.height = first->height;
   impl_->period_us = static_cast<std::int64_t>(std::llround(1e6 / requested.fps));
   const std::size_t w = first->width, h = first->height;
-  impl_->pixels.resize(requested.format == PixelFormat::kYuv420 ? w * h + 2 * ((w + 1) / 2) * ((h + 1) / 2) : w * h * 3);
+  impl_->pixels.resize(requested.format == PixelFormat::kYuv420 ? w * h + 2 * ((w + 1) / 2) * ((h + 1) / 2)
+                                                                : w * h * 3);
   impl_->configured = true;
   return impl_->config;
 }
@@ -119,7 +120,8 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
   if (!m.running) return make_error(ErrorCode::kInvalidArgument, "camera: next_frame() while stopped");
   if (m.held) return make_error(ErrorCode::kInvalidArgument, "camera: replay holds one frame; release() it first");
   if (!m.options.loop && m.sequence >= m.files.size()) {
-    return make_error(ErrorCode::kNotFound, "camera: replay reached the last of " + std::to_string(m.files.size()) + " frames");
+    return make_error(ErrorCode::kNotFound,
+                      "camera: replay reached the last of " + std::to_string(m.files.size()) + " frames");
   }
   const std::int64_t due = m.start_us + static_cast<std::int64_t>(m.sequence) * m.period_us;
   const std::int64_t now = m.clock->now_us();
@@ -134,7 +136,8 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
   if (img->width != m.config.width || img->height != m.config.height) {
     return make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is " + std::to_string(img->width) +
                                                        "x" + std::to_string(img->height) + ", the replay is " +
-                                                       std::to_string(m.config.width) + "x" + std::to_string(m.config.height));
+                                                       std::to_string(m.config.width) + "x" +
+                                                       std::to_string(m.config.height));
   }
   FrameView f;
   f.format = m.config.format;

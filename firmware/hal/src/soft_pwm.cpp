@@ -48,9 +48,8 @@ void SoftPwmScheduler::all_low() noexcept {
 Result<std::unique_ptr<SoftPwmServo>> SoftPwmServo::create(Clock& clock, std::vector<std::unique_ptr<GpioLine>> lines,
                                                            SoftPwmOptions options) {
   if (lines.empty() || lines.size() > kMaxSoftPwmChannels) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "servo: soft-PWM needs 1.." + std::to_string(kMaxSoftPwmChannels) + " lines, got " +
-                          std::to_string(lines.size()));
+    return make_error(ErrorCode::kInvalidArgument, "servo: soft-PWM needs 1.." + std::to_string(kMaxSoftPwmChannels) +
+                                                       " lines, got " + std::to_string(lines.size()));
   }
   for (const auto& l : lines) {
     if (!l) return make_error(ErrorCode::kInvalidArgument, "servo: soft-PWM got a null GPIO line");

@@ -46,9 +46,9 @@ Result<std::unique_ptr<SysfsPwmServo>> SysfsPwmServo::create(Clock& clock, Sysfs
     const std::string dir = chip_dir(options, c);
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) {
-      return make_error(ErrorCode::kNotFound,
-                        "servo: " + dir + " not found (enable hardware PWM: dtoverlay=pwm-2chan,pin=12,func=4,"
-                                          "pin2=13,func2=4 in config.txt)");
+      return make_error(ErrorCode::kNotFound, "servo: " + dir +
+                                                  " not found (enable hardware PWM: dtoverlay=pwm-2chan,pin=12,func=4,"
+                                                  "pin2=13,func2=4 in config.txt)");
     }
   }
   return std::unique_ptr<SysfsPwmServo>(new SysfsPwmServo(clock, std::move(options)));
@@ -67,7 +67,8 @@ Status SysfsPwmServo::start() {
       const std::int64_t give_up = clock_.now_us() + options_.export_timeout_us;
       while (!fs::is_directory(dir, ec) && clock_.now_us() < give_up) clock_.sleep_until_us(clock_.now_us() + 10'000);
       if (!fs::is_directory(dir, ec)) {
-        return make_error(ErrorCode::kTimeout, "servo: exporting channel " + std::to_string(c.channel) + " did not create " + dir);
+        return make_error(ErrorCode::kTimeout,
+                          "servo: exporting channel " + std::to_string(c.channel) + " did not create " + dir);
       }
     }
     // duty first: the kernel rejects a period shorter than the current duty.

@@ -8,17 +8,21 @@ namespace grasp::link {
 
 Status validate(const BackoffConfig& cfg) {
   if (cfg.initial_ms < 1) {
-    return make_error(ErrorCode::kInvalidArgument, "backoff.initial_ms: must be >= 1, got " + std::to_string(cfg.initial_ms));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "backoff.initial_ms: must be >= 1, got " + std::to_string(cfg.initial_ms));
   }
   if (cfg.max_ms < cfg.initial_ms) {
     return make_error(ErrorCode::kInvalidArgument, "backoff.max_ms: must be >= initial_ms (" +
-                                                       std::to_string(cfg.initial_ms) + "), got " + std::to_string(cfg.max_ms));
+                                                       std::to_string(cfg.initial_ms) + "), got " +
+                                                       std::to_string(cfg.max_ms));
   }
   if (!(cfg.multiplier >= 1.0) || !std::isfinite(cfg.multiplier)) {
-    return make_error(ErrorCode::kInvalidArgument, "backoff.multiplier: must be >= 1, got " + std::to_string(cfg.multiplier));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "backoff.multiplier: must be >= 1, got " + std::to_string(cfg.multiplier));
   }
   if (!(cfg.jitter >= 0.0 && cfg.jitter <= 1.0)) {
-    return make_error(ErrorCode::kInvalidArgument, "backoff.jitter: must be in [0, 1], got " + std::to_string(cfg.jitter));
+    return make_error(ErrorCode::kInvalidArgument,
+                      "backoff.jitter: must be in [0, 1], got " + std::to_string(cfg.jitter));
   }
   return {};
 }

@@ -6,7 +6,6 @@
 
 namespace grasp::link {
 
-
 Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   const auto& groups = msg.goal.groups;
   if (groups.empty()) return make_error(ErrorCode::kInvalidArgument, "task: the goal has no groups");

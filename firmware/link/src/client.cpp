@@ -12,8 +12,8 @@
 #include <random>
 #include <thread>
 
-#include <boost/asio.hpp>
 #include <spdlog/spdlog.h>
+#include <boost/asio.hpp>
 
 #include "grasp/link/handshake.hpp"
 
@@ -76,8 +76,10 @@ Status validate(const ClientConfig& cfg) {
     return make_error(ErrorCode::kInvalidArgument, "link.heartbeat_miss_limit: must be in [1, 100], got " +
                                                        std::to_string(cfg.heartbeat.miss_limit));
   }
-  if (cfg.connect_timeout_ms < 1) return make_error(ErrorCode::kInvalidArgument, "link.connect_timeout_ms: must be >= 1");
-  if (cfg.handshake_timeout_ms < 1) return make_error(ErrorCode::kInvalidArgument, "link.handshake_timeout_ms: must be >= 1");
+  if (cfg.connect_timeout_ms < 1)
+    return make_error(ErrorCode::kInvalidArgument, "link.connect_timeout_ms: must be >= 1");
+  if (cfg.handshake_timeout_ms < 1)
+    return make_error(ErrorCode::kInvalidArgument, "link.handshake_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return make_error(ErrorCode::kInvalidArgument, "link.max_payload: must be >= 1024");
   if (cfg.max_errors_per_connection < 1) {
     return make_error(ErrorCode::kInvalidArgument, "link.max_errors_per_connection: must be >= 1");

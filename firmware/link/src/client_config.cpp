@@ -9,9 +9,10 @@ namespace grasp::link {
 Result<ClientConfig> parse_client_config(const nlohmann::json& j) {
   ClientConfig c;
   constexpr std::string_view p = "link";
-  if (auto s = check_known_keys(j, p, {"host", "port", "robot_name", "psk_hex", "psk_file", "allow_unsigned", "link_id",
-                                       "heartbeat_period_ms", "heartbeat_miss_limit", "connect_timeout_ms",
-                                       "handshake_timeout_ms", "max_payload", "backoff"});
+  if (auto s = check_known_keys(
+          j, p,
+          {"host", "port", "robot_name", "psk_hex", "psk_file", "allow_unsigned", "link_id", "heartbeat_period_ms",
+           "heartbeat_miss_limit", "connect_timeout_ms", "handshake_timeout_ms", "max_payload", "backoff"});
       !s) {
     return s.error();
   }

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -13,9 +13,9 @@
 #include <utility>  // before asio: boost 1.74's awaitable.hpp needs std::exchange
 #include <vector>
 
+#include <spdlog/spdlog.h>
 #include <boost/asio.hpp>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "grasp/app/backends.hpp"
 #include "grasp/app/config.hpp"
@@ -38,9 +38,10 @@ namespace {
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
   constexpr std::string_view p = "run";
   Status s;
-  if (!(s = check_known_keys(j, p, {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms",
-                                    "stats_interval_s", "log_level", "sim_realtime", "sim_reply_latency_ms",
-                                    "sim_reply_timeout_ms", "exit_when_done"}))) {
+  if (!(s = check_known_keys(
+            j, p,
+            {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms", "stats_interval_s", "log_level",
+             "sim_realtime", "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done"}))) {
     return s;
   }
   if (!(s = read_string(j, p, "backend", 16, r.backend))) return s;
@@ -156,7 +157,8 @@ Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint
     f << j.dump(2) << "\n";
     if (!f) return make_error(ErrorCode::kIo, "cannot write " + tmp);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return make_error(ErrorCode::kIo, "cannot rename " + tmp + " to " + path);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    return make_error(ErrorCode::kIo, "cannot rename " + tmp + " to " + path);
   return {};
 }
 
@@ -184,7 +186,9 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   static constexpr std::string_view kFwKeys[] = {"loop", "servo", "cameras", "jpeg", "control"};
   nlohmann::json fw_j = nlohmann::json::object();
   for (const auto& [key, value] : file.items()) {
-    const auto is = [&](const auto& keys) { return std::find(std::begin(keys), std::end(keys), key) != std::end(keys); };
+    const auto is = [&](const auto& keys) {
+      return std::find(std::begin(keys), std::end(keys), key) != std::end(keys);
+    };
     if (is(kFwKeys)) {
       fw_j[key] = value;
     } else if (!is(kDaemonKeys)) {
@@ -257,7 +261,8 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
     if (cfg.run.backend == "sim") {
       cfg.fw.servo.backend = app::ServoBackend::kSim;
       cfg.fw.effector_camera.backend = app::CameraBackend::kSim;
-      if (cfg.fw.shelf_camera.backend != app::CameraBackend::kNone) cfg.fw.shelf_camera.backend = app::CameraBackend::kSim;
+      if (cfg.fw.shelf_camera.backend != app::CameraBackend::kNone)
+        cfg.fw.shelf_camera.backend = app::CameraBackend::kSim;
     } else if (cfg.run.backend == "replay") {
       for (auto* cam : {&cfg.fw.effector_camera, &cfg.fw.shelf_camera}) {
         if (cam->backend != app::CameraBackend::kNone) cam->backend = app::CameraBackend::kReplay;
@@ -355,7 +360,8 @@ int run_daemon(const RunOptions& o) {
     std::int64_t offset_us = 0;
   };
   std::vector<Cam> cams;
-  for (auto [settings, id] : {std::pair{&fw->effector_camera, CameraId::kEffector}, std::pair{&fw->shelf_camera, CameraId::kShelf}}) {
+  for (auto [settings, id] :
+       {std::pair{&fw->effector_camera, CameraId::kEffector}, std::pair{&fw->shelf_camera, CameraId::kShelf}}) {
     if (settings->backend == app::CameraBackend::kNone) continue;
     Cam c{id, nullptr, 0};
     if (settings->backend == app::CameraBackend::kSim) {
@@ -531,7 +537,8 @@ int run_daemon(const RunOptions& o) {
       }
       if (io.telemetry.refresh()) {
         const auto& out = io.telemetry.latest();
-        if (out.state != last.state) spdlog::info("fsm: {} -> {}", control::to_string(last.state), control::to_string(out.state));
+        if (out.state != last.state)
+          spdlog::info("fsm: {} -> {}", control::to_string(last.state), control::to_string(out.state));
         if (out.station != last.station) spdlog::info("fsm: search station {}", out.station);
         if (out.objects_given_up > last.objects_given_up) {
           spdlog::info("fsm: gave up on an object at station {} ({} this task)", out.station, out.objects_given_up);
@@ -559,8 +566,10 @@ int run_daemon(const RunOptions& o) {
         const std::int64_t started = task_start_loop_us.load();
         if (o.task_time_limit_s > 0 && started >= 0 && out.state != control::TaskState::kDone &&
             static_cast<double>(loop_clock.now_us() - started) * 1e-6 > o.task_time_limit_s) {
-          spdlog::warn("task not done after {:.0f} s (--task-time-limit; {} placed): going to the safe pose, then "
-                       "shutting down", o.task_time_limit_s, out.placed_total);
+          spdlog::warn(
+              "task not done after {:.0f} s (--task-time-limit; {} placed): going to the safe pose, then "
+              "shutting down",
+              o.task_time_limit_s, out.placed_total);
           main_io.stop();
           return;
         }
@@ -569,9 +578,10 @@ int run_daemon(const RunOptions& o) {
       if (run.stats_interval_s > 0 && now - last_stats_us >= run.stats_interval_s * 1'000'000) {
         last_stats_us = now;
         const auto s = (*client)->stats();
-        spdlog::info("stats: link {} ({} sessions), frames {} sent / {} dropped, {} detections, loop {} ticks / {} overruns",
-                     (*client)->status().up ? "up" : "down", s.sessions, s.frames_sent, s.frames_dropped,
-                     s.detections_received, loop.live_ticks(), loop.live_overruns());
+        spdlog::info(
+            "stats: link {} ({} sessions), frames {} sent / {} dropped, {} detections, loop {} ticks / {} overruns",
+            (*client)->status().up ? "up" : "down", s.sessions, s.frames_sent, s.frames_dropped, s.detections_received,
+            loop.live_ticks(), loop.live_overruns());
       }
       arm_telemetry();
     });

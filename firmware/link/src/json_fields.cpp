@@ -9,15 +9,14 @@
 
 namespace grasp::link {
 namespace {
-std::string name(std::string_view prefix, std::string_view key) {
-  return std::string(prefix) + "." + std::string(key);
-}
+std::string name(std::string_view prefix, std::string_view key) { return std::string(prefix) + "." + std::string(key); }
 Error bad(std::string_view prefix, std::string_view key, const std::string& what) {
   return make_error(ErrorCode::kInvalidArgument, name(prefix, key) + ": " + what);
 }
 }  // namespace
 
-Status check_known_keys(const nlohmann::json& obj, std::string_view prefix, std::initializer_list<std::string_view> keys) {
+Status check_known_keys(const nlohmann::json& obj, std::string_view prefix,
+                        std::initializer_list<std::string_view> keys) {
   if (!obj.is_object()) return make_error(ErrorCode::kInvalidArgument, std::string(prefix) + ": must be an object");
   for (const auto& [k, v] : obj.items()) {
     if (std::find(keys.begin(), keys.end(), k) == keys.end()) return bad(prefix, k, "unknown key");

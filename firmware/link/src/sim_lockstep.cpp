@@ -29,7 +29,8 @@ Status SimLockstep::start() {
   const std::int64_t t0 = clock_.now_us();
   for (const auto& c : cameras_) {
     if (c.camera == nullptr || !(c.fps > 0.0)) {
-      return make_error(ErrorCode::kInvalidArgument, "sim lockstep: camera " + std::string(to_string(c.id)) + " is not configured");
+      return make_error(ErrorCode::kInvalidArgument,
+                        "sim lockstep: camera " + std::string(to_string(c.id)) + " is not configured");
     }
     auto enc = hal::JpegEncoder::create(cfg_.jpeg_quality);
     if (!enc) return enc.error();
@@ -126,10 +127,11 @@ void SimLockstep::capture_due(std::int64_t t_us) {
 bool SimLockstep::wait_for_replies(std::int64_t until_us, const std::atomic<bool>& stop) {
   std::unique_lock<std::mutex> lock(mu_);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(cfg_.reply_timeout_wall_us);
-  const bool ok = cv_.wait_until(lock, deadline, [&] { return released_ || stop.load() || !gate_.must_wait(until_us); });
+  const bool ok =
+      cv_.wait_until(lock, deadline, [&] { return released_ || stop.load() || !gate_.must_wait(until_us); });
   if (!ok) {
     const int n = gate_.abandon_overdue(until_us);
-    spdlog::warn("sim lockstep: no reply from the host within {} ms for {} frame(s); going on without", 
+    spdlog::warn("sim lockstep: no reply from the host within {} ms for {} frame(s); going on without",
                  cfg_.reply_timeout_wall_us / 1000, n);
   } else if (released_ || stop.load()) {
     gate_.abandon_overdue(until_us);

@@ -6,9 +6,7 @@
 
 namespace grasp::sim {
 
-double ArmGeometry::opening_m(double claw) const noexcept {
-  return max_opening_m * (1.0 - std::clamp(claw, 0.0, 1.0));
-}
+double ArmGeometry::opening_m(double claw) const noexcept { return max_opening_m * (1.0 - std::clamp(claw, 0.0, 1.0)); }
 
 namespace {
 
@@ -18,13 +16,20 @@ Eigen::Matrix3d claw_rotation(const JointState& q) {
 
 const char* role_name(Role r) {
   switch (r) {
-    case Role::kYaw: return "yaw";
-    case Role::kWristA: return "wrist_a";
-    case Role::kWristB: return "wrist_b";
-    case Role::kGantryX: return "gantry_x";
-    case Role::kGantryY: return "gantry_y";
-    case Role::kGantryZ: return "gantry_z";
-    case Role::kClaw: return "claw";
+    case Role::kYaw:
+      return "yaw";
+    case Role::kWristA:
+      return "wrist_a";
+    case Role::kWristB:
+      return "wrist_b";
+    case Role::kGantryX:
+      return "gantry_x";
+    case Role::kGantryY:
+      return "gantry_y";
+    case Role::kGantryZ:
+      return "gantry_z";
+    case Role::kClaw:
+      return "claw";
   }
   return "?";
 }
@@ -50,8 +55,8 @@ Pose effector_camera_pose(const ArmGeometry& g, const JointState& q) {
   return claw * Pose{cam_in_claw, g.camera_offset_m};
 }
 
-JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg,
-                         double pitch_deg, double roll_deg, double claw) {
+JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg, double pitch_deg,
+                         double roll_deg, double claw) {
   JointState q;
   q.yaw_deg = yaw_deg;
   q.pitch_deg = pitch_deg;
@@ -76,9 +81,9 @@ Status SimArmConfig::validate() const {
   }
   for (std::size_t r = 0; r < seen.size(); ++r) {
     if (seen[r] != 1)
-      return make_error(ErrorCode::kInvalidArgument,
-                        std::string("channels: role '") + role_name(static_cast<Role>(r)) + "' must appear exactly once, appears " +
-                            std::to_string(seen[r]) + " times");
+      return make_error(ErrorCode::kInvalidArgument, std::string("channels: role '") + role_name(static_cast<Role>(r)) +
+                                                         "' must appear exactly once, appears " +
+                                                         std::to_string(seen[r]) + " times");
   }
   if (std::abs(wrist_mix.determinant()) < 1e-9)
     return make_error(ErrorCode::kInvalidArgument, "wrist_mix: must be invertible (|det| >= 1e-9)");

@@ -6,12 +6,18 @@ namespace grasp::sim {
 
 std::string_view to_string(CaptureResult r) noexcept {
   switch (r) {
-    case CaptureResult::kCaptured: return "captured";
-    case CaptureResult::kTooLarge: return "too large for the jaws";
-    case CaptureResult::kTooThin: return "too thin to grip";
-    case CaptureResult::kLateral: return "misaligned across the jaws";
-    case CaptureResult::kApproach: return "not between the jaws along the approach axis";
-    case CaptureResult::kVertical: return "misaligned above/below the jaws";
+    case CaptureResult::kCaptured:
+      return "captured";
+    case CaptureResult::kTooLarge:
+      return "too large for the jaws";
+    case CaptureResult::kTooThin:
+      return "too thin to grip";
+    case CaptureResult::kLateral:
+      return "misaligned across the jaws";
+    case CaptureResult::kApproach:
+      return "not between the jaws along the approach axis";
+    case CaptureResult::kVertical:
+      return "misaligned above/below the jaws";
   }
   return "?";
 }
@@ -36,12 +42,18 @@ CaptureCheck check_capture(const ArmGeometry& g, const Pose& claw, const ObjectS
   const double open = std::min(opening_m, g.max_opening_m);
   // Position along the jaws first (is the object at the jaws at all?), then size, then
   // the lateral fit, so the reason names the first thing a person would fix.
-  if (std::abs(c.offset_m.y()) > 0.5 * g.jaw_length_m + 0.5 * ey - 0.01) c.result = CaptureResult::kApproach;
-  else if (std::abs(c.offset_m.z()) > 0.5 * g.jaw_thickness_m + 0.5 * ez - 0.004) c.result = CaptureResult::kVertical;
-  else if (c.width_m > open) c.result = CaptureResult::kTooLarge;
-  else if (c.width_m < g.min_grip_m) c.result = CaptureResult::kTooThin;
-  else if (std::abs(c.offset_m.x()) + 0.5 * c.width_m > 0.5 * open + g.lateral_tolerance_m) c.result = CaptureResult::kLateral;
-  else c.result = CaptureResult::kCaptured;
+  if (std::abs(c.offset_m.y()) > 0.5 * g.jaw_length_m + 0.5 * ey - 0.01)
+    c.result = CaptureResult::kApproach;
+  else if (std::abs(c.offset_m.z()) > 0.5 * g.jaw_thickness_m + 0.5 * ez - 0.004)
+    c.result = CaptureResult::kVertical;
+  else if (c.width_m > open)
+    c.result = CaptureResult::kTooLarge;
+  else if (c.width_m < g.min_grip_m)
+    c.result = CaptureResult::kTooThin;
+  else if (std::abs(c.offset_m.x()) + 0.5 * c.width_m > 0.5 * open + g.lateral_tolerance_m)
+    c.result = CaptureResult::kLateral;
+  else
+    c.result = CaptureResult::kCaptured;
   return c;
 }
 

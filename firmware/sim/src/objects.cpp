@@ -12,9 +12,12 @@ namespace grasp::sim {
 
 std::string_view to_string(SizeClass s) noexcept {
   switch (s) {
-    case SizeClass::kSmall: return "small";
-    case SizeClass::kMedium: return "medium";
-    case SizeClass::kLarge: return "large";
+    case SizeClass::kSmall:
+      return "small";
+    case SizeClass::kMedium:
+      return "medium";
+    case SizeClass::kLarge:
+      return "large";
   }
   return "medium";
 }
@@ -23,8 +26,8 @@ namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
 
-Part box(double sx, double sy, double sz, Rgb c, double x = 0, double y = 0, double z = -1,
-         double yaw = 0, Texture t = Texture::kPlain) {
+Part box(double sx, double sy, double sz, Rgb c, double x = 0, double y = 0, double z = -1, double yaw = 0,
+         Texture t = Texture::kPlain) {
   Part p;
   p.primitive = Primitive::kBox;
   p.size_m = {sx, sy, sz};
@@ -36,8 +39,7 @@ Part box(double sx, double sy, double sz, Rgb c, double x = 0, double y = 0, dou
 }
 
 // Upright cylinder standing on the support.
-Part upright(double d, double h, Rgb c, double x = 0, double y = 0, double z_bottom = 0,
-             Texture t = Texture::kPlain) {
+Part upright(double d, double h, Rgb c, double x = 0, double y = 0, double z_bottom = 0, Texture t = Texture::kPlain) {
   Part p;
   p.primitive = Primitive::kCylinder;
   p.size_m = {d, d, h};
@@ -108,18 +110,17 @@ std::vector<ObjectSpec> build_catalogue() {
   c.push_back(make("yellow tape", {"yellow"}, {"plastic"}, "cylinder", S::kMedium, "tape",
                    {upright(0.075, 0.025, kYellow), upright(0.042, 0.0262, kCore)}, {"tape", "tape roll"}, true));
   c.push_back(make("letter T", {"red"}, {"foam"}, "letter", S::kMedium, "letter",
-                   {box(0.08, 0.02, 0.015, kRed, 0, 0.03), box(0.02, 0.06, 0.015, kRed, 0, -0.01)},
-                   {"letter 'T'", "T"}, true));
+                   {box(0.08, 0.02, 0.015, kRed, 0, 0.03), box(0.02, 0.06, 0.015, kRed, 0, -0.01)}, {"letter 'T'", "T"},
+                   true));
   c.push_back(make("black and yellow screwdriver", {"black", "yellow"}, {"plastic", "metal"}, "tool", S::kMedium,
                    "tool",
                    {lying(0.03, 0.05, kBlack, -0.065), lying(0.03, 0.05, kYellow, -0.015),
                     lying(0.006, 0.08, kSteel, 0.05, 0.015, Texture::kBrushedMetal)},
                    {"black & yellow screwdriver", "screwdriver"}, true));
   c.push_back(make("magenta marker", {"magenta"}, {"plastic"}, "cylinder", S::kSmall, "stationery",
-                   {lying(0.018, 0.10, kMagenta, -0.0175), lying(0.02, 0.035, kDarkMagenta, 0.05, 0.009)},
-                   {"marker"}, true));
-  c.push_back(make("lime green scissors", {"lime green", "green"}, {"metal", "plastic"}, "tool", S::kMedium,
-                   "scissors",
+                   {lying(0.018, 0.10, kMagenta, -0.0175), lying(0.02, 0.035, kDarkMagenta, 0.05, 0.009)}, {"marker"},
+                   true));
+  c.push_back(make("lime green scissors", {"lime green", "green"}, {"metal", "plastic"}, "tool", S::kMedium, "scissors",
                    {box(0.09, 0.012, 0.004, kSteel, 0.035, 0.004, -1, 0.14, Texture::kBrushedMetal),
                     box(0.09, 0.012, 0.004, kSteel, 0.035, -0.004, 0.006, -0.14, Texture::kBrushedMetal),
                     upright(0.035, 0.008, kLime, -0.035, 0.02), upright(0.035, 0.008, kLime, -0.035, -0.02)},
@@ -141,38 +142,39 @@ std::vector<ObjectSpec> build_catalogue() {
                    {upright(0.07, 0.022, kCream), upright(0.042, 0.0232, kCore)}, {"masking tape"}));
   c.push_back(make("letter L", {"red"}, {"foam"}, "letter", S::kMedium, "letter",
                    {box(0.02, 0.08, 0.015, kRed, -0.02, 0), box(0.06, 0.02, 0.015, kRed, 0.01, -0.03)}));
-  c.push_back(make("letter I", {"red"}, {"foam"}, "letter", S::kSmall, "letter",
-                   {box(0.02, 0.08, 0.015, kRed)}));
+  c.push_back(make("letter I", {"red"}, {"foam"}, "letter", S::kSmall, "letter", {box(0.02, 0.08, 0.015, kRed)}));
   c.push_back(make("black and red screwdriver", {"black", "red"}, {"plastic", "metal"}, "tool", S::kMedium, "tool",
                    {lying(0.03, 0.05, kBlack, -0.065), lying(0.03, 0.05, kRed, -0.015),
                     lying(0.006, 0.08, kSteel, 0.05, 0.015, Texture::kBrushedMetal)}));
   c.push_back(make("purple marker", {"purple"}, {"plastic"}, "cylinder", S::kSmall, "stationery",
                    {lying(0.018, 0.10, kPurple, -0.0175), lying(0.02, 0.035, kBlack, 0.05, 0.009)}));
-  c.push_back(make("green scissors", {"green", "dark green"}, {"metal", "plastic"}, "tool", S::kMedium, "scissors",
-                   {box(0.09, 0.012, 0.004, kSteel, 0.035, 0.004, -1, 0.14, Texture::kBrushedMetal),
-                    box(0.09, 0.012, 0.004, kSteel, 0.035, -0.004, 0.006, -0.14, Texture::kBrushedMetal),
-                    upright(0.035, 0.008, kDarkGreen, -0.035, 0.02),
-                    upright(0.035, 0.008, kDarkGreen, -0.035, -0.02)}));
+  c.push_back(
+      make("green scissors", {"green", "dark green"}, {"metal", "plastic"}, "tool", S::kMedium, "scissors",
+           {box(0.09, 0.012, 0.004, kSteel, 0.035, 0.004, -1, 0.14, Texture::kBrushedMetal),
+            box(0.09, 0.012, 0.004, kSteel, 0.035, -0.004, 0.006, -0.14, Texture::kBrushedMetal),
+            upright(0.035, 0.008, kDarkGreen, -0.035, 0.02), upright(0.035, 0.008, kDarkGreen, -0.035, -0.02)}));
   c.push_back(make("lime green marker", {"lime green", "green"}, {"plastic"}, "cylinder", S::kSmall, "stationery",
                    {lying(0.018, 0.10, kLime, -0.0175), lying(0.02, 0.035, kBlack, 0.05, 0.009)}));
-  c.push_back(make("white paper", {"white"}, {"paper"}, "flat", S::kMedium, "paper",
-                   {box(0.10, 0.08, 0.004, kWhite)}, {"sheet of paper"}));
+  c.push_back(make("white paper", {"white"}, {"paper"}, "flat", S::kMedium, "paper", {box(0.10, 0.08, 0.004, kWhite)},
+                   {"sheet of paper"}));
   // --- blue objects ("put the blue objects on the top shelf") ---
   c.push_back(make("blue cup", {"blue"}, {"plastic"}, "cylinder", S::kMedium, "container",
                    {upright(0.065, 0.085, kBlue)}, {"cup"}));
   c.push_back(make("blue block", {"blue"}, {"wood"}, "box", S::kSmall, "block",
                    {box(0.045, 0.045, 0.045, kLightBlue, 0, 0, -1, 0, Texture::kWoodGrain)}));
-  c.push_back(make("blue ball", {"blue"}, {"rubber"}, "sphere", S::kSmall, "toy",
-                   {ellipsoid(0.06, 0.06, 0.06, kBlue)}, {"ball"}));
+  c.push_back(make("blue ball", {"blue"}, {"rubber"}, "sphere", S::kSmall, "toy", {ellipsoid(0.06, 0.06, 0.06, kBlue)},
+                   {"ball"}));
   // --- metal things ("... and the metal things on the bottom two shelves") ---
   c.push_back(make("metal can", {"silver", "grey"}, {"metal"}, "cylinder", S::kMedium, "container",
                    {upright(0.066, 0.11, kSilver, 0, 0, 0, Texture::kBrushedMetal)}, {"can", "tin can"}));
   c.push_back(make("wrench", {"silver", "grey"}, {"metal"}, "tool", S::kMedium, "tool",
                    {box(0.13, 0.018, 0.008, kSteel, -0.015, 0, -1, 0, Texture::kBrushedMetal),
-                    box(0.035, 0.035, 0.008, kSteel, 0.065, 0, -1, 0, Texture::kBrushedMetal)}, {"spanner"}));
+                    box(0.035, 0.035, 0.008, kSteel, 0.065, 0, -1, 0, Texture::kBrushedMetal)},
+                   {"spanner"}));
   c.push_back(make("spoon", {"silver"}, {"metal"}, "utensil", S::kSmall, "utensil",
                    {box(0.10, 0.012, 0.004, kSilver, -0.035, 0, -1, 0, Texture::kBrushedMetal),
-                    ellipsoid(0.045, 0.03, 0.012, kSilver, 0.04, 0)}, {"metal spoon"}));
+                    ellipsoid(0.045, 0.03, 0.012, kSilver, 0.04, 0)},
+                   {"metal spoon"}));
   // --- generic clutter (hard) ---
   c.push_back(make("green apple", {"green"}, {"organic"}, "sphere", S::kMedium, "food",
                    {ellipsoid(0.07, 0.07, 0.065, kApple)}, {"apple"}));
@@ -188,9 +190,15 @@ const std::vector<ObjectSpec>& cat() {
   return c;
 }
 
-constexpr std::array<std::string_view, 9> kPaper = {
-    "brown block", "bubble wrap", "pink bottle", "brown rectangular prism", "yellow tape",
-    "letter T", "black and yellow screwdriver", "magenta marker", "lime green scissors"};
+constexpr std::array<std::string_view, 9> kPaper = {"brown block",
+                                                    "bubble wrap",
+                                                    "pink bottle",
+                                                    "brown rectangular prism",
+                                                    "yellow tape",
+                                                    "letter T",
+                                                    "black and yellow screwdriver",
+                                                    "magenta marker",
+                                                    "lime green scissors"};
 
 void part_bounds(const Part& p, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
   // Conservative for cylinders/spheres: the rotated box of their extents.
@@ -212,12 +220,16 @@ double ObjectSpec::width_along_m(const Eigen::Vector3d& u_object) const {
     const Eigen::Vector3d half = 0.5 * p.size_m;
     double h = 0.0;
     switch (p.primitive) {
-      case Primitive::kBox: h = half.cwiseProduct(u.cwiseAbs()).sum(); break;
+      case Primitive::kBox:
+        h = half.cwiseProduct(u.cwiseAbs()).sum();
+        break;
       case Primitive::kCylinder:
         // Elliptic cross-section (radii half.x, half.y) swept along z.
         h = std::abs(u.z()) * half.z() + std::hypot(u.x() * half.x(), u.y() * half.y());
         break;
-      case Primitive::kSphere: h = half.cwiseProduct(u).norm(); break;
+      case Primitive::kSphere:
+        h = half.cwiseProduct(u).norm();
+        break;
     }
     const double c = p.offset_m.dot(u_object);
     lo = std::min(lo, c - h);

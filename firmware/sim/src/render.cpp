@@ -110,8 +110,10 @@ void make_box(MeshT& m) {
     m.vertices.emplace_back((i & 1) ? 0.5f : -0.5f, (i & 2) ? 0.5f : -0.5f, (i & 4) ? 0.5f : -0.5f);
   const int quads[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
   for (const auto& q : quads) {
-    m.triangles.push_back({static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[1]), static_cast<std::uint16_t>(q[2])});
-    m.triangles.push_back({static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[2]), static_cast<std::uint16_t>(q[3])});
+    m.triangles.push_back(
+        {static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[1]), static_cast<std::uint16_t>(q[2])});
+    m.triangles.push_back(
+        {static_cast<std::uint16_t>(q[0]), static_cast<std::uint16_t>(q[2]), static_cast<std::uint16_t>(q[3])});
   }
   finish_mesh(m);
 }
@@ -128,7 +130,8 @@ void make_cylinder(MeshT& m, int n) {
   }
   for (int i = 0; i < n; ++i) {
     const auto b0 = static_cast<std::uint16_t>(2 + 2 * i), t0 = static_cast<std::uint16_t>(3 + 2 * i);
-    const auto b1 = static_cast<std::uint16_t>(2 + 2 * ((i + 1) % n)), t1 = static_cast<std::uint16_t>(3 + 2 * ((i + 1) % n));
+    const auto b1 = static_cast<std::uint16_t>(2 + 2 * ((i + 1) % n)),
+               t1 = static_cast<std::uint16_t>(3 + 2 * ((i + 1) % n));
     m.triangles.push_back({b0, b1, t1});
     m.triangles.push_back({b0, t1, t0});
     m.triangles.push_back({0, b0, b1});
@@ -144,7 +147,8 @@ void make_sphere(MeshT& m, int stacks, int slices) {
     const float phi = 3.14159265f * (static_cast<float>(s) / static_cast<float>(stacks) - 0.5f);
     for (int i = 0; i < slices; ++i) {
       const float a = 6.2831853f * static_cast<float>(i) / static_cast<float>(slices);
-      m.vertices.emplace_back(0.5f * std::cos(phi) * std::cos(a), 0.5f * std::cos(phi) * std::sin(a), 0.5f * std::sin(phi));
+      m.vertices.emplace_back(0.5f * std::cos(phi) * std::cos(a), 0.5f * std::cos(phi) * std::sin(a),
+                              0.5f * std::sin(phi));
     }
   }
   m.vertices.emplace_back(0.f, 0.f, 0.5f);
@@ -165,7 +169,8 @@ void make_sphere(MeshT& m, int stacks, int slices) {
 struct TextureLut {
   std::array<float, 256> sine{};
   TextureLut() {
-    for (int i = 0; i < 256; ++i) sine[static_cast<std::size_t>(i)] = std::sin(6.2831853f * static_cast<float>(i) / 256.0f);
+    for (int i = 0; i < 256; ++i)
+      sine[static_cast<std::size_t>(i)] = std::sin(6.2831853f * static_cast<float>(i) / 256.0f);
   }
 };
 const TextureLut& lut() {
@@ -184,7 +189,8 @@ inline std::uint32_t hash32(std::int32_t x) noexcept {
 inline float texture_gain(Texture t, const V3& p) noexcept {
   const auto& s = lut().sine;
   switch (t) {
-    case Texture::kPlain: return 1.0f;
+    case Texture::kPlain:
+      return 1.0f;
     case Texture::kWoodGrain: {
       // Wavy grain lines across x: ~7 mm period, warped by a slow sine of y, over ~8 cm bands.
       const int warp = static_cast<int>(p.y() * 180.0f) & 255;
@@ -295,7 +301,9 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
                          static_cast<float>(light.tint.z())};
 
   for (const DrawItem& it : items) {
-    const Mesh& mesh = it.primitive == Primitive::kBox ? box_ : it.primitive == Primitive::kCylinder ? cylinder_ : sphere_;
+    const Mesh& mesh = it.primitive == Primitive::kBox        ? box_
+                       : it.primitive == Primitive::kCylinder ? cylinder_
+                                                              : sphere_;
     const V3 scale = it.size_m.cast<float>();
     const Eigen::Matrix3f Rw = it.pose.R.cast<float>();
     const V3 tw = it.pose.t.cast<float>();
@@ -333,7 +341,9 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
       }
 
       std::array<ClipVert, 3> in;
-      for (int k = 0; k < 3; ++k) in[static_cast<std::size_t>(k)] = {cam_vertices_[tri[static_cast<std::size_t>(k)]], local_vertices_[tri[static_cast<std::size_t>(k)]]};
+      for (int k = 0; k < 3; ++k)
+        in[static_cast<std::size_t>(k)] = {cam_vertices_[tri[static_cast<std::size_t>(k)]],
+                                           local_vertices_[tri[static_cast<std::size_t>(k)]]};
       std::array<ClipVert, 4> poly;
       int n = 3;
       if (in[0].cam.z() < near || in[1].cam.z() < near || in[2].cam.z() < near) {
@@ -346,7 +356,8 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
       }
       // Fan-triangulate the clipped polygon.
       for (int f = 1; f + 1 < n; ++f) {
-        std::array<const ClipVert*, 3> v = {&poly[0], &poly[static_cast<std::size_t>(f)], &poly[static_cast<std::size_t>(f + 1)]};
+        std::array<const ClipVert*, 3> v = {&poly[0], &poly[static_cast<std::size_t>(f)],
+                                            &poly[static_cast<std::size_t>(f + 1)]};
         float sx[3], sy[3], iz[3];
         bool all_far = true;
         for (int k = 0; k < 3; ++k) {
@@ -390,9 +401,12 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
           bool empty = false;
           const float As[3] = {A0, A1, A2}, Rs[3] = {B0 * py + C0, B1 * py + C1, B2 * py + C2};
           for (int k = 0; k < 3; ++k) {
-            if (As[k] > 0.0f) x_lo = std::max(x_lo, -Rs[k] / As[k]);
-            else if (As[k] < 0.0f) x_hi = std::min(x_hi, -Rs[k] / As[k]);
-            else if (Rs[k] < 0.0f) empty = true;
+            if (As[k] > 0.0f)
+              x_lo = std::max(x_lo, -Rs[k] / As[k]);
+            else if (As[k] < 0.0f)
+              x_hi = std::min(x_hi, -Rs[k] / As[k]);
+            else if (Rs[k] < 0.0f)
+              empty = true;
           }
           if (empty || x_lo > x_hi) continue;
           const int s_lo = std::max(u_lo, to_int_clamped(std::ceil(x_lo - 0.5f)));
@@ -405,7 +419,8 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
                         (Rs[0] * iz[0] + Rs[1] * iz[1] + Rs[2] * iz[2]) * inv_area;
           const std::size_t row = static_cast<std::size_t>(pv) * W;
           V3 lnum = V3::Zero();
-          if (textured) lnum = ((A0 * px0 + Rs[0]) * lz[0] + (A1 * px0 + Rs[1]) * lz[1] + (A2 * px0 + Rs[2]) * lz[2]) * inv_area;
+          if (textured)
+            lnum = ((A0 * px0 + Rs[0]) * lz[0] + (A1 * px0 + Rs[1]) * lz[1] + (A2 * px0 + Rs[2]) * lz[2]) * inv_area;
           for (int pu = s_lo; pu <= s_hi; ++pu, z_inv += dz_dx, lnum += dl_dx) {
             const std::size_t p = row + static_cast<std::size_t>(pu);
             if (acc != nullptr && stamp_[p] != stamp) {
@@ -437,7 +452,8 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
   if (light.noise_sigma > 0.0) {
     std::array<std::int16_t, 256> nl{};
     const double k = light.noise_sigma / 73.9;
-    for (int b = 0; b < 256; ++b) nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
+    for (int b = 0; b < 256; ++b)
+      nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
     const std::size_t row_bytes = static_cast<std::size_t>(W) * 3;
     if (noise_.size() != kNoiseTable + row_bytes || noise_sigma_ != light.noise_sigma) {
       noise_.resize(kNoiseTable + row_bytes);

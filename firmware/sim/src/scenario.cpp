@@ -12,18 +12,25 @@ namespace grasp::sim {
 
 std::string_view to_string(Level l) noexcept {
   switch (l) {
-    case Level::kEasy: return "easy";
-    case Level::kMedium: return "medium";
-    case Level::kHard: return "hard";
+    case Level::kEasy:
+      return "easy";
+    case Level::kMedium:
+      return "medium";
+    case Level::kHard:
+      return "hard";
   }
   return "easy";
 }
 
 bool parse_level(std::string_view text, Level& out) noexcept {
-  if (text == "easy") out = Level::kEasy;
-  else if (text == "medium") out = Level::kMedium;
-  else if (text == "hard") out = Level::kHard;
-  else return false;
+  if (text == "easy")
+    out = Level::kEasy;
+  else if (text == "medium")
+    out = Level::kMedium;
+  else if (text == "hard")
+    out = Level::kHard;
+  else
+    return false;
   return true;
 }
 
@@ -44,8 +51,8 @@ constexpr double kXMin = 0.06, kXMax = 0.54, kYMin = 0.06, kYMax = 0.34;
 // Where the effector camera starts, projected on the table (occluders go between it and the target).
 constexpr double kCamX = 0.30, kCamY = 0.0;
 // Clutter that is not a look-alike of anything in particular (hard level).
-constexpr std::array<std::string_view, 8> kClutter = {"white mug",  "metal can", "green apple", "cardboard box",
-                                                      "blue cup",   "wrench",    "spoon",       "red bottle"};
+constexpr std::array<std::string_view, 8> kClutter = {"white mug", "metal can", "green apple", "cardboard box",
+                                                      "blue cup",  "wrench",    "spoon",       "red bottle"};
 
 struct Placed {
   double x, y, r;
@@ -58,9 +65,8 @@ double footprint_radius(const ObjectSpec& s) {
 
 bool fits(const std::vector<Placed>& placed, double x, double y, double r) {
   if (x < kXMin || x > kXMax || y < kYMin || y > kYMax) return false;
-  return std::all_of(placed.begin(), placed.end(), [&](const Placed& p) {
-    return std::hypot(p.x - x, p.y - y) >= p.r + r + 0.004;
-  });
+  return std::all_of(placed.begin(), placed.end(),
+                     [&](const Placed& p) { return std::hypot(p.x - x, p.y - y) >= p.r + r + 0.004; });
 }
 
 }  // namespace
@@ -130,7 +136,8 @@ Result<Scenario> generate_scenario(const ScenarioSpec& spec) {
     if (spec.level == Level::kMedium) {
       // 2-3 others: one or two look-alikes, one of which occludes.
       const int n_similar = 1 + static_cast<int>(rng.below(2));
-      for (int i = 0; i < n_similar && i < static_cast<int>(similar.size()); ++i) pool.push_back(similar[static_cast<std::size_t>(i)]);
+      for (int i = 0; i < n_similar && i < static_cast<int>(similar.size()); ++i)
+        pool.push_back(similar[static_cast<std::size_t>(i)]);
       pool.push_back(kClutter[rng.below(kClutter.size())]);
     } else if (spec.level == Level::kHard) {
       pool.assign(similar.begin(), similar.end());
@@ -148,7 +155,8 @@ Result<Scenario> generate_scenario(const ScenarioSpec& spec) {
       auto i = find_object(n);
       return i ? catalogue()[*i].extents_m().z() : 0.0;
     };
-    std::stable_sort(uniq.begin(), uniq.end(), [&](std::string_view a, std::string_view b) { return height(a) > height(b); });
+    std::stable_sort(uniq.begin(), uniq.end(),
+                     [&](std::string_view a, std::string_view b) { return height(a) > height(b); });
     const int n_occluders = spec.level == Level::kMedium ? 1 : spec.level == Level::kHard ? 3 : 0;
     int occluders = 0;
     for (auto name : uniq) {
@@ -163,9 +171,12 @@ Result<Scenario> generate_scenario(const ScenarioSpec& spec) {
           // hard puts its first occluder straight in front and flanks it with the others.
           const double sign = rng.chance(0.5) ? 1.0 : -1.0;
           double side = 0.0;
-          if (spec.level == Level::kMedium) side = sign * rng.uniform(0.4, 0.9) * tr;
-          else if (occluders == 0) side = rng.uniform(-0.3, 0.3) * tr;
-          else side = (occluders == 1 ? 1.0 : -1.0) * rng.uniform(0.7, 1.1) * (tr + r);
+          if (spec.level == Level::kMedium)
+            side = sign * rng.uniform(0.4, 0.9) * tr;
+          else if (occluders == 0)
+            side = rng.uniform(-0.3, 0.3) * tr;
+          else
+            side = (occluders == 1 ? 1.0 : -1.0) * rng.uniform(0.7, 1.1) * (tr + r);
           auto res = add(name, tx + ux * gap - uy * side, ty + uy * gap + ux * side);
           if (!res) return res.error();
           ok = *res > 0.0;
@@ -187,9 +198,8 @@ Result<Scenario> generate_scenario(const ScenarioSpec& spec) {
     auto res = add_anywhere(name);
     if (!res) return res.error();
     if (!*res)
-      return make_error(ErrorCode::kInvalidArgument,
-                        "scenario: no room on the table for '" + name + "' (" + std::to_string(sc.objects.size()) +
-                            " objects placed)");
+      return make_error(ErrorCode::kInvalidArgument, "scenario: no room on the table for '" + name + "' (" +
+                                                         std::to_string(sc.objects.size()) + " objects placed)");
   }
   return sc;
 }

@@ -102,8 +102,10 @@ void ServoModel::step(double dt_s) noexcept {
     motor_ += move;
   }
   const double half = 0.5 * spec_.backlash;
-  if (motor_ - output_ > half) output_ = motor_ - half;
-  else if (output_ - motor_ > half) output_ = motor_ + half;
+  if (motor_ - output_ > half)
+    output_ = motor_ - half;
+  else if (output_ - motor_ > half)
+    output_ = motor_ + half;
 }
 
 }  // namespace grasp::sim

@@ -31,9 +31,9 @@ std::int64_t SimWorld::now_us() {
 
 bool SimWorld::wait_for_time(std::int64_t t_us, std::int64_t wall_timeout_us) {
   std::unique_lock<std::mutex> lock(mu_);
-  return cv_.wait_for(lock, std::chrono::microseconds(std::max<std::int64_t>(0, wall_timeout_us)),
-                      [&] { return closed_ || world_.now_us() >= t_us; }) &&
-         !closed_;
+  return cv_.wait_for(lock, std::chrono::microseconds(std::max<std::int64_t>(0, wall_timeout_us)), [&] {
+    return closed_ || world_.now_us() >= t_us;
+  }) && !closed_;
 }
 
 void SimWorld::close() {
@@ -64,9 +64,8 @@ ErrorCode SimServoOutput::write_pulses_us(std::span<const std::uint16_t> pulses_
 void SimServoOutput::stop() noexcept { started_ = false; }
 
 SimCamera::SimCamera(std::shared_ptr<SimWorld> world, CameraId id) : world_(std::move(world)), id_(id) {
-  const CameraSpec spec = world_->with([&](World& w) {
-    return id_ == CameraId::kEffector ? w.config().effector : w.config().shelf_camera;
-  });
+  const CameraSpec spec = world_->with(
+      [&](World& w) { return id_ == CameraId::kEffector ? w.config().effector : w.config().shelf_camera; });
   cfg_.width = spec.width;
   cfg_.height = spec.height;
   cfg_.format = hal::PixelFormat::kRgb24;
@@ -77,7 +76,8 @@ Result<hal::CameraConfig> SimCamera::configure(const hal::CameraConfig& requeste
   if (started_) return make_error(ErrorCode::kInvalidArgument, "sim camera: configure() while started; stop() first");
   if (requested.width < 16 || requested.height < 16 || requested.width > 4096 || requested.height > 4096)
     return make_error(ErrorCode::kInvalidArgument, "sim camera: width/height must be in [16, 4096], got " +
-                                                       std::to_string(requested.width) + "x" + std::to_string(requested.height));
+                                                       std::to_string(requested.width) + "x" +
+                                                       std::to_string(requested.height));
   if (!(requested.fps > 0.0 && requested.fps <= 1000.0))
     return make_error(ErrorCode::kInvalidArgument, "sim camera: fps must be in (0, 1000]");
   hal::CameraConfig applied = requested;

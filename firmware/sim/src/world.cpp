@@ -46,20 +46,28 @@ std::uint64_t bits(double d) noexcept {
 
 std::string_view to_string(Support s) noexcept {
   switch (s) {
-    case Support::kTable: return "table";
-    case Support::kShelf: return "shelf";
-    case Support::kHeld: return "held";
-    case Support::kFloor: return "floor";
+    case Support::kTable:
+      return "table";
+    case Support::kShelf:
+      return "shelf";
+    case Support::kHeld:
+      return "held";
+    case Support::kFloor:
+      return "floor";
   }
   return "?";
 }
 
 Status ShelfGeometry::validate() const {
   if (count < 1 || count > 8) return make_error(ErrorCode::kInvalidArgument, "shelf.count: must be in [1, 8]");
-  if (!(x_max_m > x_min_m + 0.1)) return make_error(ErrorCode::kInvalidArgument, "shelf.x_min_m/x_max_m: need at least 0.1 m width");
-  if (!(y_back_m > y_front_m + 0.05)) return make_error(ErrorCode::kInvalidArgument, "shelf.y_front_m/y_back_m: need at least 0.05 m depth");
-  if (!(spacing_m > board_thickness_m + 0.03)) return make_error(ErrorCode::kInvalidArgument, "shelf.spacing_m: must exceed board_thickness_m + 0.03 m");
-  if (!(board_thickness_m > 0.0)) return make_error(ErrorCode::kInvalidArgument, "shelf.board_thickness_m: must be > 0");
+  if (!(x_max_m > x_min_m + 0.1))
+    return make_error(ErrorCode::kInvalidArgument, "shelf.x_min_m/x_max_m: need at least 0.1 m width");
+  if (!(y_back_m > y_front_m + 0.05))
+    return make_error(ErrorCode::kInvalidArgument, "shelf.y_front_m/y_back_m: need at least 0.05 m depth");
+  if (!(spacing_m > board_thickness_m + 0.03))
+    return make_error(ErrorCode::kInvalidArgument, "shelf.spacing_m: must exceed board_thickness_m + 0.03 m");
+  if (!(board_thickness_m > 0.0))
+    return make_error(ErrorCode::kInvalidArgument, "shelf.board_thickness_m: must be > 0");
   return {};
 }
 
@@ -96,10 +104,12 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
   Rng rng = Rng(scenario.seed).fork(0x4C49474854ULL);  // "LIGHT"
   const double v = cfg.lighting_variation;
   w.lighting_ = cfg.lighting;
-  const double az = deg_to_rad(rng.uniform(-35.0, 35.0) * v) + std::atan2(cfg.lighting.to_light.y(), cfg.lighting.to_light.x());
+  const double az =
+      deg_to_rad(rng.uniform(-35.0, 35.0) * v) + std::atan2(cfg.lighting.to_light.y(), cfg.lighting.to_light.x());
   const Eigen::Vector3d base = cfg.lighting.to_light.normalized();
   const double el = std::asin(std::clamp(base.z(), -1.0, 1.0)) + deg_to_rad(rng.uniform(-12.0, 12.0) * v);
-  w.lighting_.to_light = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)).normalized();
+  w.lighting_.to_light =
+      Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)).normalized();
   w.lighting_.ambient = std::max(0.05, cfg.lighting.ambient * (1.0 + rng.uniform(-0.15, 0.15) * v));
   w.lighting_.diffuse = std::max(0.05, cfg.lighting.diffuse * (1.0 + rng.uniform(-0.15, 0.15) * v));
   const double warm = rng.uniform(-0.06, 0.06) * v;  // + = warmer (tungsten), - = cooler (daylight)
@@ -108,7 +118,8 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
   for (std::size_t i = 0; i < scenario.objects.size(); ++i) {
     const ObjectPlacement& p = scenario.objects[i];
     auto idx = find_object(p.name);
-    if (!idx) return make_error(ErrorCode::kNotFound, "scenario.objects[" + std::to_string(i) + "]: " + idx.error().message);
+    if (!idx)
+      return make_error(ErrorCode::kNotFound, "scenario.objects[" + std::to_string(i) + "]: " + idx.error().message);
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.yaw_deg))
       return make_error(ErrorCode::kInvalidArgument, "scenario.objects[" + std::to_string(i) + "]: non-finite pose");
     ObjectState o;
@@ -126,15 +137,20 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
   const ShelfGeometry& s = cfg.shelf;
   w.scenery_.push_back(scenery_box(0.0, 0.60, 0.0, 0.40, -0.03, 0.0, cfg.table_colour, cfg.table_texture));
   const double t = s.board_thickness_m;
-  w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, kFloorZ, s.bottom_z_m - t, kShelfBackColour));
+  w.scenery_.push_back(
+      scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, kFloorZ, s.bottom_z_m - t, kShelfBackColour));
   for (int k = 0; k < s.count; ++k) {
     const double top = s.board_top_z(k);
     w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, top - t, top, kShelfColour));
   }
-  w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, s.roof_z(), s.roof_z() + t, kShelfColour));
-  w.scenery_.push_back(scenery_box(s.x_min_m - t, s.x_min_m, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
-  w.scenery_.push_back(scenery_box(s.x_max_m, s.x_max_m + t, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
-  w.scenery_.push_back(scenery_box(s.x_min_m, s.x_max_m, s.y_back_m, s.y_back_m + t, s.bottom_z_m, s.roof_z(), kShelfBackColour));
+  w.scenery_.push_back(
+      scenery_box(s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, s.roof_z(), s.roof_z() + t, kShelfColour));
+  w.scenery_.push_back(
+      scenery_box(s.x_min_m - t, s.x_min_m, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
+  w.scenery_.push_back(
+      scenery_box(s.x_max_m, s.x_max_m + t, s.y_front_m, s.y_back_m, s.bottom_z_m - t, s.roof_z() + t, kShelfColour));
+  w.scenery_.push_back(
+      scenery_box(s.x_min_m, s.x_max_m, s.y_back_m, s.y_back_m + t, s.bottom_z_m, s.roof_z(), kShelfBackColour));
   w.scenery_.push_back(scenery_box(-1.5, 2.1, -1.5, 1.3, kFloorZ - 0.02, kFloorZ, kFloorColour));
   return w;
 }
@@ -218,7 +234,8 @@ void World::update_grasp(double prev_open_m, double open_m) noexcept {
     push_event(GraspEvent{GraspEvent::Kind::kCaptured, now_us_, best, best_check, Support::kHeld, -1});
   } else if (open_m < g.min_grip_m && prev_open_m >= g.min_grip_m) {
     // Closed on nothing holdable: report the nearest object's reason.
-    push_event(GraspEvent{GraspEvent::Kind::kMissed, now_us_, best_d < 0.15 ? best : -1, best_check, Support::kTable, -1});
+    push_event(
+        GraspEvent{GraspEvent::Kind::kMissed, now_us_, best_d < 0.15 ? best : -1, best_check, Support::kTable, -1});
   }
 }
 
@@ -330,7 +347,8 @@ void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
     const Pose c = claw_pose(g, q);
     const Pose pivot{c.R, c.t - c.R * Eigen::Vector3d(0, g.wrist_to_jaw_m, 0)};
     DrawItem wrist;
-    wrist.pose = pivot * Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0.5 * (g.wrist_to_jaw_m - 0.5 * g.jaw_length_m), 0)};
+    wrist.pose = pivot * Pose{Eigen::Matrix3d::Identity(),
+                              Eigen::Vector3d(0, 0.5 * (g.wrist_to_jaw_m - 0.5 * g.jaw_length_m), 0)};
     wrist.size_m = {0.05, g.wrist_to_jaw_m - 0.5 * g.jaw_length_m, 0.04};
     wrist.colour = kArmColour;
     items.push_back(wrist);
@@ -383,10 +401,14 @@ WorkspaceLayout World::workspace_layout() const {
   layout.x_max = std::clamp(norm({s.x_max_m, s.y_front_m, s.bottom_z_m}).x(), 0.0, 1.0);
   for (int k = 0; k < s.count; ++k) {
     ShelfBand b;
-    if (s.count == 3) b.name = k == 0 ? "top" : k == 1 ? "middle" : "bottom";
-    else if (k == 0) b.name = "top";
-    else if (k == s.count - 1) b.name = "bottom";
-    else b.name = "shelf " + std::to_string(k + 1);
+    if (s.count == 3)
+      b.name = k == 0 ? "top" : k == 1 ? "middle" : "bottom";
+    else if (k == 0)
+      b.name = "top";
+    else if (k == s.count - 1)
+      b.name = "bottom";
+    else
+      b.name = "shelf " + std::to_string(k + 1);
     const double lo = s.board_top_z(k);
     const double hi = k == 0 ? s.roof_z() : s.board_top_z(k - 1) - s.board_thickness_m;
     b.y_min = std::clamp(norm({xm, s.y_front_m, hi}).y(), 0.0, 1.0);

@@ -67,7 +67,8 @@ class Conversation {
         done = true;
       });
       if (!wait(done)) return timeout("waiting for the server");
-      if (ec) return make_error(ErrorCode::kIo, ec == asio::error::eof ? "the server closed the connection" : ec.message());
+      if (ec)
+        return make_error(ErrorCode::kIo, ec == asio::error::eof ? "the server closed the connection" : ec.message());
       decoder_.feed(buf_.data(), n);
     }
   }

@@ -20,10 +20,11 @@ namespace {
 
 Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   constexpr std::string_view p = "link";
-  if (auto s = check_known_keys(j, p, {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions",
-                                       "heartbeat_period_ms", "heartbeat_miss_limit", "handshake_timeout_ms",
-                                       "frame_timeout_ms", "max_payload", "max_errors_per_session", "max_image_width",
-                                       "max_image_height", "io_threads"});
+  if (auto s = check_known_keys(
+          j, p,
+          {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions", "heartbeat_period_ms",
+           "heartbeat_miss_limit", "handshake_timeout_ms", "frame_timeout_ms", "max_payload", "max_errors_per_session",
+           "max_image_width", "max_image_height", "io_threads"});
       !s) {
     return s;
   }
@@ -70,16 +71,17 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
 Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
   ServeConfig c;
   constexpr std::string_view p = "config";
-  if (auto s = check_known_keys(j, p, {"log_level", "stats_interval_s", "link", "detector", "gdino", "similarity", "task",
-                                       "planner"});
+  if (auto s = check_known_keys(
+          j, p, {"log_level", "stats_interval_s", "link", "detector", "gdino", "similarity", "task", "planner"});
       !s) {
     return s.error();
   }
   Status s;
   if (!(s = read_string(j, p, "log_level", 16, c.log_level))) return s.error();
   if (!is_log_level(c.log_level)) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "log_level: must be one of trace, debug, info, warn, error, critical, off; got \"" + c.log_level + "\"");
+    return make_error(
+        ErrorCode::kInvalidArgument,
+        "log_level: must be one of trace, debug, info, warn, error, critical, off; got \"" + c.log_level + "\"");
   }
   if (!(s = read_int(j, p, "stats_interval_s", 0, 86'400, c.stats_interval_s))) return s.error();
   if (auto it = j.find("link"); it != j.end()) {
@@ -87,7 +89,8 @@ Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
   }
   if (!(s = read_string(j, p, "detector", 16, c.detector))) return s.error();
   if (c.detector != "embedded" && c.detector != "gdino") {
-    return make_error(ErrorCode::kInvalidArgument, "detector: must be \"embedded\" or \"gdino\", got \"" + c.detector + "\"");
+    return make_error(ErrorCode::kInvalidArgument,
+                      "detector: must be \"embedded\" or \"gdino\", got \"" + c.detector + "\"");
   }
   if (auto it = j.find("gdino"); it != j.end()) c.gdino = *it;
   if (auto it = j.find("similarity"); it != j.end()) {
@@ -101,8 +104,9 @@ Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
     } else if (norm == "max_over_matched_pairs") {
       c.server.similarity.normalization = perception::Normalization::kMaxOverMatchedPairs;
     } else {
-      return make_error(ErrorCode::kInvalidArgument,
-                        "similarity.normalization: must be \"divide_by_two\" or \"max_over_matched_pairs\", got \"" + norm + "\"");
+      return make_error(
+          ErrorCode::kInvalidArgument,
+          "similarity.normalization: must be \"divide_by_two\" or \"max_over_matched_pairs\", got \"" + norm + "\"");
     }
   }
   if (auto it = j.find("task"); it != j.end()) {
@@ -111,7 +115,8 @@ Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
     if (!(s = read_string(*it, pt, "instruction", kMaxInstructionChars, c.task_instruction))) return s.error();
     if (!(s = read_string(*it, pt, "planner", 8, c.task_planner))) return s.error();
     if (c.task_planner != "rules" && c.task_planner != "llm") {
-      return make_error(ErrorCode::kInvalidArgument, "task.planner: must be \"rules\" or \"llm\", got \"" + c.task_planner + "\"");
+      return make_error(ErrorCode::kInvalidArgument,
+                        "task.planner: must be \"rules\" or \"llm\", got \"" + c.task_planner + "\"");
     }
     if (!(s = read_bool(*it, pt, "fallback_rules", c.task_fallback_rules))) return s.error();
   }

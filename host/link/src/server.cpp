@@ -15,8 +15,8 @@
 #include <unordered_set>
 #include <variant>
 
-#include <boost/asio.hpp>
 #include <spdlog/spdlog.h>
+#include <boost/asio.hpp>
 
 #include "grasp/link/handshake.hpp"
 
@@ -42,9 +42,8 @@ struct Counters {
   Counter connections_accepted{0}, connections_refused{0}, sessions_up{0}, sessions_closed{0}, active_connections{0},
       live_session_objects{0}, handshake_failures{0}, handshake_timeouts{0}, slow_peer_timeouts{0},
       heartbeat_timeouts{0}, protocol_errors{0}, frames_received{0}, frames_processed{0}, frames_inline{0},
-      frames_handed_off{0}, frames_dropped{0},
-      jpeg_errors{0}, detector_errors{0}, detections_sent{0}, tasks_sent{0}, operator_tasks{0},
-      telemetry_received{0};
+      frames_handed_off{0}, frames_dropped{0}, jpeg_errors{0}, detector_errors{0}, detections_sent{0}, tasks_sent{0},
+      operator_tasks{0}, telemetry_received{0};
   std::array<Counter, 32> by_code{};
   void error(ErrorCode code) {
     bump(protocol_errors);
@@ -254,11 +253,13 @@ struct Worker {
                 std::uint32_t id, const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes) {
     const std::int64_t t0 = now_us();
     auto frame = proto::parse_frame_view(job.payload);
-    if (!frame) return proto::ErrorMsg{frame.error().code, "frame " + std::to_string(job.sequence) + ": " + frame.error().message};
+    if (!frame)
+      return proto::ErrorMsg{frame.error().code,
+                             "frame " + std::to_string(job.sequence) + ": " + frame.error().message};
     if (auto s = jpeg->decode(frame->jpeg, image); !s) {
       bump(counters->jpeg_errors);
-      return proto::ErrorMsg{s.error().code, "frame " + std::to_string(job.sequence) + ": corrupt JPEG: " +
-                                                 s.error().message.substr(0, 512)};
+      return proto::ErrorMsg{s.error().code, "frame " + std::to_string(job.sequence) +
+                                                 ": corrupt JPEG: " + s.error().message.substr(0, 512)};
     }
     const std::int64_t t1 = now_us();
     proto::DetectionsMsg msg;
@@ -275,7 +276,8 @@ struct Worker {
       if (msg.detections.size() > proto::kMaxDetections) msg.detections.resize(proto::kMaxDetections);
     }
     if (frame->camera == CameraId::kShelf && g && !boxes.empty()) {
-      msg.goal_similarity = perception::goal_similarity(boxes, std::span<const Detection>(msg.detections), similarity).score;
+      msg.goal_similarity =
+          perception::goal_similarity(boxes, std::span<const Detection>(msg.detections), similarity).score;
     }
     const std::int64_t t2 = now_us();
     msg.timings.receive_us = job.receive_us;
@@ -370,7 +372,12 @@ class Session : public std::enable_shared_from_this<Session> {
   enum class State { kHandshake, kConfirming, kUp, kClosed };
 
   Session(Server::Impl& srv, tcp::socket socket, std::uint64_t id)
-      : srv_(srv), c_(srv.counters), socket_(std::move(socket)), timer_(srv.net), id_(id), peer_(describe(socket_)),
+      : srv_(srv),
+        c_(srv.counters),
+        socket_(std::move(socket)),
+        timer_(srv.net),
+        id_(id),
+        peer_(describe(socket_)),
         watchdog_(srv.cfg.heartbeat) {
     bump(c_->live_session_objects);
   }
@@ -451,7 +458,8 @@ class Session : public std::enable_shared_from_this<Session> {
     // Invariant: !writing_ implies tx_ is empty, so behind a write in flight the reply just queues
     // (enqueue_locked starts no asio operation then: those belong to the network thread).
     if (writing_) {
-      if (!enqueue_locked(std::move(bytes), measure_from_us)) post_close("peer is not reading its replies (send queue full)");
+      if (!enqueue_locked(std::move(bytes), measure_from_us))
+        post_close("peer is not reading its replies (send queue full)");
       return;
     }
     const ssize_t n = ::send(socket_.native_handle(), bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
@@ -528,11 +536,12 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void read() {
-    socket_.async_read_some(asio::buffer(rx_), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
-      if (self->state_ == State::kClosed) return;
-      if (ec) return self->close(ec == asio::error::eof ? std::string("peer closed") : "read: " + ec.message());
-      self->on_bytes(n);
-    });
+    socket_.async_read_some(
+        asio::buffer(rx_), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+          if (self->state_ == State::kClosed) return;
+          if (ec) return self->close(ec == asio::error::eof ? std::string("peer closed") : "read: " + ec.message());
+          self->on_bytes(n);
+        });
   }
 
   void on_bytes(std::size_t n) {
@@ -594,10 +603,14 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void handle(proto::RawMessage raw, std::uint64_t receive_us) {
     switch (state_) {
-      case State::kHandshake: return on_hello(raw);
-      case State::kConfirming: return on_confirmed(std::move(raw), receive_us);
-      case State::kUp: return on_message(std::move(raw), receive_us);
-      case State::kClosed: return;
+      case State::kHandshake:
+        return on_hello(raw);
+      case State::kConfirming:
+        return on_confirmed(std::move(raw), receive_us);
+      case State::kUp:
+        return on_message(std::move(raw), receive_us);
+      case State::kClosed:
+        return;
     }
   }
 
@@ -609,7 +622,8 @@ class Session : public std::enable_shared_from_this<Session> {
       send_error_and_close(code, "handshake: " + why);
     };
     if (raw.header.type != proto::MessageType::kHello) {
-      return fail(ErrorCode::kInvalidArgument, std::string("expected hello, got ") + std::string(proto::to_string(raw.header.type)));
+      return fail(ErrorCode::kInvalidArgument,
+                  std::string("expected hello, got ") + std::string(proto::to_string(raw.header.type)));
     }
     auto hello = proto::parse_hello(raw.payload);
     if (!hello) return fail(hello.error().code, hello.error().message);
@@ -735,17 +749,19 @@ class Session : public std::enable_shared_from_this<Session> {
     if (auto* task = std::get_if<proto::TaskMsg>(&*parsed); task && operator_) {
       bump(c_->operator_tasks);
       const Status s = srv_.deliver_task(robot_, *task);
-      send_msg(s ? proto::ErrorMsg{ErrorCode::kOk, "task " + std::to_string(task->task_id) + " sent to robot '" + robot_ + "'"}
+      send_msg(s ? proto::ErrorMsg{ErrorCode::kOk,
+                                   "task " + std::to_string(task->task_id) + " sent to robot '" + robot_ + "'"}
                  : proto::ErrorMsg{s.error().code, s.error().message});
       return;
     }
     if (auto* err = std::get_if<proto::ErrorMsg>(&*parsed)) {
-      spdlog::warn("{} '{}' reported {}: {}", operator_ ? "operator" : "robot", robot_, to_string(err->code), err->message);
+      spdlog::warn("{} '{}' reported {}: {}", operator_ ? "operator" : "robot", robot_, to_string(err->code),
+                   err->message);
       return;
     }
     on_decode_error(make_error(ErrorCode::kUnknownType, std::string("unexpected ") +
-                                                           std::string(proto::to_string(type)) + " from " +
-                                                           (operator_ ? "an operator" : "a robot")));
+                                                            std::string(proto::to_string(type)) + " from " +
+                                                            (operator_ ? "an operator" : "a robot")));
   }
 
   // Network thread: encodes under the write lock (the encoder's sequence numbers and the socket
@@ -824,7 +840,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::int64_t accepted_us_ = 0;
   std::int64_t partial_since_us_ = -1;
   std::vector<std::uint8_t> rx_ = std::vector<std::uint8_t>(kReadChunk);
-  std::mutex tx_mu_;      // guards encoder_, tx_, writing_, closed_ and writes to socket_
+  std::mutex tx_mu_;  // guards encoder_, tx_, writing_, closed_ and writes to socket_
   std::deque<Out> tx_;
   bool writing_ = false;  // an async_write (or a reserved rest of a worker's write) is in flight
   bool closed_ = false;   // state_ == kClosed, readable by the worker under tx_mu_
@@ -913,8 +929,8 @@ Status Server::start() {
   if (!ec) d.acceptor.bind(ep, ec);
   if (!ec) d.acceptor.listen(asio::socket_base::max_listen_connections, ec);
   if (ec) {
-    return make_error(ErrorCode::kIo, "link: cannot listen on " + d.cfg.bind_address + ":" + std::to_string(d.cfg.port) +
-                                          ": " + ec.message());
+    return make_error(ErrorCode::kIo, "link: cannot listen on " + d.cfg.bind_address + ":" +
+                                          std::to_string(d.cfg.port) + ": " + ec.message());
   }
   d.bound_port.store(d.acceptor.local_endpoint().port());
   d.guard.emplace(d.io.get_executor());

@@ -57,14 +57,13 @@ struct Synonym {
   std::string_view colour;
 };
 constexpr std::array<Synonym, 31> kColourWords = {{
-    {"red", "red"},         {"crimson", "red"},     {"scarlet", "red"},     {"orange", "orange"},
-    {"yellow", "yellow"},   {"gold", "yellow"},     {"golden", "yellow"},   {"green", "green"},
-    {"lime", "lime"},       {"cyan", "cyan"},       {"teal", "cyan"},       {"turquoise", "cyan"},
-    {"blue", "blue"},       {"navy", "blue"},       {"purple", "purple"},   {"violet", "purple"},
-    {"pink", "pink"},       {"magenta", "magenta"}, {"fuchsia", "magenta"}, {"brown", "brown"},
-    {"white", "white"},     {"black", "black"},     {"grey", "grey"},       {"gray", "grey"},
-    {"silver", "grey"},     {"metal", "grey"},      {"metallic", "grey"},   {"steel", "grey"},
-    {"chrome", "grey"},     {"aluminium", "grey"},  {"aluminum", "grey"},
+    {"red", "red"},       {"crimson", "red"},    {"scarlet", "red"},     {"orange", "orange"},   {"yellow", "yellow"},
+    {"gold", "yellow"},   {"golden", "yellow"},  {"green", "green"},     {"lime", "lime"},       {"cyan", "cyan"},
+    {"teal", "cyan"},     {"turquoise", "cyan"}, {"blue", "blue"},       {"navy", "blue"},       {"purple", "purple"},
+    {"violet", "purple"}, {"pink", "pink"},      {"magenta", "magenta"}, {"fuchsia", "magenta"}, {"brown", "brown"},
+    {"white", "white"},   {"black", "black"},    {"grey", "grey"},       {"gray", "grey"},       {"silver", "grey"},
+    {"metal", "grey"},    {"metallic", "grey"},  {"steel", "grey"},      {"chrome", "grey"},     {"aluminium", "grey"},
+    {"aluminum", "grey"},
 }};
 
 int colour_index(std::string_view name) {
@@ -136,13 +135,15 @@ QueryPlan parse_query(std::string_view query) {
   // "black and yellow screwdriver" names ONE object with both colours; "red and blue blocks"
   // (plural) or "red or blue" name a union. Irregular plurals count as singular here.
   const std::string& last = words.empty() ? std::string() : words.back();
-  const bool plural = last.size() > 2 && last.back() == 's' && !word_in(last, {"scissors", "pliers", "glasses", "tongs"});
+  const bool plural =
+      last.size() > 2 && last.back() == 's' && !word_in(last, {"scissors", "pliers", "glasses", "tongs"});
   plan.all_colours = plan.colours.size() > 1 && said_and && !said_or && !plural;
   plan.groundable = !plan.colours.empty();
   if (!plan.groundable) {
-    plan.reason = "no colour or material word the embedded detector can ground (red, orange, yellow, green, lime, "
-                  "cyan, blue, purple, pink, magenta, brown, white, black, grey/silver/metal); configure a "
-                  "GroundingDINO model for this query";
+    plan.reason =
+        "no colour or material word the embedded detector can ground (red, orange, yellow, green, lime, "
+        "cyan, blue, purple, pink, magenta, brown, white, black, grey/silver/metal); configure a "
+        "GroundingDINO model for this query";
   }
   return plan;
 }
@@ -222,8 +223,8 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
   // Otherwise (a wood table) nothing grey is background.
   const double frame_px = static_cast<double>(mask.rows) * mask.cols;
   if (largest < kGreySurfaceFraction * frame_px && static_cast<double>(grey_px) < 0.4 * frame_px) return 0.0;
-  const auto threshold = static_cast<std::uint32_t>(
-      std::max({1.0, bin_fraction * frame_px, 0.1 * static_cast<double>(largest)}));
+  const auto threshold =
+      static_cast<std::uint32_t>(std::max({1.0, bin_fraction * frame_px, 0.1 * static_cast<double>(largest)}));
   bool any = false;
   for (int vb = 0; vb < kToneVBins; ++vb) {
     for (int cb = 0; cb < kToneCBins; ++cb) {
@@ -232,7 +233,8 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
       for (int dv = -1; dv <= 1; ++dv)
         for (int dc = -1; dc <= 1; ++dc) {
           const int v2 = vb + dv, c2 = cb + dc;
-          if (v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins) bg[static_cast<std::size_t>(v2 * kToneCBins + c2)] = 1;
+          if (v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins)
+            bg[static_cast<std::size_t>(v2 * kToneCBins + c2)] = 1;
         }
     }
   }
@@ -255,7 +257,8 @@ double remove_grey_background(const cv::Mat& small_rgb, const cv::Mat& hsv, cv::
         for (int dc = -3; dc <= 3 && !near; ++dc) {
           if (dv < -1 && std::abs(dc) > 1) continue;  // in shade: darker, same chroma
           const int v2 = vb - dv, c2 = cb + dc;
-          near = v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins && primary[static_cast<std::size_t>(v2 * kToneCBins + c2)] != 0;
+          near = v2 >= 0 && v2 < kToneVBins && c2 >= 0 && c2 < kToneCBins &&
+                 primary[static_cast<std::size_t>(v2 * kToneCBins + c2)] != 0;
         }
       if (near) bg[i] = 1;
     }
@@ -315,9 +318,9 @@ const QueryPlan& EmbeddedDetector::plan_for(const std::string& query) {
 
 Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, std::span<const std::string> queries) {
   if (!image.valid())
-    return make_error(ErrorCode::kInvalidArgument, "embedded detector: image " + std::to_string(image.width) + "x" +
-                                                       std::to_string(image.height) + " with " +
-                                                       std::to_string(image.pixels.size()) + " bytes is not valid RGB8");
+    return make_error(ErrorCode::kInvalidArgument,
+                      "embedded detector: image " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                          " with " + std::to_string(image.pixels.size()) + " bytes is not valid RGB8");
   std::vector<Detection> out;
   Work& w = *work_;
   bool converted = false;
@@ -372,10 +375,14 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
         }
         w.have_mask[ci] = true;
       }
-      if (k == 0) w.colour_masks[ci].copyTo(w.mask);
-      else cv::bitwise_or(w.mask, w.colour_masks[ci], w.mask);
-      if (col.kind == Kind::kChromatic) chromatic = true;
-      else achromatic = col.kind;
+      if (k == 0)
+        w.colour_masks[ci].copyTo(w.mask);
+      else
+        cv::bitwise_or(w.mask, w.colour_masks[ci], w.mask);
+      if (col.kind == Kind::kChromatic)
+        chromatic = true;
+      else
+        achromatic = col.kind;
       if (col.kind == Kind::kGrey) grey = true;
     }
     cv::morphologyEx(w.mask, w.tmp, cv::MORPH_OPEN, w.morph_kernel);
@@ -491,7 +498,8 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
           case QueryPlan::Shape::kElongated:
             if (aspect < 1.4) continue;
             break;
-          case QueryPlan::Shape::kAny: break;
+          case QueryPlan::Shape::kAny:
+            break;
         }
       }
       if (plan.size == QueryPlan::Size::kSmall && frac > config_.small_max_fraction) continue;
@@ -501,10 +509,14 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
       double strength = 0.0;
       // Saturation relative to what a clearly coloured object shows (pink and brown are
       // desaturated by nature): a full-strength match at S >= 0.45.
-      if (chromatic) strength = std::min(1.0, mean_s / 0.45);
-      else if (achromatic == Kind::kWhite) strength = mean_v;
-      else if (achromatic == Kind::kBlack) strength = 1.0 - mean_v;
-      else strength = 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
+      if (chromatic)
+        strength = std::min(1.0, mean_s / 0.45);
+      else if (achromatic == Kind::kWhite)
+        strength = mean_v;
+      else if (achromatic == Kind::kBlack)
+        strength = 1.0 - mean_v;
+      else
+        strength = 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
       const double logit =
           std::clamp((0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength) * shape_gain * colour_gain, 0.0, 1.0);
       if (logit < config_.min_logit) continue;

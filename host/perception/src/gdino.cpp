@@ -2,8 +2,8 @@
 // is in gdino_text.cpp; this file only converts buffers to tensors and runs the module.
 #include "grasp/perception/gdino.hpp"
 
-#include <torch/script.h>
 #include <torch/cuda.h>
+#include <torch/script.h>
 
 #include <array>
 #include <chrono>
@@ -13,8 +13,8 @@
 namespace grasp::perception {
 namespace {
 
-constexpr std::array<const char*, 6> kInputNames = {"img", "input_ids", "attention_mask", "position_ids",
-                                                    "token_type_ids", "text_token_mask"};
+constexpr std::array<const char*, 6> kInputNames = {"img",          "input_ids",      "attention_mask",
+                                                    "position_ids", "token_type_ids", "text_token_mask"};
 
 double us_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
@@ -62,8 +62,8 @@ struct GdinoDetector::Impl {
       return make_error(ErrorCode::kInternal, where() + ": forward failed: " + msg);
     }
     torch::Tensor lt, bt;
-    if (outv.isTuple() && outv.toTupleRef().elements().size() >= 2 &&
-        outv.toTupleRef().elements()[0].isTensor() && outv.toTupleRef().elements()[1].isTensor()) {
+    if (outv.isTuple() && outv.toTupleRef().elements().size() >= 2 && outv.toTupleRef().elements()[0].isTensor() &&
+        outv.toTupleRef().elements()[1].isTensor()) {
       lt = outv.toTupleRef().elements()[0].toTensor();
       bt = outv.toTupleRef().elements()[1].toTensor();
     } else if (outv.isGenericDict()) {
@@ -167,13 +167,12 @@ Result<std::unique_ptr<GdinoDetector>> GdinoDetector::create(const GdinoConfig& 
   } catch (const std::exception& e) {
     std::string msg = e.what();
     if (auto nl = msg.find('\n'); nl != std::string::npos) msg.resize(nl);
-    return make_error(ErrorCode::kInvalidArgument,
-                      "GroundingDINO model " + config.model.string() + ": not a loadable TorchScript file (" + msg + ")");
+    return make_error(ErrorCode::kInvalidArgument, "GroundingDINO model " + config.model.string() +
+                                                       ": not a loadable TorchScript file (" + msg + ")");
   }
   // The schema tells input count and names without running anything.
   auto method = impl->module.find_method("forward");
-  if (!method)
-    return make_error(ErrorCode::kUnsupported, impl->where() + ": wrong signature: no forward method");
+  if (!method) return make_error(ErrorCode::kUnsupported, impl->where() + ": wrong signature: no forward method");
   const auto& args = method->function().getSchema().arguments();
   std::string got;
   for (std::size_t i = 1; i < args.size(); ++i) {
@@ -183,9 +182,10 @@ Result<std::unique_ptr<GdinoDetector>> GdinoDetector::create(const GdinoConfig& 
   bool names_ok = args.size() == kInputNames.size() + 1;
   for (std::size_t i = 0; names_ok && i < kInputNames.size(); ++i) names_ok = args[i + 1].name() == kInputNames[i];
   if (!names_ok)
-    return make_error(ErrorCode::kUnsupported,
-                      impl->where() + ": wrong signature: forward takes (" + got +
-                          "); expected (img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)");
+    return make_error(
+        ErrorCode::kUnsupported,
+        impl->where() + ": wrong signature: forward takes (" + got +
+            "); expected (img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)");
   if (config.dry_run_on_load) {
     const std::vector<std::string> probe = {"object"};
     CaptionOptions copt;

@@ -15,9 +15,9 @@ Error bad(const std::string& key, const std::string& what) {
 Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j) {
   if (!j.is_object()) return bad("", "must be an object");
   GdinoConfig c;
-  static const char* kKnown[] = {"model",         "vocab",          "device",  "input_width",
-                                 "input_height",  "text_length",    "box_threshold", "text_threshold",
-                                 "nms_iou",       "max_detections", "dry_run_on_load"};
+  static const char* kKnown[] = {"model",        "vocab",          "device",         "input_width",
+                                 "input_height", "text_length",    "box_threshold",  "text_threshold",
+                                 "nms_iou",      "max_detections", "dry_run_on_load"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (std::find(std::begin(kKnown), std::end(kKnown), it.key()) == std::end(kKnown))
       return bad(it.key(), "unknown key");
@@ -31,7 +31,8 @@ Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j) {
   if (j.contains("device")) {
     if (!j["device"].is_string()) return bad("device", "must be \"cpu\" or \"cuda\"");
     c.device = j["device"].get<std::string>();
-    if (c.device != "cpu" && !c.device.starts_with("cuda")) return bad("device", "must be \"cpu\" or \"cuda[:N]\", got \"" + c.device + "\"");
+    if (c.device != "cpu" && !c.device.starts_with("cuda"))
+      return bad("device", "must be \"cpu\" or \"cuda[:N]\", got \"" + c.device + "\"");
   }
   auto int_in = [&](const char* key, long long lo, long long hi, auto& dst) -> Status {
     if (!j.contains(key)) return {};
@@ -47,12 +48,12 @@ Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j) {
     dst = j[key].get<double>();
     return {};
   };
-  for (Status s : {int_in("input_width", 32, 4096, c.input_width), int_in("input_height", 32, 4096, c.input_height),
-                   int_in("text_length", 0, static_cast<long long>(kGdinoMaxTextLen), c.text_length),
-                   int_in("max_detections", 1, 900, c.post.max_detections),
-                   num_in("box_threshold", 0.0, 1.0, c.post.box_threshold),
-                   num_in("text_threshold", 0.0, 1.0, c.post.text_threshold),
-                   num_in("nms_iou", 0.0, 1.0, c.post.nms_iou)}) {
+  for (Status s :
+       {int_in("input_width", 32, 4096, c.input_width), int_in("input_height", 32, 4096, c.input_height),
+        int_in("text_length", 0, static_cast<long long>(kGdinoMaxTextLen), c.text_length),
+        int_in("max_detections", 1, 900, c.post.max_detections),
+        num_in("box_threshold", 0.0, 1.0, c.post.box_threshold),
+        num_in("text_threshold", 0.0, 1.0, c.post.text_threshold), num_in("nms_iou", 0.0, 1.0, c.post.nms_iou)}) {
     if (!s) return s.error();
   }
   if (j.contains("dry_run_on_load")) {

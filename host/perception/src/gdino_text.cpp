@@ -92,9 +92,8 @@ Result<EncodedCaption> encode_caption(const WordPieceTokenizer& tok, std::span<c
 }
 
 std::vector<Detection> postprocess(std::span<const float> logits, std::size_t logit_stride,
-                                   std::span<const float> boxes, std::size_t num_queries,
-                                   const EncodedCaption& caption, std::span<const std::string> queries,
-                                   const PostprocessOptions& options) {
+                                   std::span<const float> boxes, std::size_t num_queries, const EncodedCaption& caption,
+                                   std::span<const std::string> queries, const PostprocessOptions& options) {
   std::vector<Detection> out;
   const std::size_t L = std::min(caption.real_tokens, logit_stride);
   if (logits.size() < num_queries * logit_stride || boxes.size() < num_queries * 4) return out;

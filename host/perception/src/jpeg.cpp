@@ -24,8 +24,14 @@ Result<bool> is_progressive(std::span<const std::uint8_t> d) {
   while (i + 4 <= d.size()) {
     if (d[i] != 0xFF) return make_error(ErrorCode::kInvalidArgument, "JPEG: corrupt marker structure");
     const std::uint8_t m = d[i + 1];
-    if (m == 0xFF) { ++i; continue; }  // fill byte
-    if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) { i += 2; continue; }
+    if (m == 0xFF) {
+      ++i;
+      continue;
+    }  // fill byte
+    if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {
+      i += 2;
+      continue;
+    }
     const std::size_t len = (static_cast<std::size_t>(d[i + 2]) << 8) | d[i + 3];
     if (len < 2) return make_error(ErrorCode::kInvalidArgument, "JPEG: corrupt segment length");
     // SOF markers: C0..CF except C4 (DHT), C8 (JPG), CC (DAC).
@@ -69,8 +75,7 @@ Result<JpegInfo> JpegDecoder::inspect(std::span<const std::uint8_t> jpeg) {
                           &colorspace) != 0)
     return make_error(ErrorCode::kInvalidArgument, std::string("JPEG header: ") + tjGetErrorStr2(handle_->tj));
   if (w <= 0 || h <= 0) return make_error(ErrorCode::kInvalidArgument, "JPEG header: zero width or height");
-  if (w > limits_.max_width || h > limits_.max_height ||
-      static_cast<std::int64_t>(w) * h > limits_.max_pixels)
+  if (w > limits_.max_width || h > limits_.max_height || static_cast<std::int64_t>(w) * h > limits_.max_pixels)
     return make_error(ErrorCode::kTooLarge, "JPEG: " + std::to_string(w) + "x" + std::to_string(h) +
                                                 " exceeds the limit " + std::to_string(limits_.max_width) + "x" +
                                                 std::to_string(limits_.max_height) + " / " +
@@ -96,14 +101,16 @@ Status JpegDecoder::decode(std::span<const std::uint8_t> jpeg, RgbImage& out) {
 
 Result<std::vector<std::uint8_t>> encode_jpeg(const RgbImage& image, int quality) {
   if (!image.valid()) return make_error(ErrorCode::kInvalidArgument, "encode_jpeg: invalid image");
-  if (quality < 1 || quality > 100) return make_error(ErrorCode::kInvalidArgument, "encode_jpeg: quality must be in [1,100]");
+  if (quality < 1 || quality > 100)
+    return make_error(ErrorCode::kInvalidArgument, "encode_jpeg: quality must be in [1,100]");
   tjhandle tj = tjInitCompress();
   if (tj == nullptr) return make_error(ErrorCode::kInternal, "tjInitCompress failed");
   unsigned char* buf = nullptr;
   unsigned long size = 0;
-  const int rc = tjCompress2(tj, image.pixels.data(), image.width, 0, image.height, TJPF_RGB, &buf, &size,
-                             TJSAMP_420, quality, 0);
-  Result<std::vector<std::uint8_t>> res = make_error(ErrorCode::kInternal, std::string("JPEG encode: ") + tjGetErrorStr2(tj));
+  const int rc =
+      tjCompress2(tj, image.pixels.data(), image.width, 0, image.height, TJPF_RGB, &buf, &size, TJSAMP_420, quality, 0);
+  Result<std::vector<std::uint8_t>> res =
+      make_error(ErrorCode::kInternal, std::string("JPEG encode: ") + tjGetErrorStr2(tj));
   if (rc == 0) res = std::vector<std::uint8_t>(buf, buf + size);
   tjFree(buf);
   tjDestroy(tj);

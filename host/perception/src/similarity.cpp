@@ -13,9 +13,7 @@ struct Corners {
 
 Corners to_corners(const Box& b) { return {b.x_min(), b.y_min(), b.x_max(), b.y_max()}; }
 
-Box from_corners(const Corners& c) {
-  return Box{(c.x0 + c.x1) / 2, (c.y0 + c.y1) / 2, c.x1 - c.x0, c.y1 - c.y0};
-}
+Box from_corners(const Corners& c) { return Box{(c.x0 + c.x1) / 2, (c.y0 + c.y1) / 2, c.x1 - c.x0, c.y1 - c.y0}; }
 
 // Step 1 of the paper: if any corner coordinate exceeds 1, divide all x (y) by the global
 // maximum x (y) over every box.

@@ -11,21 +11,42 @@ constexpr char32_t kReplacement = 0xFFFD;
 // by one byte, so garbage never stalls or crashes the tokenizer.
 char32_t next_code_point(std::string_view s, std::size_t& i) {
   const auto b0 = static_cast<unsigned char>(s[i]);
-  if (b0 < 0x80) { ++i; return b0; }
+  if (b0 < 0x80) {
+    ++i;
+    return b0;
+  }
   int n = 0;
   char32_t cp = 0;
-  if ((b0 & 0xE0) == 0xC0) { n = 1; cp = b0 & 0x1F; }
-  else if ((b0 & 0xF0) == 0xE0) { n = 2; cp = b0 & 0x0F; }
-  else if ((b0 & 0xF8) == 0xF0) { n = 3; cp = b0 & 0x07; }
-  else { ++i; return kReplacement; }
-  if (i + static_cast<std::size_t>(n) >= s.size()) { ++i; return kReplacement; }
+  if ((b0 & 0xE0) == 0xC0) {
+    n = 1;
+    cp = b0 & 0x1F;
+  } else if ((b0 & 0xF0) == 0xE0) {
+    n = 2;
+    cp = b0 & 0x0F;
+  } else if ((b0 & 0xF8) == 0xF0) {
+    n = 3;
+    cp = b0 & 0x07;
+  } else {
+    ++i;
+    return kReplacement;
+  }
+  if (i + static_cast<std::size_t>(n) >= s.size()) {
+    ++i;
+    return kReplacement;
+  }
   for (int k = 1; k <= n; ++k) {
     const auto b = static_cast<unsigned char>(s[i + k]);
-    if ((b & 0xC0) != 0x80) { ++i; return kReplacement; }
+    if ((b & 0xC0) != 0x80) {
+      ++i;
+      return kReplacement;
+    }
     cp = (cp << 6) | (b & 0x3F);
   }
   static constexpr char32_t kMin[4] = {0, 0x80, 0x800, 0x10000};
-  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) { ++i; return kReplacement; }
+  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) {
+    ++i;
+    return kReplacement;
+  }
   i += static_cast<std::size_t>(n) + 1;
   return cp;
 }
@@ -106,8 +127,10 @@ char32_t normalize(char32_t c) {
     return lower_latin_ext(c);
   }
   if ((c >= 0x391 && c <= 0x3A1) || (c >= 0x3A3 && c <= 0x3AB)) return c + 0x20;
-  if (c >= 0x400 && c <= 0x40F) c += 0x50;
-  else if (c >= 0x410 && c <= 0x42F) c += 0x20;
+  if (c >= 0x400 && c <= 0x40F)
+    c += 0x50;
+  else if (c >= 0x410 && c <= 0x42F)
+    c += 0x20;
   if (c == 0x439) return 0x438;  // й = и + breve
   if (c == 0x451) return 0x435;  // ё = е + diaeresis
   return c;
@@ -127,7 +150,10 @@ void for_each_basic_word(std::string_view text, Fn&& fn) {
   while (i < text.size()) {
     char32_t c = next_code_point(text, i);
     if (c == 0 || c == kReplacement) continue;
-    if (is_whitespace(c)) { flush(); continue; }
+    if (is_whitespace(c)) {
+      flush();
+      continue;
+    }
     if (is_control(c)) continue;
     if (is_cjk(c)) {
       flush();

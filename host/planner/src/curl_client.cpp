@@ -45,7 +45,8 @@ size_t on_header(char* data, size_t size, size_t count, void* user) {
     std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
     std::string_view value = line.substr(colon + 1);
     while (!value.empty() && (value.front() == ' ' || value.front() == '\t')) value.remove_prefix(1);
-    while (!value.empty() && (value.back() == '\r' || value.back() == '\n' || value.back() == ' ')) value.remove_suffix(1);
+    while (!value.empty() && (value.back() == '\r' || value.back() == '\n' || value.back() == ' '))
+      value.remove_suffix(1);
     sink->headers.emplace_back(std::move(key), std::string(value));
   }
   return n;
@@ -92,8 +93,8 @@ class CurlClient final : public HttpClient {
     if (rc != CURLE_OK) {
       const std::string detail = errbuf[0] ? errbuf : curl_easy_strerror(rc);
       if (sink.overflow) {
-        return make_error(ErrorCode::kTooLarge, "POST " + req.url + ": reply larger than " +
-                                                    std::to_string(kMaxResponseBytes) + " bytes");
+        return make_error(ErrorCode::kTooLarge,
+                          "POST " + req.url + ": reply larger than " + std::to_string(kMaxResponseBytes) + " bytes");
       }
       if (rc == CURLE_OPERATION_TIMEDOUT) {
         return make_error(ErrorCode::kTimeout, "POST " + req.url + ": no reply within " +

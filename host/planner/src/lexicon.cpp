@@ -189,8 +189,15 @@ constexpr Word kWords[] = {
 // Kinds whose words take plurals ("cups", "shelves", "ones", "others").
 bool pluralizable(Kind k) {
   switch (k) {
-    case Kind::kCategory: case Kind::kGeneric: case Kind::kOnes: case Kind::kShelf: case Kind::kUnit:
-    case Kind::kOther: case Kind::kSide: case Kind::kCorner: case Kind::kHalf:
+    case Kind::kCategory:
+    case Kind::kGeneric:
+    case Kind::kOnes:
+    case Kind::kShelf:
+    case Kind::kUnit:
+    case Kind::kOther:
+    case Kind::kSide:
+    case Kind::kCorner:
+    case Kind::kHalf:
       return true;
     default:
       return false;
@@ -292,10 +299,20 @@ Tokens tokenize(std::string_view text, const std::vector<std::string>& extra) {
     flush();
     Kind punct;
     switch (ch) {
-      case ',': punct = Kind::kComma; break;
-      case ';': case '.': case '!': case '?': punct = Kind::kStop; break;
-      case ':': punct = Kind::kColon; break;
-      default: continue;  // whitespace, hyphens, slashes, quotes, brackets separate words
+      case ',':
+        punct = Kind::kComma;
+        break;
+      case ';':
+      case '.':
+      case '!':
+      case '?':
+        punct = Kind::kStop;
+        break;
+      case ':':
+        punct = Kind::kColon;
+        break;
+      default:
+        continue;  // whitespace, hyphens, slashes, quotes, brackets separate words
     }
     out.tokens.push_back(Token{std::string(1, ch), punct, std::string(1, ch), 0, false});
   }

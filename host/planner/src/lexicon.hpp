@@ -10,22 +10,76 @@ namespace grasp::planner::lex {
 
 enum class Kind : std::uint8_t {
   // object phrase words
-  kColour, kTone, kMaterial, kShape, kSize, kCategory, kGeneric, kOnes,
-  kEverything, kRest, kOther, kElse, kNon, kSized, kColoured,
+  kColour,
+  kTone,
+  kMaterial,
+  kShape,
+  kSize,
+  kCategory,
+  kGeneric,
+  kOnes,
+  kEverything,
+  kRest,
+  kOther,
+  kElse,
+  kNon,
+  kSized,
+  kColoured,
   // structure
-  kDet, kVerb, kSortVerb, kFiller, kLead, kPrep, kAnd, kOr, kComma, kStop, kColon,
-  kNot, kExcept, kBut, kThen, kOf, kFrom, kMade, kOut, kThat, kBe, kBy, kAccording, kAttrKind,
-  kApart, kThan, kAs, kFollows,
+  kDet,
+  kVerb,
+  kSortVerb,
+  kFiller,
+  kLead,
+  kPrep,
+  kAnd,
+  kOr,
+  kComma,
+  kStop,
+  kColon,
+  kNot,
+  kExcept,
+  kBut,
+  kThen,
+  kOf,
+  kFrom,
+  kMade,
+  kOut,
+  kThat,
+  kBe,
+  kBy,
+  kAccording,
+  kAttrKind,
+  kApart,
+  kThan,
+  kAs,
+  kFollows,
   // places
-  kShelf, kUnit, kTop, kBottom, kMiddle, kCentre, kUpper, kLower, kLeft, kRight,
-  kHalf, kSide, kCorner, kHand, kFar, kOrdinal, kNumber, kLast,
+  kShelf,
+  kUnit,
+  kTop,
+  kBottom,
+  kMiddle,
+  kCentre,
+  kUpper,
+  kLower,
+  kLeft,
+  kRight,
+  kHalf,
+  kSide,
+  kCorner,
+  kHand,
+  kFar,
+  kOrdinal,
+  kNumber,
+  kLast,
 };
 
 struct Token {
-  std::string text;    // lowercase surface form
+  std::string text;  // lowercase surface form
   Kind kind = Kind::kFiller;
-  std::string canon;   // canonical word for attributes ("metallic" -> "metal", "cups" -> "cup")
-  int value = 0;       // ordinal / number value
+  std::string canon;  // canonical word for attributes ("metallic" -> "metal", "cups" -> "cup")
+  int value = 0;      // ordinal / number value
   bool plural = false;
 };
 

@@ -18,16 +18,15 @@ std::string num(double v) {
   return buf;
 }
 
-std::string excerpt(const std::string& s, std::size_t n = 200) {
-  return s.size() <= n ? s : s.substr(0, n) + "...";
-}
+std::string excerpt(const std::string& s, std::size_t n = 200) { return s.size() <= n ? s : s.substr(0, n) + "..."; }
 
 Status read_int(const json& j, const char* key, int lo, int hi, int& out) {
   if (!j.contains(key)) return {};
   const json& v = j[key];
   if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi) {
     return make_error(ErrorCode::kInvalidArgument, std::string("llm.") + key + ": must be an integer in [" +
-                                                       std::to_string(lo) + "," + std::to_string(hi) + "], got " + v.dump());
+                                                       std::to_string(lo) + "," + std::to_string(hi) + "], got " +
+                                                       v.dump());
   }
   out = v.get<int>();
   return {};
@@ -37,8 +36,8 @@ Status read_string(const json& j, const char* key, std::string& out, bool allow_
   if (!j.contains(key)) return {};
   const json& v = j[key];
   if (!v.is_string() || (!allow_empty && v.get<std::string>().empty())) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      std::string("llm.") + key + ": must be a " + (allow_empty ? "" : "non-empty ") + "string, got " + v.dump());
+    return make_error(ErrorCode::kInvalidArgument, std::string("llm.") + key + ": must be a " +
+                                                       (allow_empty ? "" : "non-empty ") + "string, got " + v.dump());
   }
   out = v.get<std::string>();
   return {};
@@ -47,7 +46,8 @@ Status read_string(const json& j, const char* key, std::string& out, bool allow_
 // Retry-After is either delta-seconds or an HTTP date; only the former is worth honouring here.
 std::optional<std::chrono::milliseconds> retry_after(const HttpResponse& r) {
   auto h = r.header("retry-after");
-  if (!h || h->empty() || h->size() > 6 || !std::all_of(h->begin(), h->end(), [](char c) { return c >= '0' && c <= '9'; })) {
+  if (!h || h->empty() || h->size() > 6 ||
+      !std::all_of(h->begin(), h->end(), [](char c) { return c >= '0' && c <= '9'; })) {
     return std::nullopt;
   }
   return std::chrono::milliseconds(std::stoll(*h) * 1000);
@@ -56,9 +56,11 @@ std::optional<std::chrono::milliseconds> retry_after(const HttpResponse& r) {
 }  // namespace
 
 Result<LlmConfig> llm_config_from_json(const nlohmann::json& j) {
-  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, std::string("llm: must be an object, got ") + j.type_name());
-  static const char* const kKeys[] = {"base_url", "model", "api_key", "timeout_ms", "connect_timeout_ms", "max_retries",
-                                      "backoff_initial_ms", "backoff_max_ms", "temperature", "schema_name"};
+  if (!j.is_object())
+    return make_error(ErrorCode::kInvalidArgument, std::string("llm: must be an object, got ") + j.type_name());
+  static const char* const kKeys[] = {
+      "base_url",           "model",          "api_key",     "timeout_ms", "connect_timeout_ms", "max_retries",
+      "backoff_initial_ms", "backoff_max_ms", "temperature", "schema_name"};
   for (const auto& [k, v] : j.items()) {
     if (std::none_of(std::begin(kKeys), std::end(kKeys), [&](const char* s) { return k == s; })) {
       return make_error(ErrorCode::kInvalidArgument, "llm." + k + ": unknown key");
@@ -82,7 +84,8 @@ Result<LlmConfig> llm_config_from_json(const nlohmann::json& j) {
     c.temperature = t.get<double>();
   }
   if (!c.base_url.starts_with("http://") && !c.base_url.starts_with("https://")) {
-    return make_error(ErrorCode::kInvalidArgument, "llm.base_url: must start with http:// or https://, got \"" + c.base_url + "\"");
+    return make_error(ErrorCode::kInvalidArgument,
+                      "llm.base_url: must start with http:// or https://, got \"" + c.base_url + "\"");
   }
   return c;
 }
@@ -109,31 +112,38 @@ std::string system_prompt(const WorkspaceLayout& l) {
   std::string s;
   s += "You turn a person's instruction for a shelf-sorting robot into a goal state (JSON).\n\n";
   s += "WORKSPACE. Coordinates are normalized to the shelf camera image: x from 0 (left) to 1 (right), "
-       "y from 0 (top) to 1 (bottom). The shelf unit spans x [" + num(l.x_min) + ", " + num(l.x_max) + "]. Shelves, top to bottom:\n";
+       "y from 0 (top) to 1 (bottom). The shelf unit spans x [" +
+       num(l.x_min) + ", " + num(l.x_max) + "]. Shelves, top to bottom:\n";
   for (const auto& sh : l.shelves) s += "- " + sh.name + " shelf: y [" + num(sh.y_min) + ", " + num(sh.y_max) + "]\n";
   const Span left = column_span(l, Column::kLeft);
   const Span centre = column_span(l, Column::kCentre);
   const Span right = column_span(l, Column::kRight);
-  s += "Columns: left x [" + num(left.lo) + ", " + num(left.hi) + "], centre x [" + num(centre.lo) + ", " + num(centre.hi) +
-       "], right x [" + num(right.lo) + ", " + num(right.hi) + "].";
+  s += "Columns: left x [" + num(left.lo) + ", " + num(left.hi) + "], centre x [" + num(centre.lo) + ", " +
+       num(centre.hi) + "], right x [" + num(right.lo) + ", " + num(right.hi) + "].";
   s += l.exact_halves ? " Left and right are exact halves.\n" : " Left and right exclude the central column.\n";
   s += "\nOUTPUT. Reply with one JSON object following the schema: \"instruction\" (copy the user's text), "
-       "\"workspace\" (copy the layout above; it is replaced by ours anyway) and \"groups\". Each group is one set of objects:\n"
+       "\"workspace\" (copy the layout above; it is replaced by ours anyway) and \"groups\". Each group is one set of "
+       "objects:\n"
        "- \"query\": a short detector phrase in plural English, e.g. \"blue objects\", \"metal things\", "
        "\"small red plastic cups\". One phrase per group; never join phrases with \".\" or \"or\". "
        "\"red and blue cups\" are two groups.\n"
-       "- \"attributes\": the words of the query by kind (colours, materials, shapes, sizes, categories), singular, lowercase.\n"
-       "- \"exclude\": queries of objects that must NOT be in this group (\"everything else\" excludes the other groups' queries; "
+       "- \"attributes\": the words of the query by kind (colours, materials, shapes, sizes, categories), singular, "
+       "lowercase.\n"
+       "- \"exclude\": queries of objects that must NOT be in this group (\"everything else\" excludes the other "
+       "groups' queries; "
        "\"cups except the red ones\" excludes \"red cups\"); usually empty.\n"
        "- \"region\": \"name\" (the place in words), \"boxes\" (list of [cx, cy, w, h], centre format, normalized) and "
        "\"bounds\" (x_min, x_max, y_min, y_max: the rectangle an object's centre must be in).\n";
   s += "\nSPATIAL WORDS -> BOXES.\n"
-       "- A shelf is its band in y over the column's x range. \"top two shelves\" / \"bottom two shelves\" give one box per shelf; "
+       "- A shelf is its band in y over the column's x range. \"top two shelves\" / \"bottom two shelves\" give one "
+       "box per shelf; "
        "the bounds cover all of them.\n"
        "- \"left\"/\"right\" use the left/right column, \"centre\"/\"middle of the shelf\" the centre column, "
        "\"left half\"/\"right half\" exact halves.\n"
        "- A corner (\"top left\") is the left or right column of the top or bottom shelf.\n"
-       "- Inset every box by " + num(l.margin) + " on each side inside its cell; bounds are the cells without inset.\n"
+       "- Inset every box by " +
+       num(l.margin) +
+       " on each side inside its cell; bounds are the cells without inset.\n"
        "- Every box must lie inside the shelf unit and its centre inside the group's bounds.\n"
        "- If the instruction cannot be turned into groups and places, refuse instead of guessing.\n";
   return s;
@@ -170,8 +180,9 @@ Result<nlohmann::json> LlmPlanner::send(const nlohmann::json& messages) {
     const long status = resp->status;
     if (status == 429 || status >= 500) {
       if (attempt >= config_.max_retries) {
-        return make_error(ErrorCode::kIo, "LLM server " + req.url + " returned HTTP " + std::to_string(status) + " after " +
-                                              std::to_string(attempt + 1) + " attempts: " + excerpt(resp->body));
+        return make_error(ErrorCode::kIo, "LLM server " + req.url + " returned HTTP " + std::to_string(status) +
+                                              " after " + std::to_string(attempt + 1) +
+                                              " attempts: " + excerpt(resp->body));
       }
       auto wait = retry_after(*resp).value_or(backoff);
       wait = std::min(wait, cap);
@@ -196,8 +207,8 @@ Result<nlohmann::json> LlmPlanner::send(const nlohmann::json& messages) {
 Result<GoalState> LlmPlanner::plan(std::string_view instruction) {
   if (instruction.empty()) return make_error(ErrorCode::kInvalidArgument, "instruction: must not be empty");
   if (instruction.size() > kMaxInstructionChars) {
-    return make_error(ErrorCode::kInvalidArgument, "instruction: must be at most " +
-                                                       std::to_string(kMaxInstructionChars) + " characters");
+    return make_error(ErrorCode::kInvalidArgument,
+                      "instruction: must be at most " + std::to_string(kMaxInstructionChars) + " characters");
   }
   json messages = json::array({json{{"role", "system"}, {"content", system_prompt(layout_)}},
                                json{{"role", "user"}, {"content", std::string(instruction)}}});
@@ -205,8 +216,8 @@ Result<GoalState> LlmPlanner::plan(std::string_view instruction) {
     auto body = send(messages);
     if (!body.ok()) return body.error();
     const json& b = *body;
-    if (!b.contains("choices") || !b["choices"].is_array() || b["choices"].empty() ||
-        !b["choices"][0].is_object() || !b["choices"][0].contains("message") || !b["choices"][0]["message"].is_object()) {
+    if (!b.contains("choices") || !b["choices"].is_array() || b["choices"].empty() || !b["choices"][0].is_object() ||
+        !b["choices"][0].contains("message") || !b["choices"][0]["message"].is_object()) {
       return make_error(ErrorCode::kBadJson, "LLM reply has no choices[0].message: " + excerpt(b.dump()));
     }
     const json& msg = b["choices"][0]["message"];

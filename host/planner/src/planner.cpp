@@ -16,7 +16,8 @@ Result<PlannerConfig> planner_config_from_json(const nlohmann::json& in) {
   PlannerConfig c;
   for (const auto& [k, v] : j.items()) {
     if (k != "workspace" && k != "llm" && k != "compiler") {
-      return make_error(ErrorCode::kInvalidArgument, "planner." + k + ": unknown key (expected workspace, llm, compiler)");
+      return make_error(ErrorCode::kInvalidArgument,
+                        "planner." + k + ": unknown key (expected workspace, llm, compiler)");
     }
   }
   if (j.contains("workspace")) {
@@ -38,12 +39,13 @@ Result<PlannerConfig> planner_config_from_json(const nlohmann::json& in) {
     if (cj.contains("extra_categories")) {
       const auto& e = cj["extra_categories"];
       if (!e.is_array() || e.size() > 256) {
-        return make_error(ErrorCode::kInvalidArgument, "compiler.extra_categories: must be an array of at most 256 words");
+        return make_error(ErrorCode::kInvalidArgument,
+                          "compiler.extra_categories: must be an array of at most 256 words");
       }
       for (std::size_t i = 0; i < e.size(); ++i) {
         if (!e[i].is_string() || e[i].get<std::string>().empty() || e[i].get<std::string>().size() > 64) {
-          return make_error(ErrorCode::kInvalidArgument,
-                            "compiler.extra_categories[" + std::to_string(i) + "]: must be a word of 1 to 64 characters");
+          return make_error(ErrorCode::kInvalidArgument, "compiler.extra_categories[" + std::to_string(i) +
+                                                             "]: must be a word of 1 to 64 characters");
         }
         c.compiler.extra_categories.push_back(e[i].get<std::string>());
       }
@@ -79,8 +81,8 @@ Result<PlanOutcome> plan(std::string_view instruction, const PlannerConfig& conf
   auto g = compile_instruction(instruction, config.workspace, config.compiler);
   if (!g.ok()) {
     if (out.llm_error) {
-      return make_error(g.error().code, "LLM failed (" + out.llm_error->message + ") and the rule compiler failed: " +
-                                            g.error().message);
+      return make_error(g.error().code, "LLM failed (" + out.llm_error->message +
+                                            ") and the rule compiler failed: " + g.error().message);
     }
     return g.error();
   }

@@ -21,13 +21,13 @@ struct Mod {
 
 struct NounPhrase {
   std::vector<Mod> mods;
-  std::vector<Mod> neg_mods;          // "non-metal", "that are not red"
-  std::string noun;                   // surface noun ("cups", "things"); empty: borrow one
-  std::string category;               // canonical category noun, if the noun is one
-  bool rest = false;                  // "the rest", "everything else", "the other cups"
+  std::vector<Mod> neg_mods;  // "non-metal", "that are not red"
+  std::string noun;           // surface noun ("cups", "things"); empty: borrow one
+  std::string category;       // canonical category noun, if the noun is one
+  bool rest = false;          // "the rest", "everything else", "the other cups"
   bool everything = false;
-  std::vector<NounPhrase> excluded;   // "except the red ones"
-  std::size_t begin = 0, end = 0;     // token span
+  std::vector<NounPhrase> excluded;  // "except the red ones"
+  std::size_t begin = 0, end = 0;    // token span
 };
 
 struct Clause {
@@ -38,17 +38,20 @@ struct Clause {
 
 int mod_rank(Kind k) {
   switch (k) {
-    case Kind::kSize: return 0;
-    case Kind::kShape: return 1;
-    case Kind::kColour: return 2;
-    case Kind::kMaterial: return 3;
-    default: return 4;
+    case Kind::kSize:
+      return 0;
+    case Kind::kShape:
+      return 1;
+    case Kind::kColour:
+      return 2;
+    case Kind::kMaterial:
+      return 3;
+    default:
+      return 4;
   }
 }
 
-bool is_modifier(Kind k) {
-  return k == Kind::kColour || k == Kind::kMaterial || k == Kind::kShape || k == Kind::kSize;
-}
+bool is_modifier(Kind k) { return k == Kind::kColour || k == Kind::kMaterial || k == Kind::kShape || k == Kind::kSize; }
 
 std::string ordinal_word(int n) {
   static const char* const kWords[] = {"zeroth", "first", "second", "third", "fourth", "fifth", "sixth"};
@@ -59,7 +62,8 @@ std::string ordinal_word(int n) {
 class Parser {
  public:
   Parser(std::vector<Token> tokens, const WorkspaceLayout& layout)
-      : t_(std::move(tokens)), layout_(layout),
+      : t_(std::move(tokens)),
+        layout_(layout),
         n_shelves_(static_cast<int>(std::min(layout.shelves.size(), kMaxShelvesInMask))) {}
 
   // Parses the whole instruction into clauses (and an optional header).
@@ -191,8 +195,8 @@ class Parser {
     std::size_t word_end = at + 1;
     // Quote the unparsed word with its neighbour so the user can find it.
     while (word_end < clause_end && word_end < at + 2 && !is_separator(t_[word_end].kind)) ++word_end;
-    return make_error(ErrorCode::kInvalidArgument, "did not understand \"" + span_text(at, word_end) +
-                                                       "\" in \"" + clause_text + "\"");
+    return make_error(ErrorCode::kInvalidArgument,
+                      "did not understand \"" + span_text(at, word_end) + "\" in \"" + clause_text + "\"");
   }
 
   void fail(std::string message) {
@@ -290,10 +294,14 @@ class Parser {
     const std::size_t save = i_;
     accept(Kind::kComma);
     bool except = false;
-    if (accept(Kind::kExcept)) except = true;
-    else if (accept(Kind::kBut)) except = accept(Kind::kNot) || accept(Kind::kExcept);
-    else if (accept(Kind::kOther)) except = accept(Kind::kThan);
-    else if (accept(Kind::kApart)) except = accept(Kind::kFrom);
+    if (accept(Kind::kExcept))
+      except = true;
+    else if (accept(Kind::kBut))
+      except = accept(Kind::kNot) || accept(Kind::kExcept);
+    else if (accept(Kind::kOther))
+      except = accept(Kind::kThan);
+    else if (accept(Kind::kApart))
+      except = accept(Kind::kFrom);
     if (!except) {
       i_ = save;
       return true;
@@ -493,14 +501,16 @@ class Parser {
     const std::size_t save = i_;
     accept(Kind::kFar);
     Column c;
-    if (accept(Kind::kLeft)) c = Column::kLeft;
-    else if (accept(Kind::kRight)) c = Column::kRight;
-    else if (accept(Kind::kCentre)) c = Column::kCentre;
+    if (accept(Kind::kLeft))
+      c = Column::kLeft;
+    else if (accept(Kind::kRight))
+      c = Column::kRight;
+    else if (accept(Kind::kCentre))
+      c = Column::kCentre;
     else if (accept(Kind::kMiddle)) {
       c = Column::kCentre;
       said_middle_ = true;
-    }
-    else {
+    } else {
       i_ = save;
       return std::nullopt;
     }
@@ -512,8 +522,10 @@ class Parser {
         continue;
       }
       if (accept(Kind::kHalf)) {
-        if (c == Column::kLeft) c = Column::kLeftHalf;
-        else if (c == Column::kRight) c = Column::kRightHalf;
+        if (c == Column::kLeft)
+          c = Column::kLeftHalf;
+        else if (c == Column::kRight)
+          c = Column::kRightHalf;
         continue;
       }
       break;
@@ -694,7 +706,8 @@ class Parser {
       std::string said;
       auto side = [&](const Token& tk) -> bool {
         if (tk.kind == Kind::kTop || tk.kind == Kind::kUpper) return from_top = true, true;
-        if (tk.kind == Kind::kBottom || tk.kind == Kind::kLower || tk.kind == Kind::kLast) return from_top = false, true;
+        if (tk.kind == Kind::kBottom || tk.kind == Kind::kLower || tk.kind == Kind::kLast)
+          return from_top = false, true;
         return false;
       };
       if (side(peek()) && is(Kind::kNumber, 1) && is(Kind::kShelf, 2)) {
@@ -790,22 +803,31 @@ Phrase make_phrase(std::vector<Mod> mods, const NounPhrase& np, const NounPhrase
     noun = donor->noun;
     category = donor->category;
     for (const auto& m : donor->mods) {
-      const bool kind_present =
-          std::any_of(mods.begin(), mods.end(), [&](const Mod& x) { return x.kind == m.kind; });
+      const bool kind_present = std::any_of(mods.begin(), mods.end(), [&](const Mod& x) { return x.kind == m.kind; });
       if (!kind_present) mods.push_back(m);
     }
   }
   if (noun.empty()) noun = "objects";
-  std::stable_sort(mods.begin(), mods.end(), [](const Mod& a, const Mod& b) { return mod_rank(a.kind) < mod_rank(b.kind); });
+  std::stable_sort(mods.begin(), mods.end(),
+                   [](const Mod& a, const Mod& b) { return mod_rank(a.kind) < mod_rank(b.kind); });
   Phrase p;
   for (const auto& m : mods) {
     p.query += m.surface + " ";
     switch (m.kind) {
-      case Kind::kColour: add_unique(p.attributes.colours, m.canon); break;
-      case Kind::kMaterial: add_unique(p.attributes.materials, m.canon); break;
-      case Kind::kShape: add_unique(p.attributes.shapes, m.canon); break;
-      case Kind::kSize: add_unique(p.attributes.sizes, m.canon); break;
-      default: break;
+      case Kind::kColour:
+        add_unique(p.attributes.colours, m.canon);
+        break;
+      case Kind::kMaterial:
+        add_unique(p.attributes.materials, m.canon);
+        break;
+      case Kind::kShape:
+        add_unique(p.attributes.shapes, m.canon);
+        break;
+      case Kind::kSize:
+        add_unique(p.attributes.sizes, m.canon);
+        break;
+      default:
+        break;
     }
   }
   p.query += noun;
@@ -822,7 +844,8 @@ Result<GoalState> compile_instruction(std::string_view instruction, const Worksp
                                                        std::to_string(kMaxInstructionChars) + " characters, got " +
                                                        std::to_string(instruction.size()));
   }
-  if (layout.shelves.empty()) return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: no shelves configured");
+  if (layout.shelves.empty())
+    return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: no shelves configured");
   auto lexed = lex::tokenize(instruction, options.extra_categories);
   if (!lexed.unknown.empty()) {
     std::string words;
@@ -887,11 +910,12 @@ Result<GoalState> compile_instruction(std::string_view instruction, const Worksp
       for (const auto& ex : np.excluded) add_unique(g.exclude, make_phrase(ex.mods, ex, &head).query);
       for (const auto& m : np.neg_mods) add_unique(g.exclude, make_phrase({m}, head, nullptr).query);
       // The same phrase twice: fine if it goes to the same place, an error otherwise.
-      auto dup = std::find_if(goal.groups.begin(), goal.groups.end(), [&](const Group& o) { return o.query == g.query; });
+      auto dup =
+          std::find_if(goal.groups.begin(), goal.groups.end(), [&](const Group& o) { return o.query == g.query; });
       if (dup != goal.groups.end()) {
         if (dup->region == g.region && dup->exclude == g.exclude) continue;
-        return make_error(ErrorCode::kInvalidArgument, "\"" + g.query + "\" is given two places: " + dup->region.name +
-                                                           " and " + g.region.name);
+        return make_error(ErrorCode::kInvalidArgument,
+                          "\"" + g.query + "\" is given two places: " + dup->region.name + " and " + g.region.name);
       }
       if (goal.groups.size() >= kMaxGroups) {
         return make_error(ErrorCode::kTooLarge, "too many groups: at most " + std::to_string(kMaxGroups));
@@ -917,8 +941,8 @@ Result<GoalState> compile_instruction(std::string_view instruction, const Worksp
   }
   for (const auto& g : goal.groups) {
     if (g.exclude.size() > kMaxWordsPerList) {
-      return make_error(ErrorCode::kTooLarge, "\"" + g.query + "\" excludes too many groups: at most " +
-                                                  std::to_string(kMaxWordsPerList));
+      return make_error(ErrorCode::kTooLarge,
+                        "\"" + g.query + "\" excludes too many groups: at most " + std::to_string(kMaxWordsPerList));
     }
   }
   return goal;

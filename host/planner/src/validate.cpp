@@ -46,8 +46,10 @@ Status check(const json& root, const json& s0, const json& v, const std::string&
   if (s->contains("type")) {
     const json& t = (*s)["type"];
     bool ok = false;
-    if (t.is_string()) ok = type_matches(t.get<std::string>(), v);
-    else if (t.is_array()) ok = std::any_of(t.begin(), t.end(), [&](const json& x) { return type_matches(x.get<std::string>(), v); });
+    if (t.is_string())
+      ok = type_matches(t.get<std::string>(), v);
+    else if (t.is_array())
+      ok = std::any_of(t.begin(), t.end(), [&](const json& x) { return type_matches(x.get<std::string>(), v); });
     if (!ok) return schema_error(path, "must be of type " + t.dump() + ", got " + v.type_name());
   }
   if (s->contains("enum")) {
@@ -59,7 +61,8 @@ Status check(const json& root, const json& s0, const json& v, const std::string&
     const json& props = s->contains("properties") ? (*s)["properties"] : empty;
     if (s->contains("required")) {
       for (const auto& k : (*s)["required"]) {
-        if (!v.contains(k.get<std::string>())) return schema_error(path.empty() ? k.get<std::string>() : path + "." + k.get<std::string>(), "missing");
+        if (!v.contains(k.get<std::string>()))
+          return schema_error(path.empty() ? k.get<std::string>() : path + "." + k.get<std::string>(), "missing");
       }
     }
     const bool closed = s->contains("additionalProperties") && (*s)["additionalProperties"] == false;
@@ -74,7 +77,8 @@ Status check(const json& root, const json& s0, const json& v, const std::string&
   }
   if (v.is_array() && s->contains("items")) {
     for (std::size_t i = 0; i < v.size(); ++i) {
-      if (auto st = check(root, (*s)["items"], v[i], path + "[" + std::to_string(i) + "]", depth + 1); !st.ok()) return st;
+      if (auto st = check(root, (*s)["items"], v[i], path + "[" + std::to_string(i) + "]", depth + 1); !st.ok())
+        return st;
     }
   }
   return {};
@@ -86,7 +90,8 @@ void normalize_reply(json& j) {
   std::vector<json*> bounds;
   for (auto& g : j["groups"]) {
     for (auto& b : g["region"]["boxes"]) {
-      if (b.is_array() && b.size() == 4 && std::all_of(b.begin(), b.end(), [](const json& x) { return x.is_number(); })) {
+      if (b.is_array() && b.size() == 4 &&
+          std::all_of(b.begin(), b.end(), [](const json& x) { return x.is_number(); })) {
         boxes.push_back(&b);
       }
     }
@@ -101,7 +106,8 @@ void normalize_reply(json& j) {
     max_y = std::max({max_y, b.y_min(), b.y_max()});
   }
   if (!normalize_boxes(plain)) return;
-  for (std::size_t i = 0; i < boxes.size(); ++i) *boxes[i] = json::array({plain[i].cx, plain[i].cy, plain[i].w, plain[i].h});
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    *boxes[i] = json::array({plain[i].cx, plain[i].cy, plain[i].w, plain[i].h});
   for (auto* bd : bounds) {
     for (const char* k : {"x_min", "x_max"}) (*bd)[k] = (*bd)[k].get<double>() / max_x;
     for (const char* k : {"y_min", "y_max"}) (*bd)[k] = (*bd)[k].get<double>() / max_y;
@@ -144,9 +150,10 @@ Status validate_goal(const GoalState& goal, const WorkspaceLayout& layout) {
                               num(box.x_max()) + "] y [" + num(box.y_min()) + "," + num(box.y_max()) + "]");
       }
       const Bounds& bd = g.region.bounds;
-      if (!Bounds{bd.x_min - kTolerance, bd.x_max + kTolerance, bd.y_min - kTolerance, bd.y_max + kTolerance}.contains(box.cx, box.cy)) {
-        return make_error(ErrorCode::kInvalidArgument, bp + ": centre (" + num(box.cx) + "," + num(box.cy) +
-                                                           ") is outside the group's bounds");
+      if (!Bounds{bd.x_min - kTolerance, bd.x_max + kTolerance, bd.y_min - kTolerance, bd.y_max + kTolerance}.contains(
+              box.cx, box.cy)) {
+        return make_error(ErrorCode::kInvalidArgument,
+                          bp + ": centre (" + num(box.cx) + "," + num(box.cy) + ") is outside the group's bounds");
       }
     }
   }

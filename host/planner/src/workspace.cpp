@@ -9,12 +9,10 @@
 namespace grasp::planner {
 namespace {
 
-constexpr std::array<const char*, 11> kCountWords = {"zero", "one", "two",   "three", "four", "five",
-                                                     "six",  "seven", "eight", "nine", "ten"};
+constexpr std::array<const char*, 11> kCountWords = {"zero", "one",   "two",   "three", "four", "five",
+                                                     "six",  "seven", "eight", "nine",  "ten"};
 
-std::string count_word(unsigned n) {
-  return n < kCountWords.size() ? kCountWords[n] : std::to_string(n);
-}
+std::string count_word(unsigned n) { return n < kCountWords.size() ? kCountWords[n] : std::to_string(n); }
 
 std::uint32_t all_mask(const WorkspaceLayout& layout) {
   const auto n = std::min(layout.shelves.size(), kMaxShelvesInMask);
@@ -23,12 +21,18 @@ std::uint32_t all_mask(const WorkspaceLayout& layout) {
 
 const char* column_words(Column c) {
   switch (c) {
-    case Column::kAll: return "";
-    case Column::kLeft: return "left side";
-    case Column::kRight: return "right side";
-    case Column::kCentre: return "centre";
-    case Column::kLeftHalf: return "left half";
-    case Column::kRightHalf: return "right half";
+    case Column::kAll:
+      return "";
+    case Column::kLeft:
+      return "left side";
+    case Column::kRight:
+      return "right side";
+    case Column::kCentre:
+      return "centre";
+    case Column::kLeftHalf:
+      return "left half";
+    case Column::kRightHalf:
+      return "right half";
   }
   return "";
 }
@@ -52,15 +56,20 @@ Span column_span(const WorkspaceLayout& l, Column column) {
   const double half_centre = width * l.centre_fraction / 2.0;
   const bool exclude_centre = !l.exact_halves && l.centre_fraction > 0.0;
   switch (column) {
-    case Column::kAll: return {l.x_min, l.x_max};
-    case Column::kLeft: return {l.x_min, exclude_centre ? mid - half_centre : mid};
-    case Column::kRight: return {exclude_centre ? mid + half_centre : mid, l.x_max};
+    case Column::kAll:
+      return {l.x_min, l.x_max};
+    case Column::kLeft:
+      return {l.x_min, exclude_centre ? mid - half_centre : mid};
+    case Column::kRight:
+      return {exclude_centre ? mid + half_centre : mid, l.x_max};
     case Column::kCentre:
       // With no configured centre column, "centre" is the middle third.
       return l.centre_fraction > 0.0 ? Span{mid - half_centre, mid + half_centre}
                                      : Span{mid - width / 6.0, mid + width / 6.0};
-    case Column::kLeftHalf: return {l.x_min, mid};
-    case Column::kRightHalf: return {mid, l.x_max};
+    case Column::kLeftHalf:
+      return {l.x_min, mid};
+    case Column::kRightHalf:
+      return {mid, l.x_max};
   }
   return {l.x_min, l.x_max};
 }
@@ -128,8 +137,10 @@ Region make_region(const WorkspaceLayout& layout, std::span<const Place> places)
     const Span xs = column_span(layout, p.column);
     if (p.half != VerticalHalf::kNone) {
       const double mid = (unit_top + unit_bottom) / 2.0;
-      if (p.half == VerticalHalf::kTop) add_cell(xs.lo, xs.hi, unit_top, mid);
-      else add_cell(xs.lo, xs.hi, mid, unit_bottom);
+      if (p.half == VerticalHalf::kTop)
+        add_cell(xs.lo, xs.hi, unit_top, mid);
+      else
+        add_cell(xs.lo, xs.hi, mid, unit_bottom);
     } else {
       for (std::size_t i = 0; i < layout.shelves.size() && i < kMaxShelvesInMask; ++i) {
         if (p.shelves & (1u << i)) add_cell(xs.lo, xs.hi, layout.shelves[i].y_min, layout.shelves[i].y_max);
@@ -144,10 +155,11 @@ Region make_region(const WorkspaceLayout& layout, std::span<const Place> places)
 Result<WorkspaceLayout> workspace_from_config(const nlohmann::json& config) {
   using nlohmann::json;
   if (!config.is_object()) {
-    return make_error(ErrorCode::kInvalidArgument, std::string("workspace: must be an object, got ") + config.type_name());
+    return make_error(ErrorCode::kInvalidArgument,
+                      std::string("workspace: must be an object, got ") + config.type_name());
   }
-  static constexpr std::array<const char*, 8> kKeys = {"shelves", "y_min", "y_max", "x_min",
-                                                       "x_max", "centre_fraction", "exact_halves", "margin"};
+  static constexpr std::array<const char*, 8> kKeys = {"shelves", "y_min",           "y_max",        "x_min",
+                                                       "x_max",   "centre_fraction", "exact_halves", "margin"};
   for (const auto& [k, v] : config.items()) {
     if (std::find_if(kKeys.begin(), kKeys.end(), [&](const char* s) { return k == s; }) == kKeys.end()) {
       return make_error(ErrorCode::kInvalidArgument, "workspace." + k + ": unknown key");
@@ -165,9 +177,8 @@ Result<WorkspaceLayout> workspace_from_config(const nlohmann::json& config) {
     if (s.is_number_integer()) {
       const auto n = s.get<long long>();
       if (n < 1 || n > static_cast<long long>(kMaxShelves)) {
-        return make_error(ErrorCode::kInvalidArgument,
-                          "workspace.shelves: must be in [1," + std::to_string(kMaxShelves) + "], got " +
-                              std::to_string(n));
+        return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: must be in [1," +
+                                                           std::to_string(kMaxShelves) + "], got " + std::to_string(n));
       }
       const double y0 = config.value("y_min", 0.0);
       const double y1 = config.value("y_max", 1.0);
@@ -177,11 +188,16 @@ Result<WorkspaceLayout> workspace_from_config(const nlohmann::json& config) {
       json bands = json::array();
       for (long long i = 0; i < n; ++i) {
         std::string name;
-        if (n == 1) name = "only";
-        else if (i == 0) name = "top";
-        else if (i == n - 1) name = "bottom";
-        else if (n == 3) name = "middle";
-        else name = "shelf " + std::to_string(i + 1);
+        if (n == 1)
+          name = "only";
+        else if (i == 0)
+          name = "top";
+        else if (i == n - 1)
+          name = "bottom";
+        else if (n == 3)
+          name = "middle";
+        else
+          name = "shelf " + std::to_string(i + 1);
         const double a = y0 + (y1 - y0) * static_cast<double>(i) / static_cast<double>(n);
         const double b = y0 + (y1 - y0) * static_cast<double>(i + 1) / static_cast<double>(n);
         bands.push_back(json{{"name", name}, {"y_min", a}, {"y_max", b}});

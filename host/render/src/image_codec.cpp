@@ -78,13 +78,19 @@ Result<std::vector<std::uint8_t>> encode_png(const cv::Mat& image) {
   if (image.empty()) return make_error(ErrorCode::kInvalidArgument, "encode_png: empty image");
   png_uint_32 format = 0;
   switch (image.type()) {
-    case CV_8UC1: format = PNG_FORMAT_GRAY; break;
-    case CV_8UC3: format = PNG_FORMAT_BGR; break;
-    case CV_8UC4: format = PNG_FORMAT_BGRA; break;
+    case CV_8UC1:
+      format = PNG_FORMAT_GRAY;
+      break;
+    case CV_8UC3:
+      format = PNG_FORMAT_BGR;
+      break;
+    case CV_8UC4:
+      format = PNG_FORMAT_BGRA;
+      break;
     default:
-      return make_error(ErrorCode::kInvalidArgument,
-                        "encode_png: pixel type must be 8-bit grey, BGR or BGRA, got OpenCV type " +
-                            std::to_string(image.type()));
+      return make_error(
+          ErrorCode::kInvalidArgument,
+          "encode_png: pixel type must be 8-bit grey, BGR or BGRA, got OpenCV type " + std::to_string(image.type()));
   }
   png_image desc{};
   desc.version = PNG_IMAGE_VERSION;

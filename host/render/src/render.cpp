@@ -64,11 +64,14 @@ void draw_grid(cv::Mat& img, const WorkspaceLayout& l) {
   const double width = l.x_max - l.x_min;
   const double mid = (l.x_min + l.x_max) / 2.0;
   std::vector<double> xs;
-  if (l.exact_halves || l.centre_fraction <= 0.0) xs = {mid};
-  else xs = {mid - width * l.centre_fraction / 2.0, mid + width * l.centre_fraction / 2.0};
+  if (l.exact_halves || l.centre_fraction <= 0.0)
+    xs = {mid};
+  else
+    xs = {mid - width * l.centre_fraction / 2.0, mid + width * l.centre_fraction / 2.0};
   for (double x : xs) {
     const int px = static_cast<int>(std::lround(x * s.width));
-    for (int y = top; y < bottom; y += 12) cv::line(img, cv::Point(px, y), cv::Point(px, std::min(y + 6, bottom)), kColumnColour, 1);
+    for (int y = top; y < bottom; y += 12)
+      cv::line(img, cv::Point(px, y), cv::Point(px, std::min(y + 6, bottom)), kColumnColour, 1);
   }
 }
 
@@ -76,14 +79,14 @@ void draw_grid(cv::Mat& img, const WorkspaceLayout& l) {
 
 cv::Scalar group_colour(std::size_t index) {
   static const cv::Scalar kPalette[kPaletteSize] = {
-      {200, 80, 30},   // blue
-      {40, 40, 210},   // red
-      {50, 160, 50},   // green
-      {20, 160, 230},  // orange
-      {160, 50, 150},  // purple
-      {170, 160, 20},  // teal
-      {90, 90, 160},   // brown
-      {120, 120, 120}, // grey
+      {200, 80, 30},    // blue
+      {40, 40, 210},    // red
+      {50, 160, 50},    // green
+      {20, 160, 230},   // orange
+      {160, 50, 150},   // purple
+      {170, 160, 20},   // teal
+      {90, 90, 160},    // brown
+      {120, 120, 120},  // grey
   };
   return kPalette[index % kPaletteSize];
 }
@@ -92,9 +95,12 @@ Result<cv::Mat> render_goal(const GoalState& goal, const GoalPictureOptions& o) 
   cv::Mat img;
   if (o.background) {
     if (o.background->empty()) return make_error(ErrorCode::kInvalidArgument, "background: empty image");
-    if (o.background->channels() == 1) cv::cvtColor(*o.background, img, cv::COLOR_GRAY2BGR);
-    else if (o.background->channels() == 4) cv::cvtColor(*o.background, img, cv::COLOR_BGRA2BGR);
-    else img = o.background->clone();
+    if (o.background->channels() == 1)
+      cv::cvtColor(*o.background, img, cv::COLOR_GRAY2BGR);
+    else if (o.background->channels() == 4)
+      cv::cvtColor(*o.background, img, cv::COLOR_BGRA2BGR);
+    else
+      img = o.background->clone();
     if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
   } else {
     if (o.width < kMinSide || o.width > kMaxSide || o.height < kMinSide || o.height > kMaxSide) {
@@ -163,7 +169,8 @@ Result<std::vector<std::uint8_t>> encode_png(const cv::Mat& image) {
 #else
   std::vector<std::uint8_t> out;
   try {
-    if (!cv::imencode(".png", image, out)) return make_error(ErrorCode::kInternal, "encode_png: OpenCV could not encode");
+    if (!cv::imencode(".png", image, out))
+      return make_error(ErrorCode::kInternal, "encode_png: OpenCV could not encode");
   } catch (const cv::Exception& e) {
     return make_error(ErrorCode::kInternal, std::string("encode_png: ") + e.what());
   }

@@ -37,7 +37,8 @@ TEST(HostPipeline, HostTakesOnlyTheNewestFrameSoFramesAreSpacedByInference) {
   ASSERT_GT(tickets.size(), 10u);
   for (std::size_t i = 1; i < tickets.size(); ++i) {
     // One frame per inference: the host never works on two at once...
-    EXPECT_GE(tickets[i].pick_us, tickets[i - 1].pick_us + static_cast<std::int64_t>(tickets[i - 1].inference_ms * 1000) - 1);
+    EXPECT_GE(tickets[i].pick_us,
+              tickets[i - 1].pick_us + static_cast<std::int64_t>(tickets[i - 1].inference_ms * 1000) - 1);
     // ...and the frame it takes is captured before it becomes free (the newest that arrived).
     EXPECT_LE(tickets[i].capture_us, tickets[i].pick_us);
     EXPECT_GT(tickets[i].reply_us, tickets[i].capture_us);

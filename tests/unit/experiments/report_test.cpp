@@ -42,7 +42,8 @@ TEST(Report, CsvHasAHeaderAndOneRowPerEpisode) {
   std::filesystem::create_directories(dir);
   const auto path = dir / "r.csv";
   std::filesystem::remove(path);
-  ASSERT_TRUE(write_csv(path, "table1", {trial("easy", "pink bottle", true), trial("hard", "magenta marker", false)}).ok());
+  ASSERT_TRUE(
+      write_csv(path, "table1", {trial("easy", "pink bottle", true), trial("hard", "magenta marker", false)}).ok());
   std::ifstream f(path);
   std::string line;
   int lines = 0;

@@ -85,7 +85,8 @@ TEST(CorpusReplay, MessageSeedsHoldEveryInvariant) {
 TEST(CorpusReplay, CommittedSeedsMatchTheGenerator) {
   // A protocol or goal-format change makes the committed seeds stale: regenerate them with
   // build/h-fuzz/bin/gen_fuzz_corpus tests/fuzz/corpus (see tests/fuzz/proto.cmake).
-  for (const auto& [sub, seeds] : {std::pair{"decoder", fuzz::decoder_seeds()}, std::pair{"messages", fuzz::messages_seeds()}}) {
+  for (const auto& [sub, seeds] :
+       {std::pair{"decoder", fuzz::decoder_seeds()}, std::pair{"messages", fuzz::messages_seeds()}}) {
     for (const auto& [name, bytes] : seeds) {
       const fs::path p = fs::path(GRASP_FUZZ_CORPUS_DIR) / sub / name;
       ASSERT_TRUE(fs::exists(p)) << p;

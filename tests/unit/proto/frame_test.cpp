@@ -22,7 +22,8 @@ std::vector<std::uint8_t> heartbeat_payload() { return bytes(R"({"uptime_us":5})
 // ---- F01-F02: layout and magic ----------------------------------------------------------
 
 TEST(RuleF01, HeaderIsTwentyFourLittleEndianBytesThenPayloadThenCrc) {
-  Encoder e = make_encoder({}, 7, [] { return std::uint64_t{0x0102030405060708}; }, 0x11223344);
+  Encoder e = make_encoder(
+      {}, 7, [] { return std::uint64_t{0x0102030405060708}; }, 0x11223344);
   const auto f = e.encode(MessageType::kDetections, bytes("abc"));
   const std::vector<std::uint8_t> header = {'G',  'R',  'S',  'P',  1,    4,    0,    7,    0x44, 0x33, 0x22, 0x11,
                                             0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01, 3,    0,    0,    0};
@@ -195,7 +196,8 @@ TEST(RuleF09, BuiltInFallbackMatchesCrc32) {
 TEST(RuleF09, CorruptedHeaderPayloadOrCrcIsRejectedAndTheNextFrameDelivered) {
   Encoder e = make_encoder();
   const auto good = e.encode(MessageType::kHeartbeat, heartbeat_payload());
-  for (std::size_t pos : {std::size_t{kOffSequence}, std::size_t{kOffTimestamp + 3}, kHeaderSize + 2, good.size() - 1}) {
+  for (std::size_t pos :
+       {std::size_t{kOffSequence}, std::size_t{kOffTimestamp + 3}, kHeaderSize + 2, good.size() - 1}) {
     auto bad = good;
     bad[pos] ^= 0x10;
     auto stream = bad;
@@ -220,9 +222,9 @@ TEST(RuleF10, SignedFramesCarryTruncatedHmacSha256OverHeaderAndPayload) {
   EXPECT_EQ(f[kOffFlags], kFlagSigned);
   unsigned char full[32];
   unsigned int len = 0;
-  ASSERT_NE(HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), f.data(), kHeaderSize + payload.size(),
-                 full, &len),
-            nullptr);
+  ASSERT_NE(
+      HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), f.data(), kHeaderSize + payload.size(), full, &len),
+      nullptr);
   ASSERT_EQ(len, 32u);
   const std::size_t tag_at = kHeaderSize + payload.size() + kCrcSize;
   EXPECT_EQ(std::vector<std::uint8_t>(f.begin() + tag_at, f.end()), std::vector<std::uint8_t>(full, full + kTagSize));
@@ -292,11 +294,11 @@ TEST(RuleF13, OrderIsTimestampThenSequencePerLink) {
   Encoder a_old = make_encoder(key, 1, clock.fn(), 5);  // same link, lower sequence
   Encoder b = make_encoder(key, 2, clock.fn(), 0);      // other link: its own window
   *clock.now = 1000;
-  std::vector<std::uint8_t> stream = a.encode(MessageType::kHeartbeat, {});     // (1000, 10) ok
-  append(stream, a_old.encode(MessageType::kHeartbeat, {}));                     // (1000, 5)  replay
-  append(stream, b.encode(MessageType::kHeartbeat, {}));                         // link 2 ok
+  std::vector<std::uint8_t> stream = a.encode(MessageType::kHeartbeat, {});  // (1000, 10) ok
+  append(stream, a_old.encode(MessageType::kHeartbeat, {}));                 // (1000, 5)  replay
+  append(stream, b.encode(MessageType::kHeartbeat, {}));                     // link 2 ok
   *clock.now = 1001;
-  append(stream, a_old.encode(MessageType::kHeartbeat, {}));                     // (1001, 6)  ok: newer ts
+  append(stream, a_old.encode(MessageType::kHeartbeat, {}));  // (1001, 6)  ok: newer ts
   *clock.now = 999;
   append(stream, a.encode(MessageType::kHeartbeat, {}));  // encoder clamps ts to 1000 -> (1000, 11) < (1001, 6): replay
   Decoder d = make_decoder(key);
@@ -436,7 +438,7 @@ TEST(RuleD02, GarbageBeforeAndInsideTheStreamIsSkippedWithOneErrorPerRun) {
   append(stream, bytes(std::string_view("\x00\x01\x02GRSX more noise", 18)));
   append(stream, b);
   append(stream, std::vector<std::uint8_t>(a.begin(), a.begin() + 10));  // a torn frame...
-  append(stream, c);                                                      // ...then a whole one
+  append(stream, c);                                                     // ...then a whole one
   append(stream, bytes("trailing"));
 
   Decoder ref = make_decoder();

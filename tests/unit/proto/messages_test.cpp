@@ -25,8 +25,12 @@ Hello sample_hello() {
 }
 
 HelloAck sample_hello_ack() {
-  return HelloAck{kProtocolVersion, Role::kFirmware, "pi-arm-1", {"effector_cam", "shelf_cam", "gantry"},
-                  "ffeeddccbbaa99887766554433221100", "00112233445566778899aabbccddeeff"};
+  return HelloAck{kProtocolVersion,
+                  Role::kFirmware,
+                  "pi-arm-1",
+                  {"effector_cam", "shelf_cam", "gantry"},
+                  "ffeeddccbbaa99887766554433221100",
+                  "00112233445566778899aabbccddeeff"};
 }
 
 FrameMsg sample_frame() {
@@ -62,8 +66,9 @@ TelemetryMsg sample_telemetry() {
 }
 
 std::vector<Message> all_samples() {
-  return {sample_hello(),     sample_hello_ack(),  sample_frame(),
-          sample_detections(), sample_task(),      sample_telemetry(),
+  return {sample_hello(),          sample_hello_ack(),
+          sample_frame(),          sample_detections(),
+          sample_task(),           sample_telemetry(),
           HeartbeatMsg{123456789}, ErrorMsg{ErrorCode::kUnsupported, "camera 'shelf' not fitted"}};
 }
 
@@ -113,11 +118,11 @@ TEST(RuleM01, TypeOfFollowsTheMessageTypeCodes) {
 TEST(RuleM02, FrameSubHeaderIsSixteenLittleEndianBytesThenTheJpeg) {
   const auto p = encode_frame(sample_frame());
   ASSERT_EQ(p.size(), kFrameSubHeaderSize + sample_frame().jpeg.size());
-  EXPECT_EQ(p[0], 1);                      // shelf
+  EXPECT_EQ(p[0], 1);  // shelf
   EXPECT_EQ(p[1], kFrameFormatJpeg);
-  EXPECT_EQ(p[2] | (p[3] << 8), 640);      // width
-  EXPECT_EQ(p[4] | (p[5] << 8), 480);      // height
-  EXPECT_EQ(p[6] | p[7], 0);               // reserved
+  EXPECT_EQ(p[2] | (p[3] << 8), 640);  // width
+  EXPECT_EQ(p[4] | (p[5] << 8), 480);  // height
+  EXPECT_EQ(p[6] | p[7], 0);           // reserved
   std::uint64_t t = 0;
   for (int i = 7; i >= 0; --i) t = (t << 8) | p[8 + i];
   EXPECT_EQ(t, sample_frame().capture_time_us);
@@ -144,8 +149,9 @@ TEST(RuleM02, FramePayloadIsValidated) {
   EXPECT_EQ(parse_error_of(MessageType::kFrame, with(6, 1)), "invalid_argument: frame.reserved: must be 0");
   EXPECT_EQ(parse_error_of(MessageType::kFrame, with(16, 0x00)),
             "invalid_argument: frame.jpeg: must start with the JPEG SOI marker FF D8");
-  EXPECT_EQ(parse_error_of(MessageType::kFrame, std::vector<std::uint8_t>(good.begin(), good.begin() + 17)).substr(0, 10),
-            "truncated:");
+  EXPECT_EQ(
+      parse_error_of(MessageType::kFrame, std::vector<std::uint8_t>(good.begin(), good.begin() + 17)).substr(0, 10),
+      "truncated:");
   EXPECT_EQ(parse_error_of(MessageType::kFrame, {}).substr(0, 10), "truncated:");
 }
 
@@ -216,8 +222,7 @@ TEST(RuleM04, ViolationsNameTheFieldPath) {
             "invalid_argument: timings_us.inference: must be an unsigned integer");
   j = detections_json();
   j["detections"][1]["label"] = 5;
-  EXPECT_EQ(parse_error_of(MessageType::kDetections, js(j)),
-            "invalid_argument: detections[1].label: must be a string");
+  EXPECT_EQ(parse_error_of(MessageType::kDetections, js(j)), "invalid_argument: detections[1].label: must be a string");
   j = detections_json();
   j["camera"] = "wrist";
   EXPECT_EQ(parse_error_of(MessageType::kDetections, js(j)),
@@ -320,7 +325,8 @@ TEST(RuleM08, HandshakeFieldsAreValidated) {
   j["nonce"] = "00112233445566778899AABBCCDDEEFF";
   EXPECT_EQ(parse_error_of(MessageType::kHello, js(j)), "invalid_argument: nonce: must be lowercase hex");
   j["nonce"] = "0011223344556677889";
-  EXPECT_EQ(parse_error_of(MessageType::kHello, js(j)), "invalid_argument: nonce: must have an even number of hex digits");
+  EXPECT_EQ(parse_error_of(MessageType::kHello, js(j)),
+            "invalid_argument: nonce: must have an even number of hex digits");
   j["nonce"] = "00112233";
   EXPECT_EQ(parse_error_of(MessageType::kHello, js(j)), "invalid_argument: nonce: length must be in [16,64], got 8");
   j = hello();
@@ -408,7 +414,8 @@ TEST(RuleM10, TelemetryTaskProgressIsOptionalAndValidatedWhenPresent) {
   EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: target.group: must be < 32, got 32");
   j = as_json(encode_telemetry(t));
   j["target"]["box"][3] = 1.5;
-  EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: target.box[3]: must be in [0,1], got 1.5");
+  EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)),
+            "invalid_argument: target.box[3]: must be in [0,1], got 1.5");
   j = as_json(encode_telemetry(t));
   j["placed"] = -1;
   EXPECT_EQ(parse_error_of(MessageType::kTelemetry, js(j)), "invalid_argument: placed: must be >= 0, got -1");

@@ -24,7 +24,7 @@ namespace grasp::experiments {
 
 struct SimCalibrationOptions {
   double place_pitch_deg = 40.0;
-  double jaw_depth_m = 0.55;         // world y of the jaws when placing (middle of the shelf depth)
+  double jaw_depth_m = 0.55;  // world y of the jaws when placing (middle of the shelf depth)
   std::vector<double> gantry_x_m = {0.10, 0.22, 0.34, 0.46};
   std::vector<double> gantry_z_m = {0.30, 0.42, 0.54, 0.65};
   std::uint64_t seed = 7;
@@ -32,11 +32,11 @@ struct SimCalibrationOptions {
 
 struct SimCalibrationResult {
   PlaceCalibration calibration;
-  std::vector<calib::Correspondence> points;   // detected markers (image) <-> gantry (x, z)
-  std::size_t markers = 0;                     // rendered
-  double rms_error_m = 0.0;                    // reprojection error over the fitted points
+  std::vector<calib::Correspondence> points;  // detected markers (image) <-> gantry (x, z)
+  std::size_t markers = 0;                    // rendered
+  double rms_error_m = 0.0;                   // reprojection error over the fitted points
   double max_error_m = 0.0;
-  double holdout_rms_m = 0.0;                  // error at check points between the grid points
+  double holdout_rms_m = 0.0;  // error at check points between the grid points
 };
 
 Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options = {});

@@ -18,7 +18,7 @@ namespace grasp::experiments {
 struct DemoOptions {
   std::string instruction = kPaperInstruction;
   std::uint64_t seed = 1;
-  std::filesystem::path out_dir;   // empty: report/<UTC timestamp>/
+  std::filesystem::path out_dir;  // empty: report/<UTC timestamp>/
   LatencyConfig latency = paper_latency();
   double time_limit_s = 1500.0;  // simulated; the same as the sorting suite
 };
@@ -27,7 +27,8 @@ struct DemoOptions {
 Status write_demo_report(const EpisodeResult& result, const std::filesystem::path& dir, const std::string& mode);
 
 // Runs the episode in-process and writes the report. Returns the report folder.
-Result<std::filesystem::path> run_demo(const DemoOptions& options, const std::function<void(const Progress&)>& progress);
+Result<std::filesystem::path> run_demo(const DemoOptions& options,
+                                       const std::function<void(const Progress&)>& progress);
 
 // "report/20261213T160102Z" under `root`.
 std::filesystem::path timestamped_report_dir(const std::filesystem::path& root);

@@ -41,8 +41,9 @@ struct Ablation {
   bool open_loop = false;                 // adjust once, then approach and grasp
   bool no_smoothing_no_deadband = false;  // alpha = 0, deadband = 0
   control::SelectionStrategy selection = control::SelectionStrategy::kHighestLogit;
-  bool target_lock = true;                // our hysteresis lock (extension); off for the paper's rows
-  bool latency_compensation = true;       // increments applied to the pose at capture time (extension); off for the paper's rows
+  bool target_lock = true;  // our hysteresis lock (extension); off for the paper's rows
+  bool latency_compensation =
+      true;  // increments applied to the pose at capture time (extension); off for the paper's rows
 };
 Ablation ablation_full();
 Ablation ablation_open_loop();
@@ -56,7 +57,7 @@ inline constexpr const char* kPaperInstruction =
 struct Progress {
   double t_s = 0.0;
   std::string state;
-  std::string target;        // label of the current target ("" when none)
+  std::string target;  // label of the current target ("" when none)
   double target_logit = 0.0;
   double similarity = -1.0;  // latest S, -1 before the first shelf reply
   std::uint32_t placed = 0;
@@ -65,7 +66,7 @@ struct Progress {
 // A frame worth showing (the demo's contact sheet): the frame, what the detector said, and the
 // target the controller chose.
 struct KeyFrame {
-  std::string label;         // why it was kept: "first detection", "ALIGN", "GRASP", ...
+  std::string label;  // why it was kept: "first detection", "ALIGN", "GRASP", ...
   double t_s = 0.0;
   CameraId camera = CameraId::kEffector;
   sim::Image image;
@@ -79,16 +80,16 @@ struct EpisodeSpec {
   EpisodeKind kind = EpisodeKind::kGraspLift;
   std::uint64_t seed = 1;
   sim::Level level = sim::Level::kEasy;
-  std::string target;        // kGraspLift: catalogue name of the object to grasp
-  std::string query;         // kGraspLift: detector query; "" = the target's name, as in the paper
+  std::string target;                           // kGraspLift: catalogue name of the object to grasp
+  std::string query;                            // kGraspLift: detector query; "" = the target's name, as in the paper
   std::string instruction = kPaperInstruction;  // kSort
   Ablation ablation;
   LatencyConfig latency = paper_latency();
   SceneDetectorConfig detector;
-  bool noise_from_level = true;  // detector.noise_params = DetectionNoiseParams::for_level(level)
-  double time_limit_s = 240.0;   // simulated
-  double shelf_period_s = 2.0;   // shelf-camera frames (for S) every this many simulated seconds
-  bool record_frames = false;    // keep KeyFrames (demo)
+  bool noise_from_level = true;                      // detector.noise_params = DetectionNoiseParams::for_level(level)
+  double time_limit_s = 240.0;                       // simulated
+  double shelf_period_s = 2.0;                       // shelf-camera frames (for S) every this many simulated seconds
+  bool record_frames = false;                        // keep KeyFrames (demo)
   std::function<void(const Progress&)> on_progress;  // called on state/target changes
   // Called with every effector frame the loop acts on (after the controller stepped on it);
   // the image is filled only when record_frames is set. For debugging and live views.
@@ -101,40 +102,40 @@ struct EpisodeResult {
   std::string level;
   std::string target;
   std::string query;
-  std::string config;      // ablation name
-  std::string detector;    // embedded | oracle | hybrid (and which queries went to the oracle)
+  std::string config;    // ablation name
+  std::string detector;  // embedded | oracle | hybrid (and which queries went to the oracle)
   // outcome
   bool success = false;
-  std::string outcome;     // success | no detection | wrong object | misaligned | grasp failed |
-                           // dropped | timeout | incomplete (sort)
-  bool detected = false;   // the controller's target was the right object when it grasped
-  bool aligned = false;    // the target was inside the jaws' capture region when they closed
-  bool grasped = false;    // the claw captured the target
-  bool lifted = false;     // and still held it after LIFT
+  std::string outcome;    // success | no detection | wrong object | misaligned | grasp failed |
+                          // dropped | timeout | incomplete (sort)
+  bool detected = false;  // the controller's target was the right object when it grasped
+  bool aligned = false;   // the target was inside the jaws' capture region when they closed
+  bool grasped = false;   // the claw captured the target
+  bool lifted = false;    // and still held it after LIFT
   std::string final_state;
   // timing, simulated seconds
   double total_s = 0.0;
   double first_detection_s = -1.0;
-  double aligned_s = -1.0;             // ALIGN -> APPROACH ("time to center")
-  double network_mean_s = 0.0;         // mean round trip (transmit frame, receive annotations)
-  double inference_p95_s = 0.0;        // emulated inference, 95th percentile
+  double aligned_s = -1.0;       // ALIGN -> APPROACH ("time to center")
+  double network_mean_s = 0.0;   // mean round trip (transmit frame, receive annotations)
+  double inference_p95_s = 0.0;  // emulated inference, 95th percentile
   double inference_mean_s = 0.0;
   // measured on this machine (wall clock)
-  double host_ms_mean = 0.0;           // JPEG + detector + noise per frame
+  double host_ms_mean = 0.0;  // JPEG + detector + noise per frame
   double host_ms_p95 = 0.0;
   double wall_s = 0.0;
-  std::uint32_t frames = 0;            // effector frames the host processed
+  std::uint32_t frames = 0;  // effector frames the host processed
   std::uint32_t shelf_frames = 0;
   // sorting
   GoalState goal;
   std::size_t objects_of_interest = 0;
   std::size_t placed_correctly = 0;
-  std::size_t misplaced = 0;           // objects on a shelf outside their group's region, or not of interest
-  double similarity_final = 0.0;       // S on the final shelf view
-  bool placement_check = false;        // perception::check_placement on the final shelf view
+  std::size_t misplaced = 0;      // objects on a shelf outside their group's region, or not of interest
+  double similarity_final = 0.0;  // S on the final shelf view
+  bool placement_check = false;   // perception::check_placement on the final shelf view
   std::uint32_t placed_by_fsm = 0;
   // determinism
-  std::uint64_t trajectory_hash = 0;   // folds the world state every tick
+  std::uint64_t trajectory_hash = 0;  // folds the world state every tick
   // demo
   std::vector<KeyFrame> key_frames;
   sim::Image final_shelf;

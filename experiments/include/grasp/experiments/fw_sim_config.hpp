@@ -17,7 +17,7 @@ namespace grasp::experiments {
 struct FwSimConfigOptions {
   std::int64_t reply_latency_ms = 100;  // lockstep: capture -> reply (simulated)
   double effector_fps = 15.0;
-  double shelf_period_s = 1.0;          // a shelf frame (for S) every this many simulated seconds (fps >= 1)
+  double shelf_period_s = 1.0;  // a shelf frame (for S) every this many simulated seconds (fps >= 1)
   std::uint64_t sim_seed = 1;
 };
 

@@ -29,7 +29,6 @@ bool object_matches(const sim::ObjectSpec& spec, std::string_view query);
 
 // A group query with its exclusions (GoalState::Group::exclude): matches the query and none
 // of the excluded phrases.
-bool object_matches_group(const sim::ObjectSpec& spec, std::string_view query,
-                          const std::vector<std::string>& exclude);
+bool object_matches_group(const sim::ObjectSpec& spec, std::string_view query, const std::vector<std::string>& exclude);
 
 }  // namespace grasp::experiments

@@ -31,15 +31,15 @@ namespace grasp::experiments {
 
 struct LatencyConfig {
   std::string name = "paper";
-  double uplink_ms = 50.0;          // one-way Pi -> host, median of a lognormal
-  double downlink_ms = 50.0;        // one-way host -> Pi, median
-  double transport_sigma = 0.35;    // lognormal shape of both transport legs
-  double inference_ms = 3000.0;     // median inference time
-  double inference_sigma = 0.083;   // lognormal shape; p95 = median * exp(1.645 sigma)
+  double uplink_ms = 50.0;         // one-way Pi -> host, median of a lognormal
+  double downlink_ms = 50.0;       // one-way host -> Pi, median
+  double transport_sigma = 0.35;   // lognormal shape of both transport legs
+  double inference_ms = 3000.0;    // median inference time
+  double inference_sigma = 0.083;  // lognormal shape; p95 = median * exp(1.645 sigma)
   // Use the measured wall time of the real detector call as the inference delay instead
   // (the "lan" profile: what this machine actually does).
   bool measured_inference = false;
-  double camera_fps = 15.0;         // Pi capture rate
+  double camera_fps = 15.0;  // Pi capture rate
 };
 
 // Paper Table II, full system: round trip 3.54 s (incl. inference), inference p95 3.44 s.
@@ -52,15 +52,13 @@ Result<LatencyConfig> latency_profile(std::string_view name);  // "paper" | "lan
 
 // One frame the host will process.
 struct Ticket {
-  std::int64_t capture_us = 0;   // when the frame was exposed (sim clock)
-  std::int64_t pick_us = 0;      // when the host started inference on it
-  std::int64_t reply_us = 0;     // when the detections reach the Pi
+  std::int64_t capture_us = 0;  // when the frame was exposed (sim clock)
+  std::int64_t pick_us = 0;     // when the host started inference on it
+  std::int64_t reply_us = 0;    // when the detections reach the Pi
   double uplink_ms = 0.0;
   double downlink_ms = 0.0;
-  double inference_ms = 0.0;     // emulated (or measured) inference time
-  [[nodiscard]] double round_trip_ms() const noexcept {
-    return static_cast<double>(reply_us - capture_us) / 1000.0;
-  }
+  double inference_ms = 0.0;  // emulated (or measured) inference time
+  [[nodiscard]] double round_trip_ms() const noexcept { return static_cast<double>(reply_us - capture_us) / 1000.0; }
 };
 
 class HostPipeline {

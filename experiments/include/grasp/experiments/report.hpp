@@ -13,7 +13,8 @@
 namespace grasp::experiments {
 
 // suite: "table1", "table2", "sorting" -- a column, so several suites can share one file.
-Status write_csv(const std::filesystem::path& path, const std::string& suite, const std::vector<EpisodeResult>& results);
+Status write_csv(const std::filesystem::path& path, const std::string& suite,
+                 const std::vector<EpisodeResult>& results);
 
 std::string table1_markdown(const std::vector<EpisodeResult>& results);
 std::string table2_markdown(const std::vector<EpisodeResult>& results);

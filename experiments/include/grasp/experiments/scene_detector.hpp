@@ -39,10 +39,10 @@ bool parse_detector_mode(std::string_view text, DetectorMode& out) noexcept;
 
 struct SceneDetectorConfig {
   DetectorMode mode = DetectorMode::kHybrid;
-  bool jpeg_roundtrip = false;     // encode + decode each frame, as over the link
+  bool jpeg_roundtrip = false;  // encode + decode each frame, as over the link
   int jpeg_quality = 80;
-  bool noise = true;               // apply DetectionNoise
-  sim::DetectionNoiseParams noise_params;  // usually DetectionNoiseParams::for_level(level)
+  bool noise = true;                          // apply DetectionNoise
+  sim::DetectionNoiseParams noise_params;     // usually DetectionNoiseParams::for_level(level)
   double oracle_min_visible_fraction = 0.15;  // less visible than this: GroundingDINO misses it
   std::uint32_t oracle_min_pixels = 40;
   // GroundingDINO-like look-alike confusion, for the queries the oracle answers: a visible look-alike of

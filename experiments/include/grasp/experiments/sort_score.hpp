@@ -23,15 +23,15 @@
 namespace grasp::experiments {
 
 struct ObjectFinal {
-  std::string name;                // catalogue name
+  std::string name;  // catalogue name
   sim::Support support = sim::Support::kTable;
-  std::optional<Box> shelf_box;    // its box in the shelf image, when on a shelf and visible
+  std::optional<Box> shelf_box;  // its box in the shelf image, when on a shelf and visible
 };
 
 struct ObjectScore {
   std::string name;
-  int group = -1;                  // the goal group it belongs to, -1 = none
-  std::string where;               // table | shelf | held | floor
+  int group = -1;     // the goal group it belongs to, -1 = none
+  std::string where;  // table | shelf | held | floor
   bool placed_correctly = false;
   bool misplaced = false;
 };

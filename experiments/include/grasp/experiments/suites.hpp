@@ -33,7 +33,7 @@ struct PaperTable1Row {
   const char* level;
   const char* object;  // sim catalogue name
   const char* paper_name;
-  int successes;       // out of 10
+  int successes;  // out of 10
 };
 const std::vector<PaperTable1Row>& paper_table1();
 
@@ -43,7 +43,7 @@ struct PaperTable2Row {
   const char* smoothing;
   const char* deadband;
   const char* selection;
-  int successes;       // out of 10
+  int successes;  // out of 10
   double network_s, inference_s, total_s;
 };
 const std::vector<PaperTable2Row>& paper_table2();
@@ -58,8 +58,8 @@ std::vector<EpisodeSpec> sorting_specs(const SuiteOptions& o);
 // Runs the episodes on `jobs` threads; results keep the order of `specs`. An episode that fails
 // to run (an error, not a failed trial) aborts the suite with that error. `progress` (optional)
 // is called from worker threads, serialized, after each episode.
-Result<std::vector<EpisodeResult>> run_suite(const std::vector<EpisodeSpec>& specs, int jobs,
-                                             const std::function<void(std::size_t done, std::size_t total,
-                                                                      const EpisodeResult&)>& progress = {});
+Result<std::vector<EpisodeResult>> run_suite(
+    const std::vector<EpisodeSpec>& specs, int jobs,
+    const std::function<void(std::size_t done, std::size_t total, const EpisodeResult&)>& progress = {});
 
 }  // namespace grasp::experiments

@@ -45,8 +45,8 @@ inline constexpr std::array<std::uint8_t, 4> kMagic = {0x47, 0x52, 0x53, 0x50}; 
 inline constexpr std::uint8_t kProtocolVersion = 1;
 inline constexpr std::size_t kHeaderSize = 24;
 inline constexpr std::size_t kCrcSize = 4;
-inline constexpr std::size_t kTagSize = 16;                 // truncated HMAC-SHA256
-inline constexpr std::size_t kMinPskSize = 16;              // bytes; 32 recommended
+inline constexpr std::size_t kTagSize = 16;                              // truncated HMAC-SHA256
+inline constexpr std::size_t kMinPskSize = 16;                           // bytes; 32 recommended
 inline constexpr std::uint32_t kDefaultMaxPayload = 4u * 1024u * 1024u;  // 4 MiB
 
 inline constexpr std::uint8_t kFlagSigned = 0x01;
@@ -110,8 +110,8 @@ Result<std::vector<std::uint8_t>> parse_psk_hex(std::string_view hex);
 
 // ---- Encoder ----------------------------------------------------------------------------
 struct EncoderConfig {
-  std::uint8_t link_id = 0;             // identifies this sender to the receiver's replay window
-  std::vector<std::uint8_t> psk;        // empty: frames are unsigned; else >= kMinPskSize bytes
+  std::uint8_t link_id = 0;       // identifies this sender to the receiver's replay window
+  std::vector<std::uint8_t> psk;  // empty: frames are unsigned; else >= kMinPskSize bytes
   std::uint32_t first_sequence = 0;
   // Timestamp source in µs. Default: Unix time (CLOCK_REALTIME), so signed streams stay
   // monotonic across restarts. The Encoder never emits a timestamp lower than its last one.
@@ -120,7 +120,7 @@ struct EncoderConfig {
 
 class Encoder {
  public:
-  Encoder();  // unsigned, link 0, default clock
+  Encoder();                                            // unsigned, link 0, default clock
   static Result<Encoder> create(EncoderConfig config);  // fails on a too-short key
   Encoder(Encoder&&) noexcept;
   Encoder& operator=(Encoder&&) noexcept;
@@ -197,9 +197,9 @@ struct MessageView {
 };
 
 struct DecoderStats {
-  std::uint64_t bytes_in = 0;         // bytes accepted by feed()
-  std::uint64_t bytes_discarded = 0;  // garbage and rejected frames
-  std::uint64_t messages = 0;         // frames delivered
+  std::uint64_t bytes_in = 0;                      // bytes accepted by feed()
+  std::uint64_t bytes_discarded = 0;               // garbage and rejected frames
+  std::uint64_t messages = 0;                      // frames delivered
   std::array<std::uint64_t, 32> errors_by_code{};  // index: static_cast<int>(ErrorCode)
 
   [[nodiscard]] std::uint64_t errors(ErrorCode code) const noexcept {
@@ -211,7 +211,7 @@ struct DecoderStats {
 
 class Decoder {
  public:
-  Decoder();  // default config: 4 MiB max payload, no key
+  Decoder();                                            // default config: 4 MiB max payload, no key
   static Result<Decoder> create(DecoderConfig config);  // fails on a too-short key or max_payload 0
   Decoder(Decoder&&) noexcept;
   Decoder& operator=(Decoder&&) noexcept;

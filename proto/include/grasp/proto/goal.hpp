@@ -31,9 +31,9 @@ struct Bounds {
 };
 
 struct Region {
-  std::string name;           // e.g. "top shelf", "bottom two shelves, left side"
-  std::vector<Box> boxes;     // target boxes, [cx,cy,w,h] normalized to the shelf image
-  Bounds bounds;              // phi
+  std::string name;        // e.g. "top shelf", "bottom two shelves, left side"
+  std::vector<Box> boxes;  // target boxes, [cx,cy,w,h] normalized to the shelf image
+  Bounds bounds;           // phi
   friend bool operator==(const Region&, const Region&) = default;
 };
 
@@ -51,7 +51,7 @@ struct Attributes {
 };
 
 struct Group {
-  std::string query;          // the detector phrase, e.g. "blue objects"
+  std::string query;  // the detector phrase, e.g. "blue objects"
   Attributes attributes;
   // Detector phrases whose objects do NOT belong to this group even though `query`
   // matches them: "everything else" excludes the other groups' queries, "cups except
@@ -62,19 +62,19 @@ struct Group {
 };
 
 struct ShelfBand {
-  std::string name;           // "top", "middle", "bottom"
-  double y_min = 0.0;         // band in shelf-image normalized coordinates
+  std::string name;    // "top", "middle", "bottom"
+  double y_min = 0.0;  // band in shelf-image normalized coordinates
   double y_max = 1.0;
   friend bool operator==(const ShelfBand&, const ShelfBand&) = default;
 };
 
 struct WorkspaceLayout {
-  std::vector<ShelfBand> shelves;   // ordered top to bottom, not overlapping
-  double x_min = 0.0;               // horizontal extent of the shelf unit in the image
+  std::vector<ShelfBand> shelves;  // ordered top to bottom, not overlapping
+  double x_min = 0.0;              // horizontal extent of the shelf unit in the image
   double x_max = 1.0;
-  double centre_fraction = 0.2;     // width of the central column, as a fraction of x_max - x_min
-  bool exact_halves = false;        // left/right as exact halves instead of excluding the centre
-  double margin = 0.02;             // target boxes are inset by this much (normalized) inside their cell
+  double centre_fraction = 0.2;  // width of the central column, as a fraction of x_max - x_min
+  bool exact_halves = false;     // left/right as exact halves instead of excluding the centre
+  double margin = 0.02;          // target boxes are inset by this much (normalized) inside their cell
   friend bool operator==(const WorkspaceLayout&, const WorkspaceLayout&) = default;
 };
 
@@ -90,11 +90,11 @@ struct GoalState {
 
 // Bounds on peer input, checked by goal_state_from_json (memory stays bounded).
 inline constexpr std::size_t kMaxInstructionChars = 4096;
-inline constexpr std::size_t kMaxTextChars = 256;       // query, names, attribute words
+inline constexpr std::size_t kMaxTextChars = 256;  // query, names, attribute words
 inline constexpr std::size_t kMaxGroups = 32;
 inline constexpr std::size_t kMaxBoxesPerRegion = 16;
 inline constexpr std::size_t kMaxShelves = 16;
-inline constexpr std::size_t kMaxWordsPerList = 16;     // per attribute list and exclude
+inline constexpr std::size_t kMaxWordsPerList = 16;  // per attribute list and exclude
 
 // Serialization. from_json validates types and ranges and rejects unknown fields; the
 // error names the field (e.g. "groups[1].region.boxes[0][2]: must be in [0,1], got 1.7").

@@ -23,11 +23,11 @@
 namespace grasp::proto {
 
 // ---- limits (enforced by the parsers; the encoders do not check) -----------------------
-inline constexpr std::size_t kMaxNameLength = 64;         // robot name, capability, fsm state
+inline constexpr std::size_t kMaxNameLength = 64;  // robot name, capability, fsm state
 inline constexpr std::size_t kMaxCapabilities = 32;
-inline constexpr std::size_t kMinNonceHex = 16;           // nonce: lowercase hex, even length
+inline constexpr std::size_t kMinNonceHex = 16;  // nonce: lowercase hex, even length
 inline constexpr std::size_t kMaxNonceHex = 64;
-inline constexpr std::size_t kMaxLabelLength = 128;       // detection label, bytes
+inline constexpr std::size_t kMaxLabelLength = 128;  // detection label, bytes
 inline constexpr std::size_t kMaxDetections = 256;
 inline constexpr std::size_t kMaxJointTargets = 32;
 inline constexpr std::size_t kMaxErrorMessage = 1024;
@@ -89,7 +89,7 @@ struct HostTimings {
 };
 
 struct DetectionsMsg {
-  std::uint32_t frame_sequence = 0;   // header sequence of the Frame these came from
+  std::uint32_t frame_sequence = 0;  // header sequence of the Frame these came from
   CameraId camera = CameraId::kEffector;
   std::vector<Detection> detections;  // box [cx,cy,w,h] each in [0,1], logit in [0,1]
   double goal_similarity = 0.0;       // S in [0,1]
@@ -111,8 +111,8 @@ struct LoopStats {
 };
 
 struct TelemetryMsg {
-  std::string fsm_state;               // 1..kMaxNameLength chars, e.g. "approach"
-  std::vector<double> joint_targets;   // finite, <= kMaxJointTargets (units: the firmware's, deg)
+  std::string fsm_state;              // 1..kMaxNameLength chars, e.g. "approach"
+  std::vector<double> joint_targets;  // finite, <= kMaxJointTargets (units: the firmware's, deg)
   LoopStats loop;
   // Task progress, optional on the wire (absent: 0 / no target), so older peers still parse:
   // objects released at a place target this task, and the box the controller is servoing to
@@ -152,7 +152,8 @@ std::vector<std::uint8_t> encode_payload(const Message& m);
 
 // The 16-byte Frame sub-header alone (for scatter-gather framing of a JPEG you already hold).
 std::array<std::uint8_t, kFrameSubHeaderSize> encode_frame_subheader(CameraId camera, std::uint64_t capture_time_us,
-                                                                      std::uint16_t width, std::uint16_t height) noexcept;
+                                                                     std::uint16_t width,
+                                                                     std::uint16_t height) noexcept;
 
 // ---- payload parsers --------------------------------------------------------------------
 Result<Hello> parse_hello(std::span<const std::uint8_t> payload);

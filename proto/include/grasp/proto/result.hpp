@@ -15,17 +15,17 @@ namespace grasp {
 
 enum class ErrorCode : int {
   kOk = 0,
-  kInvalidArgument,   // a value out of range or of the wrong type (names the field)
-  kTruncated,         // input ended early
-  kTooLarge,          // a declared size exceeds the configured maximum
+  kInvalidArgument,  // a value out of range or of the wrong type (names the field)
+  kTruncated,        // input ended early
+  kTooLarge,         // a declared size exceeds the configured maximum
   kBadMagic,
   kBadVersion,
   kUnknownType,
   kBadCrc,
-  kBadAuth,           // missing or wrong HMAC tag
-  kReplay,            // sequence/timestamp outside the replay window
+  kBadAuth,  // missing or wrong HMAC tag
+  kReplay,   // sequence/timestamp outside the replay window
   kBadJson,
-  kNotFound,          // a file or device that is absent
+  kNotFound,  // a file or device that is absent
   kIo,
   kTimeout,
   kUnsupported,
@@ -46,21 +46,33 @@ inline Error make_error(ErrorCode code, std::string message) { return Error{code
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}          // NOLINT(google-explicit-constructor)
-  Result(Error error) : v_(std::move(error)) {}      // NOLINT(google-explicit-constructor)
+  Result(T value) : v_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
+  Result(Error error) : v_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
   explicit operator bool() const noexcept { return ok(); }
 
-  T& value() & { assert(ok()); return std::get<0>(v_); }
-  const T& value() const& { assert(ok()); return std::get<0>(v_); }
-  T&& value() && { assert(ok()); return std::get<0>(std::move(v_)); }
+  T& value() & {
+    assert(ok());
+    return std::get<0>(v_);
+  }
+  const T& value() const& {
+    assert(ok());
+    return std::get<0>(v_);
+  }
+  T&& value() && {
+    assert(ok());
+    return std::get<0>(std::move(v_));
+  }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
 
-  const Error& error() const { assert(!ok()); return std::get<1>(v_); }
+  const Error& error() const {
+    assert(!ok());
+    return std::get<1>(v_);
+  }
 
  private:
   std::variant<T, Error> v_;
@@ -74,7 +86,10 @@ class [[nodiscard]] Status {
   static Status ok_status() { return {}; }
   [[nodiscard]] bool ok() const noexcept { return ok_; }
   explicit operator bool() const noexcept { return ok_; }
-  const Error& error() const { assert(!ok_); return error_; }
+  const Error& error() const {
+    assert(!ok_);
+    return error_;
+  }
 
  private:
   Error error_{ErrorCode::kOk, {}};

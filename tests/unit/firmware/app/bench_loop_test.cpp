@@ -2,9 +2,9 @@
 
 #include <string>
 
+#include "../hal/temp_dir.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/hal/replay_camera.hpp"
-#include "../hal/temp_dir.hpp"
 
 using namespace grasp::app;
 

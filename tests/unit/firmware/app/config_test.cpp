@@ -45,8 +45,10 @@ TEST(FwConfig, RejectionsNameTheKeyAndTheAllowedRange) {
   EXPECT_EQ(error_of({{"loop", {{"rt_priority", "high"}}}}), "loop.rt_priority: must be an integer in [1, 99]");
   EXPECT_EQ(error_of({{"servo", {{"backend", "pwm"}}}}),
             "servo.backend: must be one of sim, gpiod, sysfs_pwm, pca9685, got \"pwm\"");
-  EXPECT_EQ(error_of({{"servo", {{"pca9685", {{"address", 200}}}}}}), "servo.pca9685.address: must be in [3, 119], got 200");
-  EXPECT_EQ(error_of({{"servo", {{"gpiod", {{"lines", {17, -1}}}}}}}), "servo.gpiod.lines[1]: must be an integer in [0, 511], got -1");
+  EXPECT_EQ(error_of({{"servo", {{"pca9685", {{"address", 200}}}}}}),
+            "servo.pca9685.address: must be in [3, 119], got 200");
+  EXPECT_EQ(error_of({{"servo", {{"gpiod", {{"lines", {17, -1}}}}}}}),
+            "servo.gpiod.lines[1]: must be an integer in [0, 511], got -1");
   EXPECT_EQ(error_of({{"jpeg", {{"quality", 0}}}}), "jpeg.quality: must be in [1, 100], got 0");
   EXPECT_EQ(error_of({{"cameras", {{"effector", {{"backend", "replay"}}}}}}),
             "cameras.effector.replay_dir: required when backend is \"replay\"");

@@ -78,8 +78,8 @@ TEST(ControlTick, TaskCommandIsAppliedOnceAndDetectionsDriveTheFsm) {
     r.io.detections.put(frame_at(info.wake_us - 1000, 0.7, 0.5));
     run_tick(*r.tick, info);
     const auto s = r.tick->last_output().state;
-    went_for_it = (s == control::TaskState::kAlign || s == control::TaskState::kApproach) &&
-                  r.tick->last_output().has_target;
+    went_for_it =
+        (s == control::TaskState::kAlign || s == control::TaskState::kApproach) && r.tick->last_output().has_target;
   }
   EXPECT_TRUE(went_for_it) << control::to_string(r.tick->last_output().state);
 }

@@ -5,9 +5,9 @@
 #include <thread>
 #include <vector>
 
+#include "../hal/temp_dir.hpp"
 #include "grasp/app/rt_loop.hpp"
 #include "grasp/hal/clock.hpp"
-#include "../hal/temp_dir.hpp"
 
 using namespace grasp::app;
 using grasp::hal::LockstepClock;
@@ -19,7 +19,10 @@ namespace {
 class Recorder final : public TickTask {
  public:
   explicit Recorder(ManualClock* clock = nullptr) : clock_(clock) {}
-  void read(const TickInfo& i) noexcept override { calls.push_back('r'); infos.push_back(i); }
+  void read(const TickInfo& i) noexcept override {
+    calls.push_back('r');
+    infos.push_back(i);
+  }
   void update(const TickInfo& i) noexcept override {
     calls.push_back('u');
     if (clock_ && compute_us_at.count(i.tick)) clock_->advance_us(compute_us_at.at(i.tick));

@@ -12,9 +12,7 @@ namespace {
 // A plausible shelf camera: perspective (non-affine) image -> gantry x/z plane, metres.
 Eigen::Matrix3d true_h() {
   Eigen::Matrix3d h;
-  h << 0.62, 0.05, -0.01,
-       0.03, -0.48, 0.55,
-       0.08, -0.12, 1.0;
+  h << 0.62, 0.05, -0.01, 0.03, -0.48, 0.55, 0.08, -0.12, 1.0;
   return h;
 }
 
@@ -37,7 +35,8 @@ TEST(Homography, FitIsExactOnFourSyntheticPoints) {
   EXPECT_LT(fit->rms_error_m, 1e-10);
   const Homography truth(true_h());
   // Exact everywhere, not only at the fitted points.
-  for (const Eigen::Vector2d& uv : {Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(0.05, 0.93), Eigen::Vector2d(0.7, 0.2)}) {
+  for (const Eigen::Vector2d& uv :
+       {Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(0.05, 0.93), Eigen::Vector2d(0.7, 0.2)}) {
     EXPECT_NEAR((fit->homography.apply(uv) - truth.apply(uv)).norm(), 0.0, 1e-9);
   }
   EXPECT_NEAR((fit->homography.matrix() - truth.matrix()).norm(), 0.0, 1e-8);
@@ -102,8 +101,8 @@ TEST(Homography, RejectsCollinearPoints) {
 TEST(Homography, RejectsThreeOfFourCollinear) {
   const Homography truth(true_h());
   std::vector<Correspondence> pts;
-  for (const Eigen::Vector2d& uv : {Eigen::Vector2d(0.1, 0.1), Eigen::Vector2d(0.5, 0.1), Eigen::Vector2d(0.9, 0.1),
-                                   Eigen::Vector2d(0.5, 0.8)}) {
+  for (const Eigen::Vector2d& uv :
+       {Eigen::Vector2d(0.1, 0.1), Eigen::Vector2d(0.5, 0.1), Eigen::Vector2d(0.9, 0.1), Eigen::Vector2d(0.5, 0.8)}) {
     pts.push_back({uv, truth.apply(uv)});
   }
   auto fit = fit_homography(pts);

@@ -67,7 +67,8 @@ TEST(ControlConfig, RoundTripsNonDefaultValues) {
 }
 
 TEST(ControlConfig, PartialSectionKeepsOtherDefaults) {
-  const auto r = parse_control_config(json{{"controller", {{"gain", 2.5}}}, {"fsm", {{"search", {{"pitch_deg", -10}}}}}});
+  const auto r =
+      parse_control_config(json{{"controller", {{"gain", 2.5}}}, {"fsm", {{"search", {{"pitch_deg", -10}}}}}});
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->controller.gain, 2.5);
   EXPECT_EQ(r->controller.alpha, ControllerConfig{}.alpha);
@@ -162,11 +163,12 @@ TEST(ControlConfigRejects, BadActuators) {
   EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"name", "a"}, {"mix", {{"wrist", 1}}}}}}}}}),
             "arm.actuators[0].mix.wrist: unknown key (allowed: yaw_deg, pitch_deg, roll_deg, gantry_x_m, gantry_y_m, "
             "gantry_z_m, claw)");
-  EXPECT_EQ(rejection({{"arm",
-                        {{"actuators",
-                          {{{"name", "a"}, {"mix", {{"yaw_deg", 1}}}},
-                           {{"name", "b"}, {"mix", {{"yaw_deg", 1}}}, {"pulse_min_us", 2000}, {"pulse_max_us", 1000}}}}}}}),
-            "arm.actuators[1].pulse_max_us: must be > arm.actuators[1].pulse_min_us (2000), got 1000");
+  EXPECT_EQ(
+      rejection({{"arm",
+                  {{"actuators",
+                    {{{"name", "a"}, {"mix", {{"yaw_deg", 1}}}},
+                     {{"name", "b"}, {"mix", {{"yaw_deg", 1}}}, {"pulse_min_us", 2000}, {"pulse_max_us", 1000}}}}}}}),
+      "arm.actuators[1].pulse_max_us: must be > arm.actuators[1].pulse_min_us (2000), got 1000");
 }
 
 TEST(ControlConfig, SearchStationsDefaultToTheSingleSearchPosition) {
@@ -213,21 +215,23 @@ TEST(ControlConfigRejects, SearchStationsNameTheBadIndex) {
             "fsm.search_stations: must be an array of at most 8 [x_m, y_m, z_m] gantry positions, got 3");
   json nine = json::array();
   for (int i = 0; i < 9; ++i) nine.push_back({0.3, 0.2, 0.3});
-  EXPECT_EQ(rejection({{"fsm", {{"search_stations", nine}}}}).rfind("fsm.search_stations: must be an array of at most 8", 0),
-            0u);
+  EXPECT_EQ(
+      rejection({{"fsm", {{"search_stations", nine}}}}).rfind("fsm.search_stations: must be an array of at most 8", 0),
+      0u);
 }
 
 TEST(ControlConfig, ApproachFloorRoundTrips) {
-  const json j = {{"fsm",
-                   {{"approach",
-                     {{"floor_enabled", true}, {"floor_jaw_z_m", 0.012}, {"jaw_reach_m", 0.16}, {"orient_aspect", 1.3}}}}}};
+  const json j = {
+      {"fsm",
+       {{"approach",
+         {{"floor_enabled", true}, {"floor_jaw_z_m", 0.012}, {"jaw_reach_m", 0.16}, {"orient_aspect", 1.3}}}}}};
   const auto r = parse_control_config(j);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_TRUE(r->fsm.approach_floor_enabled);
   EXPECT_EQ(r->fsm.approach_floor_jaw_z_m, 0.012);
   EXPECT_EQ(r->fsm.jaw_reach_m, 0.16);
   EXPECT_EQ(r->fsm.orient_aspect, 1.3);
-  EXPECT_EQ(ControlConfig{}.fsm.orient_aspect, 0.0);  // no quarter turn by default
+  EXPECT_EQ(ControlConfig{}.fsm.orient_aspect, 0.0);         // no quarter turn by default
   EXPECT_FALSE(ControlConfig{}.fsm.approach_floor_enabled);  // the paper's area rule alone by default
   const auto again = parse_control_config(to_json(*r));
   ASSERT_TRUE(again.ok());
@@ -246,7 +250,8 @@ TEST(ControlConfigRejects, ApproachFloorNeedsTheGantryZAxis) {
 
 TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
   EXPECT_EQ(rejection({{"fsm", {{"align_tolerance", 0}}}}), "fsm.align_tolerance: must be in [0.001, 0.5], got 0");
-  EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}), "fsm.verify_frames: must be an integer in [0, 1000], got -1");
+  EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}),
+            "fsm.verify_frames: must be an integer in [0, 1000], got -1");
   EXPECT_EQ(rejection({{"fsm", {{"max_grasp_retries", 1.5}}}}),
             "fsm.max_grasp_retries: must be an integer in [0, 1000], got 1.5");
   EXPECT_EQ(rejection({{"fsm", {{"station_timeout_ms", -5}}}}),

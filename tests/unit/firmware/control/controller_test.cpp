@@ -21,7 +21,7 @@ TEST(Controller, HandComputedSequenceMatchesPaperFormulas) {
   EXPECT_NEAR(i.ex_db, 0.2, kEps);
   EXPECT_EQ(i.ey_db, 0.0);
   EXPECT_NEAR(i.ex_smooth, 0.1, kEps);
-  EXPECT_NEAR(i.d_yaw_deg, 2.0, kEps);    // +1 · 2 · 10 · 0.1
+  EXPECT_NEAR(i.d_yaw_deg, 2.0, kEps);  // +1 · 2 · 10 · 0.1
   EXPECT_NEAR(i.d_pitch_deg, 0.0, kEps);
   EXPECT_EQ(i.d_roll_deg, 0.0);
   // Frame 2: b = (0.7, 0.3): ẽ = (0.2, -0.2), ē = (0.15, -0.1).

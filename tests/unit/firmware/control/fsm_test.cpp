@@ -18,8 +18,8 @@ void PrintTo(TaskState s, std::ostream* os) { *os << to_string(s); }
 
 namespace {
 
-constexpr std::int64_t kTickUs = 10'000;     // 100 Hz test loop
-constexpr std::int64_t kLatencyUs = 5'000;   // capture -> detections
+constexpr std::int64_t kTickUs = 10'000;    // 100 Hz test loop
+constexpr std::int64_t kLatencyUs = 5'000;  // capture -> detections
 
 ControlConfig test_config() {
   ControlConfig c;
@@ -105,7 +105,10 @@ class Rig {
     if (s == TaskState::kIdle) return;
     start(t);
     settle_search();
-    if (s == TaskState::kSearch) { tick(); return; }
+    if (s == TaskState::kSearch) {
+      tick();
+      return;
+    }
     tick({small()});  // SEARCH -> ALIGN, first in-deadband frame
     if (s == TaskState::kAlign) return;
     tick({small()});  // second in-deadband frame -> APPROACH
@@ -244,8 +247,9 @@ TEST(TaskFsm, InvalidObservationsAreIgnoredAndFlagged) {
   Rig r;
   r.drive_to(TaskState::kSearch);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const TickOutput o = r.tick({Observation{0, Box{nan, 0.5, 0.1, 0.1}, 0.9}, Observation{0, Box{0.5, 0.5, 1e300, 0.1}, 0.9},
-                               small(7)});  // group 7 is not in a 1-group task
+  const TickOutput o =
+      r.tick({Observation{0, Box{nan, 0.5, 0.1, 0.1}, 0.9}, Observation{0, Box{0.5, 0.5, 1e300, 0.1}, 0.9},
+              small(7)});  // group 7 is not in a 1-group task
   EXPECT_EQ(o.state, TaskState::kSearch);
   EXPECT_TRUE(o.has(kFlagRejectedObservation));
   EXPECT_EQ(o.missed_frames, 2u);
@@ -292,7 +296,7 @@ TEST(TaskFsm, ApproachAdvancesAlongApproachAxisWhileCorrecting) {
     const TickOutput o = r.tick({small(0, 0.7, 0.5)});
     ASSERT_EQ(o.state, TaskState::kApproach);
     EXPECT_NEAR(o.increment.d_yaw_deg, 2.0, 1e-9);  // still correcting
-    for (int i = 0; i < 5; ++i) r.tick_same();       // let the slew limiter catch up
+    for (int i = 0; i < 5; ++i) r.tick_same();      // let the slew limiter catch up
     EXPECT_NEAR(r.last.joints[idx(Joint::kGantryZ)], z0 + k * r.cfg.fsm.approach_step_per_frame, 1e-9);
   }
 }
@@ -335,7 +339,8 @@ TEST(TaskFsm, ApproachClosesWhenTheJawsReachTheWorkSurface) {
   ASSERT_TRUE(grasped);
   EXPECT_TRUE(r.last.has(kFlagClose));
   EXPECT_FALSE(r.last.has(kFlagApproachExhausted));
-  const double jaw_z = r.last.joints[idx(Joint::kGantryZ)] - 0.16 * std::sin(r.last.joints[idx(Joint::kPitch)] * 3.14159265358979323846 / 180.0);
+  const double jaw_z = r.last.joints[idx(Joint::kGantryZ)] -
+                       0.16 * std::sin(r.last.joints[idx(Joint::kPitch)] * 3.14159265358979323846 / 180.0);
   EXPECT_NEAR(jaw_z, 0.10, 1e-6);
 }
 
@@ -671,9 +676,9 @@ TEST_P(FaultFromState, GoesToSafePoseKeepingClaw) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllStates, FaultFromState,
-                         ::testing::Values(TaskState::kIdle, TaskState::kSearch, TaskState::kAlign, TaskState::kApproach,
-                                           TaskState::kGrasp, TaskState::kLift, TaskState::kPlace, TaskState::kRelease,
-                                           TaskState::kDone, TaskState::kHold),
+                         ::testing::Values(TaskState::kIdle, TaskState::kSearch, TaskState::kAlign,
+                                           TaskState::kApproach, TaskState::kGrasp, TaskState::kLift, TaskState::kPlace,
+                                           TaskState::kRelease, TaskState::kDone, TaskState::kHold),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 TEST(TaskFsm, FaultCanOpenClawWhenConfigured) {
@@ -921,8 +926,8 @@ TEST(TaskFsmStations, SightingRestartsTheRunOfEmptyStations) {
   r.settle_search();
   EXPECT_EQ(r.tick({small(0, 0.7, 0.5)}).state, TaskState::kAlign);  // something at station 1,
   r.tick({small()});
-  EXPECT_EQ(r.tick({small()}).state, TaskState::kApproach);          // centred on,
-  ASSERT_TRUE(r.run_until(TaskState::kSearch));                      // ... lost again
+  EXPECT_EQ(r.tick({small()}).state, TaskState::kApproach);  // centred on,
+  ASSERT_TRUE(r.run_until(TaskState::kSearch));              // ... lost again
   r.settle_search();
   r.tick();
   // Station 1 now comes up empty: that is 1 of 2 again, so the search goes on at station 0.
@@ -998,7 +1003,8 @@ TEST(TaskFsmStations, ExhaustedApproachMovesOnWhenNotGraspingFromThereWithoutObj
   r.drive_to(TaskState::kApproach);
   // The box never grows to tau_close: the target is beyond reach from station 0.
   bool exhausted = false;
-  for (int i = 0; i < 5000 && r.last.state == TaskState::kApproach; ++i) exhausted |= r.tick({small()}).has(kFlagApproachExhausted);
+  for (int i = 0; i < 5000 && r.last.state == TaskState::kApproach; ++i)
+    exhausted |= r.tick({small()}).has(kFlagApproachExhausted);
   EXPECT_TRUE(exhausted);
   EXPECT_EQ(r.last.state, TaskState::kRelease);  // raise with the claw open, no grasp
   EXPECT_FALSE(r.last.has(kFlagGraspMissed));
@@ -1057,8 +1063,7 @@ TEST(TaskFsmVerify, AMissNeedsEveryVerifyFrame) {
   Rig r(verify_config());
   r.drive_to(TaskState::kLift);
   // Lift to the top first (frames during the lift do not count).
-  while (r.last.state == TaskState::kLift &&
-         std::fabs(r.last.joints[idx(Joint::kGantryZ)] - r.cfg.fsm.lift_to) > 1e-9)
+  while (r.last.state == TaskState::kLift && std::fabs(r.last.joints[idx(Joint::kGantryZ)] - r.cfg.fsm.lift_to) > 1e-9)
     r.tick({small(0, 0.5, 0.6)});
   for (int i = 0; i < 5; ++i) r.tick_same();  // settle_us, with a frame still fresh
   ASSERT_EQ(r.last.state, TaskState::kLift);
@@ -1198,8 +1203,8 @@ TEST(TaskFsmObjectMemory, OutOfReachObjectIsGivenUpAndTheTaskEnds) {
 
 TEST(TaskFsmObjectMemory, ObjectMissedEveryTimeIsGivenUpAfterMaxAttempts) {
   ControlConfig cfg = memory_config();
-  cfg.fsm.verify_frames = 2;          // the camera sees it left on the table after each LIFT
-  cfg.fsm.max_grasp_retries = 100;    // so the station is not given up first
+  cfg.fsm.verify_frames = 2;        // the camera sees it left on the table after each LIFT
+  cfg.fsm.max_grasp_retries = 100;  // so the station is not given up first
   Rig r(cfg);
   r.drive_to(TaskState::kSearch);
   bool flagged = false;
@@ -1279,8 +1284,8 @@ TEST(TaskFsmObjectMemory, AnObjectThatKeepsSlippingIsIgnoredFromEveryStation) {
   ControlConfig cfg = stations_config(2);
   cfg.fsm.max_object_attempts = 3;
   cfg.fsm.search_pitch_deg = 35.0;
-  cfg.fsm.verify_frames = 2;        // seen left on the table after each LIFT
-  cfg.fsm.max_grasp_retries = 100;  // so station 0 is not given up first
+  cfg.fsm.verify_frames = 2;                                    // seen left on the table after each LIFT
+  cfg.fsm.max_grasp_retries = 100;                              // so station 0 is not given up first
   cfg.fsm.search_stations[1] = GantryTarget{0.20, 0.12, 0.30};  // sees the object too
   Rig r(cfg);
   r.drive_to(TaskState::kSearch);

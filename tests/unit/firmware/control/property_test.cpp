@@ -23,13 +23,20 @@ double uniform(SplitMix64& r, double lo, double hi) { return lo + (hi - lo) * r.
 double wild(SplitMix64& r, double garbage_p) {
   if (r.uniform() >= garbage_p) return r.uniform();
   switch (r.below(7)) {
-    case 0: return std::numeric_limits<double>::quiet_NaN();
-    case 1: return std::numeric_limits<double>::infinity();
-    case 2: return -std::numeric_limits<double>::infinity();
-    case 3: return 1e300;
-    case 4: return -1e300;
-    case 5: return uniform(r, -0.5, 1.5);
-    default: return std::numeric_limits<double>::denorm_min();
+    case 0:
+      return std::numeric_limits<double>::quiet_NaN();
+    case 1:
+      return std::numeric_limits<double>::infinity();
+    case 2:
+      return -std::numeric_limits<double>::infinity();
+    case 3:
+      return 1e300;
+    case 4:
+      return -1e300;
+    case 5:
+      return uniform(r, -0.5, 1.5);
+    default:
+      return std::numeric_limits<double>::denorm_min();
   }
 }
 
@@ -106,8 +113,10 @@ TEST(ControlProperty, MillionRandomTicksStayWithinJointSlewAndPulseLimits) {
           Observation o;
           o.group = static_cast<std::uint8_t>(r.below(5));
           o.box = Box{wild(r, garbage_p), wild(r, garbage_p), wild(r, garbage_p), wild(r, garbage_p)};
-          if (r.uniform() < big_p) o.box.w = o.box.h = uniform(r, 0.4, 1.0);
-          else if (garbage_p == 0.0) o.box.w = o.box.h = uniform(r, 0.0, 0.3);
+          if (r.uniform() < big_p)
+            o.box.w = o.box.h = uniform(r, 0.4, 1.0);
+          else if (garbage_p == 0.0)
+            o.box.w = o.box.h = uniform(r, 0.0, 0.3);
           o.logit = wild(r, garbage_p);
           in.detections.push(o);
         }

@@ -71,8 +71,8 @@ TEST(Selection, RandomIsSeededAndCoversAllCandidates) {
     return picks;
   };
   const auto a = run(7), b = run(7), c = run(8);
-  EXPECT_EQ(a, b);   // same seed, same sequence
-  EXPECT_NE(a, c);   // another seed, another sequence
+  EXPECT_EQ(a, b);  // same seed, same sequence
+  EXPECT_NE(a, c);  // another seed, another sequence
   EXPECT_EQ(std::set<std::uint32_t>(a.begin(), a.end()).size(), 3u);
 }
 

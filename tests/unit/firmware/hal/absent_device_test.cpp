@@ -9,7 +9,6 @@
 using namespace grasp::hal;
 using grasp::ErrorCode;
 
-
 TEST(AbsentDevice, I2cBusErrorNamesThePathAndHowToEnableIt) {
   auto dev = open_linux_i2c("/dev/i2c-99", 0x40);
   ASSERT_FALSE(dev.ok());
@@ -28,4 +27,3 @@ TEST(AbsentDevice, GpioChipErrorNamesThePath) {
   ASSERT_FALSE(servo.ok());
   EXPECT_NE(servo.error().message.find("/dev/gpiochip99"), std::string::npos);
 }
-

@@ -41,8 +41,8 @@ TEST(Pca9685Servo, StartWritesPrescaleOnlyWhileAsleepThenRestartsAfter5ms) {
   EXPECT_EQ(w[2].bytes, (Bytes{0x00, 0x01}));
   EXPECT_EQ(w[3].bytes, (Bytes{0x00, 0x01 | 0x80 | 0x20}));  // RESTART | AI
   EXPECT_GE(w[3].t_us - w[2].t_us, 5000);
-  EXPECT_EQ(w[4].bytes, (Bytes{0x01, 0x04}));                // MODE2: totem-pole outputs
-  EXPECT_EQ(w[5].bytes, (Bytes{0xFA, 0, 0, 0, 0x10}));       // all channels full OFF
+  EXPECT_EQ(w[4].bytes, (Bytes{0x01, 0x04}));           // MODE2: totem-pole outputs
+  EXPECT_EQ(w[5].bytes, (Bytes{0xFA, 0, 0, 0, 0x10}));  // all channels full OFF
 }
 
 TEST(Pca9685Servo, PulsesGoOutAsOneAutoIncrementBurst) {
@@ -58,10 +58,8 @@ TEST(Pca9685Servo, PulsesGoOutAsOneAutoIncrementBurst) {
   ASSERT_EQ(fake->writes.size(), 1u);
   const double f = (*servo)->actual_pwm_hz();
   const auto t0 = pca9685::ticks_for_pulse(1500, f), t2 = pca9685::ticks_for_pulse(2500, f);
-  const Bytes expect{0x06,
-                     0, 0, static_cast<std::uint8_t>(t0 & 0xFF), static_cast<std::uint8_t>(t0 >> 8),
-                     0, 0, 0, 0x10,
-                     0, 0, static_cast<std::uint8_t>(t2 & 0xFF), static_cast<std::uint8_t>(t2 >> 8)};
+  const Bytes expect{0x06, 0, 0, static_cast<std::uint8_t>(t0 & 0xFF), static_cast<std::uint8_t>(t0 >> 8), 0, 0, 0,
+                     0x10, 0, 0, static_cast<std::uint8_t>(t2 & 0xFF), static_cast<std::uint8_t>(t2 >> 8)};
   EXPECT_EQ(fake->writes[0].bytes, expect);
 }
 

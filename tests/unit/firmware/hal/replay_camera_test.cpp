@@ -34,8 +34,8 @@ void write_jpeg(const fs::path& file, const std::vector<std::uint8_t>& rgb) {
   v.planes = {rgb.data(), nullptr, nullptr};
   v.strides_bytes = {kW * 3, 0, 0};
   auto bytes = (*enc)->encode(v);
-  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes->data()),
-                                              static_cast<std::streamsize>(bytes->size()));
+  std::ofstream(file, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes->data()), static_cast<std::streamsize>(bytes->size()));
 }
 
 // Folder: 000.png (red), 001.jpg (green), notes.txt (ignored).

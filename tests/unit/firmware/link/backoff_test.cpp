@@ -43,7 +43,7 @@ TEST(Backoff, ResetStartsAgainAtInitialDelay) {
 
 TEST(Backoff, OutOfRangeRandomnessIsClamped) {
   Backoff b(BackoffConfig{100, 1'000, 2.0, 1.0});
-  EXPECT_GE(b.next_delay_ms(5.0), 1);     // u clamped below 1: never a zero delay
+  EXPECT_GE(b.next_delay_ms(5.0), 1);  // u clamped below 1: never a zero delay
   EXPECT_EQ(Backoff(BackoffConfig{100, 1'000, 2.0, 1.0}).next_delay_ms(-3.0), 100);
 }
 
@@ -63,7 +63,7 @@ TEST(Backoff, ValidateNamesTheOffendingKey) {
 TEST(Watchdog, LostOnlyAfterMissLimitPeriodsWithoutReception) {
   Watchdog w(HeartbeatConfig{200, 3});
   w.start(1'000'000);
-  EXPECT_FALSE(w.lost(1'000'000 + 600'000));      // exactly 3 periods: not yet
+  EXPECT_FALSE(w.lost(1'000'000 + 600'000));  // exactly 3 periods: not yet
   EXPECT_TRUE(w.lost(1'000'000 + 600'001));
   w.on_receive(1'500'000);
   EXPECT_FALSE(w.lost(1'000'000 + 600'001));

@@ -23,8 +23,12 @@ TEST(LinkClientConfig, DefaultsWithAKeyAndEveryKeyRead) {
   EXPECT_EQ(r->port, 7700);
   EXPECT_EQ(r->heartbeat.period_ms, 200);
   EXPECT_EQ(r->psk.size(), 32u);
-  r = parse_client_config({{"psk_hex", kHex}, {"host", "10.0.0.2"}, {"port", 9000}, {"robot_name", "arm-2"},
-                           {"heartbeat_period_ms", 100}, {"heartbeat_miss_limit", 5},
+  r = parse_client_config({{"psk_hex", kHex},
+                           {"host", "10.0.0.2"},
+                           {"port", 9000},
+                           {"robot_name", "arm-2"},
+                           {"heartbeat_period_ms", 100},
+                           {"heartbeat_miss_limit", 5},
                            {"backoff", {{"initial_ms", 50}, {"max_ms", 800}, {"multiplier", 1.5}, {"jitter", 0.2}}}});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->host, "10.0.0.2");
@@ -39,7 +43,8 @@ TEST(LinkClientConfig, ErrorsNameTheKeyAndRange) {
   EXPECT_NE(error_of({{"psk_hex", kHex}, {"prot", 1}}).find("link.prot: unknown key"), std::string::npos);
   EXPECT_NE(error_of({{"psk_hex", kHex}, {"port", 70000}}).find("link.port: must be an integer in [1, 65535]"),
             std::string::npos);
-  EXPECT_NE(error_of({{"psk_hex", kHex}, {"backoff", {{"jitter", 2.0}}}}).find("link.backoff.jitter"), std::string::npos);
+  EXPECT_NE(error_of({{"psk_hex", kHex}, {"backoff", {{"jitter", 2.0}}}}).find("link.backoff.jitter"),
+            std::string::npos);
   EXPECT_NE(error_of({{"psk_hex", "zz"}}).find("link.psk_hex"), std::string::npos);
   EXPECT_NE(error_of(nlohmann::json::object()).find("link.psk_hex: a pre-shared key is required"), std::string::npos);
   EXPECT_NE(error_of({{"psk_hex", kHex}, {"psk_file", "/x"}}).find("not both"), std::string::npos);

@@ -63,7 +63,7 @@ TEST(Servo, BacklashDelaysOutputOnReversal) {
   m.command_value(8.0);               // reverse by exactly the play: the shaft does not move
   m.step(0.02);
   EXPECT_DOUBLE_EQ(m.output(), 9.0);
-  m.command_value(7.0);               // one more degree: now it follows
+  m.command_value(7.0);  // one more degree: now it follows
   m.step(0.02);
   EXPECT_DOUBLE_EQ(m.output(), 8.0);
 }

@@ -15,18 +15,28 @@ struct Gate {
   std::condition_variable cv;
   bool closed = false;
   int entered = 0;  // detect() calls that started
-  void close() { std::lock_guard<std::mutex> l(mu); closed = true; }
+  void close() {
+    std::lock_guard<std::mutex> l(mu);
+    closed = true;
+  }
   void open() {
-    { std::lock_guard<std::mutex> l(mu); closed = false; }
+    {
+      std::lock_guard<std::mutex> l(mu);
+      closed = false;
+    }
     cv.notify_all();
   }
-  int entered_count() { std::lock_guard<std::mutex> l(mu); return entered; }
+  int entered_count() {
+    std::lock_guard<std::mutex> l(mu);
+    return entered;
+  }
 };
 
 class FakeDetector final : public perception::Detector {
  public:
   FakeDetector(Box box, std::shared_ptr<Gate> gate) : box_(box), gate_(std::move(gate)) {}
-  Result<std::vector<Detection>> detect(const perception::RgbImage& image, std::span<const std::string> queries) override {
+  Result<std::vector<Detection>> detect(const perception::RgbImage& image,
+                                        std::span<const std::string> queries) override {
     if (!image.valid()) return make_error(ErrorCode::kInvalidArgument, "fake detector: invalid image");
     if (gate_) {
       std::unique_lock<std::mutex> l(gate_->mu);

@@ -19,11 +19,12 @@ std::string error_of(const nlohmann::json& j) {
 }
 
 TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
-  auto r = parse_serve_config({{"log_level", "debug"},
-                               {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}, {"io_threads", 3}}},
-                               {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
-                               {"task", {{"instruction", "put the red cups on the top shelf"}}},
-                               {"planner", nlohmann::json::object()}});
+  auto r = parse_serve_config(
+      {{"log_level", "debug"},
+       {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}, {"io_threads", 3}}},
+       {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
+       {"task", {{"instruction", "put the red cups on the top shelf"}}},
+       {"planner", nlohmann::json::object()}});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->log_level, "debug");
   EXPECT_EQ(r->server.port, 7800);
@@ -54,10 +55,10 @@ TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
   cfg.bind_address = "127.0.0.1";
   cfg.port = 0;
   cfg.psk = psk;
-  auto server = Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-                  return std::unique_ptr<perception::Detector>(
-                      std::make_unique<link::testing::FakeDetector>(Box{}, nullptr));
-                }).value();
+  auto server =
+      Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
+        return std::unique_ptr<perception::Detector>(std::make_unique<link::testing::FakeDetector>(Box{}, nullptr));
+      }).value();
   ASSERT_TRUE(server->start().ok());
   link::testing::RawPeer robot;
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-7"));

@@ -65,17 +65,20 @@ TEST(LinkServer, ConfigValidationNamesTheKey) {
   ServerConfig c;
   c.psk = kPsk;
   c.max_sessions = 0;
-  auto r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  auto r = Server::create(
+      c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("link.max_sessions"), std::string::npos);
   c.max_sessions = 4;
   c.psk = {};
-  r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  r = Server::create(
+      c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("link.psk_hex"), std::string::npos);
   c.psk = kPsk;
   c.bind_address = "not-an-ip";
-  r = Server::create(c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
+  r = Server::create(
+      c, [] { return Result<std::unique_ptr<perception::Detector>>(make_error(ErrorCode::kInternal, "x")); });
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("link.bind"), std::string::npos);
 }

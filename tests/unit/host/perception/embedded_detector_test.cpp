@@ -40,10 +40,10 @@ struct Fixture {
 // cube on a grey table, with a left-to-right lighting gradient and sensor noise.
 RgbImage sim_frame(std::uint32_t seed, double noise = 6.0) {
   cv::Mat m = table(640, 480);
-  cv::rectangle(m, cv::Rect(100, 300, 80, 80), {200, 30, 30}, cv::FILLED);      // red cube
-  cv::circle(m, {400, 340}, 45, {30, 60, 200}, cv::FILLED, cv::LINE_AA);        // blue ball
-  cv::rectangle(m, cv::Rect(520, 180, 40, 120), {40, 170, 60}, cv::FILLED);     // green bottle
-  cv::rectangle(m, cv::Rect(250, 120, 24, 24), {230, 210, 40}, cv::FILLED);     // small yellow cube
+  cv::rectangle(m, cv::Rect(100, 300, 80, 80), {200, 30, 30}, cv::FILLED);   // red cube
+  cv::circle(m, {400, 340}, 45, {30, 60, 200}, cv::FILLED, cv::LINE_AA);     // blue ball
+  cv::rectangle(m, cv::Rect(520, 180, 40, 120), {40, 170, 60}, cv::FILLED);  // green bottle
+  cv::rectangle(m, cv::Rect(250, 120, 24, 24), {230, 210, 40}, cv::FILLED);  // small yellow cube
   lighting_and_noise(m, noise, seed);
   return to_rgb_image(m);
 }
@@ -62,10 +62,14 @@ TEST(EmbeddedDetector, FindsColouredPrimitivesOnANoisyTable) {
   for (const auto& x : d) {
     EXPECT_GE(x.logit, 0.0);
     EXPECT_LE(x.logit, 1.0);
-    if (x.label == "red cube") expect_box_near(x.box, 140.0 / 640, 340.0 / 480, 80.0 / 640, 80.0 / 480);
-    else if (x.label == "blue ball") expect_box_near(x.box, 400.0 / 640, 340.0 / 480, 90.0 / 640, 90.0 / 480);
-    else if (x.label == "green bottle") expect_box_near(x.box, 540.0 / 640, 240.0 / 480, 40.0 / 640, 120.0 / 480);
-    else ADD_FAILURE() << "label outside the query set: " << x.label;
+    if (x.label == "red cube")
+      expect_box_near(x.box, 140.0 / 640, 340.0 / 480, 80.0 / 640, 80.0 / 480);
+    else if (x.label == "blue ball")
+      expect_box_near(x.box, 400.0 / 640, 340.0 / 480, 90.0 / 640, 90.0 / 480);
+    else if (x.label == "green bottle")
+      expect_box_near(x.box, 540.0 / 640, 240.0 / 480, 40.0 / 640, 120.0 / 480);
+    else
+      ADD_FAILURE() << "label outside the query set: " << x.label;
   }
   EXPECT_TRUE(f.warnings.empty());
 }
@@ -99,9 +103,9 @@ TEST(EmbeddedDetector, UngroundableQueryWarnsOncePerQueryAndDetectsNothing) {
 
 TEST(EmbeddedDetector, ShapeWordsFilterByGeometry) {
   cv::Mat m = table(640, 480);
-  cv::rectangle(m, cv::Rect(80, 200, 90, 90), {200, 30, 30}, cv::FILLED);   // red block
-  cv::circle(m, {330, 245}, 45, {200, 30, 30}, cv::FILLED, cv::LINE_AA);    // red ball
-  cv::rectangle(m, cv::Rect(500, 150, 40, 150), {200, 30, 30}, cv::FILLED); // red bottle
+  cv::rectangle(m, cv::Rect(80, 200, 90, 90), {200, 30, 30}, cv::FILLED);    // red block
+  cv::circle(m, {330, 245}, 45, {200, 30, 30}, cv::FILLED, cv::LINE_AA);     // red ball
+  cv::rectangle(m, cv::Rect(500, 150, 40, 150), {200, 30, 30}, cv::FILLED);  // red bottle
   lighting_and_noise(m, 5.0, 4);
   const auto img = to_rgb_image(m);
   Fixture f;
@@ -123,8 +127,8 @@ TEST(EmbeddedDetector, ShapeWordsFilterByGeometry) {
 
 TEST(EmbeddedDetector, SizeWordsFilterByArea) {
   cv::Mat m = table(640, 480);
-  cv::rectangle(m, cv::Rect(60, 60, 30, 30), {30, 60, 200}, cv::FILLED);     // 0.3 % of the frame
-  cv::rectangle(m, cv::Rect(300, 200, 200, 160), {30, 60, 200}, cv::FILLED); // 10 %
+  cv::rectangle(m, cv::Rect(60, 60, 30, 30), {30, 60, 200}, cv::FILLED);      // 0.3 % of the frame
+  cv::rectangle(m, cv::Rect(300, 200, 200, 160), {30, 60, 200}, cv::FILLED);  // 10 %
   lighting_and_noise(m, 5.0, 5);
   const auto img = to_rgb_image(m);
   Fixture f;
@@ -156,8 +160,8 @@ TEST(EmbeddedDetector, HeavyNoiseAndDimLightStillFindTheObjects) {
 // tape roll (an annulus), a brown box, clutter of grey objects, blur and JPEG q75.
 RgbImage photo_scene() {
   cv::Mat m(480, 640, CV_8UC3);
-  cv::rectangle(m, cv::Rect(0, 0, 640, 200), {215, 218, 222}, cv::FILLED);  // wall
-  cv::rectangle(m, cv::Rect(0, 200, 640, 280), {120, 118, 115}, cv::FILLED); // table
+  cv::rectangle(m, cv::Rect(0, 0, 640, 200), {215, 218, 222}, cv::FILLED);    // wall
+  cv::rectangle(m, cv::Rect(0, 200, 640, 280), {120, 118, 115}, cv::FILLED);  // table
   // Pink bottle: body + neck, shaded left to right, with a specular stripe.
   for (int x = 0; x < 60; ++x) {
     const double s = 0.75 + 0.35 * std::sin(3.14159 * x / 60.0);

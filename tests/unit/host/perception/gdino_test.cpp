@@ -84,9 +84,9 @@ TEST_F(Gdino, ImageIsResizedToTheConfiguredSizeAndNormalizedAsRgb) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_FALSE(r->empty());
   const Box& b = (*r)[0].box;
-  EXPECT_NEAR(b.cy, 48.0 / (48.0 + 64.0), 1e-6);                       // H / (H + W) of the model input
-  EXPECT_NEAR(b.h, sigmoid((255 / 255.0 - 0.485) / 0.229), 1e-5);      // R channel, ImageNet mean/std
-  EXPECT_NEAR(b.w, sigmoid((128 / 255.0 - 0.406) / 0.225), 1e-5);      // B channel
+  EXPECT_NEAR(b.cy, 48.0 / (48.0 + 64.0), 1e-6);                   // H / (H + W) of the model input
+  EXPECT_NEAR(b.h, sigmoid((255 / 255.0 - 0.485) / 0.229), 1e-5);  // R channel, ImageNet mean/std
+  EXPECT_NEAR(b.w, sigmoid((128 / 255.0 - 0.406) / 0.225), 1e-5);  // B channel
 }
 
 TEST_F(Gdino, PhrasesBelowTextThresholdAreDroppedEvenWhenTheBoxIsKept) {

@@ -26,7 +26,8 @@ std::vector<std::uint8_t> encode(const RgbImage& img, int flags = 0) {
   tjhandle tj = tjInitCompress();
   unsigned char* buf = nullptr;
   unsigned long size = 0;
-  EXPECT_EQ(tjCompress2(tj, img.pixels.data(), img.width, 0, img.height, TJPF_RGB, &buf, &size, TJSAMP_420, 90, flags), 0);
+  EXPECT_EQ(tjCompress2(tj, img.pixels.data(), img.width, 0, img.height, TJPF_RGB, &buf, &size, TJSAMP_420, 90, flags),
+            0);
   std::vector<std::uint8_t> out(buf, buf + size);
   tjFree(buf);
   tjDestroy(tj);
@@ -119,8 +120,10 @@ TEST(Jpeg, RandomCorruptionNeverCrashes) {
     for (int k = 0; k < flips; ++k) bad[rng() % bad.size()] = static_cast<std::uint8_t>(rng());
     if (rng() % 3 == 0) bad.resize(rng() % bad.size());
     const auto st = dec.decode(bad, out);
-    if (!st.ok()) ++errors;
-    else EXPECT_TRUE(out.valid());
+    if (!st.ok())
+      ++errors;
+    else
+      EXPECT_TRUE(out.valid());
   }
   EXPECT_GT(errors, 0);
 }

@@ -60,8 +60,8 @@ TEST_P(SimFrames, EasyTargetIsFoundInsideItsGroundTruthBox) {
     const auto colour_dets = det->detect(img, colour_only);
     if (colour_dets) {
       for (const auto& d : *colour_dets) {
-        seen += " [" + std::to_string(d.box.cx) + "," + std::to_string(d.box.cy) + "," + std::to_string(d.box.w) +
-                "," + std::to_string(d.box.h) + "]";
+        seen += " [" + std::to_string(d.box.cx) + "," + std::to_string(d.box.cy) + "," + std::to_string(d.box.w) + "," +
+                std::to_string(d.box.h) + "]";
       }
     }
     FAIL() << c.query << ": nothing found; colour alone finds" << seen << "; truth [" << truth->visible_box.cx << ","

@@ -140,9 +140,12 @@ TEST_F(SortingFrames, ShelfViewFindsThePlacedObjectsAndNoMetalOffTheMetalObjects
   for (std::size_t i = 0; i < w.objects().size(); ++i) {
     const sim::ObjectSpec& s = *w.objects()[i].spec;
     int shelf = -1;
-    if (is_blue(s)) shelf = 0;
-    else if (s.name == "metal can") shelf = 1;
-    else if (is_metal(s)) shelf = 2;
+    if (is_blue(s))
+      shelf = 0;
+    else if (s.name == "metal can")
+      shelf = 1;
+    else if (is_metal(s))
+      shelf = 2;
     if (shelf < 0) continue;
     const auto k = static_cast<std::size_t>(shelf);
     shift[i] = Eigen::Vector3d(next_x[k], 0.53, cfg.shelf.board_top_z(shelf)) - w.objects()[i].pose.t;
@@ -191,8 +194,10 @@ bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) 
     const double c = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
     const int s = c > 0 ? 1 : (c < 0 ? -1 : 0);
     if (s == 0) continue;
-    if (sign == 0) sign = s;
-    else if (s != sign) return false;
+    if (sign == 0)
+      sign = s;
+    else if (s != sign)
+      return false;
   }
   return true;
 }

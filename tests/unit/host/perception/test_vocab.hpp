@@ -9,10 +9,9 @@
 namespace grasp::perception::testing {
 
 inline std::vector<std::string> small_vocab_lines() {
-  return {"[PAD]",  "[UNK]",  "[CLS]", "[SEP]",  ".",      "?",      "!",     ",",      "pink",    "bottle",
-          "blue",   "objects", "metal", "things", "un",     "##aff",  "##able", "creme", "brulee",  "red",
-          "cube",   "##s",    "ball",  "a",      "##b",    "##c",    "abc",    "红",    "-",       "yellow",
-          "tape",   "##ing",  "##a"};
+  return {"[PAD]",   "[UNK]", "[CLS]",  "[SEP]", ".",     "?",      "!",     ",",      "pink", "bottle", "blue",
+          "objects", "metal", "things", "un",    "##aff", "##able", "creme", "brulee", "red",  "cube",   "##s",
+          "ball",    "a",     "##b",    "##c",   "abc",   "红",     "-",     "yellow", "tape", "##ing",  "##a"};
 }
 
 inline WordPieceTokenizer small_tokenizer() {

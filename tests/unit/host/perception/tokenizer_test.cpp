@@ -58,7 +58,9 @@ TEST(Tokenizer, WordsLongerThanOneHundredCharsAreUnk) {
 TEST(Tokenizer, CleansControlCharsAndInvalidUtf8) {
   const auto t = small_tokenizer();
   EXPECT_EQ(t.basic_tokenize("pink\x01\tbottle\xFF \xC3"), (std::vector<std::string>{"pink", "bottle"}));
-  EXPECT_EQ(t.basic_tokenize("red\xE2\x80\x8B" "cube"), (std::vector<std::string>{"redcube"}));  // ZWSP dropped
+  EXPECT_EQ(t.basic_tokenize("red\xE2\x80\x8B"
+                             "cube"),
+            (std::vector<std::string>{"redcube"}));  // ZWSP dropped
 }
 
 TEST(Tokenizer, CjkCharactersAreSingleWords) {

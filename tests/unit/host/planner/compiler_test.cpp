@@ -8,10 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compiler_cases.hpp"
 #include "grasp/planner/rule_compiler.hpp"
 #include "grasp/planner/validate.hpp"
 #include "grasp/planner/workspace.hpp"
-#include "compiler_cases.hpp"
 
 namespace grasp::planner {
 namespace cases {
@@ -35,12 +35,18 @@ std::uint32_t shelves_of(const std::string& s) {
 
 Column column_of(char c) {
   switch (c) {
-    case 'L': return Column::kLeft;
-    case 'R': return Column::kRight;
-    case 'C': return Column::kCentre;
-    case 'H': return Column::kLeftHalf;
-    case 'J': return Column::kRightHalf;
-    default: return Column::kAll;
+    case 'L':
+      return Column::kLeft;
+    case 'R':
+      return Column::kRight;
+    case 'C':
+      return Column::kCentre;
+    case 'H':
+      return Column::kLeftHalf;
+    case 'J':
+      return Column::kRightHalf;
+    default:
+      return Column::kAll;
   }
 }
 
@@ -54,9 +60,12 @@ std::vector<Place> places_of(const std::string& where) {
     const auto bar = part.find('|');
     Place p;
     const std::string rows = part.substr(0, bar);
-    if (rows == "^") p.half = VerticalHalf::kTop;
-    else if (rows == "v") p.half = VerticalHalf::kBottom;
-    else p.shelves = shelves_of(rows);
+    if (rows == "^")
+      p.half = VerticalHalf::kTop;
+    else if (rows == "v")
+      p.half = VerticalHalf::kBottom;
+    else
+      p.shelves = shelves_of(rows);
     p.column = column_of(part[bar + 1]);
     out.push_back(p);
     if (plus == std::string::npos) break;
@@ -103,7 +112,8 @@ INSTANTIATE_TEST_SUITE_P(Instructions, CompilerTable, ::testing::ValuesIn(kCases
 
 TEST(CompilerTableCoverage, HasAtLeastTenInstructionsPerPaperCategory) {
   for (const char* cat : {"cross", "triple", "three-way", "overlap"}) {
-    const auto n = std::count_if(kCases.begin(), kCases.end(), [&](const Case& c) { return std::string(c.category) == cat; });
+    const auto n =
+        std::count_if(kCases.begin(), kCases.end(), [&](const Case& c) { return std::string(c.category) == cat; });
     EXPECT_GE(n, 10) << cat;
   }
   EXPECT_GE(kCases.size() + kRefusals.size(), 60u);
@@ -200,7 +210,8 @@ TEST(Compiler, AcceptsConfiguredExtraCategories) {
 }
 
 TEST(Compiler, IsDeterministic) {
-  const char* text = "Sort the blocks by colour: red on the top shelf, green on the middle shelf and blue on the bottom shelf";
+  const char* text =
+      "Sort the blocks by colour: red on the top shelf, green on the middle shelf and blue on the bottom shelf";
   auto a = compile_instruction(text, default_workspace());
   auto b = compile_instruction(text, default_workspace());
   ASSERT_TRUE(a.ok());

@@ -19,8 +19,9 @@ using testing::TestHttpServer;
 
 // A valid model answer: the embedded compiler's goal for the paper's example, as JSON text.
 std::string valid_goal_text() {
-  auto g = compile_instruction("Place all the blue objects on the top shelf and the metal things on the bottom two shelves",
-                               default_workspace());
+  auto g =
+      compile_instruction("Place all the blue objects on the top shelf and the metal things on the bottom two shelves",
+                          default_workspace());
   EXPECT_TRUE(g.ok());
   return to_json(*g).dump();
 }
@@ -171,7 +172,8 @@ TEST(LlmPlanner, RejectsWrongTypeAgainstSchema) {
   auto p = h.planner();
   auto g = p.plan(kInstruction);
   ASSERT_FALSE(g.ok());
-  EXPECT_NE(g.error().message.find("groups[1].query: must be of type \"string\""), std::string::npos) << g.error().message;
+  EXPECT_NE(g.error().message.find("groups[1].query: must be of type \"string\""), std::string::npos)
+      << g.error().message;
 }
 
 TEST(LlmPlanner, RejectsOutOfRangeBoxesThenAcceptsRepair) {

@@ -11,8 +11,9 @@ namespace {
 using nlohmann::json;
 
 json paper_goal_json() {
-  auto g = compile_instruction("Place all the blue objects on the top shelf and the metal things on the bottom two shelves",
-                               default_workspace());
+  auto g =
+      compile_instruction("Place all the blue objects on the top shelf and the metal things on the bottom two shelves",
+                          default_workspace());
   EXPECT_TRUE(g.ok());
   return to_json(*g);
 }

@@ -75,8 +75,9 @@ TEST(WorkspaceConfig, BuildsEqualBandsFromACount) {
 }
 
 TEST(WorkspaceConfig, AcceptsExplicitBands) {
-  auto w = workspace_from_config(json{{"shelves", json::array({json{{"name", "upper"}, {"y_min", 0.05}, {"y_max", 0.5}},
-                                                             json{{"name", "lower"}, {"y_min", 0.5}, {"y_max", 0.95}}})}});
+  auto w =
+      workspace_from_config(json{{"shelves", json::array({json{{"name", "upper"}, {"y_min", 0.05}, {"y_max", 0.5}},
+                                                          json{{"name", "lower"}, {"y_min", 0.5}, {"y_max", 0.95}}})}});
   ASSERT_TRUE(w.ok()) << w.error().message;
   EXPECT_EQ(w->shelves[1].name, "lower");
 }
@@ -91,8 +92,9 @@ TEST(WorkspaceConfig, NamesTheBadKeyAndRange) {
   auto unknown = workspace_from_config(json{{"shelfs", 3}});
   ASSERT_FALSE(unknown.ok());
   EXPECT_EQ(unknown.error().message, "workspace.shelfs: unknown key");
-  auto overlap = workspace_from_config(json{{"shelves", json::array({json{{"name", "a"}, {"y_min", 0.0}, {"y_max", 0.6}},
-                                                                   json{{"name", "b"}, {"y_min", 0.4}, {"y_max", 1.0}}})}});
+  auto overlap =
+      workspace_from_config(json{{"shelves", json::array({json{{"name", "a"}, {"y_min", 0.0}, {"y_max", 0.6}},
+                                                          json{{"name", "b"}, {"y_min", 0.4}, {"y_max", 1.0}}})}});
   ASSERT_FALSE(overlap.ok());
   EXPECT_NE(overlap.error().message.find("workspace.shelves[1]"), std::string::npos);
 }

@@ -4,9 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 
 #include <turbojpeg.h>
 
@@ -22,8 +22,8 @@ cv::Mat gradient_bgr(int w, int h) {
   cv::Mat m(h, w, CV_8UC3);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      m.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(x * 7), static_cast<uchar>(y * 5),
-                                        static_cast<uchar>((x * y) & 0xFF));
+      m.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(x * 7), static_cast<uchar>(y * 5), static_cast<uchar>((x * y) & 0xFF));
     }
   }
   return m;
@@ -123,12 +123,17 @@ TEST(ImageCodec, RejectsJpegHeaderAboveTheSizeLimit) {
   ASSERT_FALSE(jpg.empty());
   std::size_t sof = 0;
   for (std::size_t i = 2; i + 9 < jpg.size(); ++i) {
-    if (jpg[i] == 0xFF && jpg[i + 1] == 0xC0) { sof = i; break; }
+    if (jpg[i] == 0xFF && jpg[i + 1] == 0xC0) {
+      sof = i;
+      break;
+    }
   }
   ASSERT_NE(sof, 0u) << "no baseline SOF0 marker";
   // SOF0: FF C0, length(2), precision(1), height(2), width(2).
-  jpg[sof + 5] = 0xEA; jpg[sof + 6] = 0x60;  // 60000
-  jpg[sof + 7] = 0xEA; jpg[sof + 8] = 0x60;
+  jpg[sof + 5] = 0xEA;
+  jpg[sof + 6] = 0x60;  // 60000
+  jpg[sof + 7] = 0xEA;
+  jpg[sof + 8] = 0x60;
   auto r = codec::decode_bgr(jpg, "huge.jpg");
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kTooLarge);
@@ -160,8 +165,7 @@ TEST(ImageCodec, RejectsPixelTypesPngCannotHold) {
 
 // Through the public API, whichever backend this build selected.
 TEST(RenderFiles, WrittenPngReadsBackWithTheSamePixels) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("grasp_render_io_" + std::to_string(::getpid()) + ".png");
+  const auto path = std::filesystem::temp_directory_path() / ("grasp_render_io_" + std::to_string(::getpid()) + ".png");
   const cv::Mat img = gradient_bgr(20, 30);
   ASSERT_TRUE(write_png(img, path.string()).ok());
   auto back = read_image(path.string());

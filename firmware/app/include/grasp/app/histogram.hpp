@@ -19,7 +19,9 @@ class LatencyHistogram {
   [[nodiscard]] std::uint64_t overflows() const noexcept { return overflow_; }
   [[nodiscard]] std::int64_t min_us() const noexcept { return count_ ? min_ : 0; }
   [[nodiscard]] std::int64_t max_us() const noexcept { return count_ ? max_ : 0; }
-  [[nodiscard]] double mean_us() const noexcept { return count_ ? static_cast<double>(sum_) / static_cast<double>(count_) : 0.0; }
+  [[nodiscard]] double mean_us() const noexcept {
+    return count_ ? static_cast<double>(sum_) / static_cast<double>(count_) : 0.0;
+  }
   // Smallest v with at least q·count samples <= v (q in [0,1]). In the overflow region the
   // exact maximum is returned, so p100 == max.
   [[nodiscard]] std::int64_t percentile_us(double q) const noexcept;

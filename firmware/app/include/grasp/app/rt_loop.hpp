@@ -25,19 +25,19 @@
 namespace grasp::app {
 
 struct LoopConfig {
-  double rate_hz = 50.0;        // [1, 1000]
-  int rt_priority = 50;         // SCHED_FIFO priority [1, 99] (ros2_control's default)
-  bool lock_memory = true;      // mlockall(MCL_CURRENT | MCL_FUTURE)
-  int cpu = -1;                 // pin the loop thread to this CPU; -1 = no pinning
+  double rate_hz = 50.0;    // [1, 1000]
+  int rt_priority = 50;     // SCHED_FIFO priority [1, 99] (ros2_control's default)
+  bool lock_memory = true;  // mlockall(MCL_CURRENT | MCL_FUTURE)
+  int cpu = -1;             // pin the loop thread to this CPU; -1 = no pinning
   std::int64_t histogram_max_us = 10'000;
 };
 Status validate(const LoopConfig& config);
 [[nodiscard]] std::int64_t period_us(const LoopConfig& config) noexcept;
 
 struct TickInfo {
-  std::uint64_t tick = 0;         // 0-based count of executed ticks
-  std::int64_t deadline_us = 0;   // the absolute deadline this tick was scheduled for
-  std::int64_t wake_us = 0;       // when the loop actually woke
+  std::uint64_t tick = 0;        // 0-based count of executed ticks
+  std::int64_t deadline_us = 0;  // the absolute deadline this tick was scheduled for
+  std::int64_t wake_us = 0;      // when the loop actually woke
   std::int64_t period_us = 0;
 };
 

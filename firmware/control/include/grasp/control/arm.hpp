@@ -29,10 +29,10 @@ struct JointLimits {
 };
 
 struct ActuatorConfig {
-  std::string name;                           // e.g. "wrist_a"; start-up only, not used per tick
-  std::array<double, kNumJoints> mix{};       // row of M, per joint
-  double neutral_us = 1500.0;                 // pulse at actuator value 0
-  double us_per_unit = 0.0;                   // µs per actuator unit (deg, m or claw [0,1])
+  std::string name;                      // e.g. "wrist_a"; start-up only, not used per tick
+  std::array<double, kNumJoints> mix{};  // row of M, per joint
+  double neutral_us = 1500.0;            // pulse at actuator value 0
+  double us_per_unit = 0.0;              // µs per actuator unit (deg, m or claw [0,1])
   double pulse_min_us = 500.0;
   double pulse_max_us = 2500.0;
 };
@@ -62,11 +62,12 @@ class ArmModel {
   [[nodiscard]] JointVector slew_toward(const JointVector& previous, const JointVector& target) const noexcept;
   // RT-safe. Same, and reports whether any joint was cut by its slew limit or had its
   // target clamped to a joint limit (or replaced because it was non-finite).
-  [[nodiscard]] JointVector slew_toward(const JointVector& previous, const JointVector& target,
-                                        bool& slew_limited, bool& joint_limited) const noexcept;
+  [[nodiscard]] JointVector slew_toward(const JointVector& previous, const JointVector& target, bool& slew_limited,
+                                        bool& joint_limited) const noexcept;
 
   // RT-safe. a = M · q.
-  [[nodiscard]] Eigen::Matrix<double, static_cast<int>(kMaxActuators), 1> joints_to_actuators(const JointVector& q) const noexcept;
+  [[nodiscard]] Eigen::Matrix<double, static_cast<int>(kMaxActuators), 1> joints_to_actuators(
+      const JointVector& q) const noexcept;
 
   // RT-safe. Mix, scale and clamp to each actuator's pulse range.
   [[nodiscard]] PulseArray joints_to_pulses_us(const JointVector& q) const noexcept;
@@ -75,7 +76,10 @@ class ArmModel {
   [[nodiscard]] JointVector safe_pose() const noexcept { return safe_; }
   [[nodiscard]] const JointLimits& limits(Joint j) const noexcept { return cfg_.joints[static_cast<std::size_t>(j)]; }
   [[nodiscard]] const ArmConfig& config() const noexcept { return cfg_; }
-  [[nodiscard]] const Eigen::Matrix<double, static_cast<int>(kMaxActuators), static_cast<int>(kNumJoints)>& mixing() const noexcept { return mix_; }
+  [[nodiscard]] const Eigen::Matrix<double, static_cast<int>(kMaxActuators), static_cast<int>(kNumJoints)>& mixing()
+      const noexcept {
+    return mix_;
+  }
   [[nodiscard]] std::uint32_t actuator_count() const noexcept { return cfg_.actuator_count; }
 
  private:

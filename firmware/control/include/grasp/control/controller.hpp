@@ -26,9 +26,9 @@ struct ControllerConfig {
 struct RpyIncrement {
   double d_yaw_deg = 0.0;
   double d_pitch_deg = 0.0;
-  double d_roll_deg = 0.0;  // always 0: roll is held
-  double ex = 0.0, ey = 0.0;              // raw error e
-  double ex_db = 0.0, ey_db = 0.0;        // deadbanded error ẽ
+  double d_roll_deg = 0.0;                  // always 0: roll is held
+  double ex = 0.0, ey = 0.0;                // raw error e
+  double ex_db = 0.0, ey_db = 0.0;          // deadbanded error ẽ
   double ex_smooth = 0.0, ey_smooth = 0.0;  // smoothed error ē
   [[nodiscard]] bool inside_deadband() const noexcept { return ex_db == 0.0 && ey_db == 0.0; }
 };
@@ -47,7 +47,10 @@ class RpyController {
   [[nodiscard]] RpyIncrement one_shot(double bx, double by) const noexcept;
 
   // RT-safe. Forget the smoothed error (a new target is being acquired).
-  void reset() noexcept { ex_bar_ = 0.0; ey_bar_ = 0.0; }
+  void reset() noexcept {
+    ex_bar_ = 0.0;
+    ey_bar_ = 0.0;
+  }
 
   [[nodiscard]] double smoothed_ex() const noexcept { return ex_bar_; }
   [[nodiscard]] double smoothed_ey() const noexcept { return ey_bar_; }
@@ -62,9 +65,7 @@ class RpyController {
 // Proximity predicate (paper): A(B) = w·h / (W·H). Boxes are normalized, so W·H = 1.
 // Non-finite or negative sizes give 0 (never "close").
 [[nodiscard]] double area_fraction(const Box& b) noexcept;
-[[nodiscard]] inline bool is_close(const Box& b, double tau_close) noexcept {
-  return area_fraction(b) >= tau_close;
-}
+[[nodiscard]] inline bool is_close(const Box& b, double tau_close) noexcept { return area_fraction(b) >= tau_close; }
 
 // An observation is usable only if its box and logit are finite and its box lies in
 // the normalized image (centre in [0,1], size in [0,1]). Anything else counts as

@@ -26,10 +26,10 @@ bool parse_selection_strategy(std::string_view text, SelectionStrategy& out) noe
 
 struct SelectionConfig {
   SelectionStrategy strategy = SelectionStrategy::kHighestLogit;
-  std::uint64_t seed = 1;       // RNG seed for `random`
-  bool lock_enabled = true;     // extension: hysteresis lock
-  double lock_margin = 0.05;    // logit margin a challenger must exceed, [0, 1]
-  int lock_frames = 3;          // consecutive frames the challenger must win, [1, 1000]
+  std::uint64_t seed = 1;           // RNG seed for `random`
+  bool lock_enabled = true;         // extension: hysteresis lock
+  double lock_margin = 0.05;        // logit margin a challenger must exceed, [0, 1]
+  int lock_frames = 3;              // consecutive frames the challenger must win, [1, 1000]
   double lock_match_radius = 0.15;  // centre distance to match the locked target, normalized (0, 1.5]
 };
 
@@ -45,9 +45,7 @@ class SplitMix64 {
     return z ^ (z >> 31);
   }
   // Uniform in [0, n); n > 0.
-  std::uint32_t below(std::uint32_t n) noexcept {
-    return static_cast<std::uint32_t>((next() >> 32) * n >> 32);
-  }
+  std::uint32_t below(std::uint32_t n) noexcept { return static_cast<std::uint32_t>((next() >> 32) * n >> 32); }
   // Uniform in [0, 1).
   double uniform() noexcept { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
 
@@ -61,8 +59,8 @@ inline constexpr std::size_t kMaxGroups = 32;
 
 struct Selection {
   Observation target;
-  std::uint32_t index = 0;   // index into the frame's items
-  bool switched = false;     // the locked target changed this frame
+  std::uint32_t index = 0;  // index into the frame's items
+  bool switched = false;    // the locked target changed this frame
 };
 
 class TargetSelector {
@@ -76,7 +74,11 @@ class TargetSelector {
   std::optional<Selection> select(const DetectionFrame& frame, GroupMask eligible) noexcept;
 
   // RT-safe. Drop the lock (new search, new task).
-  void reset() noexcept { locked_ = false; challenger_frames_ = 0; dropout_frames_ = 0; }
+  void reset() noexcept {
+    locked_ = false;
+    challenger_frames_ = 0;
+    dropout_frames_ = 0;
+  }
 
   // RT-safe. Move the locked target's remembered centre by (dx, dy) normalized image units:
   // where the arm's own motion since the last frame has moved it in the image, so the

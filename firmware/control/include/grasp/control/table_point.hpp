@@ -41,6 +41,7 @@ std::optional<Eigen::Vector2d> table_point(const ArmView& view, const CameraMoun
 
 // The inverse: where the camera sees world point `p` (normalized image coordinates, which may be
 // outside [0, 1]), or nullopt when it is behind the camera.
-std::optional<Eigen::Vector2d> image_point(const ArmView& view, const CameraMount& mount, const Eigen::Vector3d& p) noexcept;
+std::optional<Eigen::Vector2d> image_point(const ArmView& view, const CameraMount& mount,
+                                           const Eigen::Vector3d& p) noexcept;
 
 }  // namespace grasp::control

@@ -15,8 +15,8 @@
 //   IDLE -start-> SEARCH -seen-> ALIGN -aligned-> APPROACH -close-> GRASP -> LIFT -> PLACE
 //   -> RELEASE -> SEARCH (groups left) | DONE.
 //   SEARCH/ALIGN/APPROACH -> DONE when S >= tau_S, or (SEARCH) when N frames without any
-//   object of interest came at every search station in a row (N frames -> next station). Any active state -> HOLD in the same tick when detections are
-//   older than stale_after or the link is down; HOLD -> safe pose after hold_timeout;
+//   object of interest came at every search station in a row (N frames -> next station). Any active state -> HOLD in
+//   the same tick when detections are older than stale_after or the link is down; HOLD -> safe pose after hold_timeout;
 //   fresh data resumes. Any state -> FAULT on a fault input (safe pose); clear_fault -> IDLE.
 
 #include <array>
@@ -33,7 +33,17 @@
 namespace grasp::control {
 
 enum class TaskState : std::uint8_t {
-  kIdle = 0, kSearch, kAlign, kApproach, kGrasp, kLift, kPlace, kRelease, kDone, kHold, kFault,
+  kIdle = 0,
+  kSearch,
+  kAlign,
+  kApproach,
+  kGrasp,
+  kLift,
+  kPlace,
+  kRelease,
+  kDone,
+  kHold,
+  kFault,
 };
 inline constexpr std::size_t kNumTaskStates = 11;
 std::string_view to_string(TaskState s) noexcept;  // "IDLE", "SEARCH", ...
@@ -64,12 +74,12 @@ struct FsmConfig {
   // axes (normalized image units). Separate from the controller's deadband so a loop without
   // a deadband (the paper's ablation) can still finish aligning under sensor noise.
   double align_tolerance = 0.02;
-  bool open_loop = false;                    // ablation: adjust once, then approach + grasp
-  double tau_close = 0.2;                    // τ_close on A(B) = w·h (normalized)
-  std::int64_t grasp_us = 800'000;           // claw closing time when the gripper cannot report
-  std::int64_t release_us = 600'000;         // claw opening time
-  std::int64_t settle_us = 200'000;          // dwell after a gantry move reaches its target
-  bool safe_pose_keeps_claw = true;          // do not drop a carried object when going safe
+  bool open_loop = false;             // ablation: adjust once, then approach + grasp
+  double tau_close = 0.2;             // τ_close on A(B) = w·h (normalized)
+  std::int64_t grasp_us = 800'000;    // claw closing time when the gripper cannot report
+  std::int64_t release_us = 600'000;  // claw opening time
+  std::int64_t settle_us = 200'000;   // dwell after a gantry move reaches its target
+  bool safe_pose_keeps_claw = true;   // do not drop a carried object when going safe
   // SEARCH scan: yaw sweeps a triangle wave over [yaw_min, yaw_max] at a fixed pitch,
   // with the gantry at the search position.
   double search_yaw_min_deg = -60.0;
@@ -81,9 +91,9 @@ struct FsmConfig {
   // pivot, so SEARCH sweeps at station i, and after terminate_missed_frames frames with no
   // object of interest moves the gantry to station i+1 (slew-limited, settle_us) and sweeps
   // again. Frames that see one do not count, but only an object the arm centred on (ALIGN ->
-  // APPROACH) restarts the count: a flickering false positive cannot keep a station alive. The task ends (DONE) only when every station came up empty in a row. Frames
-  // captured before the gantry settled at a station describe another place and are ignored
-  // in SEARCH. Count 0 = the single station search_position.
+  // APPROACH) restarts the count: a flickering false positive cannot keep a station alive. The task ends (DONE) only
+  // when every station came up empty in a row. Frames captured before the gantry settled at a station describe another
+  // place and are ignored in SEARCH. Count 0 = the single station search_position.
   std::uint32_t search_station_count = 0;
   std::array<GantryTarget, kMaxSearchStations> search_stations{};
   // A station where something is seen but nothing gets delivered (out of reach, never
@@ -174,18 +184,18 @@ struct GroupTask {
 };
 
 struct Task {
-  std::uint32_t group_count = 0;            // 1..kMaxGroups
+  std::uint32_t group_count = 0;  // 1..kMaxGroups
   std::array<GroupTask, kMaxGroups> groups{};
 };
 
 struct TickInput {
-  std::int64_t now_us = 0;          // loop clock (monotonic, µs)
-  DetectionFrame detections;        // latest effector-camera detections (latest wins)
-  bool link_up = false;             // host link alive (heartbeats)
-  bool has_similarity = false;      // host's goal similarity S for the shelf view
+  std::int64_t now_us = 0;      // loop clock (monotonic, µs)
+  DetectionFrame detections;    // latest effector-camera detections (latest wins)
+  bool link_up = false;         // host link alive (heartbeats)
+  bool has_similarity = false;  // host's goal similarity S for the shelf view
   double similarity = 0.0;
-  std::int64_t similarity_us = -1;  // when S was measured (loop clock)
-  bool has_feedback = false;        // servo position feedback, if the backend has it;
+  std::int64_t similarity_us = -1;             // when S was measured (loop clock)
+  bool has_feedback = false;                   // servo position feedback, if the backend has it;
   JointVector feedback = JointVector::Zero();  // used to seed the first command
   GripperState gripper = GripperState::kUnknown;
   FaultCode fault = FaultCode::kNone;  // anything but kNone forces FAULT
@@ -193,44 +203,44 @@ struct TickInput {
 
 // Bit flags in TickOutput::flags.
 enum TickFlag : std::uint32_t {
-  kFlagNewFrame = 1u << 0,               // a new detection frame was processed
-  kFlagStale = 1u << 1,                  // detections older than stale_after (or none)
+  kFlagNewFrame = 1u << 0,  // a new detection frame was processed
+  kFlagStale = 1u << 1,     // detections older than stale_after (or none)
   kFlagLinkDown = 1u << 2,
-  kFlagSafePose = 1u << 3,               // commanding the safe pose
-  kFlagClose = 1u << 4,                  // A(target) >= tau_close
-  kFlagSlewLimited = 1u << 5,            // some joint's step was cut by the slew limit
-  kFlagJointLimited = 1u << 6,           // some target was clamped to a joint limit
-  kFlagRejectedObservation = 1u << 7,    // an invalid (NaN/out-of-image/bad group) observation was ignored
+  kFlagSafePose = 1u << 3,             // commanding the safe pose
+  kFlagClose = 1u << 4,                // A(target) >= tau_close
+  kFlagSlewLimited = 1u << 5,          // some joint's step was cut by the slew limit
+  kFlagJointLimited = 1u << 6,         // some target was clamped to a joint limit
+  kFlagRejectedObservation = 1u << 7,  // an invalid (NaN/out-of-image/bad group) observation was ignored
   kFlagTargetSwitched = 1u << 8,
   kFlagTerminatedBySimilarity = 1u << 9,
   kFlagTerminatedByMissedFrames = 1u << 10,
-  kFlagApproachExhausted = 1u << 11,     // approach axis hit its limit before "close"
-  kFlagGraspMissed = 1u << 12,           // gripper closed on nothing
-  kFlagLocked = 1u << 13,                // the selector holds a target lock
-  kFlagStationChanged = 1u << 14,        // SEARCH moved on to the next search station
-  kFlagGraspVerified = 1u << 15,         // after LIFT the camera saw the object in the claw
-  kFlagStationReady = 1u << 16,          // SEARCH: the gantry has settled at the station
-  kFlagObjectGivenUp = 1u << 17,         // an object was given up this tick (object memory)
-  kFlagQuarterTurn = 1u << 18,           // APPROACH: a wide box started a 90 deg turn about the jaws
+  kFlagApproachExhausted = 1u << 11,  // approach axis hit its limit before "close"
+  kFlagGraspMissed = 1u << 12,        // gripper closed on nothing
+  kFlagLocked = 1u << 13,             // the selector holds a target lock
+  kFlagStationChanged = 1u << 14,     // SEARCH moved on to the next search station
+  kFlagGraspVerified = 1u << 15,      // after LIFT the camera saw the object in the claw
+  kFlagStationReady = 1u << 16,       // SEARCH: the gantry has settled at the station
+  kFlagObjectGivenUp = 1u << 17,      // an object was given up this tick (object memory)
+  kFlagQuarterTurn = 1u << 18,        // APPROACH: a wide box started a 90 deg turn about the jaws
 };
 
 struct TickOutput {
   JointVector joints = JointVector::Zero();  // commanded, always within limits and slew
-  PulseArray pulses_us{};                     // joints mixed to actuator pulses, clamped
+  PulseArray pulses_us{};                    // joints mixed to actuator pulses, clamped
   std::uint32_t actuator_count = 0;
   TaskState state = TaskState::kIdle;
   TaskState resume_state = TaskState::kIdle;  // what HOLD will resume
   FaultCode fault = FaultCode::kNone;
   bool has_target = false;
-  Observation target{};                       // valid when has_target
-  RpyIncrement increment{};                   // last controller step (this tick, if any)
+  Observation target{};      // valid when has_target
+  RpyIncrement increment{};  // last controller step (this tick, if any)
   std::uint32_t flags = 0;
-  std::uint32_t missed_frames = 0;            // consecutive frames without an object of interest
-  std::uint32_t placed_total = 0;             // objects released at a place target this task
-  std::uint32_t station = 0;                  // current search station index
-  std::uint32_t grasp_retries = 0;            // consecutive missed grasps at this station
-  std::uint32_t objects_given_up = 0;         // objects given up this task (object memory)
-  std::uint32_t ignored_observations = 0;     // this frame's boxes of given-up objects
+  std::uint32_t missed_frames = 0;         // consecutive frames without an object of interest
+  std::uint32_t placed_total = 0;          // objects released at a place target this task
+  std::uint32_t station = 0;               // current search station index
+  std::uint32_t grasp_retries = 0;         // consecutive missed grasps at this station
+  std::uint32_t objects_given_up = 0;      // objects given up this task (object memory)
+  std::uint32_t ignored_observations = 0;  // this frame's boxes of given-up objects
   [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
 };
 
@@ -333,31 +343,31 @@ class TaskController {
   int aligned_frames_ = 0;
   int lost_frames_ = 0;
   std::uint32_t station_ = 0;
-  std::uint32_t empty_stations_ = 0;       // stations in a row that came up empty
-  std::int64_t station_ready_us_ = -1;     // gantry settled at station_ since (-1: not there)
-  std::int64_t sweep_start_us_ = 0;        // time base of the SEARCH scan
-  std::int64_t station_since_us_ = -1;     // when the gantry first settled at station_ (-1: not yet)
+  std::uint32_t empty_stations_ = 0;    // stations in a row that came up empty
+  std::int64_t station_ready_us_ = -1;  // gantry settled at station_ since (-1: not there)
+  std::int64_t sweep_start_us_ = 0;     // time base of the SEARCH scan
+  std::int64_t station_since_us_ = -1;  // when the gantry first settled at station_ (-1: not yet)
   int grasp_retries_ = 0;
-  int verify_seen_ = 0;                    // frames examined after LIFT
-  bool verify_group_seen_ = false;         // the target group was seen in one of them
-  std::int64_t verify_after_us_ = -1;      // only frames captured after this count
-  bool station_advance_pending_ = false;   // abandon the station once the claw is open again
-  Box grasp_box_{};                        // the target's box when GRASP began
+  int verify_seen_ = 0;                   // frames examined after LIFT
+  bool verify_group_seen_ = false;        // the target group was seen in one of them
+  std::int64_t verify_after_us_ = -1;     // only frames captured after this count
+  bool station_advance_pending_ = false;  // abandon the station once the claw is open again
+  Box grasp_box_{};                       // the target's box when GRASP began
   struct ObjectRecord {
     std::uint8_t group = 0;
     Eigen::Vector2d at_m = Eigen::Vector2d::Zero();  // on the table
-    int attempts = 0;                   // anywhere: missed grasps and lost approaches
-    std::uint32_t unreachable_from = 0; // bit i: given up from station i
+    int attempts = 0;                                // anywhere: missed grasps and lost approaches
+    std::uint32_t unreachable_from = 0;              // bit i: given up from station i
   };
   [[nodiscard]] bool given_up_here(const ObjectRecord& r) const noexcept;
   static constexpr std::size_t kMaxObjectRecords = 32;
   std::array<ObjectRecord, kMaxObjectRecords> objects_{};
   std::size_t object_count_ = 0;
-  std::size_t object_next_ = 0;            // ring position to overwrite when the table is full
-  int current_object_ = -1;                // record of the object being worked on (-1: none)
-  std::int64_t acquired_us_ = -1;          // when current_object_ was acquired
+  std::size_t object_next_ = 0;    // ring position to overwrite when the table is full
+  int current_object_ = -1;        // record of the object being worked on (-1: none)
+  std::int64_t acquired_us_ = -1;  // when current_object_ was acquired
   std::uint32_t objects_given_up_ = 0;
-  std::int64_t turn_done_us_ = -1;         // APPROACH: the quarter turn finished (phase_ 2/3)
+  std::int64_t turn_done_us_ = -1;  // APPROACH: the quarter turn finished (phase_ 2/3)
   // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
   static constexpr std::size_t kPoseHistory = 1024;
   std::array<PoseSample, kPoseHistory> history_{};

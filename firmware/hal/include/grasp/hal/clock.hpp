@@ -43,8 +43,12 @@ class ManualClock final : public Clock {
   [[nodiscard]] std::int64_t now_us() noexcept override { return now_us_; }
   void sleep_until_us(std::int64_t deadline_us) noexcept override;
 
-  void advance_us(std::int64_t delta_us) noexcept { if (delta_us > 0) now_us_ += delta_us; }
-  void set_us(std::int64_t t_us) noexcept { if (t_us > now_us_) now_us_ = t_us; }
+  void advance_us(std::int64_t delta_us) noexcept {
+    if (delta_us > 0) now_us_ += delta_us;
+  }
+  void set_us(std::int64_t t_us) noexcept {
+    if (t_us > now_us_) now_us_ = t_us;
+  }
   // Every sleep wakes this many µs late (models scheduler latency in tests).
   void set_sleep_overshoot_us(std::int64_t overshoot_us) noexcept { overshoot_us_ = overshoot_us; }
   void set_on_sleep(std::function<void(std::int64_t from_us, std::int64_t to_us)> hook) { on_sleep_ = std::move(hook); }

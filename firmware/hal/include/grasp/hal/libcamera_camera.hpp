@@ -17,9 +17,9 @@
 namespace grasp::hal {
 
 struct LibcameraOptions {
-  std::string camera_id;          // libcamera id; empty = the first camera
+  std::string camera_id;  // libcamera id; empty = the first camera
   unsigned buffer_count = 4;
-  bool rotate_180 = false;        // the effector camera is mounted upside down on some arms
+  bool rotate_180 = false;  // the effector camera is mounted upside down on some arms
 };
 
 // No camera: "camera: no libcamera cameras found (checked /dev/media*, /dev/video*) ...".

@@ -57,7 +57,7 @@ inline constexpr double kNominalOscHz = 25'000'000.0;
 }  // namespace pca9685
 
 struct Pca9685Options {
-  std::size_t channels = 4;  // channels 0..channels-1 are driven
+  std::size_t channels = 4;                // channels 0..channels-1 are driven
   double osc_hz = pca9685::kNominalOscHz;  // calibrate: boards are often ~27 MHz
   double pwm_hz = 50.0;
 };

@@ -17,8 +17,8 @@ namespace grasp::hal {
 
 struct ReplayOptions {
   std::filesystem::path folder;
-  bool loop = true;                         // otherwise next_frame gives kNotFound after the last
-  std::uint32_t max_pixels = 4096 * 4096;   // refuse larger images before allocating
+  bool loop = true;                        // otherwise next_frame gives kNotFound after the last
+  std::uint32_t max_pixels = 4096 * 4096;  // refuse larger images before allocating
 };
 
 class ReplayCamera final : public Camera {

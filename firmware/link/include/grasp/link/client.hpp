@@ -52,7 +52,7 @@ struct ClientConfig {
   std::int64_t connect_timeout_ms = 2'000;    // TCP connect
   std::int64_t handshake_timeout_ms = 2'000;  // Hello sent -> HelloAck received
   std::uint32_t max_payload = proto::kDefaultMaxPayload;
-  int max_errors_per_connection = 16;  // decode/auth errors before the client drops the connection
+  int max_errors_per_connection = 16;    // decode/auth errors before the client drops the connection
   std::function<std::int64_t()> now_us;  // default: CLOCK_MONOTONIC in µs
   std::function<double()> uniform01;     // jitter source in [0,1); default: a seeded mt19937
 };
@@ -103,8 +103,8 @@ struct ClientStats {
   std::uint64_t tasks_received = 0;
   std::uint64_t heartbeats_sent = 0;
   std::uint64_t heartbeats_received = 0;
-  std::uint64_t errors_received = 0;   // Error messages from the host
-  std::uint64_t decode_errors = 0;     // framing/auth/replay/parse errors on received bytes
+  std::uint64_t errors_received = 0;  // Error messages from the host
+  std::uint64_t decode_errors = 0;    // framing/auth/replay/parse errors on received bytes
   std::uint64_t bytes_sent = 0;
   std::uint64_t bytes_received = 0;
 };

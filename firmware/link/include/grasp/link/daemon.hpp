@@ -48,19 +48,19 @@ inline constexpr int kExitRuntime = 1;
 inline constexpr int kExitConfig = 2;
 
 struct RunOptions {
-  std::string config_path;  // required
-  std::string backend;      // "", "sim", "replay", "hardware": overrides run.backend
-  std::string host;         // overrides link.host
-  int port = -1;            // overrides link.port
-  std::string psk_file;     // overrides link.psk_* (env GRASP_LINK_PSK also does)
-  std::string robot_name;   // overrides link.robot_name
-  std::string log_level;    // overrides run.log_level
-  double duration_s = 0;    // > 0: shut down (as on SIGTERM) after this long (tests, demos)
-  bool realtime = false;    // sim backend: pace the world in real time instead of lockstep
-  bool exit_when_done = false;  // shut down (safe pose first) when the task ends DONE
+  std::string config_path;       // required
+  std::string backend;           // "", "sim", "replay", "hardware": overrides run.backend
+  std::string host;              // overrides link.host
+  int port = -1;                 // overrides link.port
+  std::string psk_file;          // overrides link.psk_* (env GRASP_LINK_PSK also does)
+  std::string robot_name;        // overrides link.robot_name
+  std::string log_level;         // overrides run.log_level
+  double duration_s = 0;         // > 0: shut down (as on SIGTERM) after this long (tests, demos)
+  bool realtime = false;         // sim backend: pace the world in real time instead of lockstep
+  bool exit_when_done = false;   // shut down (safe pose first) when the task ends DONE
   double task_time_limit_s = 0;  // > 0: shut down (safe pose first) if the task is not DONE after
                                  // this long on the loop clock (simulated time in lockstep)
-  std::string sim_result;   // sim backend: write the world's ground truth here at exit (JSON)
+  std::string sim_result;        // sim backend: write the world's ground truth here at exit (JSON)
 };
 
 // The "run" section (see above).

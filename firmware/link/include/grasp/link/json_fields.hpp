@@ -16,7 +16,8 @@
 
 namespace grasp::link {
 
-Status check_known_keys(const nlohmann::json& obj, std::string_view prefix, std::initializer_list<std::string_view> keys);
+Status check_known_keys(const nlohmann::json& obj, std::string_view prefix,
+                        std::initializer_list<std::string_view> keys);
 // Each reader leaves `out` unchanged when the key is absent.
 Status read_int(const nlohmann::json& obj, std::string_view prefix, std::string_view key, std::int64_t min,
                 std::int64_t max, std::int64_t& out);

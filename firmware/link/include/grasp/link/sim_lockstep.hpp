@@ -38,7 +38,7 @@
 namespace grasp::link {
 
 struct SimLockstepConfig {
-  std::int64_t reply_latency_us = 100'000;       // simulated: capture -> reply seen by the loop
+  std::int64_t reply_latency_us = 100'000;         // simulated: capture -> reply seen by the loop
   std::int64_t reply_timeout_wall_us = 2'000'000;  // real time to wait for a reply before abandoning its frame
   int jpeg_quality = 80;
 };

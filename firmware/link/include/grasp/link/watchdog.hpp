@@ -18,9 +18,14 @@ class Watchdog {
       : period_us_(cfg.period_ms * 1000), limit_us_(cfg.period_ms * 1000 * cfg.miss_limit) {}
 
   // The connection came up (or was reset) at now_us: counts as a reception.
-  void start(std::int64_t now_us) noexcept { last_rx_us_ = now_us; next_tx_us_ = now_us; }
+  void start(std::int64_t now_us) noexcept {
+    last_rx_us_ = now_us;
+    next_tx_us_ = now_us;
+  }
   // An authenticated message arrived.
-  void on_receive(std::int64_t now_us) noexcept { if (now_us > last_rx_us_) last_rx_us_ = now_us; }
+  void on_receive(std::int64_t now_us) noexcept {
+    if (now_us > last_rx_us_) last_rx_us_ = now_us;
+  }
   // True when a heartbeat is due; advances the schedule by whole periods (no burst after a stall).
   bool heartbeat_due(std::int64_t now_us) noexcept {
     if (now_us < next_tx_us_) return false;

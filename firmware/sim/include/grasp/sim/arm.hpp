@@ -49,18 +49,18 @@ struct JointState {
 };
 
 struct ArmGeometry {
-  double wrist_to_jaw_m = 0.16;   // pivot -> jaw midpoint, along the approach axis
-  double jaw_length_m = 0.05;     // along the approach axis
-  double jaw_thickness_m = 0.016; // along claw z
-  double max_opening_m = 0.09;    // gap between the jaws when fully open (claw = 0)
-  double min_grip_m = 0.004;      // thinner objects slip through the closed jaws
+  double wrist_to_jaw_m = 0.16;        // pivot -> jaw midpoint, along the approach axis
+  double jaw_length_m = 0.05;          // along the approach axis
+  double jaw_thickness_m = 0.016;      // along claw z
+  double max_opening_m = 0.09;         // gap between the jaws when fully open (claw = 0)
+  double min_grip_m = 0.004;           // thinner objects slip through the closed jaws
   double lateral_tolerance_m = 0.006;  // jaws centre an object this far outside the open gap
   // Camera in the claw frame: 7 cm behind the jaw midpoint and 2 cm above it, tilted down
   // so its optical axis passes through the jaw midpoint -- a box centred in the image is
   // then between the jaws when it is close, which is what the paper's controller assumes.
   Eigen::Vector3d camera_offset_m{0.0, -0.07, 0.02};
   double camera_tilt_deg = 15.95;  // atan(0.02 / 0.07): down, about claw x
-  double camera_hfov_deg = 62.2;  // PiCam v2
+  double camera_hfov_deg = 62.2;   // PiCam v2
 
   [[nodiscard]] double opening_m(double claw) const noexcept;
 };
@@ -71,8 +71,8 @@ Pose claw_pose(const ArmGeometry& g, const JointState& q);
 Pose effector_camera_pose(const ArmGeometry& g, const JointState& q);
 // Inverse of claw_pose for the gantry: the joint state that puts the jaw midpoint at
 // `jaw_midpoint_m` with the given wrist angles (scripted grasps, tests, calibration).
-JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg,
-                         double pitch_deg, double roll_deg, double claw);
+JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg, double pitch_deg,
+                         double roll_deg, double claw);
 
 enum class Role : std::uint8_t { kYaw, kWristA, kWristB, kGantryX, kGantryY, kGantryZ, kClaw };
 
@@ -82,7 +82,7 @@ struct ChannelSpec {
 };
 
 struct SimArmConfig {
-  std::vector<ChannelSpec> channels;   // index = servo output channel
+  std::vector<ChannelSpec> channels;  // index = servo output channel
   Eigen::Matrix2d wrist_mix = (Eigen::Matrix2d() << 1, 1, 1, -1).finished();
   ArmGeometry geometry;
 
@@ -113,7 +113,9 @@ class SimArm {
   [[nodiscard]] JointState joints() const noexcept;
   [[nodiscard]] const ServoModel& servo(std::size_t channel) const noexcept { return servos_[channel]; }
   [[nodiscard]] const SimArmConfig& config() const noexcept { return cfg_; }
-  [[nodiscard]] std::size_t channel_of(Role role) const noexcept { return role_channel_[static_cast<std::size_t>(role)]; }
+  [[nodiscard]] std::size_t channel_of(Role role) const noexcept {
+    return role_channel_[static_cast<std::size_t>(role)];
+  }
 
   // The wrist's physical servo angles [a; b] for (pitch, roll), and back.
   [[nodiscard]] Eigen::Vector2d mix_wrist(double pitch_deg, double roll_deg) const noexcept;

@@ -28,13 +28,13 @@
 namespace grasp::sim {
 
 struct DetectionNoiseParams {
-  double miss_rate = 0.0;              // [0, 1]
-  double small_box_miss_gain = 0.0;    // >= 0
-  double false_positive_rate = 0.0;    // expected false boxes per frame, [0, 10]
-  double fp_logit_max = 0.5;           // [box_threshold, 1]
-  double logit_sigma = 0.0;            // >= 0
-  double box_jitter = 0.0;             // relative, [0, 1]
-  double box_threshold = 0.35;         // [0, 1]
+  double miss_rate = 0.0;            // [0, 1]
+  double small_box_miss_gain = 0.0;  // >= 0
+  double false_positive_rate = 0.0;  // expected false boxes per frame, [0, 10]
+  double fp_logit_max = 0.5;         // [box_threshold, 1]
+  double logit_sigma = 0.0;          // >= 0
+  double box_jitter = 0.0;           // relative, [0, 1]
+  double box_threshold = 0.35;       // [0, 1]
 
   [[nodiscard]] Status validate() const;
   static DetectionNoiseParams for_level(Level level) noexcept;

@@ -44,14 +44,14 @@ enum class SizeClass : std::uint8_t { kSmall, kMedium, kLarge };
 std::string_view to_string(SizeClass s) noexcept;
 
 struct ObjectSpec {
-  std::string name;                      // unique, e.g. "pink bottle"
-  std::vector<std::string> colours;      // colour words, primary first: {"black", "yellow"}
-  std::vector<std::string> materials;    // primary first: {"plastic", "metal"}
-  std::string shape;                     // "box", "cylinder", "sphere", "flat", "letter", "tool"
+  std::string name;                    // unique, e.g. "pink bottle"
+  std::vector<std::string> colours;    // colour words, primary first: {"black", "yellow"}
+  std::vector<std::string> materials;  // primary first: {"plastic", "metal"}
+  std::string shape;                   // "box", "cylinder", "sphere", "flat", "letter", "tool"
   SizeClass size = SizeClass::kMedium;
-  std::string category;                  // "block", "bottle", "tool", "stationery", ...
-  std::vector<std::string> aliases;      // other names a person might use: "tape roll"
-  bool paper_object = false;             // one of the paper's nine Table I objects
+  std::string category;              // "block", "bottle", "tool", "stationery", ...
+  std::vector<std::string> aliases;  // other names a person might use: "tape roll"
+  bool paper_object = false;         // one of the paper's nine Table I objects
   std::vector<Part> parts;
 
   // Width of the object's true shape along the unit direction `u_object` (object frame): the

@@ -69,28 +69,28 @@ struct Lighting {
   double ambient = 0.40;
   double diffuse = 0.65;
   Eigen::Vector3d tint = Eigen::Vector3d::Ones();  // per-channel gain (colour temperature)
-  double noise_sigma = 3.0;                         // sensor noise, 0-255 units (uniform, same sigma)
-  Rgb background{196, 200, 206};                     // wall colour where nothing is drawn
+  double noise_sigma = 3.0;                        // sensor noise, 0-255 units (uniform, same sigma)
+  Rgb background{196, 200, 206};                   // wall colour where nothing is drawn
 };
 
 // One thing to draw: a primitive part placed in the world.
 struct DrawItem {
   Primitive primitive = Primitive::kBox;
-  Pose pose;                                // part frame -> world (part centre at pose.t)
+  Pose pose;  // part frame -> world (part centre at pose.t)
   Eigen::Vector3d size_m = Eigen::Vector3d::Ones();
   Rgb colour;
   Texture texture = Texture::kPlain;
-  std::uint16_t id = kStaticId;             // object index, or kStaticId for scenery
+  std::uint16_t id = kStaticId;  // object index, or kStaticId for scenery
   static constexpr std::uint16_t kStaticId = 0xFFFF;
 };
 
 // Ground truth for one object in one rendered frame.
 struct GroundTruthBox {
-  std::uint16_t id = 0;           // object index in the world
-  Box visible_box;                // normalized box of the object's visible pixels
-  Box full_box;                   // normalized box of its whole silhouette (ignoring occluders), clipped to the image
+  std::uint16_t id = 0;  // object index in the world
+  Box visible_box;       // normalized box of the object's visible pixels
+  Box full_box;          // normalized box of its whole silhouette (ignoring occluders), clipped to the image
   std::uint32_t visible_px = 0;
-  std::uint32_t full_px = 0;      // silhouette pixels inside the image
+  std::uint32_t full_px = 0;  // silhouette pixels inside the image
   [[nodiscard]] double visible_fraction() const noexcept {
     return full_px == 0 ? 0.0 : static_cast<double>(visible_px) / full_px;
   }
@@ -126,10 +126,10 @@ class Renderer {
   std::vector<std::uint16_t> ids_;
   std::vector<std::uint32_t> stamp_;
   std::uint32_t stamp_counter_ = 0;
-  std::vector<Eigen::Vector3f> cam_vertices_;   // scratch, reused
-  std::vector<Eigen::Vector3f> local_vertices_; // scratch (scaled part-local, for textures)
+  std::vector<Eigen::Vector3f> cam_vertices_;    // scratch, reused
+  std::vector<Eigen::Vector3f> local_vertices_;  // scratch (scaled part-local, for textures)
   static constexpr std::size_t kNoiseTable = 65536;
-  std::vector<std::int16_t> noise_;              // uniform noise values, built once per sigma
+  std::vector<std::int16_t> noise_;  // uniform noise values, built once per sigma
   double noise_sigma_ = -1.0;
 };
 

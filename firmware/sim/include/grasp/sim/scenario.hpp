@@ -25,8 +25,8 @@ std::string_view to_string(Level l) noexcept;
 bool parse_level(std::string_view text, Level& out) noexcept;
 
 struct ObjectPlacement {
-  std::string name;     // catalogue name (or alias)
-  double x_m = 0.3;     // footprint centre on the table, world frame
+  std::string name;  // catalogue name (or alias)
+  double x_m = 0.3;  // footprint centre on the table, world frame
   double y_m = 0.2;
   double yaw_deg = 0.0;
 };
@@ -34,15 +34,15 @@ struct ObjectPlacement {
 struct Scenario {
   std::uint64_t seed = 1;
   Level level = Level::kEasy;
-  std::string target;                  // "" for a sorting scene with no single target
+  std::string target;                    // "" for a sorting scene with no single target
   std::vector<ObjectPlacement> objects;  // objects[0] is the target when target is set
   JointState arm_start;
 };
 
 struct ScenarioSpec {
   Level level = Level::kEasy;
-  std::string target;                  // catalogue name; "" = no single target
-  std::vector<std::string> extra;      // objects that must also be on the table (sorting sets)
+  std::string target;              // catalogue name; "" = no single target
+  std::vector<std::string> extra;  // objects that must also be on the table (sorting sets)
   std::uint64_t seed = 1;
 };
 

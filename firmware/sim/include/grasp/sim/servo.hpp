@@ -23,18 +23,18 @@
 namespace grasp::sim {
 
 struct ActuatorSpec {
-  std::string name;               // "yaw", "wrist_m1", "gantry_x", ...
+  std::string name;  // "yaw", "wrist_m1", "gantry_x", ...
   double pulse_min_us = 500.0;
   double pulse_max_us = 2500.0;
-  double neutral_us = 1500.0;     // pulse at value 0
+  double neutral_us = 1500.0;          // pulse at value 0
   double us_per_unit = 1000.0 / 90.0;  // µs per deg / m / claw unit; negative = reversed horn
-  double value_min = -90.0;       // mechanical range of the output, value units
+  double value_min = -90.0;            // mechanical range of the output, value units
   double value_max = 90.0;
   double pulse_step_us = 20000.0 / 4096.0;  // PCA9685 at 50 Hz: 4.8828 us; 0 = no quantization
-  double max_speed = 300.0;       // value units per second (deg/s, m/s); must be > 0
-  double tau_s = 0.03;            // first-order lag time constant; 0 = rate-limited only
-  double deadzone = 0.3;          // value units; motor holds while |target - motor| <= deadzone
-  double backlash = 0.5;          // value units of gear play between motor and output shaft
+  double max_speed = 300.0;                 // value units per second (deg/s, m/s); must be > 0
+  double tau_s = 0.03;                      // first-order lag time constant; 0 = rate-limited only
+  double deadzone = 0.3;                    // value units; motor holds while |target - motor| <= deadzone
+  double backlash = 0.5;                    // value units of gear play between motor and output shaft
   double initial_value = 0.0;
 
   [[nodiscard]] Status validate() const;

@@ -34,8 +34,8 @@ struct ShelfGeometry {
   int count = 3;
   double x_min_m = 0.05, x_max_m = 0.55;
   double y_front_m = 0.45, y_back_m = 0.65;
-  double bottom_z_m = 0.15;     // top surface of the bottom board
-  double spacing_m = 0.17;      // board to board
+  double bottom_z_m = 0.15;  // top surface of the bottom board
+  double spacing_m = 0.17;   // board to board
   double board_thickness_m = 0.015;
 
   // Top surface of shelf `index_from_top` (0 = top shelf).
@@ -55,17 +55,17 @@ struct CameraSpec {
 struct WorldConfig {
   SimArmConfig arm = default_sim_arm_config();
   ShelfGeometry shelf;
-  CameraSpec effector{640, 480, 62.2};          // PiCam v2
-  CameraSpec shelf_camera{640, 480, 58.0};      // Logitech Brio 100 (the paper's 58 deg, taken as horizontal)
+  CameraSpec effector{640, 480, 62.2};      // PiCam v2
+  CameraSpec shelf_camera{640, 480, 58.0};  // Logitech Brio 100 (the paper's 58 deg, taken as horizontal)
   Eigen::Vector3d shelf_camera_eye_m{0.30, -0.55, 0.40};
   Eigen::Vector3d shelf_camera_target_m{0.30, 0.55, 0.40};
-  Lighting lighting;                            // base lighting; each run varies it from the seed
-  double lighting_variation = 1.0;              // 0 = exactly `lighting`, 1 = the default spread
+  Lighting lighting;                // base lighting; each run varies it from the seed
+  double lighting_variation = 1.0;  // 0 = exactly `lighting`, 1 = the default spread
   // Table top surface. A colour detector cannot find brown objects on a brown table, so the
   // experiments use a neutral one (experiments/); the default is the wood look.
   Rgb table_colour{176, 128, 80};
   Texture table_texture = Texture::kWoodGrain;
-  std::int64_t max_substep_us = 2000;           // physics substep
+  std::int64_t max_substep_us = 2000;  // physics substep
 
   [[nodiscard]] Status validate() const;
 };
@@ -76,10 +76,10 @@ std::string_view to_string(Support s) noexcept;
 struct ObjectState {
   std::size_t catalogue_index = 0;
   const ObjectSpec* spec = nullptr;
-  Pose pose;                 // object frame -> world (origin: footprint centre, z up when resting)
-  double yaw_rad = 0.0;      // resting yaw
+  Pose pose;             // object frame -> world (origin: footprint centre, z up when resting)
+  double yaw_rad = 0.0;  // resting yaw
   Support support = Support::kTable;
-  int shelf = -1;            // shelf index from the top when support == kShelf
+  int shelf = -1;  // shelf index from the top when support == kShelf
   // Released over other objects on that surface, it rests on the highest one under its
   // footprint (index into objects(); -1 = directly on the table/shelf board). `support`
   // stays the surface the stack stands on.
@@ -90,11 +90,11 @@ struct GraspEvent {
   enum class Kind : std::uint8_t { kCaptured, kMissed, kReleased };
   Kind kind = Kind::kMissed;
   std::int64_t time_us = 0;
-  int object = -1;           // index into objects(), -1 = no object near the jaws
-  CaptureCheck check;        // for kCaptured / kMissed: the nearest object's check
+  int object = -1;                    // index into objects(), -1 = no object near the jaws
+  CaptureCheck check;                 // for kCaptured / kMissed: the nearest object's check
   Support support = Support::kTable;  // for kReleased: where it landed
   int shelf = -1;
-  int on_object = -1;                 // for kReleased: the object it landed on, -1 = the surface
+  int on_object = -1;  // for kReleased: the object it landed on, -1 = the surface
 };
 
 class World {
@@ -160,7 +160,7 @@ class World {
   std::vector<DrawItem> scenery_;
   std::vector<GraspEvent> events_;
   std::optional<std::size_t> held_;
-  Pose held_relative_;            // claw -> object while held
+  Pose held_relative_;  // claw -> object while held
   double held_width_m_ = 0.0;
   double held_claw_yaw_deg_ = 0.0;
   double closing_start_open_m_ = 0.0;

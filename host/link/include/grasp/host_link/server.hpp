@@ -83,8 +83,8 @@ using DetectorFactory = std::function<Result<std::unique_ptr<perception::Detecto
 // One answered frame, as the observer sees it.
 struct FrameRecord {
   const std::string& robot;
-  std::uint32_t task_id = 0;         // the robot's current task (0: none)
-  const proto::FrameView& frame;     // camera, capture time, size and JPEG bytes
+  std::uint32_t task_id = 0;          // the robot's current task (0: none)
+  const proto::FrameView& frame;      // camera, capture time, size and JPEG bytes
   const proto::DetectionsMsg& reply;  // what the robot is sent: detections, S, timings
 };
 
@@ -110,9 +110,9 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_inline = 0;   // of those, run on an I/O pool thread (no worker hand-off)
+  std::uint64_t frames_inline = 0;      // of those, run on an I/O pool thread (no worker hand-off)
   std::uint64_t frames_handed_off = 0;  // of those, woke the session's worker thread to run them
-  std::uint64_t frames_dropped = 0;  // overwritten in a session's latest-frame slot
+  std::uint64_t frames_dropped = 0;     // overwritten in a session's latest-frame slot
   std::uint64_t jpeg_errors = 0;
   std::uint64_t detector_errors = 0;
   std::uint64_t detections_sent = 0;

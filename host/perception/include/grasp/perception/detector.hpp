@@ -29,8 +29,7 @@ class Detector {
   Detector(const Detector&) = delete;
   Detector& operator=(const Detector&) = delete;
 
-  virtual Result<std::vector<Detection>> detect(const RgbImage& image,
-                                                std::span<const std::string> queries) = 0;
+  virtual Result<std::vector<Detection>> detect(const RgbImage& image, std::span<const std::string> queries) = 0;
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
 };
 

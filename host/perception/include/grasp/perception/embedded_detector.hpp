@@ -76,12 +76,12 @@ class NoteOnce {
 };
 
 struct EmbeddedDetectorConfig {
-  int work_width = 160;              // internal processing width in pixels (aspect preserved)
-  double min_area_fraction = 0.0015; // smallest blob, as a fraction of the frame
-  double max_area_fraction = 0.5;    // larger blobs are background (table, wall), dropped
-  double small_max_fraction = 0.02;  // "small": blob area <= this fraction of the frame
-  double large_min_fraction = 0.05;  // "large": blob area >= this fraction of the frame
-  double min_logit = 0.3;            // detections below are dropped
+  int work_width = 160;               // internal processing width in pixels (aspect preserved)
+  double min_area_fraction = 0.0015;  // smallest blob, as a fraction of the frame
+  double max_area_fraction = 0.5;     // larger blobs are background (table, wall), dropped
+  double small_max_fraction = 0.02;   // "small": blob area <= this fraction of the frame
+  double large_min_fraction = 0.05;   // "large": blob area >= this fraction of the frame
+  double min_logit = 0.3;             // detections below are dropped
   std::size_t max_per_query = 16;
   // Grey tones covering more than this fraction of the frame are background (see above).
   double grey_background_bin_fraction = 0.03;

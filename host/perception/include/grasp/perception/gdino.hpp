@@ -25,14 +25,14 @@
 namespace grasp::perception {
 
 struct GdinoConfig {
-  std::filesystem::path model;        // TorchScript file
-  std::filesystem::path vocab;        // bert-base-uncased vocab.txt
-  std::string device = "cpu";         // "cpu" or "cuda" (or "cuda:N")
-  int input_width = 1200;             // img W (the C++ ports' fixed 1200x800)
-  int input_height = 800;             // img H
-  std::size_t text_length = 0;        // 0: L = caption tokens; else pad to this fixed L
-  PostprocessOptions post;            // thresholds 0.35 / 0.25, NMS off
-  bool dry_run_on_load = true;        // one forward at create() to check output shapes
+  std::filesystem::path model;  // TorchScript file
+  std::filesystem::path vocab;  // bert-base-uncased vocab.txt
+  std::string device = "cpu";   // "cpu" or "cuda" (or "cuda:N")
+  int input_width = 1200;       // img W (the C++ ports' fixed 1200x800)
+  int input_height = 800;       // img H
+  std::size_t text_length = 0;  // 0: L = caption tokens; else pad to this fixed L
+  PostprocessOptions post;      // thresholds 0.35 / 0.25, NMS off
+  bool dry_run_on_load = true;  // one forward at create() to check output shapes
 };
 
 // Parses the "gdino" object of the host config; errors name the key and the allowed range.

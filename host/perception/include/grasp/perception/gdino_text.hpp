@@ -47,7 +47,7 @@ struct EncodedCaption {
   std::size_t length = 0;  // L (including [CLS], [SEP] and padding)
   std::size_t real_tokens = 0;
   std::vector<std::int64_t> input_ids;
-  std::vector<std::uint8_t> attention_mask;   // L, 0/1
+  std::vector<std::uint8_t> attention_mask;  // L, 0/1
   std::vector<std::int64_t> position_ids;
   std::vector<std::int64_t> token_type_ids;
   std::vector<std::uint8_t> text_token_mask;  // L*L row-major, 0/1
@@ -80,8 +80,7 @@ struct PostprocessOptions {
 // logits: [num_queries, logit_stride] raw (pre-sigmoid), only the first caption.length
 // columns are read; boxes: [num_queries, 4] normalized cx,cy,w,h. Returns sorted detections.
 std::vector<Detection> postprocess(std::span<const float> logits, std::size_t logit_stride,
-                                   std::span<const float> boxes, std::size_t num_queries,
-                                   const EncodedCaption& caption, std::span<const std::string> queries,
-                                   const PostprocessOptions& options);
+                                   std::span<const float> boxes, std::size_t num_queries, const EncodedCaption& caption,
+                                   std::span<const std::string> queries, const PostprocessOptions& options);
 
 }  // namespace grasp::perception

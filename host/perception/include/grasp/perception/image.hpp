@@ -16,9 +16,7 @@ struct RgbImage {
   [[nodiscard]] std::size_t byte_size() const noexcept {
     return static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3U;
   }
-  [[nodiscard]] bool valid() const noexcept {
-    return width > 0 && height > 0 && pixels.size() == byte_size();
-  }
+  [[nodiscard]] bool valid() const noexcept { return width > 0 && height > 0 && pixels.size() == byte_size(); }
   void resize(int w, int h) {
     width = w;
     height = h;

@@ -50,9 +50,9 @@ struct SimilarityConfig {
 };
 
 struct SimilarityResult {
-  double score = 0.0;               // S in [0, 1]
-  std::vector<double> per_goal;     // s_i after normalization and threshold, one per goal box
-  std::vector<double> raw_best;     // r_i before normalization (-inf when no label match)
+  double score = 0.0;            // S in [0, 1]
+  std::vector<double> per_goal;  // s_i after normalization and threshold, one per goal box
+  std::vector<double> raw_best;  // r_i before normalization (-inf when no label match)
 };
 
 // Intersection over union of two centre-format boxes (0 when the union is empty).
@@ -62,12 +62,10 @@ double centre_distance(const Box& a, const Box& b) noexcept;
 // r(A, B) = IoU + (1 - d).
 double raw_similarity(const Box& a, const Box& b) noexcept;
 
-SimilarityResult goal_similarity(std::span<const LabeledBox> goal,
-                                 std::span<const LabeledBox> detections,
+SimilarityResult goal_similarity(std::span<const LabeledBox> goal, std::span<const LabeledBox> detections,
                                  const SimilarityConfig& config = {});
 // Convenience: detections as the detector returns them.
-SimilarityResult goal_similarity(std::span<const LabeledBox> goal,
-                                 std::span<const Detection> detections,
+SimilarityResult goal_similarity(std::span<const LabeledBox> goal, std::span<const Detection> detections,
                                  const SimilarityConfig& config = {});
 
 // The goal boxes of a goal state: one (group.query, box) per region box of each group.
@@ -81,8 +79,8 @@ struct PlacementViolation {
   std::size_t detection_index = 0;  // index into the detections passed in
 };
 struct PlacementReport {
-  bool all_placed = true;                    // no violations (vacuously true with no detections)
-  std::size_t checked = 0;                   // detections that belonged to some group
+  bool all_placed = true;   // no violations (vacuously true with no detections)
+  std::size_t checked = 0;  // detections that belonged to some group
   std::vector<PlacementViolation> violations;
   std::vector<std::size_t> groups_without_detections;  // the caller decides what absence means
 };

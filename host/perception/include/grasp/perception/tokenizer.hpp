@@ -54,7 +54,7 @@ class WordPieceTokenizer {
   [[nodiscard]] std::int64_t unk_id() const noexcept { return unk_; }
   [[nodiscard]] std::int64_t cls_id() const noexcept { return cls_; }
   [[nodiscard]] std::int64_t sep_id() const noexcept { return sep_; }
-  [[nodiscard]] std::int64_t pad_id() const noexcept { return pad_; }     // [PAD], or 0 when absent
+  [[nodiscard]] std::int64_t pad_id() const noexcept { return pad_; }  // [PAD], or 0 when absent
   [[nodiscard]] std::int64_t period_id() const noexcept { return period_; }
   [[nodiscard]] std::int64_t question_id() const noexcept { return question_; }  // -1 when absent
 

@@ -20,13 +20,13 @@ struct HttpRequest {
   std::string url;
   Headers headers;
   std::string body;
-  std::chrono::milliseconds timeout{30000};         // whole request
+  std::chrono::milliseconds timeout{30000};  // whole request
   std::chrono::milliseconds connect_timeout{5000};
 };
 
 struct HttpResponse {
   long status = 0;
-  Headers headers;    // names lowercased
+  Headers headers;  // names lowercased
   std::string body;
   [[nodiscard]] std::optional<std::string> header(std::string_view lowercase_name) const;
 };

@@ -26,12 +26,12 @@ namespace grasp::planner {
 struct LlmConfig {
   std::string base_url = "https://api.openai.com";  // "/v1/chat/completions" is appended
   std::string model = "gpt-4o-mini";
-  std::string api_key;                              // sent as "Authorization: Bearer ..." if set
-  int timeout_ms = 60000;                           // whole request
+  std::string api_key;     // sent as "Authorization: Bearer ..." if set
+  int timeout_ms = 60000;  // whole request
   int connect_timeout_ms = 5000;
-  int max_retries = 3;                              // extra attempts after 429 / 5xx
-  int backoff_initial_ms = 500;                     // doubled per retry
-  int backoff_max_ms = 8000;                        // also caps Retry-After
+  int max_retries = 3;           // extra attempts after 429 / 5xx
+  int backoff_initial_ms = 500;  // doubled per retry
+  int backoff_max_ms = 8000;     // also caps Retry-After
   double temperature = 0.0;
   std::string schema_name = "goal_state";
 };
@@ -58,8 +58,8 @@ using Sleeper = std::function<void(std::chrono::milliseconds)>;
 
 struct LlmStats {
   int http_requests = 0;
-  int retries = 0;        // 429 / 5xx retries
-  int repairs = 0;        // invalid replies shown back to the model
+  int retries = 0;  // 429 / 5xx retries
+  int repairs = 0;  // invalid replies shown back to the model
   std::vector<std::chrono::milliseconds> sleeps;
 };
 

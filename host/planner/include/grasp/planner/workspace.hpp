@@ -22,10 +22,10 @@ enum class Column : std::uint8_t { kAll, kLeft, kRight, kCentre, kLeftHalf, kRig
 enum class VerticalHalf : std::uint8_t { kNone, kTop, kBottom };
 
 struct Place {
-  std::uint32_t shelves = 0;       // bit i = shelf i (0 = top); 0 with a vertical half
+  std::uint32_t shelves = 0;  // bit i = shelf i (0 = top); 0 with a vertical half
   Column column = Column::kAll;
   VerticalHalf half = VerticalHalf::kNone;
-  bool corner = false;             // named as a corner ("top left corner")
+  bool corner = false;  // named as a corner ("top left corner")
   friend bool operator==(const Place&, const Place&) = default;
 };
 

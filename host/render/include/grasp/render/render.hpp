@@ -19,12 +19,12 @@ cv::Scalar group_colour(std::size_t index);
 inline constexpr std::size_t kPaletteSize = 8;
 
 struct GoalPictureOptions {
-  int width = 960;            // canvas size without a background; ignored with one
+  int width = 960;  // canvas size without a background; ignored with one
   int height = 720;
   const cv::Mat* background = nullptr;  // BGR or grey shelf photo to draw over (borrowed)
-  double fill_alpha = 0.35;   // region fill opacity in [0,1]
-  bool draw_grid = true;      // shelf bands and column lines
-  bool draw_labels = true;    // group query above each region
+  double fill_alpha = 0.35;             // region fill opacity in [0,1]
+  bool draw_grid = true;                // shelf bands and column lines
+  bool draw_labels = true;              // group query above each region
   cv::Scalar canvas_colour{245, 245, 245};
 };
 
@@ -32,10 +32,10 @@ struct GoalPictureOptions {
 Result<cv::Mat> render_goal(const GoalState& goal, const GoalPictureOptions& options = {});
 
 struct LabeledBox {
-  Box box;                    // normalized [cx, cy, w, h]
+  Box box;  // normalized [cx, cy, w, h]
   std::string label;
   cv::Scalar colour{0, 200, 0};
-  double score = -1.0;        // appended to the label as "0.87" when >= 0
+  double score = -1.0;  // appended to the label as "0.87" when >= 0
 };
 
 // Draws outlines and labels in place; boxes are clipped to the image.

@@ -18,7 +18,7 @@ struct FrameAnnotation {
   const GoalState* goal = nullptr;        // maps labels to group colours; may be null
   bool has_target = false;                // the controller's target: a red cross
   Box target{};
-  std::string caption;                    // drawn in a bar at the top
+  std::string caption;  // drawn in a bar at the top
 };
 
 // The caption of a report's key frame: "t=12.3s ALIGN (first detection)".

@@ -32,7 +32,7 @@
 
 namespace grasp::host_report {
 
-inline constexpr std::size_t kMaxKeyFrames = 19;        // a 4 x 5 sheet with the final shelf view
+inline constexpr std::size_t kMaxKeyFrames = 19;  // a 4 x 5 sheet with the final shelf view
 inline constexpr std::size_t kMaxTimingSamples = 100'000;
 inline constexpr std::size_t kMaxTimeline = 2'000;
 
@@ -81,7 +81,7 @@ class TaskRecorder final : public host_link::ServerObserver {
   bool has_target_ = false;
   std::uint8_t target_group_ = 0;
   Box target_box_{};
-  std::string kept_state_;      // the state of the last kept effector frame
+  std::string kept_state_;  // the state of the last kept effector frame
   bool first_detection_kept_ = false;
   std::vector<KeptFrame> key_frames_;
   KeptFrame last_shelf_;
