@@ -329,7 +329,11 @@ void BM_RawTcpSameWork(benchmark::State& state) {
       const bool ok = decoder.decode(std::span<const std::uint8_t>(buf.data(), jpeg_size), image).ok();
       const double decode_us = us_since(t0);
       const auto t1 = Clock::now();
-      const double dets = ok ? static_cast<double>(detector->detect(image, queries).value().size()) : -1.0;
+      double dets = -1.0;  // -1: the decode or the detector failed (printed in the counters)
+      if (ok) {
+        const auto found = detector->detect(image, queries);
+        if (found) dets = static_cast<double>(found->size());
+      }
       const double infer_us = us_since(t1);
       std::memcpy(reply.data(), &decode_us, sizeof(double));
       std::memcpy(reply.data() + 8, &infer_us, sizeof(double));
