@@ -22,7 +22,7 @@ add_library(grasp_experiments
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
   PUBLIC grasp_sim grasp_control grasp_calib grasp_perception grasp_planner grasp_render grasp_proto Eigen3::Eigen
-  PRIVATE grasp_fw_app grasp_fw_link grasp::opencv Threads::Threads)
+  PRIVATE grasp_fw_app grasp_fw_daemon grasp::opencv Threads::Threads)
 
 add_executable(grasp-bench app/main.cpp)
 target_link_libraries(grasp-bench PRIVATE grasp_experiments grasp::opencv Threads::Threads)

@@ -23,3 +23,5 @@ if(ZLIB_FOUND)
   target_link_libraries(grasp_proto PRIVATE ZLIB::ZLIB)
   target_compile_definitions(grasp_proto PRIVATE GRASP_PROTO_HAVE_ZLIB=1)
 endif()
+
+add_subdirectory(session)

@@ -1,6 +1,6 @@
 #include "grasp/experiments/episode.hpp"
 
-#include "grasp/link/bridge.hpp"
+#include "grasp/app/bridge.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +13,7 @@
 #include <numeric>
 
 #include <nlohmann/json.hpp>
+#include "grasp/app/bridge.hpp"
 #include "grasp/control/config.hpp"
 #include "grasp/control/task_controller.hpp"
 #include "grasp/experiments/calibrate.hpp"
@@ -20,7 +21,6 @@
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/stats.hpp"
-#include "grasp/link/bridge.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/planner/rule_compiler.hpp"
 
@@ -154,7 +154,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
       calibration = &local;
     }
     // The firmware's own task bridge: the same place slots as grasp-fw computes over the link.
-    link::TaskBridge bridge(calibration->shelf);
+    app::TaskBridge bridge(calibration->shelf);
     auto t = bridge.set_task(proto::TaskMsg{0, res.goal});
     if (!t) return t.error();
     task = *t;  // max_objects 0 per group: until no more are seen (the robot does not know the count)

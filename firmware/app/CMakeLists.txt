@@ -24,9 +24,18 @@ if(TARGET grasp_hal_libcamera)
   target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_LIBCAMERA=1)
 endif()
 
+# grasp_fw_daemon: `grasp-fw run`'s wiring (cameras -> JPEG -> link; link -> TaskBridge ->
+# mailboxes -> RT loop -> servo), the sim lockstep driver and its reply gate.
+find_package(Boost 1.74 REQUIRED)
+add_library(grasp_fw_daemon src/daemon.cpp src/bridge.cpp src/sim_lockstep.cpp)
+target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_fw_daemon PUBLIC grasp_fw_app grasp_fw_link grasp_calib grasp_control
+                      PRIVATE grasp_sim_hal spdlog::spdlog)
+target_compile_definitions(grasp_fw_daemon PRIVATE BOOST_ASIO_NO_DEPRECATED)
+
 add_executable(grasp-fw src/main.cpp)
 target_link_libraries(grasp-fw PRIVATE grasp_fw_app)
-target_link_libraries(grasp-fw PRIVATE grasp_fw_daemon)  # run verb (issue 6, firmware/link)
+target_link_libraries(grasp-fw PRIVATE grasp_fw_daemon)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
 endif()

@@ -18,10 +18,10 @@
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_link/server.hpp"
 #include "grasp/host_report/task_recorder.hpp"
-#include "grasp/link/json_fields.hpp"
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/gdino.hpp"
 #include "grasp/planner/planner.hpp"
+#include "grasp/session/json_fields.hpp"
 
 namespace grasp::host {
 namespace {
@@ -112,14 +112,14 @@ int run_serve(const ServeArgs& a) {
   if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
   if (a.allow_unsigned) cfg.server.allow_unsigned = true;
   if (!a.psk_file.empty()) {
-    auto psk = link::resolve_psk("--psk-file", "", a.psk_file);
+    auto psk = session::resolve_psk("--psk-file", "", a.psk_file);
     if (!psk) {
       std::cerr << "grasp-host serve: " << psk.error().message << '\n';
       return kExitUsage;
     }
     cfg.server.psk = std::move(*psk);
   } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
-    auto psk = link::resolve_psk("GRASP_LINK_PSK", env, "");
+    auto psk = session::resolve_psk("GRASP_LINK_PSK", env, "");
     if (!psk) {
       std::cerr << "grasp-host serve: " << psk.error().message << '\n';
       return kExitUsage;

@@ -2,20 +2,12 @@
 find_package(Boost 1.74 REQUIRED)
 find_package(spdlog REQUIRED)
 
-# The handshake rules are shared with the firmware client; a host-only build compiles them here.
-if(NOT TARGET grasp_link_handshake)
-  add_library(grasp_link_handshake ${PROJECT_SOURCE_DIR}/firmware/link/src/handshake.cpp
-              ${PROJECT_SOURCE_DIR}/firmware/link/src/json_fields.cpp)
-  target_include_directories(grasp_link_handshake PUBLIC ${PROJECT_SOURCE_DIR}/firmware/link/include)
-  target_link_libraries(grasp_link_handshake PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
-endif()
-
 add_library(grasp_host_link
   src/operator_client.cpp
   src/serve_config.cpp
   src/server.cpp
 )
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_host_link PUBLIC grasp_proto grasp_perception grasp_link_handshake Boost::headers
+target_link_libraries(grasp_host_link PUBLIC grasp_proto grasp_perception grasp_proto_session Boost::headers
                       Threads::Threads PRIVATE spdlog::spdlog)
 target_compile_definitions(grasp_host_link PRIVATE BOOST_ASIO_NO_DEPRECATED)

@@ -53,9 +53,9 @@
 #include "grasp/hal/jpeg.hpp"
 #include "grasp/host_link/server.hpp"
 #include "grasp/link/client.hpp"
-#include "grasp/link/handshake.hpp"
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/jpeg.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace {
 
@@ -159,7 +159,7 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   cc.psk = kPsk;
   cc.robot_name = "bench";
   if (const char* e = std::getenv("GRASP_BENCH_TAG"); e != nullptr && std::string_view(e) == "hmac") {
-    std::erase(cc.capabilities, std::string(grasp::link::kCapabilityTagPoly1305));
+    std::erase(cc.capabilities, std::string(grasp::session::kCapabilityTagPoly1305));
   }
   // The reply wakes this thread through the client's hook (a spinning reader would steal one of
   // the two cores from the link's own threads).

@@ -16,7 +16,7 @@ endif()
 
 grasp_add_test(link_fsm_test
   SOURCES link_fsm_test.cpp
-  LIBS grasp_host_link grasp_fw_link grasp_control grasp_perception)
+  LIBS grasp_host_link grasp_fw_daemon grasp_control grasp_perception)
 target_include_directories(link_fsm_test PRIVATE ${_helpers})
 
 # The real executables as processes (native only: they run the binaries directly).

@@ -322,7 +322,7 @@ TEST_F(LinkFaults, RealClientNegotiatesPoly1305ByDefaultAndHmacWhenItDoesNotOffe
     cc.psk = kPsk;
     cc.robot_name = offer ? "pi-poly" : "pi-hmac";
     cc.backoff = {5, 20, 2.0, 0.0};
-    if (!offer) std::erase(cc.capabilities, std::string(link::kCapabilityTagPoly1305));
+    if (!offer) std::erase(cc.capabilities, std::string(session::kCapabilityTagPoly1305));
     auto client = link::Client::create(cc).value();
     client->start();
     ASSERT_TRUE(wait_until([&] { return client->status().up; })) << offer;

@@ -13,9 +13,9 @@
 #include <chrono>
 
 #include "fake_detector.hpp"
+#include "grasp/app/bridge.hpp"
 #include "grasp/control/config.hpp"
 #include "grasp/host_link/server.hpp"
-#include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/perception/jpeg.hpp"
 #include "wait.hpp"
@@ -100,7 +100,7 @@ struct Robot {
   }
 
   std::atomic<std::int64_t>& now;
-  link::TaskBridge bridge;
+  app::TaskBridge bridge;
   std::unique_ptr<link::Client> client;
   std::unique_ptr<control::TaskController> controller;
   control::TickInput in{};

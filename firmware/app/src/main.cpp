@@ -10,7 +10,7 @@
 #include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
-#include "grasp/link/daemon.hpp"  // run (issue 6)
+#include "grasp/app/daemon.hpp"  // run (issue 6)
 
 #ifndef GRASP_VERSION
 #define GRASP_VERSION "0.0.0"
@@ -36,9 +36,9 @@ int main(int argc, char** argv) {
   bl->add_option("--histogram-max-us", bench.histogram_max_us, "histogram range (1 us buckets)")
       ->check(CLI::Range(100, 100000));
 
-  // check-config and probe read the file exactly as `run` does (grasp::link::load_daemon_config),
+  // check-config and probe read the file exactly as `run` does (grasp::app::load_daemon_config),
   // with the same overrides, so checking /etc/grasp/firmware.json checks what the service loads.
-  auto add_overrides = [](CLI::App* sub, grasp::link::RunOptions& o) {
+  auto add_overrides = [](CLI::App* sub, grasp::app::RunOptions& o) {
     sub->add_option("--backend", o.backend, "config (default), sim, replay or hardware")
         ->check(CLI::IsMember({"config", "sim", "replay", "hardware"}));
     sub->add_option("--host", o.host, "grasp-host address (overrides link.host)");
@@ -46,19 +46,19 @@ int main(int argc, char** argv) {
     sub->add_option("--robot-name", o.robot_name, "this robot's name (overrides link.robot_name)");
     sub->add_option("--psk-file", o.psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
   };
-  grasp::link::RunOptions check_opts;
+  grasp::app::RunOptions check_opts;
   auto* cc = app.add_subcommand(
       "check-config", "validate a whole grasp-fw run config file (every section) and print the effective config");
   cc->add_option("file", check_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
   add_overrides(cc, check_opts);
 
-  grasp::link::RunOptions probe_opts;
+  grasp::app::RunOptions probe_opts;
   auto* pr = app.add_subcommand("probe", "open the servo and cameras a config names and report");
   pr->add_option("file", probe_opts.config_path, "JSON config")->required();
   add_overrides(pr, probe_opts);
 
   // run: the daemon (firmware/link/daemon.hpp; exit codes 0 ok, 1 runtime, 2 config).
-  grasp::link::RunOptions run_opts;
+  grasp::app::RunOptions run_opts;
   auto* rn = app.add_subcommand("run", "run the daemon: cameras -> host link -> RT control loop -> servos");
   rn->add_option("--config", run_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
   add_overrides(rn, run_opts);
@@ -80,10 +80,10 @@ int main(int argc, char** argv) {
     // CLI11's own codes (106 for a missing argument, ...) would break the documented contract:
     // every usage error is exit 2, like a config error (--help and --version stay 0).
     const int rc = app.exit(e);
-    return rc == 0 ? grasp::link::kExitOk : grasp::link::kExitConfig;
+    return rc == 0 ? grasp::app::kExitOk : grasp::app::kExitConfig;
   }
 
-  if (*rn) return grasp::link::run_daemon(run_opts);
+  if (*rn) return grasp::app::run_daemon(run_opts);
 
   if (*bl) {
     bench.run_cyclictest = !no_cyclic;
@@ -100,20 +100,20 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*cc) {
-    const auto loaded = grasp::link::load_daemon_config(check_opts);
+    const auto loaded = grasp::app::load_daemon_config(check_opts);
     if (!loaded.config) {
       for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", check_opts.config_path, e);
       fmt::print(stderr, "{}: {} error(s)\n", check_opts.config_path, loaded.errors.size());
-      return grasp::link::kExitConfig;
+      return grasp::app::kExitConfig;
     }
-    std::cout << grasp::link::to_json(*loaded.config).dump(2) << "\n";
-    return grasp::link::kExitOk;
+    std::cout << grasp::app::to_json(*loaded.config).dump(2) << "\n";
+    return grasp::app::kExitOk;
   }
   if (*pr) {
-    const auto loaded = grasp::link::load_daemon_config(probe_opts);
+    const auto loaded = grasp::app::load_daemon_config(probe_opts);
     if (!loaded.config) {
       for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", probe_opts.config_path, e);
-      return grasp::link::kExitConfig;
+      return grasp::app::kExitConfig;
     }
     const grasp::app::FwConfig* cfg = &loaded.config->fw;
     grasp::hal::SteadyClock clock;

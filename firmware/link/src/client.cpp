@@ -15,7 +15,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio.hpp>
 
-#include "grasp/link/handshake.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace grasp::link {
 namespace asio = boost::asio;
@@ -84,7 +84,7 @@ Status validate(const ClientConfig& cfg) {
   if (cfg.max_errors_per_connection < 1) {
     return make_error(ErrorCode::kInvalidArgument, "link.max_errors_per_connection: must be >= 1");
   }
-  return validate(cfg.backoff);
+  return session::validate(cfg.backoff);
 }
 
 struct Client::Impl {
@@ -129,8 +129,8 @@ struct Client::Impl {
   proto::Encoder encoder;
   proto::Decoder decoder;
   std::string nonce;
-  Watchdog watchdog;
-  Backoff backoff;
+  session::Watchdog watchdog;
+  session::Backoff backoff;
   std::mt19937_64 rng{std::random_device{}()};
   std::vector<std::uint8_t> rx_buf = std::vector<std::uint8_t>(kReadChunk);
   std::deque<std::vector<std::uint8_t>> control_q;
@@ -258,10 +258,10 @@ struct Client::Impl {
   }
 
   void on_hello_ack(const proto::HelloAck& ack) {
-    if (auto s = check_hello_ack(ack, nonce); !s) return drop("handshake: " + s.error().describe());
+    if (auto s = session::check_hello_ack(ack, nonce); !s) return drop("handshake: " + s.error().describe());
     // Our Hello listed cfg.capabilities: only a tag offered there may be taken.
-    const bool poly = session_uses_poly1305(cfg.capabilities, ack.capabilities);
-    auto keys = session_codec_keys(cfg.psk, nonce, ack.nonce, poly, HandshakeRole::kInitiator);
+    const bool poly = session::session_uses_poly1305(cfg.capabilities, ack.capabilities);
+    auto keys = session::session_codec_keys(cfg.psk, nonce, ack.nonce, poly, session::HandshakeRole::kInitiator);
     if (!keys) return drop("handshake: " + keys.error().describe());
     auto enc = proto::Encoder::create({cfg.link_id, keys->send, 0, {}, keys->tag});
     auto dec = proto::Decoder::create({cfg.max_payload, keys->receive, nullptr, keys->tag});

@@ -2,9 +2,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "grasp/link/json_fields.hpp"
+#include "grasp/session/json_fields.hpp"
 
 namespace grasp::link {
+
+using session::check_known_keys;
+using session::read_bool;
+using session::read_double;
+using session::read_int;
+using session::read_string;
+using session::resolve_psk;
 
 Result<ClientConfig> parse_client_config(const nlohmann::json& j) {
   ClientConfig c;

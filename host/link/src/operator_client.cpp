@@ -4,7 +4,7 @@
 
 #include <boost/asio.hpp>
 
-#include "grasp/link/handshake.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace grasp::host_link {
 namespace asio = boost::asio;
@@ -112,7 +112,7 @@ Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task) 
   proto::Hello hello;
   hello.role = proto::Role::kHost;
   hello.robot_name = o.robot;
-  hello.capabilities = {std::string(link::kCapabilityOperator)};
+  hello.capabilities = {std::string(session::kCapabilityOperator)};
   hello.nonce = proto::make_nonce();
   if (auto s = c.send(hello); !s) return s;
   auto reply = c.receive();
@@ -122,8 +122,8 @@ Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task) 
   }
   auto* ack = std::get_if<proto::HelloAck>(&*reply);
   if (!ack) return make_error(ErrorCode::kInvalidArgument, "handshake: expected hello_ack");
-  if (auto s = link::check_hello_ack(*ack, hello.nonce); !s) return s;
-  auto key = link::derive_session_key(o.psk, hello.nonce, ack->nonce);
+  if (auto s = session::check_hello_ack(*ack, hello.nonce); !s) return s;
+  auto key = session::derive_session_key(o.psk, hello.nonce, ack->nonce);
   if (!key) return key.error();
   c.rekey(*key);
   if (auto s = c.send(proto::HeartbeatMsg{}); !s) return s;

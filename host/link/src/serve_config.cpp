@@ -2,15 +2,15 @@
 
 #include <fstream>
 
-#include "grasp/link/json_fields.hpp"
+#include "grasp/session/json_fields.hpp"
 
 namespace grasp::host_link {
 
-using link::check_known_keys;
-using link::read_bool;
-using link::read_double;
-using link::read_int;
-using link::read_string;
+using session::check_known_keys;
+using session::read_bool;
+using session::read_double;
+using session::read_int;
+using session::read_string;
 
 bool is_log_level(const std::string& n) noexcept {
   return n == "trace" || n == "debug" || n == "info" || n == "warn" || n == "error" || n == "critical" || n == "off";
@@ -60,7 +60,7 @@ Status parse_link(const nlohmann::json& j, ServerConfig& c) {
   c.jpeg_limits.max_height = static_cast<int>(mh);
   c.jpeg_limits.max_pixels = mw * mh;
   c.jpeg_limits.max_bytes = c.max_payload;
-  auto psk = link::resolve_psk(p, psk_hex, psk_file);
+  auto psk = session::resolve_psk(p, psk_hex, psk_file);
   if (!psk) return psk.error();
   c.psk = std::move(*psk);
   return {};

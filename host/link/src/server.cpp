@@ -18,7 +18,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio.hpp>
 
-#include "grasp/link/handshake.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace grasp::host_link {
 namespace asio = boost::asio;
@@ -628,9 +628,9 @@ class Session : public std::enable_shared_from_this<Session> {
     }
     auto hello = proto::parse_hello(raw.payload);
     if (!hello) return fail(hello.error().code, hello.error().message);
-    if (auto s = link::check_hello(*hello); !s) return fail(s.error().code, s.error().message);
+    if (auto s = session::check_hello(*hello); !s) return fail(s.error().code, s.error().message);
     if (hello->role == proto::Role::kHost) {
-      if (!link::has_capability(hello->capabilities, link::kCapabilityOperator)) {
+      if (!session::has_capability(hello->capabilities, session::kCapabilityOperator)) {
         return fail(ErrorCode::kInvalidArgument, "hello.role: \"host\" is only accepted with capability \"operator\"");
       }
       operator_ = true;
@@ -639,15 +639,16 @@ class Session : public std::enable_shared_from_this<Session> {
     proto::HelloAck ack;
     ack.role = proto::Role::kHost;
     ack.robot_name = srv_.cfg.name;
-    ack.capabilities = {std::string(link::kCapabilityTasks), "detections", "similarity"};
-    if (link::has_capability(hello->capabilities, link::kCapabilityTagPoly1305)) {
-      ack.capabilities.emplace_back(link::kCapabilityTagPoly1305);  // take the offer: cheaper on the Pi
+    ack.capabilities = {std::string(session::kCapabilityTasks), "detections", "similarity"};
+    if (session::has_capability(hello->capabilities, session::kCapabilityTagPoly1305)) {
+      ack.capabilities.emplace_back(session::kCapabilityTagPoly1305);  // take the offer: cheaper on the Pi
     }
-    const bool poly = link::session_uses_poly1305(hello->capabilities, ack.capabilities);
+    const bool poly = session::session_uses_poly1305(hello->capabilities, ack.capabilities);
     ack.nonce = proto::make_nonce();
     ack.peer_nonce = hello->nonce;
     send_msg(ack);
-    auto keys = link::session_codec_keys(srv_.cfg.psk, hello->nonce, ack.nonce, poly, link::HandshakeRole::kResponder);
+    auto keys =
+        session::session_codec_keys(srv_.cfg.psk, hello->nonce, ack.nonce, poly, session::HandshakeRole::kResponder);
     if (!keys) return fail(keys.error().code, keys.error().message);
     tag_ = keys->tag;
     auto enc = proto::Encoder::create({0, keys->send, 0, {}, keys->tag});
@@ -843,7 +844,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::string robot_;
   proto::Encoder encoder_;
   proto::Decoder decoder_;
-  link::Watchdog watchdog_;
+  session::Watchdog watchdog_;
   std::int64_t accepted_us_ = 0;
   std::int64_t partial_since_us_ = -1;
   std::vector<std::uint8_t> rx_ = std::vector<std::uint8_t>(kReadChunk);

@@ -1,4 +1,4 @@
-// The daemon's whole config file through grasp::link::load_daemon_config, the one parser that
+// The daemon's whole config file through grasp::app::load_daemon_config, the one parser that
 // `grasp-fw run`, `check-config` and `probe` share.
 #include <gtest/gtest.h>
 
@@ -10,12 +10,12 @@
 #include <nlohmann/json.hpp>
 
 #include "../hal/temp_dir.hpp"
-#include "grasp/link/daemon.hpp"
+#include "grasp/app/daemon.hpp"
 
-using grasp::link::DaemonConfigLoad;
-using grasp::link::load_daemon_config;
-using grasp::link::parse_daemon_config;
-using grasp::link::RunOptions;
+using grasp::app::DaemonConfigLoad;
+using grasp::app::load_daemon_config;
+using grasp::app::parse_daemon_config;
+using grasp::app::RunOptions;
 using nlohmann::json;
 
 namespace {
@@ -191,9 +191,9 @@ TEST_F(DaemonConfigTest, EffectiveConfigParsesBackToTheSameConfig) {
                             {"calibration", kCalibration},
                             {"loop", {{"rate_hz", 100}}}});
   ASSERT_TRUE(a.config) << joined(a.errors);
-  const json effective = grasp::link::to_json(*a.config);
+  const json effective = grasp::app::to_json(*a.config);
   EXPECT_FALSE(effective["link"].contains("psk_hex"));  // never the key material
   const auto b = parse(effective);
   ASSERT_TRUE(b.config) << joined(b.errors);
-  EXPECT_EQ(grasp::link::to_json(*b.config), effective);
+  EXPECT_EQ(grasp::app::to_json(*b.config), effective);
 }

@@ -56,7 +56,7 @@ TEST(LinkClient, HandshakeBringsLinkUpAndTaskReachesTheMailbox) {
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   // The client offered F16 tags; this host (like one that predates them) did not take the
   // offer, so the session stays on HMAC-SHA256, which FakeHost's codec checks frame by frame.
-  EXPECT_TRUE(has_capability(host.hello().capabilities, kCapabilityTagPoly1305));
+  EXPECT_TRUE(session::has_capability(host.hello().capabilities, session::kCapabilityTagPoly1305));
   EXPECT_EQ(client->status().tag, proto::TagAlgorithm::kHmacSha256);
 
   const proto::TaskMsg task = testing::red_objects_top_shelf_task(7);

@@ -15,11 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "grasp/link/handshake.hpp"
 #include "grasp/proto/frame.hpp"
 #include "grasp/proto/messages.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace grasp::link::testing {
+using namespace grasp::session;  // NOLINT: the handshake vocabulary, test-only
 
 class FakeHost {
  public:

@@ -6,7 +6,7 @@
 // Unknown keys are errors so a typo cannot pass silently. Missing keys keep their defaults.
 // The "control" section is parsed by grasp::control::parse_control_config.
 // These are grasp-fw's sections of the daemon's config file; the file itself (with the daemon's
-// "link", "run" and "calibration" sections) is read by grasp::link::load_daemon_config
+// "link", "run" and "calibration" sections) is read by grasp::app::load_daemon_config
 // (firmware/link/daemon.hpp), the one parser that run, check-config and probe share.
 //
 //   { "loop":    { "rate_hz": 50, "rt_priority": 50, "lock_memory": true, "cpu": -1 },

@@ -32,10 +32,10 @@
 #include <vector>
 
 #include "grasp/hal/latest_box.hpp"
-#include "grasp/link/backoff.hpp"
-#include "grasp/link/watchdog.hpp"
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
+#include "grasp/session/backoff.hpp"
+#include "grasp/session/watchdog.hpp"
 
 namespace grasp::link {
 
@@ -48,8 +48,8 @@ struct ClientConfig {
   // "tag.chacha20-poly1305": offer F16 tags (handshake.hpp); drop it to force HMAC-SHA256.
   std::vector<std::string> capabilities = {"frames.jpeg", "tasks", "telemetry", "tag.chacha20-poly1305"};
   std::uint8_t link_id = 1;
-  HeartbeatConfig heartbeat;
-  BackoffConfig backoff;
+  session::HeartbeatConfig heartbeat;
+  session::BackoffConfig backoff;
   std::int64_t connect_timeout_ms = 2'000;    // TCP connect
   std::int64_t handshake_timeout_ms = 2'000;  // Hello sent -> HelloAck received
   std::uint32_t max_payload = proto::kDefaultMaxPayload;

@@ -41,12 +41,12 @@
 #include <string>
 #include <vector>
 
-#include "grasp/link/watchdog.hpp"
 #include "grasp/perception/detector.hpp"
 #include "grasp/perception/jpeg.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
+#include "grasp/session/watchdog.hpp"
 
 namespace grasp::host_link {
 
@@ -59,7 +59,7 @@ struct ServerConfig {
   std::vector<std::uint8_t> psk;  // >= proto::kMinPskSize bytes; empty only with allow_unsigned
   bool allow_unsigned = false;
   std::size_t max_sessions = 16;  // connections beyond this are refused with an Error
-  link::HeartbeatConfig heartbeat;
+  session::HeartbeatConfig heartbeat;
   std::int64_t handshake_timeout_ms = 2'000;
   std::int64_t frame_timeout_ms = 2'000;  // a started frame must complete within this
   std::uint32_t max_payload = proto::kDefaultMaxPayload;

@@ -21,7 +21,7 @@
 #include "grasp/link/client.hpp"
 #include "grasp/proto/messages.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 
 class TaskBridge {
  public:
@@ -32,7 +32,7 @@ class TaskBridge {
   Result<control::Task> set_task(const proto::TaskMsg& msg);
 
   // RT-safe apart from string comparisons (no allocation).
-  void to_detection_frame(const DetectionUpdate& update, control::DetectionFrame& out) const noexcept;
+  void to_detection_frame(const link::DetectionUpdate& update, control::DetectionFrame& out) const noexcept;
 
   [[nodiscard]] const std::vector<std::string>& queries() const noexcept { return queries_; }
   [[nodiscard]] std::uint32_t task_id() const noexcept { return task_id_; }
@@ -48,4 +48,4 @@ class TaskBridge {
   proto::TaskMsg current_;
 };
 
-}  // namespace grasp::link
+}  // namespace grasp::app

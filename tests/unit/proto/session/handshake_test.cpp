@@ -1,4 +1,4 @@
-#include "grasp/link/handshake.hpp"
+#include "grasp/session/handshake.hpp"
 
 #include <openssl/evp.h>
 #include <openssl/hmac.h>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-namespace grasp::link {
+namespace grasp::session {
 namespace {
 
 const std::vector<std::uint8_t> kPsk(32, 0x42);
@@ -134,4 +134,4 @@ TEST(Handshake, CapabilityLookup) {
 }
 
 }  // namespace
-}  // namespace grasp::link
+}  // namespace grasp::session

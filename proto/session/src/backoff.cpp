@@ -1,10 +1,10 @@
-#include "grasp/link/backoff.hpp"
+#include "grasp/session/backoff.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-namespace grasp::link {
+namespace grasp::session {
 
 Status validate(const BackoffConfig& cfg) {
   if (cfg.initial_ms < 1) {
@@ -39,4 +39,4 @@ std::int64_t Backoff::next_delay_ms(double u) noexcept {
   return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(jittered)));
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::session

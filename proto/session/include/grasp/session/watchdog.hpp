@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-namespace grasp::link {
+namespace grasp::session {
 
 struct HeartbeatConfig {
   std::int64_t period_ms = 200;  // 5 Hz
@@ -44,4 +44,4 @@ class Watchdog {
   std::int64_t next_tx_us_ = 0;
 };
 
-}  // namespace grasp::link
+}  // namespace grasp::session

@@ -1,4 +1,4 @@
-#include "grasp/link/daemon.hpp"
+#include "grasp/app/daemon.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -18,22 +18,27 @@
 #include <nlohmann/json.hpp>
 
 #include "grasp/app/backends.hpp"
+#include "grasp/app/bridge.hpp"
 #include "grasp/app/config.hpp"
 #include "grasp/app/control_tick.hpp"
 #include "grasp/app/rt_loop.hpp"
+#include "grasp/app/sim_lockstep.hpp"
 #include "grasp/calib/homography.hpp"
 #include "grasp/hal/jpeg.hpp"
-#include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/link/client_config.hpp"
-#include "grasp/link/json_fields.hpp"
-#include "grasp/link/sim_lockstep.hpp"
+#include "grasp/session/json_fields.hpp"
 #include "grasp/sim/scenario.hpp"
 #include "grasp/sim/sim_hal.hpp"
 #include "grasp/sim/world.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 namespace {
+
+using session::check_known_keys;
+using session::read_bool;
+using session::read_int;
+using session::read_string;
 
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
   constexpr std::string_view p = "run";
@@ -65,7 +70,7 @@ bool valid_level(const std::string& n) {
 // One camera's capture/encode thread: frames -> JPEG -> the link's latest-wins slot.
 class CaptureThread {
  public:
-  CaptureThread(hal::Camera& cam, CameraId id, Client& client, int quality, std::int64_t clock_offset_us)
+  CaptureThread(hal::Camera& cam, CameraId id, link::Client& client, int quality, std::int64_t clock_offset_us)
       : cam_(cam), id_(id), client_(client), quality_(quality), offset_us_(clock_offset_us) {}
   ~CaptureThread() { stop(); }
 
@@ -110,7 +115,7 @@ class CaptureThread {
 
   hal::Camera& cam_;
   CameraId id_;
-  Client& client_;
+  link::Client& client_;
   int quality_;
   std::int64_t offset_us_;
   std::unique_ptr<hal::JpegEncoder> encoder_;
@@ -230,7 +235,7 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
       link_j["psk_hex"] = env;
     }
   }
-  if (auto l = parse_client_config(link_j); l) {
+  if (auto l = link::parse_client_config(link_j); l) {
     cfg.link = std::move(*l);
   } else {
     const bool about_key = l.error().message.find("psk") != std::string::npos;
@@ -312,7 +317,7 @@ int run_daemon(const RunOptions& o) {
     return kExitConfig;
   }
   const RunSection run = loaded.config->run;
-  const ClientConfig link_cfg = loaded.config->link;
+  const link::ClientConfig link_cfg = loaded.config->link;
   const calib::ShelfCalibration calibration = loaded.config->calibration;
   app::FwConfig* fw = &loaded.config->fw;
   spdlog::set_level(spdlog::level::from_str(run.log_level));
@@ -402,9 +407,9 @@ int run_daemon(const RunOptions& o) {
   std::uint64_t command_seq = 0;
   std::atomic<bool> task_started{false};
   std::atomic<std::int64_t> task_start_loop_us{-1};  // loop clock, first task
-  ClientHooks hooks;
+  link::ClientHooks hooks;
   hooks.on_link_change = [&io](bool up) { io.link_up.store(up, std::memory_order_relaxed); };
-  hooks.on_task = [&](const TaskUpdate& u) {
+  hooks.on_task = [&](const link::TaskUpdate& u) {
     if (bridge.is_current(u.task)) {
       spdlog::info("task {}: re-sent by the host (reconnect); continuing", u.task.task_id);
       return;
@@ -425,7 +430,7 @@ int run_daemon(const RunOptions& o) {
     if (stepper_driver) stepper_driver->on_task();
     spdlog::info("task {} started: \"{}\" ({} groups)", u.task.task_id, u.task.goal.instruction, t->group_count);
   };
-  hooks.on_detections = [&](const DetectionUpdate& u) {
+  hooks.on_detections = [&](const link::DetectionUpdate& u) {
     if (stepper_driver) return stepper_driver->on_detections(u, bridge);  // delivered on simulated time
     if (u.msg.camera == CameraId::kEffector) {
       bridge.to_detection_frame(u, io.detections.back());
@@ -434,9 +439,9 @@ int run_daemon(const RunOptions& o) {
       io.similarity.put(app::SimilarityReading{u.msg.goal_similarity, u.capture_us});
     }
   };
-  ClientConfig cc = link_cfg;
+  link::ClientConfig cc = link_cfg;
   cc.now_us = [&clock] { return clock.now_us(); };
-  auto client = Client::create(cc, hooks);
+  auto client = link::Client::create(cc, hooks);
   if (!client) {
     spdlog::error("link: {}", client.error().describe());
     servo->stop();
@@ -644,4 +649,4 @@ int run_daemon(const RunOptions& o) {
   return rc;
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::app

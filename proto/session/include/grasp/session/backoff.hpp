@@ -11,7 +11,7 @@
 
 #include "grasp/proto/result.hpp"
 
-namespace grasp::link {
+namespace grasp::session {
 
 struct BackoffConfig {
   std::int64_t initial_ms = 100;
@@ -39,4 +39,4 @@ class Backoff {
   std::uint32_t failures_ = 0;
 };
 
-}  // namespace grasp::link
+}  // namespace grasp::session

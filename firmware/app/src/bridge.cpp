@@ -1,10 +1,10 @@
-#include "grasp/link/bridge.hpp"
+#include "grasp/app/bridge.hpp"
 
 #include <cmath>
 
 #include "grasp/calib/place_slots.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 
 Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   const auto& groups = msg.goal.groups;
@@ -37,7 +37,7 @@ Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   return task;
 }
 
-void TaskBridge::to_detection_frame(const DetectionUpdate& u, control::DetectionFrame& out) const noexcept {
+void TaskBridge::to_detection_frame(const link::DetectionUpdate& u, control::DetectionFrame& out) const noexcept {
   out.clear();
   out.capture_us = u.capture_us;
   for (const Detection& d : u.msg.detections) {
@@ -50,4 +50,4 @@ void TaskBridge::to_detection_frame(const DetectionUpdate& u, control::Detection
   }
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -1,4 +1,4 @@
-#include "grasp/link/json_fields.hpp"
+#include "grasp/session/json_fields.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -7,7 +7,7 @@
 
 #include "grasp/proto/frame.hpp"
 
-namespace grasp::link {
+namespace grasp::session {
 namespace {
 std::string name(std::string_view prefix, std::string_view key) { return std::string(prefix) + "." + std::string(key); }
 Error bad(std::string_view prefix, std::string_view key, const std::string& what) {
@@ -91,4 +91,4 @@ Result<std::vector<std::uint8_t>> resolve_psk(std::string_view prefix, const std
   return psk;
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::session

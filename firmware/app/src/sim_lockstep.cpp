@@ -1,11 +1,11 @@
-#include "grasp/link/sim_lockstep.hpp"
+#include "grasp/app/sim_lockstep.hpp"
 
 #include <chrono>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
 
-namespace grasp::link {
+namespace grasp::app {
 namespace {
 
 std::uint64_t fold(std::uint64_t h, std::uint64_t v) noexcept {
@@ -15,7 +15,7 @@ std::uint64_t fold(std::uint64_t h, std::uint64_t v) noexcept {
 
 }  // namespace
 
-SimLockstep::SimLockstep(std::shared_ptr<sim::SimWorld> world, hal::LockstepClock& clock, Client& client,
+SimLockstep::SimLockstep(std::shared_ptr<sim::SimWorld> world, hal::LockstepClock& clock, link::Client& client,
                          app::ControlIo& io, std::vector<SimCameraEntry> cameras, SimLockstepConfig config)
     : world_(std::move(world)),
       clock_(clock),
@@ -57,7 +57,7 @@ void SimLockstep::release() {
   cv_.notify_all();
 }
 
-void SimLockstep::on_detections(const DetectionUpdate& u, const TaskBridge& bridge) {
+void SimLockstep::on_detections(const link::DetectionUpdate& u, const TaskBridge& bridge) {
   Reply r;
   if (u.msg.camera == CameraId::kEffector) {
     bridge.to_detection_frame(u, r.detections);
@@ -179,4 +179,4 @@ void SimLockstep::run(const std::atomic<bool>& stop) {
   }
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "grasp/link/bridge.hpp"
+#include "grasp/app/bridge.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 namespace {
 
 calib::ShelfCalibration affine_calibration() {
@@ -94,4 +94,4 @@ TEST(TaskBridge, EmptyGoalIsRefused) {
 }
 
 }  // namespace
-}  // namespace grasp::link
+}  // namespace grasp::app

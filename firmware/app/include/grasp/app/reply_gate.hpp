@@ -21,7 +21,7 @@
 
 #include "grasp/proto/scene.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 
 template <typename Reply>
 class ReplyGate {
@@ -109,4 +109,4 @@ class ReplyGate {
   std::uint64_t abandoned_ = 0;
 };
 
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -1,4 +1,4 @@
-#include "grasp/link/handshake.hpp"
+#include "grasp/session/handshake.hpp"
 
 #include <algorithm>
 #include <initializer_list>
@@ -7,7 +7,7 @@
 #include <openssl/evp.h>
 #include <openssl/hmac.h>
 
-namespace grasp::link {
+namespace grasp::session {
 
 namespace {
 
@@ -105,4 +105,4 @@ bool session_uses_poly1305(const std::vector<std::string>& hello_caps,
   return has_capability(hello_caps, kCapabilityTagPoly1305) && has_capability(ack_caps, kCapabilityTagPoly1305);
 }
 
-}  // namespace grasp::link
+}  // namespace grasp::session

@@ -1,10 +1,10 @@
-#include "grasp/link/backoff.hpp"
+#include "grasp/session/backoff.hpp"
 
 #include <gtest/gtest.h>
 
-#include "grasp/link/watchdog.hpp"
+#include "grasp/session/watchdog.hpp"
 
-namespace grasp::link {
+namespace grasp::session {
 namespace {
 
 constexpr BackoffConfig kNoJitter{100, 1'000, 2.0, 0.0};
@@ -89,4 +89,4 @@ TEST(Watchdog, OlderReceptionTimeDoesNotMoveLastRxBack) {
 }
 
 }  // namespace
-}  // namespace grasp::link
+}  // namespace grasp::session

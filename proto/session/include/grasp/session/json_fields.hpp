@@ -14,7 +14,7 @@
 
 #include "grasp/proto/result.hpp"
 
-namespace grasp::link {
+namespace grasp::session {
 
 Status check_known_keys(const nlohmann::json& obj, std::string_view prefix,
                         std::initializer_list<std::string_view> keys);
@@ -32,4 +32,4 @@ Status read_string(const nlohmann::json& obj, std::string_view prefix, std::stri
 Result<std::vector<std::uint8_t>> resolve_psk(std::string_view prefix, const std::string& psk_hex,
                                               const std::string& psk_file);
 
-}  // namespace grasp::link
+}  // namespace grasp::session

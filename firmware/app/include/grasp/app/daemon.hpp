@@ -41,7 +41,7 @@
 #include "grasp/calib/homography.hpp"
 #include "grasp/link/client.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntime = 1;
@@ -81,7 +81,7 @@ struct RunSection {
 // robot name, key; GRASP_LINK_PSK from the environment as documented).
 struct DaemonConfig {
   RunSection run;
-  ClientConfig link;
+  link::ClientConfig link;
   calib::ShelfCalibration calibration;  // identity when the file has no "calibration"
   app::FwConfig fw;
 };
@@ -102,4 +102,4 @@ nlohmann::json to_json(const DaemonConfig& config);
 
 int run_daemon(const RunOptions& options);
 
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -1,10 +1,10 @@
-#include "grasp/link/reply_gate.hpp"
+#include "grasp/app/reply_gate.hpp"
 
 #include <gtest/gtest.h>
 
 #include <vector>
 
-namespace grasp::link {
+namespace grasp::app {
 namespace {
 
 struct Delivered {
@@ -82,4 +82,4 @@ TEST(ReplyGate, ACancelledSendLeavesNothingInFlight) {
 }
 
 }  // namespace
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -33,7 +33,7 @@
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
 
-namespace grasp::link {
+namespace grasp::session {
 
 inline constexpr std::size_t kSessionKeySize = 32;  // bytes, HMAC-SHA256 output
 // A Hello with role "host" and this capability opens an operator (control) connection; its
@@ -77,4 +77,4 @@ Status check_hello_ack(const proto::HelloAck& ack, std::string_view our_nonce);
 [[nodiscard]] bool session_uses_poly1305(const std::vector<std::string>& hello_caps,
                                          const std::vector<std::string>& ack_caps) noexcept;
 
-}  // namespace grasp::link
+}  // namespace grasp::session

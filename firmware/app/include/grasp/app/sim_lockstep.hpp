@@ -25,17 +25,17 @@
 #include <mutex>
 #include <vector>
 
+#include "grasp/app/bridge.hpp"
 #include "grasp/app/control_tick.hpp"
+#include "grasp/app/reply_gate.hpp"
 #include "grasp/control/types.hpp"
 #include "grasp/hal/clock.hpp"
 #include "grasp/hal/jpeg.hpp"
-#include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
-#include "grasp/link/reply_gate.hpp"
 #include "grasp/proto/result.hpp"
 #include "grasp/sim/sim_hal.hpp"
 
-namespace grasp::link {
+namespace grasp::app {
 
 struct SimLockstepConfig {
   std::int64_t reply_latency_us = 100'000;         // simulated: capture -> reply seen by the loop
@@ -59,7 +59,7 @@ struct SimLockstepStats {
 
 class SimLockstep {
  public:
-  SimLockstep(std::shared_ptr<sim::SimWorld> world, hal::LockstepClock& clock, Client& client, app::ControlIo& io,
+  SimLockstep(std::shared_ptr<sim::SimWorld> world, hal::LockstepClock& clock, link::Client& client, app::ControlIo& io,
               std::vector<SimCameraEntry> cameras, SimLockstepConfig config);
 
   Status start();  // encoders + cameras
@@ -68,7 +68,7 @@ class SimLockstep {
   void run(const std::atomic<bool>& stop);
 
   // Link thread. `bridge` converts effector detections with the current task's group map.
-  void on_detections(const DetectionUpdate& update, const TaskBridge& bridge);
+  void on_detections(const link::DetectionUpdate& update, const TaskBridge& bridge);
   void on_task();  // a task was handed to the loop: time may start
 
   // Any thread: stop waiting for the host (shutdown: the FSM must reach the safe pose with or
@@ -94,7 +94,7 @@ class SimLockstep {
 
   std::shared_ptr<sim::SimWorld> world_;
   hal::LockstepClock& clock_;
-  Client& client_;
+  link::Client& client_;
   app::ControlIo& io_;
   std::vector<SimCameraEntry> cameras_;
   std::vector<std::int64_t> next_capture_us_;
@@ -111,4 +111,4 @@ class SimLockstep {
   std::vector<std::uint64_t> checkpoints_;  // under mu_
 };
 
-}  // namespace grasp::link
+}  // namespace grasp::app

@@ -1,0 +1,11 @@
+# grasp_proto_session (grasp::proto_session): the I/O-free link session core both daemons share:
+# the handshake rules and keys, the heartbeat watchdog, reconnect backoff, the strict JSON reader
+# and PSK loading. No sockets, no timers: times are inputs. Unit-tested in tests/unit/proto/session.
+add_library(grasp_proto_session
+  src/backoff.cpp
+  src/handshake.cpp
+  src/json_fields.cpp
+)
+add_library(grasp::proto_session ALIAS grasp_proto_session)
+target_include_directories(grasp_proto_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_proto_session PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
