@@ -1,9 +1,6 @@
 # grasp_experiments: the in-process lockstep episode runner (sim World + the real firmware
 # TaskController + the real host detector/similarity/planner), the paper's experiments, sim
 # calibration and the demo report. grasp-bench is its CLI. Native only: it needs both halves.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(CLI11 QUIET)
-include(GraspOpenCV)  # target grasp::opencv (imported targets are directory-scoped)
 
 add_library(grasp_experiments
   src/latency.cpp

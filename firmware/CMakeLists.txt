@@ -1,7 +1,5 @@
 # Pi daemon grasp-fw. control/ is pure logic; hal/ wraps hardware; sim/ is the simulated
 # world behind the hal/ interfaces; app/ is the daemon.
 foreach(dir control calib hal sim link app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

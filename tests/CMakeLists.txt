@@ -1,23 +1,13 @@
 # unit/ mirrors the source tree; integration/ runs both daemons over loopback;
 # bench/ holds Google Benchmark programs (not run by ctest); fuzz/ the libFuzzer harnesses.
-if(GRASP_BUILD_BENCH)
-  find_package(benchmark QUIET)
-endif()
-
-macro(grasp_tests_subdir dir)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endmacro()
-
 if(GRASP_FUZZ)
-  grasp_tests_subdir(fuzz)
+  add_subdirectory(fuzz)
   return()
 endif()
 if(GRASP_BUILD_TESTS)
-  grasp_tests_subdir(unit)
-  grasp_tests_subdir(integration)
+  add_subdirectory(unit)
+  add_subdirectory(integration)
 endif()
 if(GRASP_BUILD_BENCH)
-  grasp_tests_subdir(bench)
+  add_subdirectory(bench)
 endif()

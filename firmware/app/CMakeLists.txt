@@ -1,8 +1,5 @@
 # grasp_fw_app: the daemon's pieces (RT loop, control glue, config, backend factory, bench)
 # and the grasp-fw executable. Uses hal/ interfaces and control/'s pure API.
-find_package(spdlog REQUIRED)
-find_package(fmt REQUIRED)
-find_package(CLI11 QUIET CONFIG)
 
 add_library(grasp_fw_app
   src/histogram.cpp
@@ -26,7 +23,6 @@ endif()
 
 # grasp_fw_daemon: `grasp-fw run`'s wiring (cameras -> JPEG -> link; link -> TaskBridge ->
 # mailboxes -> RT loop -> servo), the sim lockstep driver and its reply gate.
-find_package(Boost 1.74 REQUIRED)
 add_library(grasp_fw_daemon src/daemon.cpp src/bridge.cpp src/sim_lockstep.cpp)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_daemon PUBLIC grasp_fw_app grasp_fw_link grasp_calib grasp_control

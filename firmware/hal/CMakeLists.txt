@@ -2,10 +2,6 @@
 # no device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera, JPEG).
 # Device-library backends are separate targets found via pkg-config: grasp_hal_gpiod (libgpiod)
 # and grasp_hal_libcamera (libcamera). Both exist natively and for arm64 (multiarch).
-find_package(PkgConfig REQUIRED)
-find_package(spdlog REQUIRED)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 
 add_library(grasp_hal
   src/clock.cpp
@@ -19,20 +15,14 @@ add_library(grasp_hal
 )
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_hal PUBLIC grasp_proto Threads::Threads
-                      PRIVATE spdlog::spdlog PkgConfig::TURBOJPEG PkgConfig::PNG)
+                      PRIVATE spdlog::spdlog grasp::turbojpeg grasp::png)
 
-pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)
-if(GPIOD_FOUND)
+if(TARGET grasp::gpiod)
   add_library(grasp_hal_gpiod src/gpiod_servo.cpp)
-  target_link_libraries(grasp_hal_gpiod PUBLIC grasp_hal PRIVATE PkgConfig::GPIOD)
-else()
-  message(STATUS "grasp_hal: libgpiod not found, no gpiod soft-PWM backend")
+  target_link_libraries(grasp_hal_gpiod PUBLIC grasp_hal PRIVATE grasp::gpiod)
 endif()
 
-pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
-if(LIBCAMERA_FOUND)
+if(TARGET grasp::libcamera)
   add_library(grasp_hal_libcamera src/libcamera_camera.cpp)
-  target_link_libraries(grasp_hal_libcamera PUBLIC grasp_hal PRIVATE PkgConfig::LIBCAMERA)
-else()
-  message(STATUS "grasp_hal: libcamera not found, no libcamera camera backend")
+  target_link_libraries(grasp_hal_libcamera PUBLIC grasp_hal PRIVATE grasp::libcamera)
 endif()

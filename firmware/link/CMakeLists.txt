@@ -1,7 +1,5 @@
 # grasp_fw_link: the firmware's link client (Boost.Asio; its own thread), a thin adapter over
 # proto/session. It depends only on proto/ and hal/'s LatestBox mailbox.
-find_package(Boost 1.74 REQUIRED)
-find_package(spdlog REQUIRED)
 
 add_library(grasp_fw_link
   src/client_config.cpp

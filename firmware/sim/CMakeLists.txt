@@ -1,7 +1,6 @@
 # grasp_sim: the simulated world (table, shelf, objects, arm, servo dynamics, cameras,
 # grasp model, scenarios, detector error injection) and its hal/ backends.
 # Pure C++ + Eigen: no OpenCV, so it cross-builds for aarch64 with the firmware.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(grasp_sim
   src/servo.cpp

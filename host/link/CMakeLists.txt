@@ -1,6 +1,4 @@
 # grasp_host_link: grasp-host's multi-robot link server (Boost.Asio) with per-robot sessions.
-find_package(Boost 1.74 REQUIRED)
-find_package(spdlog REQUIRED)
 
 add_library(grasp_host_link
   src/operator_client.cpp

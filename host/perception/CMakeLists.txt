@@ -1,8 +1,6 @@
 # grasp_perception: detectors (embedded colour detector, GroundingDINO text side and
 # post-processing), JPEG decoding, goal similarity, scene-state JSON. No Torch.
 # grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found.
-find_package(spdlog REQUIRED)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 add_library(grasp_perception
   src/detector.cpp
@@ -17,17 +15,7 @@ add_library(grasp_perception
 target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_perception
   PUBLIC grasp_proto nlohmann_json::nlohmann_json
-  PRIVATE grasp::opencv PkgConfig::TURBOJPEG spdlog::spdlog)
-
-# GRASP_WITH_TORCH (root cache var): ON = required, OFF = skip, AUTO = if found.
-string(TOUPPER "${GRASP_WITH_TORCH}" _grasp_torch)
-if(_grasp_torch STREQUAL "ON")
-  find_package(Torch REQUIRED)
-elseif(_grasp_torch STREQUAL "AUTO")
-  find_package(Torch QUIET)
-elseif(NOT _grasp_torch STREQUAL "OFF")
-  message(FATAL_ERROR "GRASP_WITH_TORCH must be ON, OFF or AUTO, got '${GRASP_WITH_TORCH}'")
-endif()
+  PRIVATE grasp::opencv grasp::turbojpeg spdlog::spdlog)
 
 if(Torch_FOUND OR TORCH_FOUND)
   add_library(grasp_gdino src/gdino.cpp)

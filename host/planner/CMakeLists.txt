@@ -1,7 +1,6 @@
 # grasp_planner: language -> goal state. Pure logic (workspace geometry, rule compiler,
 # schema and workspace validation, prompt building) plus the OpenAI-compatible LLM client,
 # whose only I/O is behind the HttpClient interface (libcurl implementation here).
-find_package(CURL REQUIRED)
 
 # The goal-state schema is embedded so the binary does not depend on the source tree.
 set(_schema_file ${PROJECT_SOURCE_DIR}/proto/schema/goal_state.schema.json)

@@ -2,11 +2,9 @@
 # File I/O goes through OpenCV's imgcodecs when the build has it (native), else through
 # libpng + libjpeg-turbo (image_codec.cpp; the arm64 cross build). image_codec.cpp is compiled
 # in both, so its native tests cover the arm64 path too.
-pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 add_library(grasp_render src/render.cpp src/report.cpp src/image_codec.cpp)
 target_include_directories(grasp_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_render PUBLIC grasp_proto grasp::opencv PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG)
+target_link_libraries(grasp_render PUBLIC grasp_proto grasp::opencv PRIVATE grasp::png grasp::turbojpeg)
 if(GRASP_OPENCV_HAVE_IMGCODECS)
   target_compile_definitions(grasp_render PRIVATE GRASP_RENDER_IMGCODECS=1)
 else()

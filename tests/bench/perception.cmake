@@ -1,4 +1,4 @@
-# Perception benchmarks (issue 4): build/<preset>/bench/bench_perception and, with Torch,
+# Perception benchmarks: build/<preset>/bench/bench_perception and, with Torch,
 # bench_perception_gdino. Figures go to docs/PERFORMANCE.md § Perception.
 if(TARGET grasp_perception)
   include(GraspOpenCV)

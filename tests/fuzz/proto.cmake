@@ -1,4 +1,4 @@
-# Wire-protocol fuzzing (issue 2). Included by tests/fuzz/CMakeLists.txt when GRASP_FUZZ=ON:
+# Wire-protocol fuzzing. Included by tests/fuzz/CMakeLists.txt when GRASP_FUZZ=ON:
 # everything is compiled with -fsanitize=fuzzer-no-link,address, the harnesses link libFuzzer.
 # Seeds: tests/fuzz/corpus/{decoder,messages}/, written by gen_fuzz_corpus.
 foreach(_name decoder messages)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Packaging checks (issue 6, Deployment). usage: packages_test.sh HOST_BUILD_DIR [AARCH64_BUILD_DIR]
+# Packaging checks. usage: packages_test.sh HOST_BUILD_DIR [AARCH64_BUILD_DIR]
 #  - builds the DEB packages with cpack in the given build dirs (the aarch64 one gives
 #    grasp-firmware and grasp-host for arm64; its binaries must be aarch64 ELFs, and the arm64
 #    grasp-host must print --version under qemu-aarch64 -L /);

@@ -10,7 +10,7 @@
 #include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
-#include "grasp/app/daemon.hpp"  // run (issue 6)
+#include "grasp/app/daemon.hpp"  // run
 
 #ifndef GRASP_VERSION
 #define GRASP_VERSION "0.0.0"

@@ -1,6 +1,6 @@
 grasp_add_test(proto_result_test SOURCES result_test.cpp LIBS grasp_proto)
 grasp_add_test(proto_goal_test SOURCES goal_test.cpp LIBS grasp_proto)
-# -- wire protocol (issue 2) --
+target_compile_definitions(proto_goal_test PRIVATE GRASP_SCHEMA_DIR="${CMAKE_SOURCE_DIR}/proto/schema")
 # One binary for the rules of proto/PROTOCOL.md, so RuleIndex can check every rule has a suite.
 grasp_add_test(proto_wire_test SOURCES frame_test.cpp messages_test.cpp rule_index_test.cpp detections_json_test.cpp
                LIBS grasp_proto OpenSSL::Crypto)

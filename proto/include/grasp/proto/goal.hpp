@@ -1,7 +1,7 @@
 #pragma once
 // Goal state: what the planner (LLM or embedded compiler) produces and what the
 // firmware executes and the host scores against. JSON Schema: proto/schema/goal_state.schema.json.
-// Owner: planner (issue 5). to_json/goal_state_from_json and the schema are kept in sync by
+// Owner: planner. to_json/goal_state_from_json and the schema are kept in sync by
 // tests/unit/proto/goal_test.cpp.
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-// Shelf-camera image -> gantry-plane homography (issue 7, "Calibration").
+// Shelf-camera image -> gantry-plane homography.
 //
 // Placement needs to know where on the gantry a point of the shelf image is: the goal
 // regions are boxes in normalized shelf-image coordinates, the arm moves in metres. The shelf

@@ -1,0 +1,67 @@
+# Every third-party dependency, found once for the whole tree. Component CMakeLists link the
+# imported targets below and never call find_package themselves, so a version floor or a
+# cross-compiling quirk is written in exactly one place.
+#
+#   always:         Threads, PkgConfig, nlohmann_json, OpenSSL::Crypto, Eigen3::Eigen, spdlog, fmt,
+#                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32)
+#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found)
+#   host:           CURL::libcurl, CLI11::CLI11, grasp::opencv (cmake/GraspOpenCV.cmake), Torch (per
+#                   GRASP_WITH_TORCH)
+#   tests:          GTest, benchmark (optional)
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(ZLIB QUIET)
+find_package(CLI11 QUIET CONFIG)
+
+# pkg-config modules, wrapped in stable grasp:: names (IMPORTED_TARGET names are directory-scoped
+# unless GLOBAL).
+pkg_check_modules(GRASP_TURBOJPEG REQUIRED IMPORTED_TARGET GLOBAL libturbojpeg)
+pkg_check_modules(GRASP_PNG REQUIRED IMPORTED_TARGET GLOBAL libpng)
+add_library(grasp::turbojpeg ALIAS PkgConfig::GRASP_TURBOJPEG)
+add_library(grasp::png ALIAS PkgConfig::GRASP_PNG)
+
+if(GRASP_BUILD_FIRMWARE)
+  pkg_check_modules(GRASP_GPIOD IMPORTED_TARGET GLOBAL libgpiod)
+  if(GRASP_GPIOD_FOUND)
+    add_library(grasp::gpiod ALIAS PkgConfig::GRASP_GPIOD)
+  else()
+    message(STATUS "libgpiod not found: no gpiod soft-PWM servo backend")
+  endif()
+  pkg_check_modules(GRASP_LIBCAMERA IMPORTED_TARGET GLOBAL libcamera)
+  if(GRASP_LIBCAMERA_FOUND)
+    add_library(grasp::libcamera ALIAS PkgConfig::GRASP_LIBCAMERA)
+  else()
+    message(STATUS "libcamera not found: no libcamera camera backend")
+  endif()
+endif()
+
+if(GRASP_BUILD_HOST)
+  find_package(CURL REQUIRED)
+  if(NOT TARGET CLI11::CLI11)
+    message(FATAL_ERROR "grasp-host needs CLI11 (Debian: libcli11-dev)")
+  endif()
+  include(GraspOpenCV)  # grasp::opencv, GRASP_OPENCV_HAVE_IMGCODECS
+  # GRASP_WITH_TORCH (root cache var): ON = required, OFF = skip, AUTO = if found.
+  string(TOUPPER "${GRASP_WITH_TORCH}" _grasp_torch)
+  if(_grasp_torch STREQUAL "ON")
+    find_package(Torch REQUIRED)
+  elseif(_grasp_torch STREQUAL "AUTO")
+    find_package(Torch QUIET)
+  elseif(NOT _grasp_torch STREQUAL "OFF")
+    message(FATAL_ERROR "GRASP_WITH_TORCH must be ON, OFF or AUTO, got '${GRASP_WITH_TORCH}'")
+  endif()
+endif()
+
+if(GRASP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(GRASP_BUILD_BENCH)
+  find_package(benchmark QUIET)
+endif()
