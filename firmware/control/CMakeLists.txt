@@ -1,4 +1,5 @@
-# grasp_control: pure control logic (controller, selection, task FSM, arm model, config).
+# grasp_control: pure control logic (controller, selection, task FSM with its object memory and
+# search pattern, arm model, config).
 # No I/O, no threads, no sockets, no logging: value in, value out, so it unit-tests fast
 # natively and under qemu, and the RT loop can call it without surprises.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -9,6 +10,10 @@ add_library(grasp_control
   src/selection.cpp
   src/arm.cpp
   src/task_controller.cpp
+  src/task_states_seek.cpp
+  src/task_states_carry.cpp
+  src/object_memory.cpp
+  src/search_pattern.cpp
   src/table_point.cpp
   src/config.cpp
 )

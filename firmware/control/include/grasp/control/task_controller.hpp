@@ -21,11 +21,15 @@
 
 #include <array>
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 #include <string_view>
 
 #include "grasp/control/arm.hpp"
 #include "grasp/control/controller.hpp"
+#include "grasp/control/fsm_config.hpp"
+#include "grasp/control/object_memory.hpp"
+#include "grasp/control/search_pattern.hpp"
 #include "grasp/control/selection.hpp"
 #include "grasp/control/table_point.hpp"
 #include "grasp/control/types.hpp"
@@ -60,115 +64,6 @@ std::string_view to_string(FaultCode f) noexcept;
 
 // What the gripper reports, if the backend can tell (most hobby servos cannot: kUnknown).
 enum class GripperState : std::uint8_t { kUnknown = 0, kOpen, kHolding, kClosedEmpty };
-
-inline constexpr std::size_t kMaxSearchStations = 8;
-
-struct FsmConfig {
-  std::int64_t stale_after_us = 1'000'000;   // detections older than this -> HOLD
-  std::int64_t hold_timeout_us = 3'000'000;  // in HOLD this long -> safe pose
-  double tau_similarity = 0.8;               // τ_S: S >= τ_S ends the task
-  int terminate_missed_frames = 20;          // N: frames with no object of interest -> next station / DONE
-  int lost_frames = 5;                       // ALIGN/APPROACH frames without target -> SEARCH
-  int align_frames = 2;                      // consecutive centred frames to finish ALIGN
-  // ALIGN is done when the target's raw image error |b - (0.5, 0.5)| is within this on both
-  // axes (normalized image units). Separate from the controller's deadband so a loop without
-  // a deadband (the paper's ablation) can still finish aligning under sensor noise.
-  double align_tolerance = 0.02;
-  bool open_loop = false;             // ablation: adjust once, then approach + grasp
-  double tau_close = 0.2;             // τ_close on A(B) = w·h (normalized)
-  std::int64_t grasp_us = 800'000;    // claw closing time when the gripper cannot report
-  std::int64_t release_us = 600'000;  // claw opening time
-  std::int64_t settle_us = 200'000;   // dwell after a gantry move reaches its target
-  bool safe_pose_keeps_claw = true;   // do not drop a carried object when going safe
-  // SEARCH scan: yaw sweeps a triangle wave over [yaw_min, yaw_max] at a fixed pitch,
-  // with the gantry at the search position.
-  double search_yaw_min_deg = -60.0;
-  double search_yaw_max_deg = 60.0;
-  std::int64_t search_period_us = 8'000'000;
-  double search_pitch_deg = -30.0;
-  GantryTarget search_position{0.30, 0.20, 0.35};
-  // Multi-station search (extension): the claw reaches only a few cm around the gantry
-  // pivot, so SEARCH sweeps at station i, and after terminate_missed_frames frames with no
-  // object of interest moves the gantry to station i+1 (slew-limited, settle_us) and sweeps
-  // again. Frames that see one do not count, but only an object the arm centred on (ALIGN ->
-  // APPROACH) restarts the count: a flickering false positive cannot keep a station alive. The task ends (DONE) only
-  // when every station came up empty in a row. Frames captured before the gantry settled at a station describe another
-  // place and are ignored in SEARCH. Count 0 = the single station search_position.
-  std::uint32_t search_station_count = 0;
-  std::array<GantryTarget, kMaxSearchStations> search_stations{};
-  // A station where something is seen but nothing gets delivered (out of reach, never
-  // centred) is abandoned after this long, counted from when the gantry first settled there
-  // (or from the last delivery), checked in SEARCH and ALIGN; it counts as empty. 0 = never.
-  std::int64_t station_timeout_us = 0;
-  // Missed-grasp detection without gripper feedback (extension): after LIFT, look at up to
-  // verify_frames fresh frames. A held object moves with the eye-in-hand camera, so it stays
-  // where its box was at GRASP, as large; a missed one stays on the table and shrinks or
-  // moves in the image. Held: a target-group box centred within verify_radius of the GRASP
-  // box with at least verify_area_ratio of its area. Missed: the target group is seen and no
-  // box is held-like -> claw open, back to SEARCH, one retry. No detection at all for
-  // verify_frames frames gives the benefit of the doubt (PLACE). verify_frames 0 = off.
-  int verify_frames = 0;
-  double verify_radius = 0.15;
-  double verify_area_ratio = 0.5;
-  // Consecutive missed grasps (vision or gripper feedback) tolerated at one station; one
-  // more and the station is abandoned as if empty.
-  int max_grasp_retries = 2;
-  // Latency compensation (extension): a detection describes the frame captured capture_us
-  // ago, so ALIGN/APPROACH apply the controller's increments to the pose the arm had at
-  // capture time (from a pose history), not to the current setpoint; otherwise every
-  // correction is applied again for each frame still in flight and the loop overshoots.
-  // The target lock's match position is moved by the arm's own motion between captures,
-  // using the effector camera's field of view.
-  // APPROACH with the approach axis at its end of travel and the target still not "close":
-  // true = grasp from there anyway (as close as it gets); false = the target is out of reach
-  // from this station: raise and move on to the next station (the station counts as empty).
-  bool grasp_when_exhausted = true;
-  bool latency_compensation = true;
-  // Object memory (extension): an object the arm cannot deliver (too thin, flat, out of reach,
-  // never centred) stays on the table and is seen again at every sweep, so without a memory a
-  // task never comes up empty and never ends. An object is identified by its group and where
-  // its box centre lies on the table (table_point.hpp: the camera ray from the pose at capture
-  // time, through the camera mount below, meets the plane z = table_z_m), within
-  // object_match_m. An attempt at it begins when the arm has centred on it (ALIGN -> APPROACH).
-  // After max_object_attempts attempts that did not deliver it, SEARCH and ALIGN ignore it for
-  // the rest of the task, from every station. One found out of reach, or not grasped within
-  // object_timeout, is ignored from that station only. 0 = no memory.
-  int max_object_attempts = 3;
-  double object_match_m = 0.04;
-  double table_z_m = 0.0;
-  // The effector camera on the claw (see table_point.hpp; fields of view below).
-  double camera_forward_m = 0.09;
-  double camera_up_m = 0.02;
-  double camera_tilt_deg = 15.95;
-  // An object not grasped within this long of its acquisition is given up at once (ALIGN that
-  // never converges, APPROACH that never gets close). 0 = never.
-  std::int64_t object_timeout_us = 0;
-  double camera_hfov_deg = 62.2;  // PiCam v2
-  double camera_vfov_deg = 48.8;
-  // APPROACH advances `approach_axis` by `approach_step_per_frame` each new frame
-  // (signed, in that joint's unit); LIFT moves it back to `lift_to`.
-  Joint approach_axis = Joint::kGantryZ;
-  double approach_step_per_frame = -0.01;
-  double lift_to = 0.35;
-  // Work-surface stop (extension; needs approach_axis = gantry z): "close" also when the jaw
-  // midpoint has come down to approach_floor_jaw_z_m, its height computed from the joints as
-  // gantry_z - jaw_reach_m * sin(pitch) (the jaws sit jaw_reach_m ahead of the wrist pivot
-  // along the approach direction; +pitch tilts it down). The descent stops there. The box
-  // area is a poor depth cue for long, flat or partly detected objects (a 13 cm marker fills
-  // the frame 7 cm short of the jaws; the scissors' handles never do), while an object on a
-  // table lies on a surface whose height the arm knows. Off by default (the paper's area rule).
-  bool approach_floor_enabled = false;
-  double approach_floor_jaw_z_m = 0.0;
-  double jaw_reach_m = 0.16;
-  // Quarter turn before closing (extension): roll is fixed, so the jaws close along the image's
-  // x axis. When APPROACH is about to close and the target's box is at least orient_aspect times
-  // wider than tall, the object lies along the jaws (the box cannot say which way it is tilted,
-  // but a quarter turn puts it within 45 deg of across them either way): turn yaw by 90 deg
-  // about the jaw midpoint (the gantry moves so the jaws stay over the object, using jaw_reach_m
-  // and pitch), wait for a frame captured after the turn, then close. Once per approach.
-  // 0 = off (the paper).
-  double orient_aspect = 0.0;
-};
 
 inline constexpr std::size_t kMaxPlaceSlots = 8;
 
@@ -244,11 +139,6 @@ struct TickOutput {
   [[nodiscard]] bool has(TickFlag f) const noexcept { return (flags & f) != 0; }
 };
 
-// The camera model of the object memory, from the config (mount and fields of view), and the
-// view from a commanded pose (gantry, yaw, pitch; the controller's axis signs).
-CameraMount camera_mount(const FsmConfig& f) noexcept;
-ArmView arm_view(const JointVector& q, const ControllerConfig& c) noexcept;
-
 struct ControlConfig;  // config.hpp
 
 class TaskController {
@@ -276,55 +166,92 @@ class TaskController {
   [[nodiscard]] const JointVector& commanded() const noexcept { return commanded_; }
 
  private:
-  void enter(TaskState s, std::int64_t now_us) noexcept;
-  void enter_search(std::int64_t now_us) noexcept;
-  bool any_unresolved() const noexcept;
-  GroupMask eligible_groups() const noexcept;
-  bool reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept;
-  void apply_increment(const RpyIncrement& inc) noexcept;
-  void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
-  void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
-  // The SEARCH scan's yaw at loop time t_us (a pure function of time since the station settled).
-  [[nodiscard]] double sweep_yaw_at(std::int64_t t_us) const noexcept;
-  [[nodiscard]] bool gantry_at_station() const noexcept;  // commanded gantry == station target
+  // The commanded yaw/pitch at one tick (the pose history, for latency compensation and the
+  // object memory's view at a frame's capture time).
   struct PoseSample {
     std::int64_t t_us = 0;
     double yaw_deg = 0.0;
     double pitch_deg = 0.0;
   };
+  // What this tick's detections give the active state's handler.
+  struct Sighting {
+    bool new_frame = false;        // a new frame, not stale
+    bool usable = false;           // in SEARCH: captured at the station after it settled; else true
+    std::optional<Selection> sel;  // the target in it (seeking states only)
+  };
+
+  // Lifecycle and the tick (task_controller.cpp).
+  void enter(TaskState s, std::int64_t now_us) noexcept;
+  void enter_search(std::int64_t now_us) noexcept;
+  void enter_done(std::int64_t now_us) noexcept;
+  void latch_fault(FaultCode f, std::int64_t now_us) noexcept;
+  void run_hold(bool fresh, std::int64_t now_us) noexcept;
+  void command_safe_pose() noexcept;
+  void finish_tick(std::int64_t now_us, bool slew_limited, bool joint_limited, TickOutput& out) noexcept;
+  // One tick of SEARCH..RELEASE: the shared prologue, then the state's handler.
+  void run_active(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
+  // A new frame: the lock follows the arm's own motion, invalid observations are flagged, and in
+  // the seeking states the target is selected (without given-up objects).
+  Sighting observe(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
+  // The paper's end of a task: S >= tau_S, measured after start(), while not carrying.
+  bool ends_by_similarity(const TickInput& in, TickOutput& out) noexcept;
+
+  // Shared steps (task_controller.cpp).
+  // Dwell inside a state: true once `ok` has held for dwell_us (phase_started_us_ is the clock).
+  bool settled(bool ok, std::int64_t dwell_us, std::int64_t now_us) noexcept;
+  [[nodiscard]] bool reached(const JointVector& target, std::initializer_list<Joint> joints) const noexcept;
+  [[nodiscard]] bool gantry_at_station() const noexcept;  // commanded gantry == station target
+  [[nodiscard]] GroupMask eligible_groups() const noexcept;
+  [[nodiscard]] bool any_unresolved() const noexcept;
+  void apply_increment(const RpyIncrement& inc) noexcept;
+  // Apply a controller increment measured on the frame captured at capture_us.
+  void apply_increment_at(const RpyIncrement& inc, std::int64_t capture_us) noexcept;
+  void record_pose(std::int64_t now_us) noexcept;
   // The commanded yaw/pitch at loop time t_us (the newest sample not after it; the oldest
   // kept one if t_us is older than the history).
   [[nodiscard]] PoseSample pose_at(std::int64_t t_us) const noexcept;
-  // Apply a controller increment measured on the frame captured at capture_us.
-  void apply_increment_at(const RpyIncrement& inc, std::int64_t capture_us) noexcept;
-  [[nodiscard]] std::uint32_t station_count() const noexcept;
-  [[nodiscard]] const GantryTarget& station_target() const noexcept;
+  // The camera's view for the frame captured at capture_us. SEARCH and ALIGN keep the gantry at
+  // the station, so its commanded position is the one at capture; yaw and pitch come from the
+  // pose history.
+  [[nodiscard]] ArmView view_at(std::int64_t capture_us) const noexcept;
+
+  // Seeking: SEARCH, ALIGN, APPROACH (task_states_seek.cpp).
+  void reach_station(std::int64_t now_us, TickOutput& out) noexcept;
+  void on_search(const TickInput& in, const Sighting& seen, TickOutput& out) noexcept;
+  void acquire(const TickInput& in, const Selection& sel) noexcept;  // SEARCH -> ALIGN
+  void on_align(const TickInput& in, const Sighting& seen, TickOutput& out) noexcept;
+  void on_approach(const TickInput& in, const Sighting& seen, TickOutput& out) noexcept;
+  // APPROACH about to close on a box along the jaws: turn yaw 90 deg about the jaw midpoint.
+  // Returns false (close as it is) when yaw has no room either way.
+  bool start_quarter_turn(TickOutput& out) noexcept;
+  void step_approach_axis(const Selection& sel, double floor_axis, std::int64_t now_us, TickOutput& out) noexcept;
+  // ALIGN/APPROACH: not grasped within object_timeout of the acquisition; gives the object up
+  // from this station and goes back to SEARCH. Returns true when it did.
+  bool object_timed_out(std::int64_t now_us) noexcept;
+  // ALIGN -> APPROACH: the station is not empty, and an attempt at the object begins.
+  void confirm_target() noexcept;
   // The current station came up empty (or was abandoned): next station, or DONE when every
   // station in a row was. Returns true when the task ended.
   bool station_exhausted(std::int64_t now_us, TickOutput& out) noexcept;
+
+  // Carrying: GRASP, LIFT, PLACE, RELEASE (task_states_carry.cpp).
+  void begin_grasp(const Selection& sel, std::int64_t now_us) noexcept;  // APPROACH -> GRASP
+  void on_grasp(const TickInput& in, TickOutput& out) noexcept;
+  void on_lift(const TickInput& in, bool new_frame, TickOutput& out) noexcept;
+  // LIFT's look at one frame after the lift: held, missed, or not decided yet.
+  void verify_grasp(const TickInput& in, TickOutput& out) noexcept;
+  void on_place(std::int64_t now_us) noexcept;
+  void on_release(std::int64_t now_us, TickOutput& out) noexcept;
+  void finish_release(std::int64_t now_us, TickOutput& out) noexcept;
   void grasp_missed(std::int64_t now_us, TickOutput& out) noexcept;
-  // Object memory: where `box`, seen in the frame captured at capture_us, lies on the table
-  // (nullopt: the ray misses the table; such a sighting cannot be remembered).
-  [[nodiscard]] std::optional<Eigen::Vector2d> table_point_of(const Box& box, std::int64_t capture_us) const noexcept;
-  // Copies `in` without the boxes of given-up objects at this station (all but `keep`, the
-  // object being worked on); returns how many were dropped.
-  std::uint32_t drop_given_up(const DetectionFrame& in, DetectionFrame& out, int keep) const noexcept;
-  // The record of the object `o` seen at capture_us (a new one if none matches): its index, or
-  // -1 if it cannot be placed on the table.
-  int find_object(const Observation& o, std::int64_t capture_us) noexcept;
-  // ALIGN -> APPROACH: the station is not empty, and an attempt at current_object_ begins.
-  void confirm_target() noexcept;
-  // The object being worked on gets no more attempts: anywhere, or only from this station
-  // (out of reach, or not grasped within object_timeout: another station may do better).
-  void give_up_current(bool from_this_station_only) noexcept;
-  // The attempt at current_object_ ended without a delivery (SEARCH again): report a give-up.
-  void end_attempt(TickOutput& out) noexcept;
   [[nodiscard]] const GantryTarget& place_target_for(int group) const noexcept;
 
   FsmConfig fsm_;
   ArmModel arm_;
   RpyController controller_;
   TargetSelector selector_;
+  SearchPattern search_;
+  ObjectMemory memory_;
 
   TaskState state_ = TaskState::kIdle;
   TaskState resume_state_ = TaskState::kIdle;
@@ -334,7 +261,7 @@ class TaskController {
   std::int64_t task_started_us_ = 0;
   std::int64_t last_frame_us_ = -1;
   std::int64_t phase_started_us_ = -1;  // dwell timer inside a state (-1 = not started)
-  int phase_ = 0;                       // sub-step inside PLACE / RELEASE
+  int phase_ = 0;                       // sub-step inside APPROACH / LIFT / PLACE / RELEASE
   bool initialized_ = false;
   bool hold_safe_ = false;
   bool carrying_ = false;
@@ -342,32 +269,14 @@ class TaskController {
   int missed_frames_ = 0;
   int aligned_frames_ = 0;
   int lost_frames_ = 0;
-  std::uint32_t station_ = 0;
-  std::uint32_t empty_stations_ = 0;    // stations in a row that came up empty
-  std::int64_t station_ready_us_ = -1;  // gantry settled at station_ since (-1: not there)
-  std::int64_t sweep_start_us_ = 0;     // time base of the SEARCH scan
-  std::int64_t station_since_us_ = -1;  // when the gantry first settled at station_ (-1: not yet)
   int grasp_retries_ = 0;
   int verify_seen_ = 0;                   // frames examined after LIFT
   bool verify_group_seen_ = false;        // the target group was seen in one of them
   std::int64_t verify_after_us_ = -1;     // only frames captured after this count
   bool station_advance_pending_ = false;  // abandon the station once the claw is open again
   Box grasp_box_{};                       // the target's box when GRASP began
-  struct ObjectRecord {
-    std::uint8_t group = 0;
-    Eigen::Vector2d at_m = Eigen::Vector2d::Zero();  // on the table
-    int attempts = 0;                                // anywhere: missed grasps and lost approaches
-    std::uint32_t unreachable_from = 0;              // bit i: given up from station i
-  };
-  [[nodiscard]] bool given_up_here(const ObjectRecord& r) const noexcept;
-  static constexpr std::size_t kMaxObjectRecords = 32;
-  std::array<ObjectRecord, kMaxObjectRecords> objects_{};
-  std::size_t object_count_ = 0;
-  std::size_t object_next_ = 0;    // ring position to overwrite when the table is full
-  int current_object_ = -1;        // record of the object being worked on (-1: none)
-  std::int64_t acquired_us_ = -1;  // when current_object_ was acquired
-  std::uint32_t objects_given_up_ = 0;
-  std::int64_t turn_done_us_ = -1;  // APPROACH: the quarter turn finished (phase_ 2/3)
+  std::int64_t acquired_us_ = -1;         // when the object worked on was acquired
+  std::int64_t turn_done_us_ = -1;        // APPROACH: the quarter turn finished (phase_ 2/3)
   // Commanded yaw/pitch per tick, newest at history_head_ - 1: 1024 ticks = 20 s at 50 Hz.
   static constexpr std::size_t kPoseHistory = 1024;
   std::array<PoseSample, kPoseHistory> history_{};
@@ -382,7 +291,6 @@ class TaskController {
   JointVector target_ = JointVector::Zero();
   bool has_target_ = false;
   Observation target_obs_{};
-  RpyIncrement last_increment_{};
 };
 
 }  // namespace grasp::control
