@@ -89,6 +89,8 @@ class ObjectMemory {
   // The arm acquired `o` seen from `view`: it becomes the object worked on (-1 if it cannot be
   // placed on the table).
   void acquire(const Observation& o, const ArmView& view) noexcept { current_ = find(o, view); }
+  // The same for the object of `group` at `at_m` on the table.
+  void acquire(std::uint8_t group, const Eigen::Vector2d& at_m) noexcept { current_ = find(group, at_m); }
   // Centred on the object worked on: an attempt at it begins.
   void begin_attempt() noexcept;
   // The object worked on gets no more attempts: anywhere, or only from `station`. No effect when
