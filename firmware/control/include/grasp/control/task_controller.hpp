@@ -18,6 +18,13 @@
 //   object of interest came at every search station in a row (N frames -> next station). Any active state -> HOLD in
 //   the same tick when detections are older than stale_after or the link is down; HOLD -> safe pose after hold_timeout;
 //   fresh data resumes. Any state -> FAULT on a fault input (safe pose); clear_fault -> IDLE.
+//
+// Where it lives: task_controller.cpp (lifecycle, step, HOLD/FAULT, the dispatch to one handler
+// per active state and the steps they share), task_states_seek.cpp (on_search, on_align,
+// on_approach), task_states_carry.cpp (on_grasp, on_lift, on_place, on_release). Which objects
+// were seen where and which are given up is ObjectMemory (object_memory.hpp); the stations and
+// the yaw sweep are SearchPattern (search_pattern.hpp); the parameters are FsmConfig
+// (fsm_config.hpp).
 
 #include <array>
 #include <cstdint>
