@@ -1,20 +1,24 @@
-# grasp-host executable: CLI verbs + (issue 6) the link server.
+# grasp-host: the CLI verbs (one cmd_<verb>.cpp each) in grasp_host_cli, which the executable and
+# the host/app tests link; main.cpp only calls run_cli() (cli.hpp).
 find_package(CLI11 REQUIRED)
-add_executable(grasp-host
-  main.cpp
-  cmd_detect.cpp   # issue 4 (perception)
-  cmd_plan.cpp     # issue 5 (planner)
-  cmd_serve.cpp    # issue 6 (link)
-  cmd_task.cpp     # issue 6 (link)
-)
-target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)
-target_link_libraries(grasp-host PRIVATE grasp_planner grasp_render)  # issue 5 (plan verb)
-# issue 4 (detect verb): grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
-target_link_libraries(grasp-host PRIVATE grasp_perception grasp_render grasp::opencv)
+add_library(grasp_host_cli STATIC
+  cli.cpp
+  cmd_detect.cpp
+  cmd_plan.cpp
+  cmd_serve.cpp
+  cmd_task.cpp)
+target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(grasp_host_cli PUBLIC CLI11::CLI11 grasp_proto Threads::Threads)
+target_link_libraries(grasp_host_cli PUBLIC grasp_planner grasp_render)  # plan
+# detect: grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
+target_link_libraries(grasp_host_cli PUBLIC grasp_perception grasp_render grasp::opencv)
 if(TARGET grasp_gdino)
-  target_link_libraries(grasp-host PRIVATE grasp_gdino)
+  target_link_libraries(grasp_host_cli PUBLIC grasp_gdino)
 endif()
-# issue 6 (serve + task verbs): the link server and the operator client.
+# serve and task: the link server and the operator client.
 find_package(spdlog REQUIRED)
-target_link_libraries(grasp-host PRIVATE grasp_host_link grasp_host_report spdlog::spdlog)
+target_link_libraries(grasp_host_cli PUBLIC grasp_host_link grasp_host_report spdlog::spdlog)
+
+add_executable(grasp-host main.cpp)
+target_link_libraries(grasp-host PRIVATE grasp_host_cli)

@@ -1,42 +1,4 @@
-// grasp-host: the laptop daemon and its CLI verbs.
-#include <CLI/CLI.hpp>
+// grasp-host: the laptop daemon and its CLI verbs (cli.cpp).
+#include "cli.hpp"
 
-#include <iostream>
-#include <utility>
-#include <vector>
-
-#include "commands.hpp"
-
-#ifndef GRASP_VERSION
-#define GRASP_VERSION "0.0.0"
-#endif
-
-int main(int argc, char** argv) {
-  using namespace grasp::host;
-  CLI::App app{"grasp-host: GroundingDINO perception, goal planning and the robot link server"};
-  app.set_version_flag("--version", std::string("grasp-host ") + GRASP_VERSION);
-  app.require_subcommand(1);
-
-  std::vector<std::pair<CLI::App*, CommandRunner>> verbs;
-  auto add = [&](CommandRunner (*adder)(CLI::App&)) {
-    const auto before = app.get_subcommands({}).size();
-    CommandRunner run = adder(app);
-    auto subs = app.get_subcommands({});
-    if (subs.size() > before) verbs.emplace_back(subs.back(), std::move(run));
-  };
-  add(&add_detect_command);
-  add(&add_plan_command);
-  add(&add_serve_command);
-  add(&add_task_command);
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? kExitOk : kExitUsage;
-  }
-  for (auto& [sub, run] : verbs) {
-    if (sub->parsed()) return run();
-  }
-  return kExitUsage;
-}
+int main(int argc, char** argv) { return grasp::host::run_cli(argc, argv); }

@@ -31,10 +31,6 @@
 //   640x480 (goal < 5 ms), and the ratio against the immediate echo beside it.
 #include <benchmark/benchmark.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -56,6 +52,8 @@
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/jpeg.hpp"
 #include "grasp/session/handshake.hpp"
+#include "grasp/testing/socket.hpp"
+#include "grasp/testing/test_task.hpp"
 
 namespace {
 
@@ -123,20 +121,6 @@ grasp::perception::JpegLimits bench_jpeg_limits() {
   return l;
 }
 
-grasp::proto::TaskMsg task() {
-  grasp::proto::TaskMsg t;
-  t.task_id = 1;
-  t.goal.instruction = "put the red objects on the top shelf";
-  t.goal.workspace = grasp::default_workspace();
-  grasp::Group g;
-  g.query = "red objects";
-  g.region.name = "top shelf";
-  g.region.boxes = {grasp::Box{0.5, 0.17, 0.8, 0.3}};
-  g.region.bounds = grasp::Bounds{0.1, 0.9, 0.02, 0.32};
-  t.goal.groups.push_back(g);
-  return t;
-}
-
 void BM_FrameRoundTrip(benchmark::State& state) {
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
   grasp::host_link::ServerConfig sc;
@@ -153,7 +137,7 @@ void BM_FrameRoundTrip(benchmark::State& state) {
     state.SkipWithError("server start failed");
     return;
   }
-  server->set_default_task(task());
+  server->set_default_task(grasp::testing::red_objects_top_shelf_task(1));
   grasp::link::ClientConfig cc;
   cc.port = server->port();
   cc.psk = kPsk;
@@ -251,45 +235,11 @@ void BM_FrameRoundTrip(benchmark::State& state) {
   server->stop();
 }
 
-// Raw TCP request/response of the same sizes, no framing, no crypto, no event loops.
-bool read_n(int fd, std::uint8_t* p, std::size_t n) {
-  while (n > 0) {
-    const ssize_t r = ::recv(fd, p, n, 0);
-    if (r <= 0) return false;
-    p += r;
-    n -= static_cast<std::size_t>(r);
-  }
-  return true;
-}
-bool write_n(int fd, const std::uint8_t* p, std::size_t n) {
-  while (n > 0) {
-    const ssize_t r = ::send(fd, p, n, MSG_NOSIGNAL);
-    if (r <= 0) return false;
-    p += r;
-    n -= static_cast<std::size_t>(r);
-  }
-  return true;
-}
-
-// A connected loopback pair with TCP_NODELAY on both ends: {client fd, accepted fd}.
-std::pair<int, int> loopback_pair() {
-  int lfd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(lfd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::listen(lfd, 1);
-  socklen_t len = sizeof a;
-  ::getsockname(lfd, reinterpret_cast<sockaddr*>(&a), &len);
-  int cfd = ::socket(AF_INET, SOCK_STREAM, 0);
-  ::connect(cfd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  int sfd = ::accept(lfd, nullptr, nullptr);
-  ::close(lfd);
-  int one = 1;
-  ::setsockopt(cfd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-  ::setsockopt(sfd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-  return {cfd, sfd};
-}
+// Raw TCP request/response of the same sizes, no framing, no crypto, no event loops, over a
+// connected loopback pair with TCP_NODELAY on both ends.
+using grasp::testing::loopback_pair;
+using grasp::testing::read_exact;
+using grasp::testing::write_all;
 
 constexpr std::size_t kReplyBytes = 160;  // about a Detections reply with one box
 
@@ -298,7 +248,7 @@ void BM_RawTcpRequestResponse(benchmark::State& state) {
   const auto [fd, sfd] = loopback_pair();
   std::thread echo([sfd = sfd, n] {
     std::vector<std::uint8_t> buf(n), reply(kReplyBytes, 0x2a);
-    while (read_n(sfd, buf.data(), n) && write_n(sfd, reply.data(), kReplyBytes)) {
+    while (read_exact(sfd, buf.data(), n) && write_all(sfd, reply.data(), kReplyBytes)) {
     }
     ::close(sfd);
   });
@@ -306,8 +256,8 @@ void BM_RawTcpRequestResponse(benchmark::State& state) {
   std::vector<double> rtt;
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    write_n(fd, req.data(), n);
-    read_n(fd, rep.data(), kReplyBytes);
+    write_all(fd, req.data(), n);
+    read_exact(fd, rep.data(), kReplyBytes);
     const double us = us_since(t0);
     state.SetIterationTime(us / 1e6);
     rtt.push_back(us);
@@ -333,7 +283,7 @@ void BM_RawTcpSameWork(benchmark::State& state) {
     const std::vector<std::string> queries{"red objects"};
     grasp::perception::RgbImage image;
     std::vector<std::uint8_t> buf(n), reply(kReplyBytes, 0x2a);
-    while (read_n(sfd, buf.data(), n)) {
+    while (read_exact(sfd, buf.data(), n)) {
       const auto t0 = Clock::now();
       const bool ok = decoder.decode(std::span<const std::uint8_t>(buf.data(), jpeg_size), image).ok();
       const double decode_us = us_since(t0);
@@ -347,7 +297,7 @@ void BM_RawTcpSameWork(benchmark::State& state) {
       std::memcpy(reply.data(), &decode_us, sizeof(double));
       std::memcpy(reply.data() + 8, &infer_us, sizeof(double));
       std::memcpy(reply.data() + 16, &dets, sizeof(double));
-      if (!write_n(sfd, reply.data(), kReplyBytes)) break;
+      if (!write_all(sfd, reply.data(), kReplyBytes)) break;
     }
     ::close(sfd);
   });
@@ -359,8 +309,8 @@ void BM_RawTcpSameWork(benchmark::State& state) {
     auto jpeg = encoder->encode(frame).value();
     const double encode_us = us_since(t0);
     std::memcpy(req.data(), jpeg.data(), std::min(jpeg.size(), n));
-    write_n(fd, req.data(), n);
-    read_n(fd, rep.data(), kReplyBytes);
+    write_all(fd, req.data(), n);
+    read_exact(fd, rep.data(), kReplyBytes);
     const double total = us_since(t0);
     double decode_us = 0.0, infer_us = 0.0;
     std::memcpy(&decode_us, rep.data(), sizeof(double));

@@ -2,22 +2,18 @@
 if(NOT (GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE))
   return()
 endif()
-set(_helpers ${CMAKE_CURRENT_SOURCE_DIR}/../unit/host/link ${CMAKE_CURRENT_SOURCE_DIR}/../unit/firmware/link)
-
 # Native only: its 1,000 connect cycles next to a heartbeating robot are a timing stress test
 # that qemu-user (10-20x slower) cannot keep inside the 200 ms heartbeat; the link's aarch64
 # code paths are covered by fw_link_test, host_link_test and link_fsm_test under qemu.
 if(NOT CMAKE_CROSSCOMPILING)
   grasp_add_test(link_faults_test
     SOURCES link_faults_test.cpp
-    LIBS grasp_host_link grasp_fw_link grasp_perception)
-  target_include_directories(link_faults_test PRIVATE ${_helpers})
+    LIBS grasp_host_link grasp_fw_link grasp_perception grasp_test_support)
 endif()
 
 grasp_add_test(link_fsm_test
   SOURCES link_fsm_test.cpp
-  LIBS grasp_host_link grasp_fw_daemon grasp_control grasp_perception)
-target_include_directories(link_fsm_test PRIVATE ${_helpers})
+  LIBS grasp_host_link grasp_fw_daemon grasp_control grasp_perception grasp_test_support)
 
 # The real executables as processes (native only: they run the binaries directly).
 if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)

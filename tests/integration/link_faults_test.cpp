@@ -4,27 +4,27 @@
 // getting replies. Every wait is a bounded condition wait.
 #include <gtest/gtest.h>
 
-#include "test_task.hpp"
-
 #include <unistd.h>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <random>
 
-#include "fake_detector.hpp"
 #include "grasp/host_link/server.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/perception/jpeg.hpp"
-#include "raw_peer.hpp"
-#include "wait.hpp"
+#include "grasp/session/handshake.hpp"
+#include "grasp/testing/blocking_peer.hpp"
+#include "grasp/testing/fake_detector.hpp"
+#include "grasp/testing/test_task.hpp"
+#include "grasp/testing/wait.hpp"
 
 namespace grasp {
 namespace {
 
-using link::testing::FakeDetector;
-using link::testing::RawPeer;
-using link::testing::wait_until;
+using grasp::testing::BlockingPeer;
+using grasp::testing::FakeDetector;
+using grasp::testing::wait_until;
 
 const std::vector<std::uint8_t> kPsk(32, 0x6b);
 
@@ -35,7 +35,7 @@ std::vector<std::uint8_t> test_jpeg() {
   return perception::encode_jpeg(img, 80).value();
 }
 
-proto::TaskMsg test_task() { return link::testing::red_objects_top_shelf_task(1); }
+proto::TaskMsg test_task() { return grasp::testing::red_objects_top_shelf_task(1); }
 
 std::size_t rss_bytes() {
   std::ifstream f("/proc/self/statm");
@@ -88,12 +88,12 @@ class LinkFaults : public ::testing::Test {
   }
 
   std::unique_ptr<host_link::Server> server_;
-  RawPeer good_;
+  BlockingPeer good_;
   std::vector<std::uint8_t> jpeg_;
 };
 
 TEST_F(LinkFaults, GarbageBytesAreCountedAndTheConnectionClosed) {
-  RawPeer bad;
+  BlockingPeer bad;
   ASSERT_TRUE(bad.connect(server_->port(), kPsk));
   std::mt19937 rng(1);
   std::vector<std::uint8_t> junk(4096);
@@ -105,7 +105,7 @@ TEST_F(LinkFaults, GarbageBytesAreCountedAndTheConnectionClosed) {
 }
 
 TEST_F(LinkFaults, OversizedLengthFieldIsRefusedBeforeAllocating) {
-  RawPeer bad;
+  BlockingPeer bad;
   ASSERT_TRUE(bad.connect(server_->port(), kPsk));
   auto frame = bad.encode(proto::HeartbeatMsg{});
   const std::uint32_t huge = 0x7FFFFFF0u;  // 2 GiB
@@ -117,7 +117,7 @@ TEST_F(LinkFaults, OversizedLengthFieldIsRefusedBeforeAllocating) {
 }
 
 TEST_F(LinkFaults, BadCrcIsCountedAndTheConnectionClosed) {
-  RawPeer bad;
+  BlockingPeer bad;
   ASSERT_TRUE(bad.connect(server_->port(), kPsk));
   proto::Hello hello;
   hello.role = proto::Role::kFirmware;
@@ -133,7 +133,7 @@ TEST_F(LinkFaults, BadCrcIsCountedAndTheConnectionClosed) {
 }
 
 TEST_F(LinkFaults, UnauthenticatedHelloIsRefused) {
-  RawPeer bad;
+  BlockingPeer bad;
   ASSERT_TRUE(bad.connect(server_->port(), {}));  // no key: unsigned frames
   EXPECT_FALSE(bad.handshake("intruder", false, 1000));
   EXPECT_TRUE(bad.wait_closed());
@@ -143,7 +143,7 @@ TEST_F(LinkFaults, UnauthenticatedHelloIsRefused) {
 }
 
 TEST_F(LinkFaults, WrongKeyIsRefused) {
-  RawPeer bad;
+  BlockingPeer bad;
   ASSERT_TRUE(bad.connect(server_->port(), std::vector<std::uint8_t>(32, 0x6c)));
   EXPECT_FALSE(bad.handshake("intruder", false, 1000));
   EXPECT_TRUE(bad.wait_closed());
@@ -156,7 +156,7 @@ TEST_F(LinkFaults, WrongKeyIsRefused) {
 // reaches the detector, and the other robot is still served.
 void expect_replay_rejected(host_link::Server& server, std::uint16_t port, bool poly1305,
                             const std::vector<std::uint8_t>& jpeg) {
-  RawPeer robot;
+  BlockingPeer robot;
   robot.offer_poly1305 = poly1305;
   ASSERT_TRUE(robot.connect(port, kPsk) && robot.handshake("robot-2"));
   ASSERT_EQ(robot.tag(), poly1305 ? proto::TagAlgorithm::kChaCha20Poly1305 : proto::TagAlgorithm::kHmacSha256);
@@ -188,7 +188,7 @@ TEST_F(LinkFaults, ReplayedFrameInsideAPoly1305SessionIsRejected) {
 // (no downgrade inside a session), and refuses the host's own frames reflected back at it
 // (each direction has its own key). Neither reaches the detector.
 TEST_F(LinkFaults, APoly1305SessionRefusesHmacFramesAndItsOwnReflectedFrames) {
-  RawPeer robot;
+  BlockingPeer robot;
   robot.offer_poly1305 = true;
   ASSERT_TRUE(robot.connect(server_->port(), kPsk) && robot.handshake("robot-2"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));  // a host frame to reflect
@@ -212,7 +212,7 @@ TEST_F(LinkFaults, APoly1305SessionRefusesHmacFramesAndItsOwnReflectedFrames) {
 TEST_F(LinkFaults, RecordedSessionReplayedOnANewConnectionNeverComesUp) {
   std::vector<std::uint8_t> recording;
   {
-    RawPeer robot;
+    BlockingPeer robot;
     ASSERT_TRUE(robot.connect(server_->port(), kPsk) && robot.handshake("robot-3"));
     robot.send_frame(CameraId::kEffector, 5, 64, 48, jpeg_);
     ASSERT_TRUE(robot.recv_type(proto::MessageType::kDetections));
@@ -225,7 +225,7 @@ TEST_F(LinkFaults, RecordedSessionReplayedOnANewConnectionNeverComesUp) {
   std::uint32_t hello_len = 0;
   std::memcpy(&hello_len, recording.data() + proto::kOffLength, 4);
   const auto hello_size = static_cast<std::ptrdiff_t>(proto::frame_size(hello_len, true));
-  RawPeer replayer;
+  BlockingPeer replayer;
   ASSERT_TRUE(replayer.connect(server_->port(), kPsk));
   replayer.send_bytes(std::vector<std::uint8_t>(recording.begin(), recording.begin() + hello_size));
   ASSERT_TRUE(replayer.recv_type(proto::MessageType::kHelloAck));
@@ -237,7 +237,7 @@ TEST_F(LinkFaults, RecordedSessionReplayedOnANewConnectionNeverComesUp) {
 }
 
 TEST_F(LinkFaults, SlowLorisIsTimedOutWhileOthersAreServed) {
-  RawPeer loris;
+  BlockingPeer loris;
   ASSERT_TRUE(loris.connect(server_->port(), kPsk) && loris.handshake("loris"));
   loris.answer_heartbeats = false;
   std::vector<std::uint8_t> out;
@@ -265,7 +265,7 @@ TEST_F(LinkFaults, SlowLorisIsTimedOutWhileOthersAreServed) {
 }
 
 TEST_F(LinkFaults, SilentHandshakeIsTimedOut) {
-  RawPeer idle;
+  BlockingPeer idle;
   ASSERT_TRUE(idle.connect(server_->port(), kPsk));
   EXPECT_TRUE(idle.wait_closed());
   EXPECT_EQ(server_->stats().handshake_timeouts, 1u);
@@ -287,7 +287,7 @@ TEST_F(LinkFaults, CorruptJpegGetsAnErrorAndTheSessionContinues) {
 
 TEST_F(LinkFaults, ThousandConnectDisconnectCyclesKeepMemoryBounded) {
   auto cycle = [&](int i) {
-    RawPeer p;
+    BlockingPeer p;
     ASSERT_TRUE(p.connect(server_->port(), kPsk));
     if (i % 2 == 0) {
       ASSERT_TRUE(p.handshake("cycler-" + std::to_string(i % 7)));

@@ -7,31 +7,31 @@
 // cross-thread waits (for a reply, for the reconnect) are bounded condition waits.
 #include <gtest/gtest.h>
 
-#include "test_task.hpp"
-
 #include <atomic>
 #include <chrono>
 
-#include "fake_detector.hpp"
 #include "grasp/app/bridge.hpp"
 #include "grasp/control/config.hpp"
 #include "grasp/host_link/server.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/perception/jpeg.hpp"
-#include "wait.hpp"
+#include "grasp/testing/fake_detector.hpp"
+#include "grasp/testing/test_task.hpp"
+#include "grasp/testing/wait.hpp"
 
 namespace grasp {
 namespace {
 
-using link::testing::FakeDetector;
-using link::testing::wait_until;
+using grasp::testing::FakeDetector;
+using grasp::testing::wait_until;
 
 const std::vector<std::uint8_t> kPsk(32, 0x4d);
 constexpr std::int64_t kTickUs = 20'000;  // 50 Hz loop
 
-proto::TaskMsg test_task() { return link::testing::red_objects_top_shelf_task(11); }
+proto::TaskMsg test_task() { return grasp::testing::red_objects_top_shelf_task(11); }
 
-std::unique_ptr<host_link::Server> start_host(std::uint16_t port, std::shared_ptr<link::testing::Gate> gate = nullptr) {
+std::unique_ptr<host_link::Server> start_host(std::uint16_t port,
+                                              std::shared_ptr<grasp::testing::Gate> gate = nullptr) {
   host_link::ServerConfig cfg;
   cfg.bind_address = "127.0.0.1";
   cfg.port = port;
@@ -176,7 +176,7 @@ TEST(LinkFsm, HostKilledMidApproachHoldsWithinOneTickThenRestartResumes) {
 // inference: only the detection age can stop the arm, and it must at the first tick past stale_after.
 TEST(LinkFsm, SilentInferenceHoldsAtTheFirstTickPastStaleAfter) {
   std::atomic<std::int64_t> clock{1'000'000};
-  auto gate = std::make_shared<link::testing::Gate>();
+  auto gate = std::make_shared<grasp::testing::Gate>();
   auto host = start_host(0, gate);
   ASSERT_TRUE(host);
   // A miss limit far beyond the test's virtual time: the link never counts as lost here.

@@ -2,9 +2,9 @@
 
 #include <string>
 
-#include "../hal/temp_dir.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/hal/replay_camera.hpp"
+#include "grasp/testing/temp_dir.hpp"
 
 using namespace grasp::app;
 
@@ -50,7 +50,7 @@ TEST(Cyclictest, OutputWithoutAHistogramIsAnError) {
 }
 
 TEST(BenchLoop, HistogramPngIsWrittenAndDecodable) {
-  grasp::hal::testing::TempDir d;
+  grasp::testing::TempDir d;
   std::vector<std::uint64_t> a(1000, 0), b(1000, 0);
   a[40] = 1000;
   a[300] = 3;

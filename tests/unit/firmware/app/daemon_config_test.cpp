@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../hal/temp_dir.hpp"
 #include "grasp/app/daemon.hpp"
+#include "grasp/testing/temp_dir.hpp"
 
 using grasp::app::DaemonConfigLoad;
 using grasp::app::load_daemon_config;
@@ -39,7 +39,7 @@ class DaemonConfigTest : public ::testing::Test {
     return p;
   }
 
-  grasp::hal::testing::TempDir dir_;
+  grasp::testing::TempDir dir_;
   std::filesystem::path psk_;
   RunOptions opts_;
 };

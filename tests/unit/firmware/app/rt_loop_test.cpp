@@ -5,9 +5,9 @@
 #include <thread>
 #include <vector>
 
-#include "../hal/temp_dir.hpp"
 #include "grasp/app/rt_loop.hpp"
 #include "grasp/hal/clock.hpp"
+#include "grasp/testing/temp_dir.hpp"
 
 using namespace grasp::app;
 using grasp::hal::LockstepClock;
@@ -151,9 +151,9 @@ TEST(LoopConfig, ValidationNamesTheKeyAndRange) {
 }
 
 TEST(Realtime, KernelDetectionReadsTheSysfsFlag) {
-  grasp::hal::testing::TempDir d;
-  grasp::hal::testing::touch(d.path() / "rt1", "1\n");
-  grasp::hal::testing::touch(d.path() / "rt0", "0\n");
+  grasp::testing::TempDir d;
+  grasp::testing::touch(d.path() / "rt1", "1\n");
+  grasp::testing::touch(d.path() / "rt0", "0\n");
   EXPECT_TRUE(kernel_is_realtime((d.path() / "rt1").string()));
   EXPECT_FALSE(kernel_is_realtime((d.path() / "rt0").string()));
   EXPECT_FALSE(kernel_is_realtime((d.path() / "absent").string()));

@@ -4,11 +4,11 @@
 
 #include "grasp/hal/jpeg.hpp"
 #include "grasp/hal/replay_camera.hpp"
-#include "temp_dir.hpp"
+#include "grasp/testing/temp_dir.hpp"
 
 using namespace grasp::hal;
 using grasp::ErrorCode;
-using grasp::hal::testing::TempDir;
+using grasp::testing::TempDir;
 namespace fs = std::filesystem;
 
 namespace {

@@ -3,13 +3,13 @@
 #include <array>
 
 #include "grasp/hal/sysfs_pwm.hpp"
-#include "temp_dir.hpp"
+#include "grasp/testing/temp_dir.hpp"
 
 using namespace grasp::hal;
 using grasp::ErrorCode;
-using grasp::hal::testing::read_text;
-using grasp::hal::testing::TempDir;
-using grasp::hal::testing::touch;
+using grasp::testing::read_text;
+using grasp::testing::TempDir;
+using grasp::testing::touch;
 namespace fs = std::filesystem;
 
 namespace {

@@ -5,15 +5,17 @@
 #include <array>
 #include <atomic>
 
-#include "fake_host.hpp"
-#include "test_task.hpp"
-#include "wait.hpp"
+#include "grasp/session/handshake.hpp"
+#include "grasp/testing/blocking_peer.hpp"
+#include "grasp/testing/test_task.hpp"
+#include "grasp/testing/wait.hpp"
 
 namespace grasp::link {
 namespace {
 
-using testing::FakeHost;
-using testing::wait_until;
+using grasp::testing::BlockingPeer;
+using grasp::testing::Listen;
+using grasp::testing::wait_until;
 
 const std::vector<std::uint8_t> kPsk(32, 0x5a);
 const std::vector<std::uint8_t> kJpeg = {0xFF, 0xD8, 0xFF, 0xE0, 1, 2, 3, 4, 0xFF, 0xD9};
@@ -44,22 +46,22 @@ TEST(LinkClient, ConfigValidationNamesTheKey) {
 }
 
 TEST(LinkClient, HandshakeBringsLinkUpAndTaskReachesTheMailbox) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   ASSERT_TRUE(host.bound());
   auto client = Client::create(test_config(host.port())).value();
   EXPECT_FALSE(client->status().up);
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   EXPECT_EQ(host.hello().robot_name, "pi-test");
   EXPECT_EQ(host.hello().role, proto::Role::kFirmware);
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   // The client offered F16 tags; this host (like one that predates them) did not take the
-  // offer, so the session stays on HMAC-SHA256, which FakeHost's codec checks frame by frame.
+  // offer, so the session stays on HMAC-SHA256, which the peer's codec checks frame by frame.
   EXPECT_TRUE(session::has_capability(host.hello().capabilities, session::kCapabilityTagPoly1305));
   EXPECT_EQ(client->status().tag, proto::TagAlgorithm::kHmacSha256);
 
-  const proto::TaskMsg task = testing::red_objects_top_shelf_task(7);
+  const proto::TaskMsg task = grasp::testing::red_objects_top_shelf_task(7);
   ASSERT_TRUE(host.send(task));
   ASSERT_TRUE(wait_until([&] { return client->tasks().refresh(); }));
   EXPECT_EQ(client->tasks().latest().generation, 1u);
@@ -69,11 +71,11 @@ TEST(LinkClient, HandshakeBringsLinkUpAndTaskReachesTheMailbox) {
 }
 
 TEST(LinkClient, DetectionsCarryTheCaptureTimeOfTheFrameTheyAnswer) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port())).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
 
   ASSERT_TRUE(client->submit_frame(CameraId::kEffector, 123'456, 640, 480, kJpeg));
@@ -104,19 +106,19 @@ TEST(LinkClient, DetectionsCarryTheCaptureTimeOfTheFrameTheyAnswer) {
 }
 
 TEST(LinkClient, FramesAreRefusedWhileTheLinkIsDown) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port())).value();
   EXPECT_FALSE(client->submit_frame(CameraId::kShelf, 1, 640, 480, kJpeg));
   EXPECT_EQ(client->stats().frames_submitted, 0u);
 }
 
 TEST(LinkClient, NewestFrameWinsWhileTheSocketIsBusy) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   // A long heartbeat period: this host does not answer heartbeats while the test floods it.
   auto client = Client::create(test_config(host.port(), kPsk, 5'000)).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   // 2 MB frames into a host that does not read: the socket buffers fill, the link thread stays
   // busy writing, and every later submit overwrites the unsent one. The producer never blocks.
@@ -145,11 +147,11 @@ TEST(LinkClient, NewestFrameWinsWhileTheSocketIsBusy) {
 // the same camera (the host would answer a stale frame last), and every frame is either sent or
 // counted as dropped.
 TEST(LinkClient, DirectAndQueuedFramesKeepTheirOrderPerCamera) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port(), kPsk, 5'000)).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   // 256 KB frames: larger than a loopback socket takes at once, so some direct writes end
   // partial and the frames behind them go through the slots.
@@ -183,11 +185,11 @@ TEST(LinkClient, DirectAndQueuedFramesKeepTheirOrderPerCamera) {
 }
 
 TEST(LinkClient, SilentHostIsDeclaredLostAndTheClientReconnects) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port())).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   const std::int64_t last_rx = client->status().last_rx_us;
   // The fake host sends nothing: after 3 x 50 ms the link must go down...
@@ -196,17 +198,17 @@ TEST(LinkClient, SilentHostIsDeclaredLostAndTheClientReconnects) {
   EXPECT_EQ(client->status().last_rx_us, last_rx);
   // ...and come back by itself.
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   EXPECT_EQ(client->status().sessions, 2u);
 }
 
 TEST(LinkClient, HeartbeatsKeepTheLinkUp) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port(), kPsk, 100)).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(wait_until([&] { return client->status().up; }));
   // Answer 10 of the client's heartbeats (at its 100 ms rate, 1 s: far beyond the 300 ms limit).
   for (int i = 0; i < 10; ++i) {
@@ -219,7 +221,7 @@ TEST(LinkClient, HeartbeatsKeepTheLinkUp) {
 }
 
 TEST(LinkClient, TelemetryIsPendingUntilItGoesOutWithAHeartbeat) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port(), kPsk, 100)).value();
   EXPECT_FALSE(client->telemetry_pending());
   proto::TelemetryMsg tm;
@@ -228,13 +230,13 @@ TEST(LinkClient, TelemetryIsPendingUntilItGoesOutWithAHeartbeat) {
   EXPECT_TRUE(client->telemetry_pending());
   client->start();
   ASSERT_TRUE(host.accept());
-  ASSERT_TRUE(host.handshake());
+  ASSERT_TRUE(host.respond_handshake());
   ASSERT_TRUE(host.recv_type(proto::MessageType::kTelemetry, 2000));
   EXPECT_FALSE(client->telemetry_pending());
 }
 
 TEST(LinkClient, WrongKeyNeverBringsTheLinkUp) {
-  FakeHost host(std::vector<std::uint8_t>(32, 0x77));  // the host has another key
+  BlockingPeer host(std::vector<std::uint8_t>(32, 0x77), Listen{});  // the host has another key
   auto client = Client::create(test_config(host.port())).value();
   client->start();
   ASSERT_TRUE(host.accept());
@@ -253,18 +255,18 @@ TEST(LinkClient, WrongKeyNeverBringsTheLinkUp) {
 }
 
 TEST(LinkClient, ReplayedHelloAckIsRejected) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port())).value();
   client->start();
   ASSERT_TRUE(host.accept());
-  EXPECT_FALSE(host.handshake(/*echo_nonce=*/false, 500));
+  EXPECT_FALSE(host.respond_handshake(/*echo_nonce=*/false, 500));
   ASSERT_TRUE(wait_until([&] { return client->stats().handshake_failures >= 1; }));
   EXPECT_EQ(client->stats().sessions, 0u);
   EXPECT_FALSE(client->status().up);
 }
 
 TEST(LinkClient, SilentPeerDuringHandshakeTimesOut) {
-  FakeHost host(kPsk);
+  BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port())).value();
   client->start();
   ASSERT_TRUE(host.accept());
@@ -277,7 +279,7 @@ TEST(LinkClient, StopIsPromptEvenWhileConnecting) {
   // Nobody listens on this port: the client keeps backing off; stop() must still return.
   std::uint16_t port = 0;
   {
-    FakeHost probe(kPsk);
+    BlockingPeer probe(kPsk, Listen{});
     port = probe.port();
   }
   auto client = Client::create(test_config(port)).value();

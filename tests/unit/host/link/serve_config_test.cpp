@@ -2,11 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include "fake_detector.hpp"
 #include "grasp/host_link/operator_client.hpp"
-#include "raw_peer.hpp"
-#include "test_task.hpp"
-#include "wait.hpp"
+#include "grasp/testing/blocking_peer.hpp"
+#include "grasp/testing/fake_detector.hpp"
+#include "grasp/testing/test_task.hpp"
+#include "grasp/testing/wait.hpp"
 
 namespace grasp::host_link {
 namespace {
@@ -57,14 +57,14 @@ TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
   cfg.psk = psk;
   auto server =
       Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-        return std::unique_ptr<perception::Detector>(std::make_unique<link::testing::FakeDetector>(Box{}, nullptr));
+        return std::unique_ptr<perception::Detector>(std::make_unique<grasp::testing::FakeDetector>(Box{}, nullptr));
       }).value();
   ASSERT_TRUE(server->start().ok());
-  link::testing::RawPeer robot;
+  grasp::testing::BlockingPeer robot;
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-7"));
-  ASSERT_TRUE(link::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
+  ASSERT_TRUE(grasp::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
 
-  const proto::TaskMsg task = link::testing::red_objects_top_shelf_task(42, "sort");
+  const proto::TaskMsg task = grasp::testing::red_objects_top_shelf_task(42, "sort");
   OperatorOptions o;
   o.port = server->port();
   o.robot = "pi-7";

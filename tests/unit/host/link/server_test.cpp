@@ -5,18 +5,18 @@
 
 #include <gtest/gtest.h>
 
-#include "fake_detector.hpp"
 #include "grasp/perception/jpeg.hpp"
-#include "raw_peer.hpp"
-#include "wait.hpp"
+#include "grasp/testing/blocking_peer.hpp"
+#include "grasp/testing/fake_detector.hpp"
+#include "grasp/testing/wait.hpp"
 
 namespace grasp::host_link {
 namespace {
 
-using link::testing::FakeDetector;
-using link::testing::Gate;
-using link::testing::RawPeer;
-using link::testing::wait_until;
+using grasp::testing::BlockingPeer;
+using grasp::testing::FakeDetector;
+using grasp::testing::Gate;
+using grasp::testing::wait_until;
 
 const std::vector<std::uint8_t> kPsk(32, 0x33);
 constexpr Box kTopShelf{0.5, 0.17, 0.8, 0.3};
@@ -86,7 +86,7 @@ TEST(LinkServer, ConfigValidationNamesTheKey) {
 TEST(LinkServer, RobotReceivesTheDefaultTaskWhenItsSessionComesUp) {
   Fixture f;
   f.server->set_default_task(task_for("red objects", 5));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
   auto raw = robot.recv_type(proto::MessageType::kTask);
@@ -101,7 +101,7 @@ TEST(LinkServer, RobotReceivesTheDefaultTaskWhenItsSessionComesUp) {
 TEST(LinkServer, ShelfFrameGetsDetectionsSimilarityAndTimings) {
   Fixture f;
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
@@ -134,7 +134,7 @@ TEST(LinkServer, ShelfFrameGetsDetectionsSimilarityAndTimings) {
 TEST(LinkServer, ARobotOfferingPoly1305TagsGetsThemWithOneKeyPerDirection) {
   Fixture f;
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;
+  BlockingPeer robot;
   robot.offer_poly1305 = true;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
@@ -155,7 +155,7 @@ TEST(LinkServer, ARobotOfferingPoly1305TagsGetsThemWithOneKeyPerDirection) {
 TEST(LinkServer, ARobotThatDoesNotOfferPoly1305KeepsHmacTags) {
   Fixture f;
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;  // an older firmware: no "tag.chacha20-poly1305" in its Hello
+  BlockingPeer robot;  // an older firmware: no "tag.chacha20-poly1305" in its Hello
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
   EXPECT_EQ(robot.tag(), proto::TagAlgorithm::kHmacSha256);
@@ -174,7 +174,7 @@ TEST(LinkServer, NewestFrameWinsWhenInferenceIsSlowerThanTheFrameRate) {
   gate->close();
   Fixture f(gate);
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
@@ -199,7 +199,7 @@ TEST(LinkServer, AShelfFrameNeverDropsTheEffectorFrameWaitingForInference) {
   gate->close();
   Fixture f(gate);
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
   const auto jpeg = test_jpeg();
@@ -245,7 +245,7 @@ struct GatedFixture {
 };
 
 // Robot `r` sees `n` server heartbeats (answering each), i.e. the server's I/O for it is alive.
-bool heartbeats_flow(RawPeer& r, int n) {
+bool heartbeats_flow(BlockingPeer& r, int n) {
   for (int i = 0; i < n; ++i) {
     if (!r.recv_type(proto::MessageType::kHeartbeat, 2000)) return false;
     if (!r.send(proto::HeartbeatMsg{})) return false;
@@ -257,7 +257,7 @@ TEST(LinkServer, InlineInferenceCountsDropsAndKeepsHeartbeatsFlowingWhileTheDete
   auto gate = std::make_shared<Gate>();
   gate->close();
   GatedFixture f({gate}, /*io_threads=*/2);
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
   const auto jpeg = test_jpeg();
@@ -288,7 +288,7 @@ TEST(LinkServer, WithTheInlineSlotTakenAnotherRobotIsServedByItsWorkerAndHeartbe
   gate_a->close();
   gate_b->close();
   GatedFixture f({gate_a, gate_b}, /*io_threads=*/2);
-  RawPeer a, b, c;
+  BlockingPeer a, b, c;
   ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
   ASSERT_TRUE(a.recv_type(proto::MessageType::kTask));
   ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
@@ -322,7 +322,7 @@ TEST(LinkServer, WithOneIoThreadEveryFrameIsHandedToTheSessionWorker) {
   auto gate = std::make_shared<Gate>();
   gate->close();
   GatedFixture f({gate}, /*io_threads=*/1);
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
   const auto jpeg = test_jpeg();
@@ -339,7 +339,7 @@ TEST(LinkServer, WithOneIoThreadEveryFrameIsHandedToTheSessionWorker) {
 TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {
   Fixture f;
   f.server->set_default_task(task_for("red objects"));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk));
   ASSERT_TRUE(robot.handshake("pi-1"));
   auto jpeg = test_jpeg();
@@ -358,7 +358,7 @@ TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {
 
 TEST(LinkServer, SessionsAreIsolatedEachDetectsItsOwnQueries) {
   Fixture f;
-  RawPeer a, b;
+  BlockingPeer a, b;
   ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
   ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
   ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 2; }));
@@ -381,7 +381,7 @@ TEST(LinkServer, SessionsAreIsolatedEachDetectsItsOwnQueries) {
 
 TEST(LinkServer, OperatorTaskReachesTheNamedRobotAndAnUnknownRobotIsNotFound) {
   Fixture f;
-  RawPeer robot, op, op2;
+  BlockingPeer robot, op, op2;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(op.connect(f.server->port(), kPsk) && op.handshake("pi-1", /*as_operator=*/true));
   ASSERT_TRUE(op.send(task_for("green objects", 9)));
@@ -403,11 +403,11 @@ TEST(LinkServer, OperatorTaskReachesTheNamedRobotAndAnUnknownRobotIsNotFound) {
 
 TEST(LinkServer, ReconnectingRobotReplacesItsOldSessionAndGetsItsTaskAgain) {
   Fixture f;
-  RawPeer first;
+  BlockingPeer first;
   ASSERT_TRUE(first.connect(f.server->port(), kPsk) && first.handshake("pi-1"));
   ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 1; }));
   ASSERT_TRUE(f.server->send_task("pi-1", task_for("red objects", 3)).get().ok());
-  RawPeer second;
+  BlockingPeer second;
   ASSERT_TRUE(second.connect(f.server->port(), kPsk) && second.handshake("pi-1"));
   auto t = second.recv_type(proto::MessageType::kTask);
   ASSERT_TRUE(t);
@@ -418,7 +418,7 @@ TEST(LinkServer, ReconnectingRobotReplacesItsOldSessionAndGetsItsTaskAgain) {
 
 TEST(LinkServer, TelemetryStateIsTrackedPerSession) {
   Fixture f;
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   proto::TelemetryMsg tm;
   tm.fsm_state = "APPROACH";
@@ -466,7 +466,7 @@ TEST(LinkServer, ObserverSeesEachAnsweredFrameWithItsReplyAndEveryTelemetry) {
   auto obs = std::make_shared<RecordingObserver>();
   Fixture f(nullptr, {}, obs);
   f.server->set_default_task(task_for("red objects", 9));
-  RawPeer robot;
+  BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-7"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
   const auto jpeg = test_jpeg();
@@ -496,7 +496,7 @@ TEST(LinkServer, ObserverSeesEachAnsweredFrameWithItsReplyAndEveryTelemetry) {
 
 TEST(LinkServer, StopClosesEverySessionAndFreesThem) {
   Fixture f;
-  RawPeer a, b;
+  BlockingPeer a, b;
   ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
   ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
   ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 2; }));

@@ -6,12 +6,12 @@
 #include <fstream>
 
 #include "grasp/perception/jpeg.hpp"
-#include "test_task.hpp"
+#include "grasp/testing/test_task.hpp"
 
 namespace grasp::host_report {
 namespace {
 
-GoalState red_on_top() { return link::testing::red_objects_top_shelf_task(3).goal; }
+GoalState red_on_top() { return grasp::testing::red_objects_top_shelf_task(3).goal; }
 
 std::vector<std::uint8_t> jpeg(int w = 64, int h = 48) {
   perception::RgbImage img;

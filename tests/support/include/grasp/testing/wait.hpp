@@ -4,7 +4,7 @@
 #include <chrono>
 #include <thread>
 
-namespace grasp::link::testing {
+namespace grasp::testing {
 
 template <typename Pred>
 bool wait_until(Pred pred, int timeout_ms = 5000) {
@@ -16,4 +16,4 @@ bool wait_until(Pred pred, int timeout_ms = 5000) {
   return true;
 }
 
-}  // namespace grasp::link::testing
+}  // namespace grasp::testing

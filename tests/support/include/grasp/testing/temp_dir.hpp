@@ -1,17 +1,18 @@
 #pragma once
+// A per-test temporary directory and two one-line file helpers.
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
-namespace grasp::hal::testing {
+namespace grasp::testing {
 
 // A fresh directory under the system temp dir, removed at the end of the test.
 class TempDir {
  public:
   TempDir() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "grasp-hal-XXXXXX").string();
+    std::string tmpl = (std::filesystem::temp_directory_path() / "grasp-test-XXXXXX").string();
     path_ = ::mkdtemp(tmpl.data());
   }
   ~TempDir() {
@@ -32,4 +33,4 @@ inline std::string read_text(const std::filesystem::path& p) {
 }
 inline void touch(const std::filesystem::path& p, const std::string& content = "") { std::ofstream(p) << content; }
 
-}  // namespace grasp::hal::testing
+}  // namespace grasp::testing

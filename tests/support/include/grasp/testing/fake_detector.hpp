@@ -8,7 +8,7 @@
 
 #include "grasp/perception/detector.hpp"
 
-namespace grasp::link::testing {
+namespace grasp::testing {
 
 struct Gate {
   std::mutex mu;
@@ -55,4 +55,4 @@ class FakeDetector final : public perception::Detector {
   std::shared_ptr<Gate> gate_;
 };
 
-}  // namespace grasp::link::testing
+}  // namespace grasp::testing

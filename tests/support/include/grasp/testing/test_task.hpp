@@ -8,7 +8,7 @@
 #include "grasp/proto/goal.hpp"
 #include "grasp/proto/messages.hpp"
 
-namespace grasp::link::testing {
+namespace grasp::testing {
 
 inline proto::TaskMsg red_objects_top_shelf_task(std::uint32_t task_id,
                                                  std::string instruction = "put the red objects on the top shelf") {
@@ -25,4 +25,4 @@ inline proto::TaskMsg red_objects_top_shelf_task(std::uint32_t task_id,
   return t;
 }
 
-}  // namespace grasp::link::testing
+}  // namespace grasp::testing

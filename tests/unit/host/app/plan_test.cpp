@@ -1,0 +1,114 @@
+// grasp-host plan: the goal state in words or as JSON, the picture, and its config errors.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "grasp/proto/goal.hpp"
+#include "grasp/testing/temp_dir.hpp"
+#include "run_cli.hpp"
+
+namespace grasp::host {
+namespace {
+
+using grasp::testing::run_grasp_host;
+using grasp::testing::TempDir;
+using grasp::testing::touch;
+
+constexpr const char* kInstruction = "put the blue objects on the top shelf";
+
+// The LLM planner reads these; the tests must not depend on the caller's shell.
+class Plan : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (const char* v : {"OPENAI_API_KEY", "GRASP_LLM_URL", "GRASP_LLM_MODEL"}) ::unsetenv(v);
+  }
+  TempDir dir_;
+};
+
+TEST_F(Plan, JsonPrintsOnlyAGoalStateThatReadsBack) {
+  const auto r = run_grasp_host({"plan", kInstruction, "--json"});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_EQ(r.err, "");
+  const auto j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << r.out;
+  ASSERT_TRUE(j.is_object());
+  EXPECT_TRUE(j.contains("instruction") && j.contains("workspace") && j.contains("groups")) << j.dump();
+  auto goal = goal_state_from_json(j);
+  ASSERT_TRUE(goal.ok()) << goal.error().message;
+  EXPECT_EQ(goal->instruction, kInstruction);
+  ASSERT_EQ(goal->groups.size(), 1u);
+  EXPECT_EQ(goal->groups[0].query, "blue objects");
+  EXPECT_EQ(goal->groups[0].region.name, "top shelf");
+  EXPECT_FALSE(goal->groups[0].region.boxes.empty());
+}
+
+TEST_F(Plan, WordsNameThePlannerTheQueriesAndTheRegions) {
+  const auto r = run_grasp_host({"plan", kInstruction});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_NE(r.out.find("planner: rules"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("detector queries: \"blue objects\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("top shelf"), std::string::npos) << r.out;
+}
+
+TEST_F(Plan, PngWritesTheGoalPicture) {
+  const auto png = dir_.path() / "goal.png";
+  const auto r = run_grasp_host({"plan", kInstruction, "--png", png.string()});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_NE(r.out.find("picture: " + png.string()), std::string::npos) << r.out;
+  std::ifstream in(png, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, sizeof magic);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+}
+
+TEST_F(Plan, MissingConfigFileIsAUsageErrorNamingThePath) {
+  const auto path = (dir_.path() / "absent.json").string();
+  const auto r = run_grasp_host({"plan", kInstruction, "--config", path});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("grasp-host plan: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+TEST_F(Plan, ConfigThatIsNotJsonIsAUsageError) {
+  const auto path = dir_.path() / "broken.json";
+  touch(path, "{\"workspace\": ");
+  const auto r = run_grasp_host({"plan", kInstruction, "--config", path.string()});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find(path.string()), std::string::npos) << r.err;
+}
+
+TEST_F(Plan, ConfigWithAnUnknownKeyIsAUsageErrorNamingTheKey) {
+  const auto path = dir_.path() / "typo.json";
+  touch(path, R"({"wokrspace": {}})");
+  const auto r = run_grasp_host({"plan", kInstruction, "--config", path.string()});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("wokrspace"), std::string::npos) << r.err;
+}
+
+TEST_F(Plan, LlmWithoutAKeyForOpenAiIsAUsageError) {
+  const auto r = run_grasp_host({"plan", kInstruction, "--planner", "llm"});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("OPENAI_API_KEY is not set"), std::string::npos) << r.err;
+}
+
+TEST_F(Plan, MissingBackgroundIsAUsageErrorNamingTheFlag) {
+  const auto r = run_grasp_host({"plan", kInstruction, "--png", (dir_.path() / "g.png").string(), "--background",
+                                 (dir_.path() / "absent.jpg").string()});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("--background"), std::string::npos) << r.err;
+}
+
+TEST_F(Plan, InstructionWithoutObjectsIsARuntimeError) {
+  const auto r = run_grasp_host({"plan", "hello"});
+  EXPECT_EQ(r.exit_code, kExitError);
+  EXPECT_NE(r.err.find("grasp-host plan: "), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+}  // namespace
+}  // namespace grasp::host
