@@ -13,7 +13,8 @@ namespace grasp::testing {
 
 class ChildProcess {
  public:
-  // Starts argv[0] with the arguments; stdout and stderr go to `log` (truncated first).
+  // Starts the program at path argv[0] (PATH is not searched) with the arguments; stdin is
+  // /dev/null, stdout and stderr go to `log` (truncated first). started() says whether it ran.
   ChildProcess(const std::vector<std::string>& argv, std::filesystem::path log);
   ~ChildProcess();
   ChildProcess(const ChildProcess&) = delete;
