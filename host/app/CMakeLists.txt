@@ -1,18 +1,22 @@
-# grasp-host: the CLI verbs (detect, plan, serve, task) over perception, planner, render, the link
-# server and the task report.
-add_executable(grasp-host
-  main.cpp
+# grasp-host: the CLI verbs (one cmd_<verb>.cpp each) in grasp_host_cli, which the executable and
+# the host/app tests link; main.cpp only calls run_cli() (cli.hpp).
+add_library(grasp_host_cli STATIC
+  cli.cpp
   cmd_detect.cpp
   cmd_plan.cpp
   cmd_serve.cpp
-  cmd_task.cpp
-)
-target_compile_definitions(grasp-host PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(grasp-host PRIVATE CLI11::CLI11 grasp_proto Threads::Threads)
-target_link_libraries(grasp-host PRIVATE grasp_planner grasp_render)
-# grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
-target_link_libraries(grasp-host PRIVATE grasp_perception grasp_render grasp::opencv)
+  cmd_task.cpp)
+target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(grasp_host_cli PUBLIC CLI11::CLI11 grasp_proto Threads::Threads)
+target_link_libraries(grasp_host_cli PUBLIC grasp_planner grasp_render)  # plan
+# detect: grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
+target_link_libraries(grasp_host_cli PUBLIC grasp_perception grasp_render grasp::opencv)
 if(TARGET grasp_gdino)
-  target_link_libraries(grasp-host PRIVATE grasp_gdino)
+  target_link_libraries(grasp_host_cli PUBLIC grasp_gdino)
 endif()
-target_link_libraries(grasp-host PRIVATE grasp_host_link grasp_host_report spdlog::spdlog)
+# serve and task: the link server and the operator client.
+target_link_libraries(grasp_host_cli PUBLIC grasp_host_link grasp_host_report spdlog::spdlog)
+
+add_executable(grasp-host main.cpp)
+target_link_libraries(grasp-host PRIVATE grasp_host_cli)
