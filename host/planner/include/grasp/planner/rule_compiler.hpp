@@ -1,18 +1,7 @@
 #pragma once
 // The embedded rule compiler: instruction -> goal state, offline and deterministic.
-// A tokenizer over a fixed lexicon feeds a small recursive-descent parser:
-//
-//   instruction := [header] clause { separator clause }
-//   header      := sort-verb targets [by colour|material|...] (":" | ",")   -- supplies the
-//                  noun for noun-less groups later ("sort the cups by colour: red on top, ...")
-//   clause      := [verb] targets [go|should be|...] places
-//                | places [","] [verb] targets
-//   targets     := np { (and | or | ",") np } [ (except | but not | other than) np { ... } ]
-//   np          := [det] { [non] modifier } [noun] [made of material | that are [not] modifier...]
-//                | the rest [of np] | everything [else] | the other/remaining np
-//   places      := place { (and | ",") place }
-//   place       := [prep] [the] ( shelf-ref [[on the] side] | side [of the shelf-ref]
-//                                | corner | half [of the shelf-ref] )
+// Two pure passes: rule_parser.hpp reads the words into clauses (object phrases,
+// destinations; the grammar is there), and the lowering maps them onto the workspace.
 //
 // Each noun phrase becomes one group whose query is a natural detector phrase
 // ("small red plastic cups"); "red and blue cups" becomes two groups. Anything the lexicon
