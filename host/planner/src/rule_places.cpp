@@ -1,6 +1,7 @@
 // The rule parser: destinations ("on the left side of the bottom two shelves") and shelf
 // references. Shelves stay words (ShelfTerm); rule_lowering.cpp maps them onto the workspace.
 #include <string>
+#include <utility>
 
 #include "rule_grammar.hpp"
 

@@ -2,3 +2,4 @@ grasp_add_test(planner_compiler_test SOURCES compiler_test.cpp LIBS grasp_planne
 grasp_add_test(planner_workspace_test SOURCES workspace_test.cpp LIBS grasp_planner)
 grasp_add_test(planner_validate_test SOURCES validate_test.cpp LIBS grasp_planner)
 grasp_add_test(planner_llm_test SOURCES llm_test.cpp LIBS grasp_planner)
+grasp_add_test(planner_rule_parser_test SOURCES rule_parser_test.cpp LIBS grasp_planner)

@@ -23,7 +23,7 @@ struct CompilerOptions {
 Result<GoalState> compile_instruction(std::string_view instruction, const WorkspaceLayout& layout,
                                       const CompilerOptions& options = {});
 
-// The built-in vocabulary by kind, for the README and for the LLM's system prompt.
+// The built-in vocabulary by kind (the word lists of src/lexicon.cpp, canonical forms).
 struct Vocabulary {
   std::vector<std::string> colours, materials, shapes, sizes, categories;
 };
