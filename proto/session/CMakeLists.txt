@@ -4,7 +4,8 @@
 add_library(grasp_proto_session
   src/backoff.cpp
   src/handshake.cpp
-  src/json_fields.cpp
+  src/json_reader.cpp
+  src/psk.cpp
 )
 add_library(grasp::proto_session ALIAS grasp_proto_session)
 target_include_directories(grasp_proto_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
