@@ -3,4 +3,4 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(grasp_calib src/homography.cpp src/place_slots.cpp)
 target_include_directories(grasp_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_calib PUBLIC grasp_proto Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(grasp_calib PUBLIC grasp_proto grasp_proto_session Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -13,6 +13,6 @@ add_library(grasp_control
   src/config.cpp
 )
 target_include_directories(grasp_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_control PUBLIC grasp_proto Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(grasp_control PUBLIC grasp_proto grasp_proto_session Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(grasp_control PUBLIC
   GRASP_CONTROL_DEFAULT_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/default_config.json")

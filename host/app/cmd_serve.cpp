@@ -21,7 +21,7 @@
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/gdino.hpp"
 #include "grasp/planner/planner.hpp"
-#include "grasp/session/json_fields.hpp"
+#include "grasp/session/psk.hpp"
 
 namespace grasp::host {
 namespace {
@@ -112,14 +112,14 @@ int run_serve(const ServeArgs& a) {
   if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
   if (a.allow_unsigned) cfg.server.allow_unsigned = true;
   if (!a.psk_file.empty()) {
-    auto psk = session::resolve_psk("--psk-file", "", a.psk_file);
+    auto psk = session::psk_from_file("--psk-file", a.psk_file);
     if (!psk) {
       std::cerr << "grasp-host serve: " << psk.error().message << '\n';
       return kExitUsage;
     }
     cfg.server.psk = std::move(*psk);
   } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
-    auto psk = session::resolve_psk("GRASP_LINK_PSK", env, "");
+    auto psk = session::psk_from_hex("GRASP_LINK_PSK", env);
     if (!psk) {
       std::cerr << "grasp-host serve: " << psk.error().message << '\n';
       return kExitUsage;

@@ -15,7 +15,7 @@
 #include "grasp/host_link/operator_client.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/planner/planner.hpp"
-#include "grasp/session/json_fields.hpp"
+#include "grasp/session/psk.hpp"
 
 namespace grasp::host {
 namespace {
@@ -49,8 +49,8 @@ int run_task(const TaskArgs& a) {
   o.timeout_ms = a.timeout_ms;
   const char* env = std::getenv("GRASP_LINK_PSK");
   if (!a.psk_file.empty() || (env != nullptr && *env != '\0')) {
-    auto psk = a.psk_file.empty() ? session::resolve_psk("GRASP_LINK_PSK", env, "")
-                                  : session::resolve_psk("--psk-file", "", a.psk_file);
+    auto psk = a.psk_file.empty() ? session::psk_from_hex("GRASP_LINK_PSK", env)
+                                  : session::psk_from_file("--psk-file", a.psk_file);
     if (!psk) {
       std::cerr << "grasp-host task: " << psk.error().message << '\n';
       return kExitUsage;

@@ -1,191 +1,73 @@
 #include "grasp/app/config.hpp"
 
-#include <initializer_list>
-#include <set>
-
 #include <nlohmann/json.hpp>
+
+#include "grasp/session/json_reader.hpp"
 
 namespace grasp::app {
 
 using nlohmann::json;
+using session::JsonSection;
 
 namespace {
 
-std::string fmt_num(double v) {
-  std::string s = std::to_string(v);
-  if (s.find('.') != std::string::npos) {
-    while (!s.empty() && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-  }
-  return s;
-}
-
-// Walks one JSON object, checking types and ranges; the first problem wins.
-class Section {
- public:
-  Section(const json& j, std::string path, std::initializer_list<const char*> known, Status& status)
-      : j_(j), path_(std::move(path)), status_(status) {
-    if (!status_) return;
-    if (!j_.is_object()) {
-      fail(path_.empty() ? "config" : path_, "must be an object");
-      return;
-    }
-    std::set<std::string> k(known.begin(), known.end());
-    for (const auto& [key, _] : j_.items()) {
-      if (!k.count(key)) {
-        fail(key_path(key), "unknown key");
-        return;
-      }
-    }
-  }
-
-  std::string key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  bool has(const char* key) const { return status_ && j_.contains(key); }
-  const json& at(const char* key) const { return j_.at(key); }
-
-  void number(const char* key, double& out, double lo, double hi) {
-    if (!has(key)) return;
-    const json& v = j_.at(key);
-    if (!v.is_number()) return fail(key_path(key), "must be a number in [" + fmt_num(lo) + ", " + fmt_num(hi) + "]");
-    const double d = v.get<double>();
-    if (!(d >= lo && d <= hi)) {
-      return fail(key_path(key), "must be in [" + fmt_num(lo) + ", " + fmt_num(hi) + "], got " + fmt_num(d));
-    }
-    out = d;
-  }
-  template <typename Int>
-  void integer(const char* key, Int& out, long long lo, long long hi) {
-    if (!has(key)) return;
-    const json& v = j_.at(key);
-    if (!v.is_number_integer()) {
-      return fail(key_path(key), "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-    const long long d = v.get<long long>();
-    if (d < lo || d > hi) {
-      return fail(key_path(key),
-                  "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(d));
-    }
-    out = static_cast<Int>(d);
-  }
-  void boolean(const char* key, bool& out) {
-    if (!has(key)) return;
-    if (!j_.at(key).is_boolean()) return fail(key_path(key), "must be true or false");
-    out = j_.at(key).get<bool>();
-  }
-  void string(const char* key, std::string& out, std::size_t max_len = 4096) {
-    if (!has(key)) return;
-    if (!j_.at(key).is_string()) return fail(key_path(key), "must be a string");
-    out = j_.at(key).get<std::string>();
-    if (out.size() > max_len) fail(key_path(key), "must be at most " + std::to_string(max_len) + " characters");
-  }
-  template <typename E>
-  void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
-    if (!has(key)) return;
-    std::string allowed;
-    for (const auto& [name, _] : options) allowed += (allowed.empty() ? "" : ", ") + std::string(name);
-    const json& v = j_.at(key);
-    if (v.is_string()) {
-      for (const auto& [name, value] : options) {
-        if (v.get<std::string>() == name) {
-          out = value;
-          return;
-        }
-      }
-    }
-    fail(key_path(key), "must be one of " + allowed + ", got " + v.dump());
-  }
-  void fail(const std::string& where, const std::string& what) {
-    if (status_) status_ = make_error(ErrorCode::kInvalidArgument, where + ": " + what);
-  }
-
- private:
-  const json& j_;
-  std::string path_;
-  Status& status_;
-};
-
-void parse_camera(const json& j, const std::string& path, CameraSettings& cam, Status& st) {
-  Section s(j, path, {"backend", "camera_id", "replay_dir", "width", "height", "fps", "format", "rotate_180"}, st);
+void parse_camera(const JsonSection& parent, std::string_view key, CameraSettings& cam) {
+  JsonSection s =
+      parent.section(key, {"backend", "camera_id", "replay_dir", "width", "height", "fps", "format", "rotate_180"});
   s.choice<CameraBackend>("backend", cam.backend,
                           {{"sim", CameraBackend::kSim},
                            {"libcamera", CameraBackend::kLibcamera},
                            {"replay", CameraBackend::kReplay},
-                           {"none", CameraBackend::kNone}});
-  s.string("camera_id", cam.camera_id);
-  s.string("replay_dir", cam.replay_dir);
-  s.integer("width", cam.capture.width, 64, 4096);
-  s.integer("height", cam.capture.height, 48, 3072);
-  s.number("fps", cam.capture.fps, 1, 120);
-  s.choice<hal::PixelFormat>("format", cam.capture.format,
-                             {{"yuv420", hal::PixelFormat::kYuv420},
-                              {"rgb24", hal::PixelFormat::kRgb24},
-                              {"bgr24", hal::PixelFormat::kBgr24}});
-  s.boolean("rotate_180", cam.rotate_180);
-  if (st && cam.backend == CameraBackend::kReplay && cam.replay_dir.empty()) {
-    s.fail(path + ".replay_dir", "required when backend is \"replay\"");
+                           {"none", CameraBackend::kNone}})
+      .string("camera_id", 4096, cam.camera_id)
+      .string("replay_dir", 4096, cam.replay_dir)
+      .integer("width", 64, 4096, cam.capture.width)
+      .integer("height", 48, 3072, cam.capture.height)
+      .number("fps", 1, 120, cam.capture.fps)
+      .choice<hal::PixelFormat>("format", cam.capture.format,
+                                {{"yuv420", hal::PixelFormat::kYuv420},
+                                 {"rgb24", hal::PixelFormat::kRgb24},
+                                 {"bgr24", hal::PixelFormat::kBgr24}})
+      .boolean("rotate_180", cam.rotate_180);
+  if (s.ok() && parent.has(key) && cam.backend == CameraBackend::kReplay && cam.replay_dir.empty()) {
+    s.fail("replay_dir", "required when backend is \"replay\"");
   }
 }
 
-void parse_servo(const json& j, ServoSettings& sv, Status& st) {
-  Section s(j, "servo", {"backend", "gpiod", "sysfs_pwm", "pca9685"}, st);
+void parse_servo(const JsonSection& root, ServoSettings& sv) {
+  JsonSection s = root.section("servo", {"backend", "gpiod", "sysfs_pwm", "pca9685"});
   s.choice<ServoBackend>("backend", sv.backend,
                          {{"sim", ServoBackend::kSim},
                           {"gpiod", ServoBackend::kGpiod},
                           {"sysfs_pwm", ServoBackend::kSysfsPwm},
                           {"pca9685", ServoBackend::kPca9685}});
-  if (s.has("gpiod")) {
-    Section g(s.at("gpiod"), "servo.gpiod", {"chip", "lines", "rt_priority"}, st);
-    g.string("chip", sv.gpiod_chip, 255);
-    g.integer("rt_priority", sv.gpiod_rt_priority, 1, 99);
-    if (g.has("lines")) {
-      const json& l = s.at("gpiod").at("lines");
-      if (!l.is_array() || l.empty() || l.size() > 16) {
-        g.fail("servo.gpiod.lines", "must be an array of 1..16 GPIO line numbers in [0, 511]");
-      } else {
-        sv.gpiod_lines.clear();
-        for (std::size_t i = 0; i < l.size(); ++i) {
-          if (!l[i].is_number_integer() || l[i].get<long long>() < 0 || l[i].get<long long>() > 511) {
-            g.fail("servo.gpiod.lines[" + std::to_string(i) + "]",
-                   "must be an integer in [0, 511], got " + l[i].dump());
-            break;
-          }
-          sv.gpiod_lines.push_back(l[i].get<unsigned>());
-        }
+  s.section("gpiod", {"chip", "lines", "rt_priority"})
+      .string("chip", 255, sv.gpiod_chip)
+      .integer("rt_priority", 1, 99, sv.gpiod_rt_priority)
+      .integers<unsigned>("lines", 1, 16, 0, 511, sv.gpiod_lines);
+  JsonSection p = s.section("sysfs_pwm", {"root", "channels"});
+  p.string("root", 4096, sv.sysfs_root);
+  if (const json* c = p.array("channels", 1, 16, "[chip, channel] pairs")) {
+    std::vector<hal::SysfsPwmChannel> channels;
+    for (std::size_t i = 0; i < c->size(); ++i) {
+      const std::string pi = p.path("channels") + "[" + std::to_string(i) + "]";
+      const json& e = (*c)[i];
+      if (!e.is_array() || e.size() != 2) {
+        p.fail_at(pi, "must be [chip, channel], got " + session::show_json(e));
+        break;
       }
+      std::int64_t chip = 0, channel = 0;
+      if (!p.integer_value(e[0], pi + "[0]", 0, 63, chip) || !p.integer_value(e[1], pi + "[1]", 0, 63, channel)) break;
+      channels.push_back({static_cast<unsigned>(chip), static_cast<unsigned>(channel)});
     }
+    if (p.ok()) sv.sysfs_channels = std::move(channels);
   }
-  if (s.has("sysfs_pwm")) {
-    Section p(s.at("sysfs_pwm"), "servo.sysfs_pwm", {"root", "channels"}, st);
-    p.string("root", sv.sysfs_root);
-    if (p.has("channels")) {
-      const json& c = s.at("sysfs_pwm").at("channels");
-      if (!c.is_array() || c.empty() || c.size() > 16) {
-        p.fail("servo.sysfs_pwm.channels", "must be an array of 1..16 [chip, channel] pairs");
-      } else {
-        sv.sysfs_channels.clear();
-        for (std::size_t i = 0; i < c.size(); ++i) {
-          const json& e = c[i];
-          const bool ok = e.is_array() && e.size() == 2 && e[0].is_number_integer() && e[1].is_number_integer() &&
-                          e[0].get<long long>() >= 0 && e[0].get<long long>() <= 63 && e[1].get<long long>() >= 0 &&
-                          e[1].get<long long>() <= 63;
-          if (!ok) {
-            p.fail("servo.sysfs_pwm.channels[" + std::to_string(i) + "]",
-                   "must be [chip, channel] with both in [0, 63], got " + e.dump());
-            break;
-          }
-          sv.sysfs_channels.push_back({e[0].get<unsigned>(), e[1].get<unsigned>()});
-        }
-      }
-    }
-  }
-  if (s.has("pca9685")) {
-    Section p(s.at("pca9685"), "servo.pca9685", {"bus", "address", "osc_hz", "pwm_hz", "channels"}, st);
-    p.string("bus", sv.pca9685_bus, 255);
-    p.integer("address", sv.pca9685_address, 0x03, 0x77);
-    p.number("osc_hz", sv.pca9685_osc_hz, 20'000'000, 30'000'000);
-    p.number("pwm_hz", sv.pca9685_pwm_hz, 24, 1526);
-    p.integer("channels", sv.pca9685_channels, 1, 16);
-  }
+  s.section("pca9685", {"bus", "address", "osc_hz", "pwm_hz", "channels"})
+      .string("bus", 255, sv.pca9685_bus)
+      .integer("address", 0x03, 0x77, sv.pca9685_address)
+      .number("osc_hz", 20'000'000, 30'000'000, sv.pca9685_osc_hz)
+      .number("pwm_hz", 24, 1526, sv.pca9685_pwm_hz)
+      .integer("channels", 1, 16, sv.pca9685_channels);
 }
 
 const char* servo_name(ServoBackend b) {
@@ -230,32 +112,22 @@ json camera_json(const CameraSettings& c) {
 
 Result<FwConfig> parse_fw_config(const json& j) {
   FwConfig cfg;
-  Status st;
-  Section root(j, "", {"loop", "servo", "cameras", "jpeg", "control"}, st);
-  if (root.has("loop")) {
-    Section l(j.at("loop"), "loop", {"rate_hz", "rt_priority", "lock_memory", "cpu", "histogram_max_us"}, st);
-    l.number("rate_hz", cfg.loop.rate_hz, 1, 1000);
-    l.integer("rt_priority", cfg.loop.rt_priority, 1, 99);
-    l.boolean("lock_memory", cfg.loop.lock_memory);
-    l.integer("cpu", cfg.loop.cpu, -1, 1023);
-    l.integer("histogram_max_us", cfg.loop.histogram_max_us, 100, 1'000'000);
-  }
-  if (root.has("servo")) parse_servo(j.at("servo"), cfg.servo, st);
-  if (root.has("cameras")) {
-    Section c(j.at("cameras"), "cameras", {"effector", "shelf"}, st);
-    if (c.has("effector")) parse_camera(j.at("cameras").at("effector"), "cameras.effector", cfg.effector_camera, st);
-    if (c.has("shelf")) parse_camera(j.at("cameras").at("shelf"), "cameras.shelf", cfg.shelf_camera, st);
-  }
-  if (root.has("jpeg")) {
-    Section q(j.at("jpeg"), "jpeg", {"quality"}, st);
-    q.integer("quality", cfg.jpeg_quality, 1, 100);
-  }
-  if (!st) return st.error();
-  if (j.contains("control")) {
-    auto control = control::parse_control_config(j.at("control"));
-    if (!control) {
-      return make_error(control.error().code, "control." + control.error().message);
-    }
+  JsonSection root(j, "", {"loop", "servo", "cameras", "jpeg", "control"});
+  root.section("loop", {"rate_hz", "rt_priority", "lock_memory", "cpu", "histogram_max_us"})
+      .number("rate_hz", 1, 1000, cfg.loop.rate_hz)
+      .integer("rt_priority", 1, 99, cfg.loop.rt_priority)
+      .boolean("lock_memory", cfg.loop.lock_memory)
+      .integer("cpu", -1, 1023, cfg.loop.cpu)
+      .integer("histogram_max_us", 100, 1'000'000, cfg.loop.histogram_max_us);
+  parse_servo(root, cfg.servo);
+  const JsonSection cameras = root.section("cameras", {"effector", "shelf"});
+  parse_camera(cameras, "effector", cfg.effector_camera);
+  parse_camera(cameras, "shelf", cfg.shelf_camera);
+  root.section("jpeg", {"quality"}).integer("quality", 1, 100, cfg.jpeg_quality);
+  if (auto st = root.status(); !st) return st.error();
+  if (const json* control_j = root.get("control")) {
+    auto control = control::parse_control_config(*control_j);
+    if (!control) return make_error(control.error().code, "control." + control.error().message);
     cfg.control = std::move(*control);
   }
   if (Status s = validate(cfg.loop); !s) return s.error();

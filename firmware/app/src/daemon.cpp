@@ -27,7 +27,7 @@
 #include "grasp/hal/jpeg.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/link/client_config.hpp"
-#include "grasp/session/json_fields.hpp"
+#include "grasp/session/json_reader.hpp"
 #include "grasp/sim/scenario.hpp"
 #include "grasp/sim/sim_hal.hpp"
 #include "grasp/sim/world.hpp"
@@ -35,31 +35,22 @@
 namespace grasp::app {
 namespace {
 
-using session::check_known_keys;
-using session::read_bool;
-using session::read_int;
-using session::read_string;
-
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
-  constexpr std::string_view p = "run";
-  Status s;
-  if (!(s = check_known_keys(
-            j, p,
-            {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms", "stats_interval_s", "log_level",
-             "sim_realtime", "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done"}))) {
-    return s;
-  }
-  if (!(s = read_string(j, p, "backend", 16, r.backend))) return s;
-  if (!(s = read_int(j, p, "sim_seed", 0, INT64_MAX, r.sim_seed))) return s;
-  if (!(s = read_int(j, p, "shutdown_timeout_ms", 0, 60'000, r.shutdown_timeout_ms))) return s;
-  if (!(s = read_int(j, p, "telemetry_period_ms", 20, 60'000, r.telemetry_period_ms))) return s;
-  if (!(s = read_int(j, p, "stats_interval_s", 0, 86'400, r.stats_interval_s))) return s;
-  if (!(s = read_string(j, p, "log_level", 16, r.log_level))) return s;
-  if (!(s = read_bool(j, p, "sim_realtime", r.sim_realtime))) return s;
-  if (!(s = read_int(j, p, "sim_reply_latency_ms", 0, 60'000, r.sim_reply_latency_ms))) return s;
-  if (!(s = read_int(j, p, "sim_reply_timeout_ms", 10, 600'000, r.sim_reply_timeout_ms))) return s;
-  if (!(s = read_bool(j, p, "exit_when_done", r.exit_when_done))) return s;
-  return {};
+  session::JsonSection s(
+      j, "run",
+      {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms", "stats_interval_s", "log_level",
+       "sim_realtime", "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done"});
+  s.string("backend", 16, r.backend)
+      .integer("sim_seed", 0, INT64_MAX, r.sim_seed)
+      .integer("shutdown_timeout_ms", 0, 60'000, r.shutdown_timeout_ms)
+      .integer("telemetry_period_ms", 20, 60'000, r.telemetry_period_ms)
+      .integer("stats_interval_s", 0, 86'400, r.stats_interval_s)
+      .string("log_level", 16, r.log_level)
+      .boolean("sim_realtime", r.sim_realtime)
+      .integer("sim_reply_latency_ms", 0, 60'000, r.sim_reply_latency_ms)
+      .integer("sim_reply_timeout_ms", 10, 600'000, r.sim_reply_timeout_ms)
+      .boolean("exit_when_done", r.exit_when_done);
+  return s.status();
 }
 
 bool valid_backend(const std::string& b) { return b == "config" || b == "sim" || b == "replay" || b == "hardware"; }
@@ -182,7 +173,7 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   DaemonConfigLoad out;
   auto& errors = out.errors;
   if (!file.is_object()) {
-    errors.push_back("config: must be a JSON object");
+    errors.push_back("config: must be an object, got " + session::show_json(file));
     return out;
   }
   DaemonConfig cfg;
@@ -214,10 +205,10 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   if (o.realtime) cfg.run.sim_realtime = true;
   if (o.exit_when_done) cfg.run.exit_when_done = true;
   if (run_ok && !valid_backend(cfg.run.backend)) {
-    errors.push_back("run.backend: must be config, sim, replay or hardware; got \"" + cfg.run.backend + "\"");
+    errors.push_back("run.backend: must be one of config, sim, replay, hardware, got \"" + cfg.run.backend + "\"");
   }
   if (run_ok && !valid_level(cfg.run.log_level)) {
-    errors.push_back("run.log_level: must be trace, debug, info, warn, error, critical or off; got \"" +
+    errors.push_back("run.log_level: must be one of trace, debug, info, warn, error, critical, off, got \"" +
                      cfg.run.log_level + "\"");
   }
 
@@ -238,7 +229,7 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   if (auto l = link::parse_client_config(link_j); l) {
     cfg.link = std::move(*l);
   } else {
-    const bool about_key = l.error().message.find("psk") != std::string::npos;
+    const bool about_key = l.error().message.rfind("link.psk", 0) == 0;
     errors.push_back(l.error().message + (about_key ? " (generate a key with: openssl rand -hex 32)" : ""));
   }
 

@@ -1,335 +1,255 @@
 #include "grasp/control/config.hpp"
 
+#include <array>
 #include <cmath>
-#include <cstdio>
-#include <optional>
+#include <limits>
 #include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "grasp/session/json_reader.hpp"
 
 namespace grasp::control {
 namespace {
 
 using nlohmann::json;
+using session::format_number;
+using session::JsonSection;
+using session::show_json;
 
-std::string fmt_num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+// A duration given in milliseconds, stored in microseconds.
+void ms(JsonSection& s, std::string_view key, std::int64_t& out_us, double lo_ms, double hi_ms) {
+  double v = static_cast<double>(out_us) / 1000.0;
+  const bool present = s.has(key);
+  s.number(key, lo_ms, hi_ms, v);
+  if (present && s.ok()) out_us = static_cast<std::int64_t>(std::llround(v * 1000.0));
 }
 
-std::string show(const json& v) {
-  std::string s = v.dump();
-  if (s.size() > 40) s = s.substr(0, 37) + "...";
-  return s;
-}
-
-std::string join_path(const std::string& prefix, std::string_view key) {
-  return prefix.empty() ? std::string(key) : prefix + "." + std::string(key);
-}
-
-// Walks one JSON object: rejects unknown keys, reads typed, range-checked values.
-// The first error wins; later reads are no-ops so call sites stay linear.
-class Obj {
- public:
-  Obj(const json* j, std::string path, std::optional<Error>& err, std::initializer_list<std::string_view> allowed)
-      : j_(j), path_(std::move(path)), err_(err) {
-    if (err_ || j_ == nullptr) return;
-    if (!j_->is_object()) {
-      fail(path_.empty() ? std::string("control config") : path_, "must be an object, got " + show(*j_));
-      return;
-    }
-    for (const auto& [key, value] : j_->items()) {
-      bool known = false;
-      for (auto a : allowed) known = known || a == key;
-      if (!known) {
-        std::string list;
-        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(join_path(path_, key), "unknown key (allowed: " + list + ")");
-        return;
-      }
-    }
-  }
-
-  [[nodiscard]] const json* get(std::string_view key) const {
-    if (err_ || j_ == nullptr || !j_->is_object()) return nullptr;
-    auto it = j_->find(key);
-    return it == j_->end() ? nullptr : &*it;
-  }
-  [[nodiscard]] std::string path(std::string_view key) const { return join_path(path_, key); }
-
-  void fail(const std::string& path, const std::string& what) {
-    if (!err_) err_ = make_error(ErrorCode::kInvalidArgument, path + ": " + what);
-  }
-
-  void num(std::string_view key, double& out, double lo, double hi) {
-    const json* v = get(key);
-    if (v == nullptr) return;
-    if (!v->is_number()) return fail(path(key), "must be a number, got " + show(*v));
-    const double d = v->get<double>();
-    if (!std::isfinite(d) || d < lo || d > hi)
-      return fail(path(key), "must be in [" + fmt_num(lo) + ", " + fmt_num(hi) + "], got " + fmt_num(d));
-    out = d;
-  }
-
-  void integer(std::string_view key, int& out, int lo, int hi) {
-    const json* v = get(key);
-    if (v == nullptr) return;
-    const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!v->is_number()) return fail(path(key), "must be an integer in " + range + ", got " + show(*v));
-    const double d = v->get<double>();
-    if (!v->is_number_integer() || d < lo || d > hi)
-      return fail(path(key), "must be an integer in " + range + ", got " + show(*v));
-    out = v->get<int>();
-  }
-
-  void u64(std::string_view key, std::uint64_t& out) {
-    const json* v = get(key);
-    if (v == nullptr) return;
-    if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<std::int64_t>() >= 0))
-      return fail(path(key), "must be an integer in [0, 18446744073709551615], got " + show(*v));
-    out = v->get<std::uint64_t>();
-  }
-
-  void boolean(std::string_view key, bool& out) {
-    const json* v = get(key);
-    if (v == nullptr) return;
-    if (!v->is_boolean()) return fail(path(key), "must be true or false, got " + show(*v));
-    out = v->get<bool>();
-  }
-
-  // A duration given in milliseconds, stored in microseconds.
-  void ms(std::string_view key, std::int64_t& out_us, double lo_ms, double hi_ms) {
-    double v = static_cast<double>(out_us) / 1000.0;
-    const bool present = get(key) != nullptr;
-    num(key, v, lo_ms, hi_ms);
-    if (present && !err_) out_us = static_cast<std::int64_t>(std::llround(v * 1000.0));
-  }
-
-  void sign(std::string_view key, int& out) {
-    const json* v = get(key);
-    if (v == nullptr) return;
-    if (!v->is_number_integer() || (v->get<std::int64_t>() != 1 && v->get<std::int64_t>() != -1))
-      return fail(path(key), "must be -1 or +1, got " + show(*v));
-    out = v->get<int>();
-  }
-
- private:
-  const json* j_;
-  std::string path_;
-  std::optional<Error>& err_;
-};
-
-void parse_controller(const json* j, ControllerConfig& c, std::optional<Error>& err) {
-  Obj o(j, "controller", err, {"deadband", "alpha", "gain", "k_yaw_deg", "k_pitch_deg", "s_yaw", "s_pitch"});
-  o.num("deadband", c.deadband, 0.0, 0.5);
-  o.num("alpha", c.alpha, 0.0, 0.99);
-  o.num("gain", c.gain, 0.0, 100.0);
-  o.num("k_yaw_deg", c.k_yaw_deg, 0.0, 360.0);
-  o.num("k_pitch_deg", c.k_pitch_deg, 0.0, 360.0);
-  o.sign("s_yaw", c.s_yaw);
-  o.sign("s_pitch", c.s_pitch);
-}
-
-void parse_selection(const json* j, SelectionConfig& c, std::optional<Error>& err) {
-  Obj o(j, "selection", err, {"strategy", "seed", "lock"});
-  if (const json* s = o.get("strategy")) {
-    if (!s->is_string() || !parse_selection_strategy(s->get<std::string>(), c.strategy))
-      o.fail(o.path("strategy"), "must be one of highest_logit, random, first, got " + show(*s));
-  }
-  o.u64("seed", c.seed);
-  Obj l(o.get("lock"), "selection.lock", err, {"enabled", "margin", "frames", "match_radius"});
-  l.boolean("enabled", c.lock_enabled);
-  l.num("margin", c.lock_margin, 0.0, 1.0);
-  l.integer("frames", c.lock_frames, 1, 1000);
-  l.num("match_radius", c.lock_match_radius, 0.001, 1.5);
-}
-
-void parse_fsm(const json* j, FsmConfig& c, std::optional<Error>& err) {
-  Obj o(j, "fsm", err,
-        {"stale_after_ms",
-         "hold_timeout_ms",
-         "tau_similarity",
-         "terminate_missed_frames",
-         "lost_frames",
-         "align_frames",
-         "align_tolerance",
-         "open_loop",
-         "tau_close",
-         "grasp_ms",
-         "release_ms",
-         "settle_ms",
-         "safe_pose_keeps_claw",
-         "search",
-         "search_stations",
-         "station_timeout_ms",
-         "verify_frames",
-         "verify_radius",
-         "verify_area_ratio",
-         "max_grasp_retries",
-         "max_object_attempts",
-         "object_match_m",
-         "object_timeout_ms",
-         "table_z_m",
-         "camera_forward_m",
-         "camera_up_m",
-         "camera_tilt_deg",
-         "latency_compensation",
-         "grasp_when_exhausted",
-         "camera_hfov_deg",
-         "camera_vfov_deg",
-         "approach"});
-  o.ms("stale_after_ms", c.stale_after_us, 1.0, 60000.0);
-  o.ms("hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
-  o.num("tau_similarity", c.tau_similarity, 0.0, 1.0);
-  o.integer("terminate_missed_frames", c.terminate_missed_frames, 1, 100000);
-  o.integer("lost_frames", c.lost_frames, 1, 100000);
-  o.integer("align_frames", c.align_frames, 1, 1000);
-  o.num("align_tolerance", c.align_tolerance, 0.001, 0.5);
-  o.boolean("open_loop", c.open_loop);
-  o.num("tau_close", c.tau_close, 0.0001, 1.0);
-  o.ms("grasp_ms", c.grasp_us, 0.0, 60000.0);
-  o.ms("release_ms", c.release_us, 0.0, 60000.0);
-  o.ms("settle_ms", c.settle_us, 0.0, 60000.0);
-  o.boolean("safe_pose_keeps_claw", c.safe_pose_keeps_claw);
-  o.ms("station_timeout_ms", c.station_timeout_us, 0.0, 86400000.0);
-  o.integer("verify_frames", c.verify_frames, 0, 1000);
-  o.num("verify_radius", c.verify_radius, 0.0, 1.5);
-  o.num("verify_area_ratio", c.verify_area_ratio, 0.0, 100.0);
-  o.integer("max_grasp_retries", c.max_grasp_retries, 0, 1000);
-  o.integer("max_object_attempts", c.max_object_attempts, 0, 1000);
-  o.num("object_match_m", c.object_match_m, 0.001, 1.0);
-  o.num("table_z_m", c.table_z_m, -10.0, 10.0);
-  o.num("camera_forward_m", c.camera_forward_m, -1.0, 1.0);
-  o.num("camera_up_m", c.camera_up_m, -1.0, 1.0);
-  o.num("camera_tilt_deg", c.camera_tilt_deg, -90.0, 90.0);
-  o.ms("object_timeout_ms", c.object_timeout_us, 0.0, 86400000.0);
-  o.boolean("latency_compensation", c.latency_compensation);
-  o.boolean("grasp_when_exhausted", c.grasp_when_exhausted);
-  o.num("camera_hfov_deg", c.camera_hfov_deg, 1.0, 179.0);
-  o.num("camera_vfov_deg", c.camera_vfov_deg, 1.0, 179.0);
-  if (const json* st = o.get("search_stations")) {
-    const std::string p = "fsm.search_stations";
-    if (!st->is_array() || st->size() > kMaxSearchStations) {
-      o.fail(p, "must be an array of at most " + std::to_string(kMaxSearchStations) +
-                    " [x_m, y_m, z_m] gantry positions, got " + show(*st));
-    } else {
-      c.search_station_count = 0;
-      for (std::size_t i = 0; i < st->size() && !err; ++i) {
-        const json& e = (*st)[i];
-        const std::string pi = p + "[" + std::to_string(i) + "]";
-        if (!e.is_array() || e.size() != 3) {
-          o.fail(pi, "must be [x_m, y_m, z_m], got " + show(e));
-          break;
-        }
-        double v[3] = {0.0, 0.0, 0.0};
-        for (std::size_t k = 0; k < 3; ++k) {
-          if (!e[k].is_number() || !std::isfinite(e[k].get<double>())) {
-            o.fail(pi + "[" + std::to_string(k) + "]", "must be a number, got " + show(e[k]));
-            break;
-          }
-          v[k] = e[k].get<double>();
-        }
-        if (err) break;
-        c.search_stations[i] = GantryTarget{v[0], v[1], v[2]};
-        c.search_station_count = static_cast<std::uint32_t>(i + 1);
-      }
-    }
-  }
-
-  Obj s(o.get("search"), "fsm.search", err,
-        {"yaw_min_deg", "yaw_max_deg", "period_ms", "pitch_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m"});
-  s.num("yaw_min_deg", c.search_yaw_min_deg, -180.0, 180.0);
-  s.num("yaw_max_deg", c.search_yaw_max_deg, -180.0, 180.0);
-  s.ms("period_ms", c.search_period_us, 100.0, 600000.0);
-  s.num("pitch_deg", c.search_pitch_deg, -180.0, 180.0);
-  s.num("gantry_x_m", c.search_position.x_m, -10.0, 10.0);
-  s.num("gantry_y_m", c.search_position.y_m, -10.0, 10.0);
-  s.num("gantry_z_m", c.search_position.z_m, -10.0, 10.0);
-  if (!err && c.search_yaw_min_deg > c.search_yaw_max_deg)
-    s.fail("fsm.search.yaw_max_deg", "must be >= fsm.search.yaw_min_deg (" + fmt_num(c.search_yaw_min_deg) + "), got " +
-                                         fmt_num(c.search_yaw_max_deg));
-
-  Obj a(o.get("approach"), "fsm.approach", err,
-        {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m", "jaw_reach_m", "orient_aspect"});
-  if (const json* ax = a.get("axis")) {
-    if (!ax->is_string() || !parse_joint_name(ax->get<std::string>(), c.approach_axis))
-      a.fail(a.path("axis"),
-             "must be one of yaw_deg, pitch_deg, roll_deg, gantry_x_m, gantry_y_m, gantry_z_m, got " + show(*ax));
-    else if (c.approach_axis == Joint::kClaw)
-      a.fail(a.path("axis"), "must be a motion joint, not the claw");
-  }
-  a.num("step_per_frame", c.approach_step_per_frame, -1.0, 1.0);
-  if (!err && c.approach_step_per_frame == 0.0) a.fail(a.path("step_per_frame"), "must be non-zero in [-1, 1], got 0");
-  a.num("lift_to", c.lift_to, -1000.0, 1000.0);
-  a.boolean("floor_enabled", c.approach_floor_enabled);
-  a.num("floor_jaw_z_m", c.approach_floor_jaw_z_m, -10.0, 10.0);
-  a.num("jaw_reach_m", c.jaw_reach_m, 0.0, 10.0);
-  a.num("orient_aspect", c.orient_aspect, 0.0, 100.0);
-  if (!err && c.orient_aspect > 0.0 && c.orient_aspect < 1.0)
-    a.fail(a.path("orient_aspect"), "must be 0 (off) or >= 1, got " + fmt_num(c.orient_aspect));
-  if (!err && c.approach_floor_enabled && c.approach_axis != Joint::kGantryZ)
-    a.fail(a.path("floor_enabled"), "needs fsm.approach.axis gantry_z_m (the floor is a jaw height), got axis " +
-                                        std::string(joint_name(c.approach_axis)));
-}
-
-void parse_arm(const json* j, ArmConfig& c, std::optional<Error>& err) {
-  Obj o(j, "arm", err, {"joints", "actuators"});
-  Obj joints(o.get("joints"), "arm.joints", err,
-             {"yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"});
-  for (std::size_t i = 0; i < kNumJoints; ++i) {
-    const auto name = joint_name(static_cast<Joint>(i));
-    const std::string p = "arm.joints." + std::string(name);
-    JointLimits& l = c.joints[i];
-    Obj jo(joints.get(name), p, err, {"min", "max", "slew_per_tick", "home", "safe"});
-    jo.num("min", l.min, -1000.0, 1000.0);
-    jo.num("max", l.max, -1000.0, 1000.0);
-    jo.num("slew_per_tick", l.slew_per_tick, 1e-9, 1000.0);
-    if (!err && l.min >= l.max)
-      jo.fail(p + ".max", "must be > " + p + ".min (" + fmt_num(l.min) + "), got " + fmt_num(l.max));
-    // home/safe are range-checked against this joint's own limits.
-    jo.num("home", l.home, l.min, l.max);
-    jo.num("safe", l.safe, l.min, l.max);
-    if (!err && (l.home < l.min || l.home > l.max))
-      jo.fail(p + ".home", "must be in [" + fmt_num(l.min) + ", " + fmt_num(l.max) + "], got " + fmt_num(l.home));
-    if (!err && (l.safe < l.min || l.safe > l.max))
-      jo.fail(p + ".safe", "must be in [" + fmt_num(l.min) + ", " + fmt_num(l.max) + "], got " + fmt_num(l.safe));
-  }
-
-  const json* acts = o.get("actuators");
-  if (acts == nullptr || err) return;
-  if (!acts->is_array() || acts->empty() || acts->size() > kMaxActuators) {
-    o.fail("arm.actuators",
-           "must be an array of 1 to " + std::to_string(kMaxActuators) + " actuators, got " + show(*acts));
+void sign(JsonSection& s, std::string_view key, int& out) {
+  const json* v = s.get(key);
+  if (v == nullptr) return;
+  if (!v->is_number_integer() || (v->get<std::int64_t>() != 1 && v->get<std::int64_t>() != -1)) {
+    s.fail(key, "must be -1 or +1, got " + show_json(*v));
     return;
   }
+  out = v->get<int>();
+}
+
+// "must be in [lo, hi], got v" for a value already read (a default checked against limits read later).
+void check_in(JsonSection& s, std::string_view key, double v, double lo, double hi) {
+  if (s.ok() && (v < lo || v > hi)) {
+    s.fail(key, "must be in [" + format_number(lo) + ", " + format_number(hi) + "], got " + format_number(v));
+  }
+}
+
+void parse_controller(const JsonSection& root, ControllerConfig& c) {
+  JsonSection o =
+      root.section("controller", {"deadband", "alpha", "gain", "k_yaw_deg", "k_pitch_deg", "s_yaw", "s_pitch"});
+  o.number("deadband", 0.0, 0.5, c.deadband)
+      .number("alpha", 0.0, 0.99, c.alpha)
+      .number("gain", 0.0, 100.0, c.gain)
+      .number("k_yaw_deg", 0.0, 360.0, c.k_yaw_deg)
+      .number("k_pitch_deg", 0.0, 360.0, c.k_pitch_deg);
+  sign(o, "s_yaw", c.s_yaw);
+  sign(o, "s_pitch", c.s_pitch);
+}
+
+void parse_selection(const JsonSection& root, SelectionConfig& c) {
+  JsonSection o = root.section("selection", {"strategy", "seed", "lock"});
+  o.choice<SelectionStrategy>("strategy", c.strategy,
+                              {{"highest_logit", SelectionStrategy::kHighestLogit},
+                               {"random", SelectionStrategy::kRandom},
+                               {"first", SelectionStrategy::kFirst}})
+      .integer("seed", 0, std::numeric_limits<std::uint64_t>::max(), c.seed);
+  o.section("lock", {"enabled", "margin", "frames", "match_radius"})
+      .boolean("enabled", c.lock_enabled)
+      .number("margin", 0.0, 1.0, c.lock_margin)
+      .integer("frames", 1, 1000, c.lock_frames)
+      .number("match_radius", 0.001, 1.5, c.lock_match_radius);
+}
+
+void parse_search_stations(JsonSection& o, FsmConfig& c) {
+  const json* st = o.array("search_stations", 0, kMaxSearchStations, "[x_m, y_m, z_m] gantry positions");
+  if (st == nullptr) return;
+  c.search_station_count = 0;
+  constexpr double kAny = std::numeric_limits<double>::max();
+  for (std::size_t i = 0; i < st->size(); ++i) {
+    std::vector<double> v;
+    if (!o.numbers_value((*st)[i], o.path("search_stations") + "[" + std::to_string(i) + "]", 3, 3, -kAny, kAny, v))
+      return;
+    c.search_stations[i] = GantryTarget{v[0], v[1], v[2]};
+    c.search_station_count = static_cast<std::uint32_t>(i + 1);
+  }
+}
+
+void parse_search(const JsonSection& fsm, FsmConfig& c) {
+  JsonSection s = fsm.section(
+      "search", {"yaw_min_deg", "yaw_max_deg", "period_ms", "pitch_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m"});
+  s.number("yaw_min_deg", -180.0, 180.0, c.search_yaw_min_deg)
+      .number("yaw_max_deg", -180.0, 180.0, c.search_yaw_max_deg);
+  ms(s, "period_ms", c.search_period_us, 100.0, 600000.0);
+  s.number("pitch_deg", -180.0, 180.0, c.search_pitch_deg)
+      .number("gantry_x_m", -10.0, 10.0, c.search_position.x_m)
+      .number("gantry_y_m", -10.0, 10.0, c.search_position.y_m)
+      .number("gantry_z_m", -10.0, 10.0, c.search_position.z_m);
+  if (s.ok() && c.search_yaw_min_deg > c.search_yaw_max_deg)
+    s.fail("yaw_max_deg", "must be >= " + s.path("yaw_min_deg") + " (" + format_number(c.search_yaw_min_deg) +
+                              "), got " + format_number(c.search_yaw_max_deg));
+}
+
+void parse_approach(const JsonSection& fsm, FsmConfig& c) {
+  JsonSection a = fsm.section("approach", {"axis", "step_per_frame", "lift_to", "floor_enabled", "floor_jaw_z_m",
+                                           "jaw_reach_m", "orient_aspect"});
+  a.choice<Joint>("axis", c.approach_axis,
+                  {{"yaw_deg", Joint::kYaw},
+                   {"pitch_deg", Joint::kPitch},
+                   {"roll_deg", Joint::kRoll},
+                   {"gantry_x_m", Joint::kGantryX},
+                   {"gantry_y_m", Joint::kGantryY},
+                   {"gantry_z_m", Joint::kGantryZ}})
+      .number("step_per_frame", -1.0, 1.0, c.approach_step_per_frame);
+  if (a.ok() && c.approach_step_per_frame == 0.0) a.fail("step_per_frame", "must be non-zero in [-1, 1], got 0");
+  a.number("lift_to", -1000.0, 1000.0, c.lift_to)
+      .boolean("floor_enabled", c.approach_floor_enabled)
+      .number("floor_jaw_z_m", -10.0, 10.0, c.approach_floor_jaw_z_m)
+      .number("jaw_reach_m", 0.0, 10.0, c.jaw_reach_m)
+      .number("orient_aspect", 0.0, 100.0, c.orient_aspect);
+  if (a.ok() && c.orient_aspect > 0.0 && c.orient_aspect < 1.0)
+    a.fail("orient_aspect", "must be 0 (off) or >= 1, got " + format_number(c.orient_aspect));
+  if (a.ok() && c.approach_floor_enabled && c.approach_axis != Joint::kGantryZ)
+    a.fail("floor_enabled", "needs " + a.path("axis") + " gantry_z_m (the floor is a jaw height), got axis " +
+                                std::string(joint_name(c.approach_axis)));
+}
+
+void parse_fsm(const JsonSection& root, FsmConfig& c) {
+  JsonSection o = root.section("fsm", {"stale_after_ms",
+                                       "hold_timeout_ms",
+                                       "tau_similarity",
+                                       "terminate_missed_frames",
+                                       "lost_frames",
+                                       "align_frames",
+                                       "align_tolerance",
+                                       "open_loop",
+                                       "tau_close",
+                                       "grasp_ms",
+                                       "release_ms",
+                                       "settle_ms",
+                                       "safe_pose_keeps_claw",
+                                       "search",
+                                       "search_stations",
+                                       "station_timeout_ms",
+                                       "verify_frames",
+                                       "verify_radius",
+                                       "verify_area_ratio",
+                                       "max_grasp_retries",
+                                       "max_object_attempts",
+                                       "object_match_m",
+                                       "object_timeout_ms",
+                                       "table_z_m",
+                                       "camera_forward_m",
+                                       "camera_up_m",
+                                       "camera_tilt_deg",
+                                       "latency_compensation",
+                                       "grasp_when_exhausted",
+                                       "camera_hfov_deg",
+                                       "camera_vfov_deg",
+                                       "approach"});
+  ms(o, "stale_after_ms", c.stale_after_us, 1.0, 60000.0);
+  ms(o, "hold_timeout_ms", c.hold_timeout_us, 0.0, 600000.0);
+  o.number("tau_similarity", 0.0, 1.0, c.tau_similarity)
+      .integer("terminate_missed_frames", 1, 100000, c.terminate_missed_frames)
+      .integer("lost_frames", 1, 100000, c.lost_frames)
+      .integer("align_frames", 1, 1000, c.align_frames)
+      .number("align_tolerance", 0.001, 0.5, c.align_tolerance)
+      .boolean("open_loop", c.open_loop)
+      .number("tau_close", 0.0001, 1.0, c.tau_close);
+  ms(o, "grasp_ms", c.grasp_us, 0.0, 60000.0);
+  ms(o, "release_ms", c.release_us, 0.0, 60000.0);
+  ms(o, "settle_ms", c.settle_us, 0.0, 60000.0);
+  o.boolean("safe_pose_keeps_claw", c.safe_pose_keeps_claw);
+  ms(o, "station_timeout_ms", c.station_timeout_us, 0.0, 86400000.0);
+  o.integer("verify_frames", 0, 1000, c.verify_frames)
+      .number("verify_radius", 0.0, 1.5, c.verify_radius)
+      .number("verify_area_ratio", 0.0, 100.0, c.verify_area_ratio)
+      .integer("max_grasp_retries", 0, 1000, c.max_grasp_retries)
+      .integer("max_object_attempts", 0, 1000, c.max_object_attempts)
+      .number("object_match_m", 0.001, 1.0, c.object_match_m)
+      .number("table_z_m", -10.0, 10.0, c.table_z_m)
+      .number("camera_forward_m", -1.0, 1.0, c.camera_forward_m)
+      .number("camera_up_m", -1.0, 1.0, c.camera_up_m)
+      .number("camera_tilt_deg", -90.0, 90.0, c.camera_tilt_deg);
+  ms(o, "object_timeout_ms", c.object_timeout_us, 0.0, 86400000.0);
+  o.boolean("latency_compensation", c.latency_compensation)
+      .boolean("grasp_when_exhausted", c.grasp_when_exhausted)
+      .number("camera_hfov_deg", 1.0, 179.0, c.camera_hfov_deg)
+      .number("camera_vfov_deg", 1.0, 179.0, c.camera_vfov_deg);
+  parse_search_stations(o, c);
+  parse_search(o, c);
+  parse_approach(o, c);
+}
+
+constexpr std::array<std::string_view, kNumJoints> kJointKeys = {"yaw_deg",    "pitch_deg",  "roll_deg", "gantry_x_m",
+                                                                 "gantry_y_m", "gantry_z_m", "claw"};
+
+void parse_joints(const JsonSection& arm, ArmConfig& c) {
+  const JsonSection joints = arm.section("joints", kJointKeys);
+  for (std::size_t i = 0; i < kNumJoints; ++i) {
+    JointLimits& l = c.joints[i];
+    JsonSection jo = joints.section(joint_name(static_cast<Joint>(i)), {"min", "max", "slew_per_tick", "home", "safe"});
+    jo.number("min", -1000.0, 1000.0, l.min).number("max", -1000.0, 1000.0, l.max);
+    jo.number("slew_per_tick", 1e-9, 1000.0, l.slew_per_tick);
+    if (jo.ok() && l.min >= l.max)
+      jo.fail("max", "must be > " + jo.path("min") + " (" + format_number(l.min) + "), got " + format_number(l.max));
+    // home/safe are range-checked against this joint's own limits, given or defaulted.
+    jo.number("home", l.min, l.max, l.home).number("safe", l.min, l.max, l.safe);
+    check_in(jo, "home", l.home, l.min, l.max);
+    check_in(jo, "safe", l.safe, l.min, l.max);
+  }
+}
+
+void parse_actuators(JsonSection& arm, ArmConfig& c) {
+  const json* acts = arm.array("actuators", 1, kMaxActuators, "actuators");
+  if (acts == nullptr) return;
   c.actuator_count = static_cast<std::uint32_t>(acts->size());
   for (std::size_t i = 0; i < acts->size(); ++i) {
-    const std::string p = "arm.actuators[" + std::to_string(i) + "]";
     ActuatorConfig a;
-    Obj ao(&(*acts)[i], p, err, {"name", "mix", "neutral_us", "us_per_unit", "pulse_min_us", "pulse_max_us"});
-    const json* name = ao.get("name");
-    if (!err && (name == nullptr || !name->is_string() || name->get<std::string>().empty())) {
-      ao.fail(p + ".name", "must be a non-empty string" + (name ? ", got " + show(*name) : std::string(" (required)")));
-    } else if (name != nullptr) {
-      a.name = name->get<std::string>();
-    }
-    const json* mix = ao.get("mix");
-    if (!err && mix == nullptr) ao.fail(p + ".mix", "required: an object of joint name -> weight");
-    Obj mo(mix, p + ".mix", err,
-           {"yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"});
+    JsonSection ao = arm.section_at((*acts)[i], arm.path("actuators") + "[" + std::to_string(i) + "]",
+                                    {"name", "mix", "neutral_us", "us_per_unit", "pulse_min_us", "pulse_max_us"});
+    ao.required("name").string("name", 4096, a.name, session::Empty::kRejected).required("mix");
+    JsonSection mo = ao.section("mix", kJointKeys);
     for (std::size_t jn = 0; jn < kNumJoints; ++jn)
-      mo.num(joint_name(static_cast<Joint>(jn)), a.mix[jn], -100.0, 100.0);
-    ao.num("neutral_us", a.neutral_us, 0.0, 20000.0);
-    ao.num("us_per_unit", a.us_per_unit, -100000.0, 100000.0);
-    ao.num("pulse_min_us", a.pulse_min_us, 0.0, 20000.0);
-    ao.num("pulse_max_us", a.pulse_max_us, 0.0, 20000.0);
-    if (!err && a.pulse_min_us >= a.pulse_max_us)
-      ao.fail(p + ".pulse_max_us",
-              "must be > " + p + ".pulse_min_us (" + fmt_num(a.pulse_min_us) + "), got " + fmt_num(a.pulse_max_us));
+      mo.number(joint_name(static_cast<Joint>(jn)), -100.0, 100.0, a.mix[jn]);
+    ao.number("neutral_us", 0.0, 20000.0, a.neutral_us)
+        .number("us_per_unit", -100000.0, 100000.0, a.us_per_unit)
+        .number("pulse_min_us", 0.0, 20000.0, a.pulse_min_us)
+        .number("pulse_max_us", 0.0, 20000.0, a.pulse_max_us);
+    if (ao.ok() && a.pulse_min_us >= a.pulse_max_us)
+      ao.fail("pulse_max_us", "must be > " + ao.path("pulse_min_us") + " (" + format_number(a.pulse_min_us) +
+                                  "), got " + format_number(a.pulse_max_us));
     c.actuators[i] = std::move(a);
   }
   for (std::size_t i = acts->size(); i < kMaxActuators; ++i) c.actuators[i] = ActuatorConfig{};
+}
+
+// Search stations and the lift target must be reachable by this arm (checked after both sections).
+void check_reach(JsonSection& root, const ControlConfig& cfg) {
+  const Joint js[3] = {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ};
+  for (std::uint32_t i = 0; i < cfg.fsm.search_station_count && root.ok(); ++i) {
+    const GantryTarget& st = cfg.fsm.search_stations[i];
+    const double v[3] = {st.x_m, st.y_m, st.z_m};
+    for (std::size_t k = 0; k < 3 && root.ok(); ++k) {
+      const JointLimits& l = cfg.arm.joints[static_cast<std::size_t>(js[k])];
+      if (v[k] < l.min || v[k] > l.max)
+        root.fail_at("fsm.search_stations[" + std::to_string(i) + "][" + std::to_string(k) + "]",
+                     "must be in [" + format_number(l.min) + ", " + format_number(l.max) + "] (arm.joints." +
+                         std::string(joint_name(js[k])) + "), got " + format_number(v[k]));
+    }
+  }
+  const JointLimits& a = cfg.arm.joints[static_cast<std::size_t>(cfg.fsm.approach_axis)];
+  if (root.ok() && (cfg.fsm.lift_to < a.min || cfg.fsm.lift_to > a.max))
+    root.fail_at("fsm.approach.lift_to", "must be in [" + format_number(a.min) + ", " + format_number(a.max) +
+                                             "] (arm.joints." + std::string(joint_name(cfg.fsm.approach_axis)) +
+                                             "), got " + format_number(cfg.fsm.lift_to));
 }
 
 json ms_json(std::int64_t us) {
@@ -341,35 +261,15 @@ json ms_json(std::int64_t us) {
 
 Result<ControlConfig> parse_control_config(const nlohmann::json& j) {
   ControlConfig cfg;
-  std::optional<Error> err;
-  Obj root(&j, "", err, {"controller", "selection", "fsm", "arm"});
-  parse_controller(root.get("controller"), cfg.controller, err);
-  parse_selection(root.get("selection"), cfg.selection, err);
-  parse_fsm(root.get("fsm"), cfg.fsm, err);
-  parse_arm(root.get("arm"), cfg.arm, err);
-  // Search stations must be reachable by this arm's gantry (checked after both sections).
-  for (std::uint32_t i = 0; i < cfg.fsm.search_station_count && !err; ++i) {
-    const GantryTarget& st = cfg.fsm.search_stations[i];
-    const double v[3] = {st.x_m, st.y_m, st.z_m};
-    const Joint js[3] = {Joint::kGantryX, Joint::kGantryY, Joint::kGantryZ};
-    for (std::size_t k = 0; k < 3 && !err; ++k) {
-      const JointLimits& l = cfg.arm.joints[static_cast<std::size_t>(js[k])];
-      if (v[k] < l.min || v[k] > l.max)
-        err = make_error(ErrorCode::kInvalidArgument, "fsm.search_stations[" + std::to_string(i) + "][" +
-                                                          std::to_string(k) + "]: must be in [" + fmt_num(l.min) +
-                                                          ", " + fmt_num(l.max) + "] (arm.joints." +
-                                                          std::string(joint_name(js[k])) + "), got " + fmt_num(v[k]));
-    }
-  }
-  if (!err) {
-    const JointLimits& a = cfg.arm.joints[static_cast<std::size_t>(cfg.fsm.approach_axis)];
-    if (cfg.fsm.lift_to < a.min || cfg.fsm.lift_to > a.max)
-      err =
-          make_error(ErrorCode::kInvalidArgument,
-                     "fsm.approach.lift_to: must be in [" + fmt_num(a.min) + ", " + fmt_num(a.max) + "] (arm.joints." +
-                         std::string(joint_name(cfg.fsm.approach_axis)) + "), got " + fmt_num(cfg.fsm.lift_to));
-  }
-  if (err) return *err;
+  JsonSection root(j, "", {"controller", "selection", "fsm", "arm"});
+  parse_controller(root, cfg.controller);
+  parse_selection(root, cfg.selection);
+  parse_fsm(root, cfg.fsm);
+  JsonSection arm = root.section("arm", {"joints", "actuators"});
+  parse_joints(arm, cfg.arm);
+  parse_actuators(arm, cfg.arm);
+  check_reach(root, cfg);
+  if (auto st = root.status(); !st) return st.error();
   return cfg;
 }
 

@@ -36,36 +36,42 @@ std::string join_key(std::string_view prefix, std::string_view key) {
   return out;
 }
 
-JsonSection::JsonSection(const json& j, std::string path, std::initializer_list<std::string_view> keys)
+bool Names::contains(std::string_view name) const noexcept {
+  return std::find(names_.begin(), names_.end(), name) != names_.end();
+}
+
+std::string Names::joined() const {
+  std::string out;
+  for (auto n : names_) out += (out.empty() ? "" : ", ") + std::string(n);
+  return out;
+}
+
+JsonSection::JsonSection(const json& j, std::string path, Names keys)
     : JsonSection(&j, std::move(path), std::make_shared<std::optional<Error>>(), keys) {}
 
-JsonSection::JsonSection(const json* j, std::string path, std::shared_ptr<std::optional<Error>> error,
-                         std::initializer_list<std::string_view> keys)
+JsonSection::JsonSection(const json* j, std::string path, std::shared_ptr<std::optional<Error>> error, Names keys)
     : j_(j), path_(std::move(path)), error_(std::move(error)) {
   check_keys(keys);
 }
 
-void JsonSection::check_keys(std::initializer_list<std::string_view> keys) {
+void JsonSection::check_keys(Names keys) {
   if (!ok() || j_ == nullptr) return;
   if (!j_->is_object()) {
     fail_at(path_.empty() ? std::string("config") : path_, "must be an object, got " + show_json(*j_));
     return;
   }
   for (const auto& [key, value] : j_->items()) {
-    if (std::find(keys.begin(), keys.end(), key) != keys.end()) continue;
-    std::string allowed;
-    for (auto k : keys) allowed += (allowed.empty() ? "" : ", ") + std::string(k);
-    fail(key, "unknown key (allowed: " + allowed + ")");
+    if (keys.contains(key)) continue;
+    fail(key, "unknown key (allowed: " + keys.joined() + ")");
     return;
   }
 }
 
-JsonSection JsonSection::section(std::string_view key, std::initializer_list<std::string_view> keys) const {
+JsonSection JsonSection::section(std::string_view key, Names keys) const {
   return JsonSection(get(key), path(key), error_, keys);
 }
 
-JsonSection JsonSection::section_at(const json& v, std::string path,
-                                    std::initializer_list<std::string_view> keys) const {
+JsonSection JsonSection::section_at(const json& v, std::string path, Names keys) const {
   return JsonSection(ok() ? &v : nullptr, std::move(path), error_, keys);
 }
 
@@ -97,7 +103,7 @@ bool JsonSection::number_value(const json& v, const std::string& p, double min, 
   }
   const double d = v.get<double>();
   if (!(d >= min && d <= max)) {
-    fail_at(p, "must be in [" + format_number(min) + ", " + format_number(max) + "], got " + show_json(v));
+    fail_at(p, "must be in [" + format_number(min) + ", " + format_number(max) + "], got " + format_number(d));
     return false;
   }
   out = d;
@@ -211,17 +217,14 @@ JsonSection& JsonSection::string(std::string_view key, std::size_t max_len, std:
   return *this;
 }
 
-JsonSection& JsonSection::choice(std::string_view key, std::string& out,
-                                 std::initializer_list<std::string_view> names) {
+JsonSection& JsonSection::choice(std::string_view key, std::string& out, Names names) {
   const json* v = get(key);
   if (v == nullptr) return *this;
-  if (v->is_string() && std::find(names.begin(), names.end(), v->get_ref<const std::string&>()) != names.end()) {
+  if (v->is_string() && names.contains(v->get_ref<const std::string&>())) {
     out = v->get<std::string>();
     return *this;
   }
-  std::string list;
-  for (auto n : names) list += (list.empty() ? "" : ", ") + std::string(n);
-  fail(key, "must be one of " + list + ", got " + show_json(*v));
+  fail(key, "must be one of " + names.joined() + ", got " + show_json(*v));
   return *this;
 }
 

@@ -42,22 +42,32 @@ TEST(FwConfig, ValuesAreRead) {
 
 TEST(FwConfig, RejectionsNameTheKeyAndTheAllowedRange) {
   EXPECT_EQ(error_of({{"loop", {{"rate_hz", 2000}}}}), "loop.rate_hz: must be in [1, 1000], got 2000");
-  EXPECT_EQ(error_of({{"loop", {{"rt_priority", "high"}}}}), "loop.rt_priority: must be an integer in [1, 99]");
+  EXPECT_EQ(error_of({{"loop", {{"rt_priority", "high"}}}}), "loop.rt_priority: must be an integer, got \"high\"");
   EXPECT_EQ(error_of({{"servo", {{"backend", "pwm"}}}}),
             "servo.backend: must be one of sim, gpiod, sysfs_pwm, pca9685, got \"pwm\"");
   EXPECT_EQ(error_of({{"servo", {{"pca9685", {{"address", 200}}}}}}),
             "servo.pca9685.address: must be in [3, 119], got 200");
   EXPECT_EQ(error_of({{"servo", {{"gpiod", {{"lines", {17, -1}}}}}}}),
-            "servo.gpiod.lines[1]: must be an integer in [0, 511], got -1");
+            "servo.gpiod.lines[1]: must be in [0, 511], got -1");
   EXPECT_EQ(error_of({{"jpeg", {{"quality", 0}}}}), "jpeg.quality: must be in [1, 100], got 0");
   EXPECT_EQ(error_of({{"cameras", {{"effector", {{"backend", "replay"}}}}}}),
             "cameras.effector.replay_dir: required when backend is \"replay\"");
   EXPECT_EQ(error_of({{"cameras", {{"shelf", {{"fps", 0.5}}}}}}), "cameras.shelf.fps: must be in [1, 120], got 0.5");
+  EXPECT_EQ(error_of({{"servo", {{"pca9685", {{"osc_hz", 1e6}}}}}}),
+            "servo.pca9685.osc_hz: must be in [20000000, 30000000], got 1000000");
+  EXPECT_EQ(error_of({{"servo", {{"sysfs_pwm", {{"channels", {{0, 0}, {0, 64}}}}}}}}),
+            "servo.sysfs_pwm.channels[1][1]: must be in [0, 63], got 64");
+  EXPECT_EQ(error_of({{"servo", {{"sysfs_pwm", {{"channels", {{0, 0}, {1}}}}}}}}),
+            "servo.sysfs_pwm.channels[1]: must be [chip, channel], got [1]");
+  EXPECT_EQ(error_of({{"servo", {{"sysfs_pwm", {{"channels", json::array()}}}}}}),
+            "servo.sysfs_pwm.channels: must be an array of 1 to 16 [chip, channel] pairs, got []");
 }
 
 TEST(FwConfig, UnknownKeysAreErrorsSoTyposCannotPass) {
-  EXPECT_EQ(error_of({{"loop", {{"rate", 50}}}}), "loop.rate: unknown key");
-  EXPECT_EQ(error_of({{"servos", json::object()}}), "servos: unknown key");
+  EXPECT_EQ(error_of({{"loop", {{"rate", 50}}}}),
+            "loop.rate: unknown key (allowed: rate_hz, rt_priority, lock_memory, cpu, histogram_max_us)");
+  EXPECT_EQ(error_of({{"servos", json::object()}}),
+            "servos: unknown key (allowed: loop, servo, cameras, jpeg, control)");
 }
 
 TEST(FwConfig, ControlSectionErrorsArePrefixed) {

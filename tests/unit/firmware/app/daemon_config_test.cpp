@@ -96,18 +96,17 @@ TEST_F(DaemonConfigTest, AllSectionsTogetherAreAccepted) {
 }
 
 TEST_F(DaemonConfigTest, BadValueInEachDaemonSectionIsNamed) {
-  EXPECT_EQ(joined(parse(json{{"link", {{"port", 0}}}}).errors),
-            "link.port: must be an integer in [1, 65535], got 0\n");
+  EXPECT_EQ(joined(parse(json{{"link", {{"port", 0}}}}).errors), "link.port: must be in [1, 65535], got 0\n");
   EXPECT_EQ(joined(parse(json{{"link", {{"backoff", {{"jitter", 2.0}}}}}}).errors),
-            "link.backoff.jitter: must be in [0, 1], got 2.0\n");
+            "link.backoff.jitter: must be in [0, 1], got 2\n");
   EXPECT_EQ(joined(parse(json{{"run", {{"telemetry_period_ms", 5}}}}).errors),
-            "run.telemetry_period_ms: must be an integer in [20, 60000], got 5\n");
+            "run.telemetry_period_ms: must be in [20, 60000], got 5\n");
   EXPECT_EQ(joined(parse(json{{"run", {{"backend", "gpu"}}}}).errors),
-            "run.backend: must be config, sim, replay or hardware; got \"gpu\"\n");
+            "run.backend: must be one of config, sim, replay, hardware, got \"gpu\"\n");
   json calib = kCalibration;
   calib["shelf_to_gantry"][1] = {0, 1};
   EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors),
-            "calibration.shelf_to_gantry[1]: must be an array of 3 numbers\n");
+            "calibration.shelf_to_gantry[1]: must be an array of 3 numbers, got [0,1]\n");
   EXPECT_EQ(joined(parse(json{{"loop", {{"rate_hz", 2000}}}}).errors),
             "loop.rate_hz: must be in [1, 1000], got 2000\n");
 }
@@ -132,20 +131,29 @@ TEST_F(DaemonConfigTest, EverySectionAtFaultIsReportedInOnePass) {
 TEST_F(DaemonConfigTest, UnknownKeysAreNamedInEverySection) {
   EXPECT_EQ(joined(parse(json{{"lnk", json::object()}}).errors),
             "lnk: unknown key (allowed: link, run, calibration, loop, servo, cameras, jpeg, control)\n");
-  EXPECT_EQ(joined(parse(json{{"link", {{"prot", 7700}}}}).errors), "link.prot: unknown key\n");
-  EXPECT_EQ(joined(parse(json{{"link", {{"backoff", {{"max", 1}}}}}}).errors), "link.backoff.max: unknown key\n");
-  EXPECT_EQ(joined(parse(json{{"run", {{"backnd", "sim"}}}}).errors), "run.backnd: unknown key\n");
+  EXPECT_EQ(joined(parse(json{{"link", {{"prot", 7700}}}}).errors),
+            "link.prot: unknown key (allowed: host, port, robot_name, psk_hex, psk_file, allow_unsigned, link_id, "
+            "heartbeat_period_ms, heartbeat_miss_limit, connect_timeout_ms, handshake_timeout_ms, max_payload, "
+            "backoff)\n");
+  EXPECT_EQ(joined(parse(json{{"link", {{"backoff", {{"max", 1}}}}}}).errors),
+            "link.backoff.max: unknown key (allowed: initial_ms, max_ms, multiplier, jitter)\n");
+  EXPECT_EQ(joined(parse(json{{"run", {{"backnd", "sim"}}}}).errors),
+            "run.backnd: unknown key (allowed: backend, sim_seed, shutdown_timeout_ms, telemetry_period_ms, "
+            "stats_interval_s, log_level, sim_realtime, sim_reply_latency_ms, sim_reply_timeout_ms, exit_when_done)\n");
   json calib = kCalibration;
   calib["scale"] = 2;
-  EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors), "calibration.scale: unknown key\n");
+  EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors),
+            "calibration.scale: unknown key (allowed: shelf_to_gantry, plane_axes, fixed_axis, fixed_m, rms_error_m, "
+            "points)\n");
   EXPECT_EQ(joined(parse(json{{"cameras", {{"effector", {{"fsp", 15}}}}}}).errors),
-            "cameras.effector.fsp: unknown key\n");
+            "cameras.effector.fsp: unknown key (allowed: backend, camera_id, replay_dir, width, height, fps, format, "
+            "rotate_180)\n");
 }
 
 TEST_F(DaemonConfigTest, SectionsThatAreNotObjectsAreNamed) {
-  EXPECT_EQ(joined(parse(json{{"link", 5}}).errors), "link: must be an object\n");
-  EXPECT_EQ(joined(parse(json{{"run", "sim"}}).errors), "run: must be an object\n");
-  EXPECT_EQ(joined(parse_daemon_config(json::array(), opts_).errors), "config: must be a JSON object\n");
+  EXPECT_EQ(joined(parse(json{{"link", 5}}).errors), "link: must be an object, got 5\n");
+  EXPECT_EQ(joined(parse(json{{"run", "sim"}}).errors), "run: must be an object, got \"sim\"\n");
+  EXPECT_EQ(joined(parse_daemon_config(json::array(), opts_).errors), "config: must be an object, got []\n");
 }
 
 TEST_F(DaemonConfigTest, MissingKeyIsAConfigErrorNamingTheKey) {

@@ -88,7 +88,7 @@ TEST(ControlConfigRejects, WrongType) {
   EXPECT_EQ(rejection({{"controller", {{"gain", "high"}}}}), "controller.gain: must be a number, got \"high\"");
   EXPECT_EQ(rejection({{"fsm", {{"open_loop", 1}}}}), "fsm.open_loop: must be true or false, got 1");
   EXPECT_EQ(rejection({{"fsm", 3}}), "fsm: must be an object, got 3");
-  EXPECT_EQ(rejection(json::array()), "control config: must be an object, got []");
+  EXPECT_EQ(rejection(json::array()), "config: must be an object, got []");
 }
 
 TEST(ControlConfigRejects, AxisSignNotUnit) {
@@ -110,11 +110,10 @@ TEST(ControlConfigRejects, UnknownKeysNameTheTypo) {
 
 TEST(ControlConfigRejects, IntegerFields) {
   EXPECT_EQ(rejection({{"fsm", {{"terminate_missed_frames", 0}}}}),
-            "fsm.terminate_missed_frames: must be an integer in [1, 100000], got 0");
+            "fsm.terminate_missed_frames: must be in [1, 100000], got 0");
   EXPECT_EQ(rejection({{"selection", {{"lock", {{"frames", 2.5}}}}}}),
-            "selection.lock.frames: must be an integer in [1, 1000], got 2.5");
-  EXPECT_EQ(rejection({{"selection", {{"seed", -4}}}}),
-            "selection.seed: must be an integer in [0, 18446744073709551615], got -4");
+            "selection.lock.frames: must be an integer, got 2.5");
+  EXPECT_EQ(rejection({{"selection", {{"seed", -4}}}}), "selection.seed: must be in [0, 18446744073709551615], got -4");
 }
 
 TEST(ControlConfigRejects, EnumsListAllowedValues) {
@@ -124,7 +123,8 @@ TEST(ControlConfigRejects, EnumsListAllowedValues) {
             "fsm.approach.axis: must be one of yaw_deg, pitch_deg, roll_deg, gantry_x_m, gantry_y_m, gantry_z_m, "
             "got \"elbow\"");
   EXPECT_EQ(rejection({{"fsm", {{"approach", {{"axis", "claw"}}}}}}),
-            "fsm.approach.axis: must be a motion joint, not the claw");
+            "fsm.approach.axis: must be one of yaw_deg, pitch_deg, roll_deg, gantry_x_m, gantry_y_m, gantry_z_m, "
+            "got \"claw\"");
 }
 
 TEST(ControlConfigRejects, TimesInMilliseconds) {
@@ -156,10 +156,10 @@ TEST(ControlConfigRejects, SlewMustBePositive) {
 TEST(ControlConfigRejects, BadActuators) {
   EXPECT_EQ(rejection({{"arm", {{"actuators", json::array()}}}}),
             "arm.actuators: must be an array of 1 to 8 actuators, got []");
-  EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"mix", {{"yaw_deg", 1}}}}}}}}}),
-            "arm.actuators[0].name: must be a non-empty string (required)");
-  EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"name", "a"}}}}}}}),
-            "arm.actuators[0].mix: required: an object of joint name -> weight");
+  EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"mix", {{"yaw_deg", 1}}}}}}}}}), "arm.actuators[0].name: required");
+  EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"name", ""}, {"mix", {{"yaw_deg", 1}}}}}}}}}),
+            "arm.actuators[0].name: must not be empty");
+  EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"name", "a"}}}}}}}), "arm.actuators[0].mix: required");
   EXPECT_EQ(rejection({{"arm", {{"actuators", {{{"name", "a"}, {"mix", {{"wrist", 1}}}}}}}}}),
             "arm.actuators[0].mix.wrist: unknown key (allowed: yaw_deg, pitch_deg, roll_deg, gantry_x_m, gantry_y_m, "
             "gantry_z_m, claw)");
@@ -206,7 +206,7 @@ TEST(ControlConfig, SearchStationsAndGraspCheckRoundTrip) {
 
 TEST(ControlConfigRejects, SearchStationsNameTheBadIndex) {
   EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, 0.1, 0.3}, {0.2, 0.1}}}}}}),
-            "fsm.search_stations[1]: must be [x_m, y_m, z_m], got [0.2,0.1]");
+            "fsm.search_stations[1]: must be an array of 3 numbers, got [0.2,0.1]");
   EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, "a", 0.3}}}}}}),
             "fsm.search_stations[0][1]: must be a number, got \"a\"");
   EXPECT_EQ(rejection({{"fsm", {{"search_stations", {{0.1, 0.1, 0.3}, {0.2, 0.1, 0.9}}}}}}),
@@ -250,17 +250,15 @@ TEST(ControlConfigRejects, ApproachFloorNeedsTheGantryZAxis) {
 
 TEST(ControlConfigRejects, AlignToleranceAndGraspCheckRanges) {
   EXPECT_EQ(rejection({{"fsm", {{"align_tolerance", 0}}}}), "fsm.align_tolerance: must be in [0.001, 0.5], got 0");
-  EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}),
-            "fsm.verify_frames: must be an integer in [0, 1000], got -1");
-  EXPECT_EQ(rejection({{"fsm", {{"max_grasp_retries", 1.5}}}}),
-            "fsm.max_grasp_retries: must be an integer in [0, 1000], got 1.5");
+  EXPECT_EQ(rejection({{"fsm", {{"verify_frames", -1}}}}), "fsm.verify_frames: must be in [0, 1000], got -1");
+  EXPECT_EQ(rejection({{"fsm", {{"max_grasp_retries", 1.5}}}}), "fsm.max_grasp_retries: must be an integer, got 1.5");
   EXPECT_EQ(rejection({{"fsm", {{"station_timeout_ms", -5}}}}),
             "fsm.station_timeout_ms: must be in [0, 86400000], got -5");
 }
 
 TEST(ControlConfigRejects, ObjectMemoryRanges) {
   EXPECT_EQ(rejection({{"fsm", {{"max_object_attempts", -1}}}}),
-            "fsm.max_object_attempts: must be an integer in [0, 1000], got -1");
+            "fsm.max_object_attempts: must be in [0, 1000], got -1");
   EXPECT_EQ(rejection({{"fsm", {{"object_match_m", 0}}}}), "fsm.object_match_m: must be in [0.001, 1], got 0");
   EXPECT_EQ(rejection({{"fsm", {{"camera_tilt_deg", 95}}}}), "fsm.camera_tilt_deg: must be in [-90, 90], got 95");
   EXPECT_EQ(rejection({{"fsm", {{"object_timeout_ms", -1}}}}),

@@ -41,7 +41,7 @@ TEST(LinkClientConfig, DefaultsWithAKeyAndEveryKeyRead) {
 
 TEST(LinkClientConfig, ErrorsNameTheKeyAndRange) {
   EXPECT_NE(error_of({{"psk_hex", kHex}, {"prot", 1}}).find("link.prot: unknown key"), std::string::npos);
-  EXPECT_NE(error_of({{"psk_hex", kHex}, {"port", 70000}}).find("link.port: must be an integer in [1, 65535]"),
+  EXPECT_NE(error_of({{"psk_hex", kHex}, {"port", 70000}}).find("link.port: must be in [1, 65535], got 70000"),
             std::string::npos);
   EXPECT_NE(error_of({{"psk_hex", kHex}, {"backoff", {{"jitter", 2.0}}}}).find("link.backoff.jitter"),
             std::string::npos);

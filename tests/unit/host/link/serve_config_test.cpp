@@ -40,13 +40,18 @@ TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
 }
 
 TEST(ServeConfig, ErrorsNameTheKey) {
-  EXPECT_NE(error_of({{"lnk", 1}}).find("config.lnk: unknown key"), std::string::npos);
-  EXPECT_NE(error_of({{"link", {{"max_sessions", 0}}}}).find("link.max_sessions"), std::string::npos);
-  EXPECT_NE(error_of({{"link", {{"psk_hex", kHex}, {"io_threads", 0}}}}).find("link.io_threads"), std::string::npos);
-  EXPECT_NE(error_of({{"log_level", "loud"}}).find("log_level"), std::string::npos);
-  EXPECT_NE(error_of({{"detector", "yolo"}}).find("detector"), std::string::npos);
-  EXPECT_NE(error_of({{"task", {{"planner", "oracle"}}}}).find("task.planner"), std::string::npos);
-  EXPECT_NE(error_of({{"similarity", {{"tau", 3}}}}).find("similarity.tau"), std::string::npos);
+  EXPECT_EQ(error_of({{"lnk", 1}}),
+            "lnk: unknown key (allowed: log_level, stats_interval_s, link, detector, gdino, similarity, task, "
+            "planner)");
+  EXPECT_EQ(error_of({{"link", {{"max_sessions", 0}}}}), "link.max_sessions: must be in [1, 1024], got 0");
+  EXPECT_EQ(error_of({{"link", {{"psk_hex", kHex}, {"io_threads", 0}}}}), "link.io_threads: must be in [1, 64], got 0");
+  EXPECT_EQ(error_of({{"log_level", "loud"}}),
+            "log_level: must be one of trace, debug, info, warn, error, critical, off, got \"loud\"");
+  EXPECT_EQ(error_of({{"detector", "yolo"}}), "detector: must be one of embedded, gdino, got \"yolo\"");
+  EXPECT_EQ(error_of({{"task", {{"planner", "oracle"}}}}), "task.planner: must be one of rules, llm, got \"oracle\"");
+  EXPECT_EQ(error_of({{"similarity", {{"tau", 3}}}}), "similarity.tau: must be in [0, 1], got 3");
+  EXPECT_EQ(error_of({{"similarity", {{"normalization", "max"}}}}),
+            "similarity.normalization: must be one of divide_by_two, max_over_matched_pairs, got \"max\"");
 }
 
 TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {

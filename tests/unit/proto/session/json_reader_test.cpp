@@ -74,7 +74,7 @@ TEST(JsonSection, RangeErrorsUseOneWordingForNumbersAndIntegers) {
   EXPECT_EQ(message(JsonSection(j, "c", {"port", "alpha", "jitter", "osc"}).number("alpha", 0, 0.99, alpha)),
             "c.alpha: must be in [0, 0.99], got 1.2");
   EXPECT_EQ(message(JsonSection(j, "b", {"port", "alpha", "jitter", "osc"}).number("jitter", 0, 1, jitter)),
-            "b.jitter: must be in [0, 1], got 2.0");
+            "b.jitter: must be in [0, 1], got 2");
   EXPECT_EQ(message(JsonSection(j, "p", {"port", "alpha", "jitter", "osc"}).number("osc", 20e6, 30e6, osc)),
             "p.osc: must be in [20000000, 30000000], got 5");
   double slew = 0;

@@ -25,17 +25,20 @@
 //   K[i]: ...                                  (the element's own error, same forms)
 // plus the caller's own cross-field rules through fail(key, "must be ..., got x").
 //
-// Numbers: V is the offending JSON value as written (nlohmann's dump, which is shortest
-// round-trip: 2000, 0.5, 2.0, "high", truncated after 40 characters). Bounds and computed
-// values are written by format_number(): shortest round-trip, fixed notation for magnitudes in
-// [1e-4, 1e15) and scientific otherwise (0.99, 20000000, 1e-09), never "1.000000" or "1e+00".
+// Numbers: every number the reader writes (bounds, the offending number in a range error,
+// computed values) goes through format_number(): shortest round-trip, fixed notation for
+// magnitudes in [1e-4, 1e15) and scientific otherwise (0.99, 20000000, 1e-09; 2.0 is "2"),
+// never "1.000000" or "1e+00". A value of the wrong type is shown as written (nlohmann's dump,
+// cut after 40 characters: "high" with its quotes, 2.5, 1.0 for an integer key, [1,2]).
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -57,19 +60,35 @@ std::string join_key(std::string_view prefix, std::string_view key);
 
 enum class Empty : std::uint8_t { kAllowed, kRejected };
 
+// A list of allowed names (keys or choices), from a braced list or a std::array kept by the
+// caller; it is only read during the call it is passed to.
+class Names {
+ public:
+  Names(std::initializer_list<std::string_view> names) noexcept : names_(names.begin(), names.size()) {}
+  template <std::size_t N>
+  Names(const std::array<std::string_view, N>& names) noexcept
+      : names_(names) {}  // NOLINT(google-explicit-constructor)
+  [[nodiscard]] auto begin() const noexcept { return names_.begin(); }
+  [[nodiscard]] auto end() const noexcept { return names_.end(); }
+  [[nodiscard]] bool contains(std::string_view name) const noexcept;
+  [[nodiscard]] std::string joined() const;  // "a, b, c"
+
+ private:
+  std::span<const std::string_view> names_;
+};
+
 class JsonSection {
  public:
   // `j` must outlive the section. `path` is the section's dotted key path ("" at the top).
-  JsonSection(const nlohmann::json& j, std::string path, std::initializer_list<std::string_view> keys);
+  JsonSection(const nlohmann::json& j, std::string path, Names keys);
   // The section keeps a pointer to `j`: a temporary would dangle.
-  JsonSection(const nlohmann::json&& j, std::string path, std::initializer_list<std::string_view> keys) = delete;
+  JsonSection(const nlohmann::json&& j, std::string path, Names keys) = delete;
 
   // The object at `key` (absent: a section whose reads are all no-ops, or "K: required" after
   // required(key)). Shares this section's error.
-  [[nodiscard]] JsonSection section(std::string_view key, std::initializer_list<std::string_view> keys) const;
+  [[nodiscard]] JsonSection section(std::string_view key, Names keys) const;
   // The object `v` (an array element, say) at full path `path`; shares this section's error.
-  [[nodiscard]] JsonSection section_at(const nlohmann::json& v, std::string path,
-                                       std::initializer_list<std::string_view> keys) const;
+  [[nodiscard]] JsonSection section_at(const nlohmann::json& v, std::string path, Names keys) const;
 
   // Marks `key` as required: if it is absent, "K: required" (and the next read is a no-op).
   JsonSection& required(std::string_view key);
@@ -80,7 +99,7 @@ class JsonSection {
   JsonSection& boolean(std::string_view key, bool& out);
   JsonSection& string(std::string_view key, std::size_t max_len, std::string& out, Empty empty = Empty::kAllowed);
   // A string that must be one of `names`.
-  JsonSection& choice(std::string_view key, std::string& out, std::initializer_list<std::string_view> names);
+  JsonSection& choice(std::string_view key, std::string& out, Names names);
   // A string naming one of `options`' values.
   template <typename E>
   JsonSection& choice(std::string_view key, E& out, std::initializer_list<std::pair<std::string_view, E>> options);
@@ -119,9 +138,8 @@ class JsonSection {
   [[nodiscard]] Status status() const;
 
  private:
-  JsonSection(const nlohmann::json* j, std::string path, std::shared_ptr<std::optional<Error>> error,
-              std::initializer_list<std::string_view> keys);
-  void check_keys(std::initializer_list<std::string_view> keys);
+  JsonSection(const nlohmann::json* j, std::string path, std::shared_ptr<std::optional<Error>> error, Names keys);
+  void check_keys(Names keys);
   static std::string array_of(std::size_t min_count, std::size_t max_count, std::string_view what);
 
   const nlohmann::json* j_;  // nullptr: the section is absent
