@@ -17,7 +17,7 @@ add_library(grasp_perception
 target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_perception
   PUBLIC grasp_proto nlohmann_json::nlohmann_json
-  PRIVATE grasp::opencv PkgConfig::TURBOJPEG spdlog::spdlog)
+  PRIVATE grasp_proto_session grasp::opencv PkgConfig::TURBOJPEG spdlog::spdlog)
 
 # GRASP_WITH_TORCH (root cache var): ON = required, OFF = skip, AUTO = if found.
 string(TOUPPER "${GRASP_WITH_TORCH}" _grasp_torch)

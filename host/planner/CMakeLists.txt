@@ -21,4 +21,4 @@ add_library(grasp_planner
 )
 target_include_directories(grasp_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(grasp_planner PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE CURL::libcurl Threads::Threads)
+target_link_libraries(grasp_planner PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE grasp_proto_session CURL::libcurl Threads::Threads)

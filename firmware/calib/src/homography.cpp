@@ -1,6 +1,7 @@
 #include "grasp/calib/homography.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -9,6 +10,8 @@
 #include <Eigen/Dense>
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
+
+#include "grasp/session/json_reader.hpp"
 
 namespace grasp::calib {
 namespace {
@@ -157,11 +160,7 @@ Result<FitReport> fit_homography(std::span<const Correspondence> points, const F
 
 namespace {
 
-bool is_gantry_axis(const std::string& s) { return s == "gantry_x_m" || s == "gantry_y_m" || s == "gantry_z_m"; }
-
-Error bad(const std::string& key, const std::string& what) {
-  return make_error(ErrorCode::kInvalidArgument, "calibration." + key + ": " + what);
-}
+constexpr std::array<std::string_view, 3> kGantryAxes = {"gantry_x_m", "gantry_y_m", "gantry_z_m"};
 
 }  // namespace
 
@@ -176,73 +175,44 @@ nlohmann::json to_json(const ShelfCalibration& c) {
 }
 
 Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j) {
-  if (!j.is_object()) return bad("", "must be an object");
-  static constexpr const char* kKeys[] = {"shelf_to_gantry", "plane_axes",  "fixed_axis",
-                                          "fixed_m",         "rms_error_m", "points"};
-  for (const auto& [key, value] : j.items()) {
-    (void)value;
-    if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) return bad(key, "unknown key");
-  }
   ShelfCalibration c;
-  if (!j.contains("shelf_to_gantry")) return bad("shelf_to_gantry", "missing (a 3x3 array of numbers)");
-  const auto& h = j.at("shelf_to_gantry");
-  if (!h.is_array() || h.size() != 3) return bad("shelf_to_gantry", "must be a 3x3 array of numbers");
-  Eigen::Matrix3d m;
-  for (std::size_t r = 0; r < 3; ++r) {
-    if (!h[r].is_array() || h[r].size() != 3) {
-      return bad("shelf_to_gantry[" + std::to_string(r) + "]", "must be an array of 3 numbers");
+  session::JsonSection s(j, "calibration",
+                         {"shelf_to_gantry", "plane_axes", "fixed_axis", "fixed_m", "rms_error_m", "points"});
+  s.required("shelf_to_gantry");
+  Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+  if (const auto* h = s.array("shelf_to_gantry", 3, 3, "rows of 3 numbers")) {
+    constexpr double kAny = std::numeric_limits<double>::max();
+    for (std::size_t r = 0; r < 3; ++r) {
+      std::vector<double> row;
+      if (!s.numbers_value((*h)[r], s.path("shelf_to_gantry") + "[" + std::to_string(r) + "]", 3, 3, -kAny, kAny, row))
+        break;
+      for (std::size_t col = 0; col < 3; ++col)
+        m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(col)) = row[col];
     }
-    for (std::size_t col = 0; col < 3; ++col) {
-      const auto& v = h[r][col];
-      if (!v.is_number() || !std::isfinite(v.get<double>())) {
-        return bad("shelf_to_gantry[" + std::to_string(r) + "][" + std::to_string(col) + "]",
-                   "must be a finite number");
-      }
-      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(col)) = v.get<double>();
-    }
+    if (s.ok() && !(std::abs(m.determinant()) > 1e-15))
+      s.fail("shelf_to_gantry", "must be invertible, got a determinant of " + session::format_number(m.determinant()));
   }
-  if (!(std::abs(m.determinant()) > 1e-15)) return bad("shelf_to_gantry", "must be invertible (determinant is 0)");
   c.shelf_to_gantry = Homography(m);
-  if (j.contains("plane_axes")) {
-    const auto& a = j.at("plane_axes");
-    if (!a.is_array() || a.size() != 2 || !a[0].is_string() || !a[1].is_string()) {
-      return bad("plane_axes", "must be two gantry axis names");
-    }
-    c.plane_axes = {a[0].get<std::string>(), a[1].get<std::string>()};
-  }
-  if (j.contains("fixed_axis")) {
-    if (!j.at("fixed_axis").is_string()) return bad("fixed_axis", "must be a gantry axis name");
-    c.fixed_axis = j.at("fixed_axis").get<std::string>();
-  }
-  for (int i = 0; i < 2; ++i) {
-    if (!is_gantry_axis(c.plane_axes[static_cast<std::size_t>(i)])) {
-      return bad("plane_axes[" + std::to_string(i) + "]", "must be one of gantry_x_m, gantry_y_m, gantry_z_m, got \"" +
-                                                              c.plane_axes[static_cast<std::size_t>(i)] + "\"");
+  if (const auto* a = s.array("plane_axes", 2, 2, "gantry axis names")) {
+    for (std::size_t i = 0; i < 2 && s.ok(); ++i) {
+      const auto& v = (*a)[i];
+      if (!v.is_string() || !session::Names(kGantryAxes).contains(v.get_ref<const std::string&>())) {
+        s.fail_at(s.path("plane_axes") + "[" + std::to_string(i) + "]",
+                  "must be one of " + session::Names(kGantryAxes).joined() + ", got " + session::show_json(v));
+      } else {
+        c.plane_axes[i] = v.get<std::string>();
+      }
     }
   }
-  if (!is_gantry_axis(c.fixed_axis)) {
-    return bad("fixed_axis", "must be one of gantry_x_m, gantry_y_m, gantry_z_m, got \"" + c.fixed_axis + "\"");
+  s.choice("fixed_axis", c.fixed_axis, kGantryAxes);
+  if (s.ok() &&
+      (c.plane_axes[0] == c.plane_axes[1] || c.fixed_axis == c.plane_axes[0] || c.fixed_axis == c.plane_axes[1])) {
+    s.fail("plane_axes", "must be two distinct gantry axes, neither of them fixed_axis (" + c.fixed_axis +
+                             "), got [\"" + c.plane_axes[0] + "\", \"" + c.plane_axes[1] + "\"]");
   }
-  if (c.plane_axes[0] == c.plane_axes[1] || c.fixed_axis == c.plane_axes[0] || c.fixed_axis == c.plane_axes[1]) {
-    return bad("plane_axes", "plane_axes and fixed_axis must be three distinct gantry axes");
-  }
-  auto number = [&](const char* key, double& out, double lo, double hi) -> Status {
-    if (!j.contains(key)) return {};
-    const auto& v = j.at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo || v.get<double>() > hi) {
-      return bad(key, "must be a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-    out = v.get<double>();
-    return {};
-  };
-  if (auto s = number("fixed_m", c.fixed_m, -10.0, 10.0); !s) return s.error();
-  if (auto s = number("rms_error_m", c.rms_error_m, 0.0, 10.0); !s) return s.error();
-  if (j.contains("points")) {
-    const auto& p = j.at("points");
-    if (!p.is_number_unsigned() || p.get<std::size_t>() > 100000)
-      return bad("points", "must be an integer in [0, 100000]");
-    c.points = p.get<std::size_t>();
-  }
+  s.number("fixed_m", -10.0, 10.0, c.fixed_m).number("rms_error_m", 0.0, 10.0, c.rms_error_m);
+  s.integer("points", 0, 100000, c.points);
+  if (auto st = s.status(); !st) return st.error();
   return c;
 }
 

@@ -6,6 +6,7 @@
 
 #include "grasp/planner/validate.hpp"
 #include "grasp/planner/workspace.hpp"
+#include "grasp/session/json_reader.hpp"
 
 namespace grasp::planner {
 namespace {
@@ -20,29 +21,6 @@ std::string num(double v) {
 
 std::string excerpt(const std::string& s, std::size_t n = 200) { return s.size() <= n ? s : s.substr(0, n) + "..."; }
 
-Status read_int(const json& j, const char* key, int lo, int hi, int& out) {
-  if (!j.contains(key)) return {};
-  const json& v = j[key];
-  if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi) {
-    return make_error(ErrorCode::kInvalidArgument, std::string("llm.") + key + ": must be an integer in [" +
-                                                       std::to_string(lo) + "," + std::to_string(hi) + "], got " +
-                                                       v.dump());
-  }
-  out = v.get<int>();
-  return {};
-}
-
-Status read_string(const json& j, const char* key, std::string& out, bool allow_empty) {
-  if (!j.contains(key)) return {};
-  const json& v = j[key];
-  if (!v.is_string() || (!allow_empty && v.get<std::string>().empty())) {
-    return make_error(ErrorCode::kInvalidArgument, std::string("llm.") + key + ": must be a " +
-                                                       (allow_empty ? "" : "non-empty ") + "string, got " + v.dump());
-  }
-  out = v.get<std::string>();
-  return {};
-}
-
 // Retry-After is either delta-seconds or an HTTP date; only the former is worth honouring here.
 std::optional<std::chrono::milliseconds> retry_after(const HttpResponse& r) {
   auto h = r.header("retry-after");
@@ -56,37 +34,24 @@ std::optional<std::chrono::milliseconds> retry_after(const HttpResponse& r) {
 }  // namespace
 
 Result<LlmConfig> llm_config_from_json(const nlohmann::json& j) {
-  if (!j.is_object())
-    return make_error(ErrorCode::kInvalidArgument, std::string("llm: must be an object, got ") + j.type_name());
-  static const char* const kKeys[] = {
-      "base_url",           "model",          "api_key",     "timeout_ms", "connect_timeout_ms", "max_retries",
-      "backoff_initial_ms", "backoff_max_ms", "temperature", "schema_name"};
-  for (const auto& [k, v] : j.items()) {
-    if (std::none_of(std::begin(kKeys), std::end(kKeys), [&k = k](const char* s) { return k == s; })) {
-      return make_error(ErrorCode::kInvalidArgument, "llm." + k + ": unknown key");
-    }
-  }
   LlmConfig c;
-  for (auto st : {read_string(j, "base_url", c.base_url, false), read_string(j, "model", c.model, false),
-                  read_string(j, "api_key", c.api_key, true), read_string(j, "schema_name", c.schema_name, false),
-                  read_int(j, "timeout_ms", 1, 600000, c.timeout_ms),
-                  read_int(j, "connect_timeout_ms", 1, 60000, c.connect_timeout_ms),
-                  read_int(j, "max_retries", 0, 10, c.max_retries),
-                  read_int(j, "backoff_initial_ms", 0, 60000, c.backoff_initial_ms),
-                  read_int(j, "backoff_max_ms", 0, 600000, c.backoff_max_ms)}) {
-    if (!st.ok()) return st.error();
-  }
-  if (j.contains("temperature")) {
-    const json& t = j["temperature"];
-    if (!t.is_number() || t.get<double>() < 0.0 || t.get<double>() > 2.0) {
-      return make_error(ErrorCode::kInvalidArgument, "llm.temperature: must be a number in [0,2], got " + t.dump());
-    }
-    c.temperature = t.get<double>();
-  }
-  if (!c.base_url.starts_with("http://") && !c.base_url.starts_with("https://")) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "llm.base_url: must start with http:// or https://, got \"" + c.base_url + "\"");
-  }
+  session::JsonSection s(j, "llm",
+                         {"base_url", "model", "api_key", "timeout_ms", "connect_timeout_ms", "max_retries",
+                          "backoff_initial_ms", "backoff_max_ms", "temperature", "schema_name"});
+  constexpr std::size_t kMaxText = 4096;
+  s.string("base_url", kMaxText, c.base_url, session::Empty::kRejected)
+      .string("model", kMaxText, c.model, session::Empty::kRejected)
+      .string("api_key", kMaxText, c.api_key)
+      .string("schema_name", kMaxText, c.schema_name, session::Empty::kRejected)
+      .integer("timeout_ms", 1, 600000, c.timeout_ms)
+      .integer("connect_timeout_ms", 1, 60000, c.connect_timeout_ms)
+      .integer("max_retries", 0, 10, c.max_retries)
+      .integer("backoff_initial_ms", 0, 60000, c.backoff_initial_ms)
+      .integer("backoff_max_ms", 0, 600000, c.backoff_max_ms)
+      .number("temperature", 0.0, 2.0, c.temperature);
+  if (s.ok() && !c.base_url.starts_with("http://") && !c.base_url.starts_with("https://"))
+    s.fail("base_url", "must start with http:// or https://, got \"" + c.base_url + "\"");
+  if (auto st = s.status(); !st) return st.error();
   return c;
 }
 

@@ -7,49 +7,46 @@
 #include <nlohmann/json.hpp>
 
 #include "grasp/planner/workspace.hpp"
+#include "grasp/session/json_reader.hpp"
 
 namespace grasp::planner {
 
 Result<PlannerConfig> planner_config_from_json(const nlohmann::json& in) {
-  const nlohmann::json& j = (in.is_object() && in.contains("planner")) ? in["planner"] : in;
-  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, "planner config: must be an object");
+  const bool nested = in.is_object() && in.contains("planner");
+  const nlohmann::json& j = nested ? in["planner"] : in;
+  const std::string prefix = nested ? "planner" : "";
+  // workspace_from_config and llm_config_from_json name their own section; prefix it here.
+  const auto under = [&prefix](const Error& e) {
+    return prefix.empty() ? e : make_error(e.code, prefix + "." + e.message);
+  };
   PlannerConfig c;
-  for (const auto& [k, v] : j.items()) {
-    if (k != "workspace" && k != "llm" && k != "compiler") {
-      return make_error(ErrorCode::kInvalidArgument,
-                        "planner." + k + ": unknown key (expected workspace, llm, compiler)");
-    }
-  }
-  if (j.contains("workspace")) {
-    auto w = workspace_from_config(j["workspace"]);
-    if (!w.ok()) return w.error();
-    c.workspace = std::move(*w);
-  }
-  if (j.contains("llm")) {
-    auto l = llm_config_from_json(j["llm"]);
-    if (!l.ok()) return l.error();
-    c.llm = std::move(*l);
-  }
-  if (j.contains("compiler")) {
-    const auto& cj = j["compiler"];
-    if (!cj.is_object()) return make_error(ErrorCode::kInvalidArgument, "compiler: must be an object");
-    for (const auto& [k, v] : cj.items()) {
-      if (k != "extra_categories") return make_error(ErrorCode::kInvalidArgument, "compiler." + k + ": unknown key");
-    }
-    if (cj.contains("extra_categories")) {
-      const auto& e = cj["extra_categories"];
-      if (!e.is_array() || e.size() > 256) {
-        return make_error(ErrorCode::kInvalidArgument,
-                          "compiler.extra_categories: must be an array of at most 256 words");
-      }
-      for (std::size_t i = 0; i < e.size(); ++i) {
-        if (!e[i].is_string() || e[i].get<std::string>().empty() || e[i].get<std::string>().size() > 64) {
-          return make_error(ErrorCode::kInvalidArgument, "compiler.extra_categories[" + std::to_string(i) +
-                                                             "]: must be a word of 1 to 64 characters");
-        }
-        c.compiler.extra_categories.push_back(e[i].get<std::string>());
+  session::JsonSection s(j, prefix, {"workspace", "llm", "compiler"});
+  session::JsonSection compiler = s.section("compiler", {"extra_categories"});
+  if (const auto* e = compiler.array("extra_categories", 0, 256, "words")) {
+    for (std::size_t i = 0; i < e->size() && s.ok(); ++i) {
+      const auto& v = (*e)[i];
+      const std::string p = compiler.path("extra_categories") + "[" + std::to_string(i) + "]";
+      if (!v.is_string()) {
+        s.fail_at(p, "must be a string, got " + session::show_json(v));
+      } else if (v.get_ref<const std::string&>().empty()) {
+        s.fail_at(p, "must not be empty");
+      } else if (v.get_ref<const std::string&>().size() > 64) {
+        s.fail_at(p, "must be at most 64 characters, got " + std::to_string(v.get_ref<const std::string&>().size()));
+      } else {
+        c.compiler.extra_categories.push_back(v.get<std::string>());
       }
     }
+  }
+  if (auto st = s.status(); !st) return st.error();
+  if (const auto* w = s.get("workspace")) {
+    auto layout = workspace_from_config(*w);
+    if (!layout.ok()) return under(layout.error());
+    c.workspace = std::move(*layout);
+  }
+  if (const auto* l = s.get("llm")) {
+    auto llm = llm_config_from_json(*l);
+    if (!llm.ok()) return under(llm.error());
+    c.llm = std::move(*llm);
   }
   return c;
 }

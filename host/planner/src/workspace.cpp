@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "grasp/session/json_reader.hpp"
+
 namespace grasp::planner {
 namespace {
 
@@ -154,63 +156,51 @@ Region make_region(const WorkspaceLayout& layout, std::span<const Place> places)
 
 Result<WorkspaceLayout> workspace_from_config(const nlohmann::json& config) {
   using nlohmann::json;
-  if (!config.is_object()) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      std::string("workspace: must be an object, got ") + config.type_name());
-  }
-  static constexpr std::array<const char*, 8> kKeys = {"shelves", "y_min",           "y_max",        "x_min",
-                                                       "x_max",   "centre_fraction", "exact_halves", "margin"};
-  for (const auto& [k, v] : config.items()) {
-    if (std::find_if(kKeys.begin(), kKeys.end(), [&k = k](const char* s) { return k == s; }) == kKeys.end()) {
-      return make_error(ErrorCode::kInvalidArgument, "workspace." + k + ": unknown key");
-    }
-  }
   WorkspaceLayout w = default_workspace();
-  // Build a proto workspace JSON and let goal_state_from_json check every range, so the
-  // config and the wire format accept exactly the same layouts.
+  session::JsonSection s(config, "workspace",
+                         {"shelves", "y_min", "y_max", "x_min", "x_max", "centre_fraction", "exact_halves", "margin"});
+  // The same ranges as the wire format's (goal_state_from_json checks them again below, with
+  // the shelf bands and the cross-field rules), so the config and the wire accept the same layouts.
+  s.number("x_min", 0.0, 1.0, w.x_min)
+      .number("x_max", 0.0, 1.0, w.x_max)
+      .number("centre_fraction", 0.0, 0.9, w.centre_fraction)
+      .boolean("exact_halves", w.exact_halves)
+      .number("margin", 0.0, 0.2, w.margin);
+  double y0 = 0.0, y1 = 1.0;
+  s.number("y_min", 0.0, 1.0, y0).number("y_max", 0.0, 1.0, y1);
   json wj = to_json(GoalState{"", w, {}})["workspace"];
-  for (const char* k : {"x_min", "x_max", "centre_fraction", "exact_halves", "margin"}) {
-    if (config.contains(k)) wj[k] = config[k];
-  }
-  if (config.contains("shelves")) {
-    const json& s = config["shelves"];
-    if (s.is_number_integer()) {
-      const auto n = s.get<long long>();
-      if (n < 1 || n > static_cast<long long>(kMaxShelves)) {
-        return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: must be in [1," +
-                                                           std::to_string(kMaxShelves) + "], got " + std::to_string(n));
-      }
-      const double y0 = config.value("y_min", 0.0);
-      const double y1 = config.value("y_max", 1.0);
-      if (!(y0 >= 0.0 && y1 <= 1.0 && y0 < y1)) {
-        return make_error(ErrorCode::kInvalidArgument, "workspace.y_min/y_max: need 0 <= y_min < y_max <= 1");
-      }
-      json bands = json::array();
-      for (long long i = 0; i < n; ++i) {
-        std::string name;
-        if (n == 1)
-          name = "only";
-        else if (i == 0)
-          name = "top";
-        else if (i == n - 1)
-          name = "bottom";
-        else if (n == 3)
-          name = "middle";
-        else
-          name = "shelf " + std::to_string(i + 1);
-        const double a = y0 + (y1 - y0) * static_cast<double>(i) / static_cast<double>(n);
-        const double b = y0 + (y1 - y0) * static_cast<double>(i + 1) / static_cast<double>(n);
-        bands.push_back(json{{"name", name}, {"y_min", a}, {"y_max", b}});
-      }
-      wj["shelves"] = bands;
-    } else {
-      if (config.contains("y_min") || config.contains("y_max")) {
-        return make_error(ErrorCode::kInvalidArgument,
-                          "workspace.y_min/y_max: only allowed with a shelf count; bands carry their own");
-      }
-      wj["shelves"] = s;
+  if (const json* sh = s.get("shelves"); sh != nullptr && sh->is_number()) {
+    std::int64_t n = 0;
+    s.integer("shelves", 1, static_cast<std::int64_t>(kMaxShelves), n);
+    if (s.ok() && !(y0 < y1)) {
+      s.fail("y_max", "must be > " + s.path("y_min") + " (" + session::format_number(y0) + "), got " +
+                          session::format_number(y1));
     }
+    json bands = json::array();
+    for (std::int64_t i = 0; i < n && s.ok(); ++i) {
+      std::string name;
+      if (n == 1)
+        name = "only";
+      else if (i == 0)
+        name = "top";
+      else if (i == n - 1)
+        name = "bottom";
+      else if (n == 3)
+        name = "middle";
+      else
+        name = "shelf " + std::to_string(i + 1);
+      const double a = y0 + (y1 - y0) * static_cast<double>(i) / static_cast<double>(n);
+      const double b = y0 + (y1 - y0) * static_cast<double>(i + 1) / static_cast<double>(n);
+      bands.push_back(json{{"name", name}, {"y_min", a}, {"y_max", b}});
+    }
+    wj["shelves"] = bands;
+  } else if (sh != nullptr) {
+    for (const char* k : {"y_min", "y_max"}) {
+      if (s.has(k)) s.fail(k, "only allowed with a shelf count (shelf bands carry their own)");
+    }
+    wj["shelves"] = *sh;
   }
+  if (auto st = s.status(); !st) return st.error();
   auto parsed = goal_state_from_json(json{{"instruction", ""}, {"workspace", wj}, {"groups", json::array()}});
   if (!parsed.ok()) return parsed.error();
   return parsed->workspace;

@@ -141,29 +141,42 @@ TEST(ShelfCalibration, RejectionsNameTheKey) {
   j["shelf_to_gantry"][1][2] = "x";
   auto r = shelf_calibration_from_json(j);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("calibration.shelf_to_gantry[1][2]"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().message, "calibration.shelf_to_gantry[1][2]: must be a number, got \"x\"");
 
   j = to_json(c);
   j["shelf_to_gantry"] = {{1, 2, 3}, {2, 4, 6}, {0, 0, 1}};
   r = shelf_calibration_from_json(j);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("invertible"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().message, "calibration.shelf_to_gantry: must be invertible, got a determinant of 0");
 
   j = to_json(c);
   j["plane_axes"] = {"gantry_x_m", "yaw_deg"};
   r = shelf_calibration_from_json(j);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("calibration.plane_axes[1]"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().message,
+            "calibration.plane_axes[1]: must be one of gantry_x_m, gantry_y_m, gantry_z_m, got \"yaw_deg\"");
 
   j = to_json(c);
   j["fixed_axis"] = "gantry_x_m";
-  EXPECT_FALSE(shelf_calibration_from_json(j).ok());
+  r = shelf_calibration_from_json(j);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message,
+            "calibration.plane_axes: must be two distinct gantry axes, neither of them fixed_axis (gantry_x_m), got "
+            "[\"gantry_x_m\", \"gantry_z_m\"]");
+
+  j = to_json(c);
+  j.erase("shelf_to_gantry");
+  r = shelf_calibration_from_json(j);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, "calibration.shelf_to_gantry: required");
 
   j = to_json(c);
   j["homogrpahy"] = 1;
   r = shelf_calibration_from_json(j);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("unknown key"), std::string::npos);
+  EXPECT_EQ(r.error().message,
+            "calibration.homogrpahy: unknown key (allowed: shelf_to_gantry, plane_axes, fixed_axis, fixed_m, "
+            "rms_error_m, points)");
 }
 
 }  // namespace

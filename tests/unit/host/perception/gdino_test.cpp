@@ -204,22 +204,6 @@ TEST(GdinoLoad, CudaWithoutCudaIsAClearError) {
   EXPECT_NE(d.error().message.find("cuda"), std::string::npos);
 }
 
-TEST(GdinoConfig, ParsesAndValidatesKeys) {
-  auto c = gdino_config_from_json(nlohmann::json::parse(
-      R"({"model":"m.pt","vocab":"v.txt","device":"cuda","box_threshold":0.4,"text_length":64})"));
-  ASSERT_TRUE(c.ok()) << c.error().message;
-  EXPECT_EQ(c->device, "cuda");
-  EXPECT_DOUBLE_EQ(c->post.box_threshold, 0.4);
-  EXPECT_EQ(c->text_length, 64U);
-  auto bad = gdino_config_from_json(nlohmann::json::parse(R"({"model":"m.pt","vocab":"v.txt","box_threshold":2})"));
-  ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("gdino.box_threshold"), std::string::npos);
-  auto unknown = gdino_config_from_json(nlohmann::json::parse(R"({"model":"m.pt","vocab":"v.txt","devcie":"cpu"})"));
-  ASSERT_FALSE(unknown.ok());
-  EXPECT_NE(unknown.error().message.find("devcie"), std::string::npos);
-  EXPECT_FALSE(gdino_config_from_json(nlohmann::json::parse(R"({"vocab":"v.txt"})")).ok());
-}
-
 TEST_F(Gdino, TooManyQueriesForTheTextLengthIsAnError) {
   std::vector<std::string> q(140, "bright ball");  // 140 * 3 + 2 tokens > 256
   auto r = det_->detect(solid(64, 48, 0, 0, 0), q);

@@ -370,12 +370,21 @@ TEST(LlmConfig, ParsesKeysAndNamesBadOnes) {
   EXPECT_EQ(c->model, "llama");
   auto bad = llm_config_from_json(json{{"timeout_ms", 0}});
   ASSERT_FALSE(bad.ok());
-  EXPECT_EQ(bad.error().message, "llm.timeout_ms: must be an integer in [1,600000], got 0");
+  EXPECT_EQ(bad.error().message, "llm.timeout_ms: must be in [1, 600000], got 0");
   auto unknown = llm_config_from_json(json{{"modle", "x"}});
   ASSERT_FALSE(unknown.ok());
-  EXPECT_EQ(unknown.error().message, "llm.modle: unknown key");
+  EXPECT_EQ(unknown.error().message,
+            "llm.modle: unknown key (allowed: base_url, model, api_key, timeout_ms, connect_timeout_ms, max_retries, "
+            "backoff_initial_ms, backoff_max_ms, temperature, schema_name)");
   auto scheme = llm_config_from_json(json{{"base_url", "ftp://x"}});
   ASSERT_FALSE(scheme.ok());
+  EXPECT_EQ(scheme.error().message, "llm.base_url: must start with http:// or https://, got \"ftp://x\"");
+  auto hot = llm_config_from_json(json{{"temperature", 2.5}});
+  ASSERT_FALSE(hot.ok());
+  EXPECT_EQ(hot.error().message, "llm.temperature: must be in [0, 2], got 2.5");
+  auto empty = llm_config_from_json(json{{"model", ""}});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.error().message, "llm.model: must not be empty");
 }
 
 TEST(LlmConfig, BuildsChatCompletionsUrl) {

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "grasp/planner/planner.hpp"
 #include "grasp/planner/workspace.hpp"
 
 namespace grasp::planner {
@@ -85,18 +86,40 @@ TEST(WorkspaceConfig, AcceptsExplicitBands) {
 TEST(WorkspaceConfig, NamesTheBadKeyAndRange) {
   auto zero = workspace_from_config(json{{"shelves", 0}});
   ASSERT_FALSE(zero.ok());
-  EXPECT_EQ(zero.error().message, "workspace.shelves: must be in [1,16], got 0");
+  EXPECT_EQ(zero.error().message, "workspace.shelves: must be in [1, 16], got 0");
   auto margin = workspace_from_config(json{{"margin", 0.5}});
   ASSERT_FALSE(margin.ok());
-  EXPECT_EQ(margin.error().message, "workspace.margin: must be in [0,0.2], got 0.5");
+  EXPECT_EQ(margin.error().message, "workspace.margin: must be in [0, 0.2], got 0.5");
   auto unknown = workspace_from_config(json{{"shelfs", 3}});
   ASSERT_FALSE(unknown.ok());
-  EXPECT_EQ(unknown.error().message, "workspace.shelfs: unknown key");
+  EXPECT_EQ(unknown.error().message,
+            "workspace.shelfs: unknown key (allowed: shelves, y_min, y_max, x_min, x_max, centre_fraction, "
+            "exact_halves, margin)");
   auto overlap =
       workspace_from_config(json{{"shelves", json::array({json{{"name", "a"}, {"y_min", 0.0}, {"y_max", 0.6}},
                                                           json{{"name", "b"}, {"y_min", 0.4}, {"y_max", 1.0}}})}});
   ASSERT_FALSE(overlap.ok());
   EXPECT_NE(overlap.error().message.find("workspace.shelves[1]"), std::string::npos);
+  auto bands_and_y = workspace_from_config(
+      json{{"shelves", json::array({json{{"name", "a"}, {"y_min", 0.0}, {"y_max", 1.0}}})}, {"y_min", 0.1}});
+  ASSERT_FALSE(bands_and_y.ok());
+  EXPECT_EQ(bands_and_y.error().message,
+            "workspace.y_min: only allowed with a shelf count (shelf bands carry their own)");
+  auto inverted = workspace_from_config(json{{"shelves", 2}, {"y_min", 0.6}, {"y_max", 0.4}});
+  ASSERT_FALSE(inverted.ok());
+  EXPECT_EQ(inverted.error().message, "workspace.y_max: must be > workspace.y_min (0.6), got 0.4");
+}
+
+TEST(PlannerConfig, NamesTheFullPathOfNestedSections) {
+  const auto nested = planner_config_from_json(json{{"planner", {{"workspace", {{"margin", 0.5}}}}}});
+  ASSERT_FALSE(nested.ok());
+  EXPECT_EQ(nested.error().message, "planner.workspace.margin: must be in [0, 0.2], got 0.5");
+  const auto top = planner_config_from_json(json{{"compiler", {{"extra_categories", {"mug", ""}}}}});
+  ASSERT_FALSE(top.ok());
+  EXPECT_EQ(top.error().message, "compiler.extra_categories[1]: must not be empty");
+  const auto unknown = planner_config_from_json(json{{"planner", {{"lm", 1}}}});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().message, "planner.lm: unknown key (allowed: workspace, llm, compiler)");
 }
 
 }  // namespace
