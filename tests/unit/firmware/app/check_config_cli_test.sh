@@ -36,9 +36,9 @@ cat > "$T/bad.json" <<'JSON'
 JSON
 sed -i "s|PSK|$T/psk|" "$T/bad.json"
 check bad 2 "$T/bad.json"
-for want in "bad.json: link.port: must be an integer in \[1, 65535\], got 0" \
-            "bad.json: run.telemetry_period_ms: must be an integer in \[20, 60000\]" \
-            "bad.json: calibration.shelf_to_gantry\[2\]: must be an array of 3 numbers" \
+for want in "bad.json: link.port: must be in \[1, 65535\], got 0" \
+            "bad.json: run.telemetry_period_ms: must be in \[20, 60000\], got 5" \
+            "bad.json: calibration.shelf_to_gantry\[2\]: must be an array of 3 numbers, got \[0,0\]" \
             "bad.json: loop.rate_hz: must be in \[1, 1000\], got 2000" \
             "bad.json: 4 error(s)"; do
   grep -q "$want" "$T/bad.err" || fail "bad.json: no '$want' on stderr"
@@ -48,8 +48,8 @@ done
 # Unknown keys, at the top and inside a daemon section.
 printf '{ "link": { "allow_unsigned": true, "prot": 7700 }, "runn": {} }\n' > "$T/unknown.json"
 check unknown 2 "$T/unknown.json"
-grep -q "link.prot: unknown key" "$T/unknown.err" || fail "unknown.json: link.prot not named"
-grep -q "runn: unknown key" "$T/unknown.err" || fail "unknown.json: runn not named"
+grep -q "link.prot: unknown key (allowed: host, port, " "$T/unknown.err" || fail "unknown.json: link.prot not named"
+grep -q "runn: unknown key (allowed: link, run, calibration, " "$T/unknown.err" || fail "unknown.json: runn not named"
 
 # No key at all: a config error naming the key, as `run` refuses to start without one.
 printf '{ "link": { "host": "10.0.0.2" } }\n' > "$T/nokey.json"

@@ -88,7 +88,7 @@ struct DaemonConfig {
 
 // Every section is checked even after an earlier one failed, so one pass over a file lists its
 // problems: one message per section at fault (the first problem in it), each naming the key,
-// e.g. "link.port: must be an integer in [1, 65535], got 0". `config` is set iff `errors` is empty.
+// e.g. "link.port: must be in [1, 65535], got 0". `config` is set iff `errors` is empty.
 struct DaemonConfigLoad {
   std::optional<DaemonConfig> config;
   std::vector<std::string> errors;

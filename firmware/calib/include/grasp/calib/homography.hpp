@@ -100,7 +100,7 @@ struct ShelfCalibration {
 
 nlohmann::json to_json(const ShelfCalibration& c);
 // Validates shape, finiteness, axis names (distinct gantry axes) and that H is invertible;
-// the error names the key ("calibration.shelf_to_gantry[1][2]: must be a finite number").
+// the error names the key ("calibration.shelf_to_gantry[1][2]: must be a number, got \"x\"").
 Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j);
 
 }  // namespace grasp::calib

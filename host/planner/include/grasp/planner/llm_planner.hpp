@@ -37,7 +37,7 @@ struct LlmConfig {
 };
 
 // Config keys are the field names above; errors name the key and its range
-// ("llm.timeout_ms: must be in [1,600000], got 0").
+// ("llm.timeout_ms: must be in [1, 600000], got 0").
 Result<LlmConfig> llm_config_from_json(const nlohmann::json& j);
 
 // GRASP_LLM_URL, GRASP_LLM_MODEL and OPENAI_API_KEY override the config when set and non-empty.

@@ -50,7 +50,7 @@ std::string describe_place(const WorkspaceLayout& layout, const Place& place);
 // Workspace config, validated. Keys (all optional, defaults from default_workspace()):
 //   "shelves": N (equal bands between "y_min" and "y_max") or [{"name","y_min","y_max"}, ...]
 //   "y_min", "y_max" (only with a count), "x_min", "x_max", "centre_fraction", "exact_halves", "margin".
-// Errors name the key and the allowed range ("workspace.shelves: must be in [1,16], got 0").
+// Errors name the key and the allowed range ("workspace.shelves: must be in [1, 16], got 0").
 Result<WorkspaceLayout> workspace_from_config(const nlohmann::json& config);
 
 }  // namespace grasp::planner
