@@ -15,7 +15,7 @@ add_library(grasp_perception
 target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_perception
   PUBLIC grasp_proto nlohmann_json::nlohmann_json
-  PRIVATE grasp::opencv grasp::turbojpeg spdlog::spdlog)
+  PRIVATE grasp_proto_session grasp::opencv grasp::turbojpeg spdlog::spdlog)
 
 if(Torch_FOUND OR TORCH_FOUND)
   add_library(grasp_gdino src/gdino.cpp)
