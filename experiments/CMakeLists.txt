@@ -1,6 +1,6 @@
-# grasp_experiments: the in-process lockstep episode runner (sim World + the real firmware
-# TaskController + the real host detector/similarity/planner), the paper's experiments, sim
-# calibration and the demo report. grasp-bench is its CLI. Native only: it needs both halves.
+# grasp_experiments: the in-process lockstep episode runner (sim World + the firmware's own loop,
+# app::ControlTick on app::RtLoop over the sim's servo twin + the real host detector/similarity/
+# planner), the paper's experiments, sim calibration and the demo report. grasp-bench is its CLI. Native only: it needs both halves.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CLI11 QUIET)
 include(GraspOpenCV)  # target grasp::opencv (imported targets are directory-scoped)
@@ -13,6 +13,10 @@ add_library(grasp_experiments
   src/scene_detector.cpp
   src/calibrate.cpp
   src/episode.cpp
+  src/episode_build.cpp
+  src/episode_run.cpp
+  src/episode_score.cpp
+  src/firmware_loop.cpp
   src/suites.cpp
   src/report.cpp
   src/demo.cpp
@@ -21,8 +25,9 @@ add_library(grasp_experiments
 )
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
-  PUBLIC grasp_sim grasp_control grasp_calib grasp_perception grasp_planner grasp_render grasp_proto Eigen3::Eigen
-  PRIVATE grasp_fw_app grasp_fw_daemon grasp::opencv Threads::Threads)
+  PUBLIC grasp_sim grasp_sim_hal grasp_control grasp_calib grasp_perception grasp_planner grasp_render grasp_proto
+         grasp_fw_app grasp_fw_daemon Eigen3::Eigen
+  PRIVATE grasp::opencv Threads::Threads)
 
 add_executable(grasp-bench app/main.cpp)
 target_link_libraries(grasp-bench PRIVATE grasp_experiments grasp::opencv Threads::Threads)

@@ -37,6 +37,22 @@ Result<control::Task> TaskBridge::set_task(const proto::TaskMsg& msg) {
   return task;
 }
 
+void TaskBridge::set_queries(std::vector<std::string> queries) {
+  queries_ = std::move(queries);
+  task_id_ = 0;
+  has_task_ = false;
+  current_ = proto::TaskMsg{};
+}
+
+void TaskBridge::publish(const link::DetectionUpdate& u, ControlIo& io) const {
+  if (u.msg.camera == CameraId::kEffector) {
+    to_detection_frame(u, io.detections.back());
+    io.detections.publish();
+  } else if (u.capture_us >= 0) {
+    io.similarity.put(SimilarityReading{u.msg.goal_similarity, u.capture_us});
+  }
+}
+
 void TaskBridge::to_detection_frame(const link::DetectionUpdate& u, control::DetectionFrame& out) const noexcept {
   out.clear();
   out.capture_us = u.capture_us;

@@ -432,12 +432,7 @@ int run_daemon(const RunOptions& o) {
   };
   hooks.on_detections = [&](const link::DetectionUpdate& u) {
     if (stepper_driver) return stepper_driver->on_detections(u, bridge);  // delivered on simulated time
-    if (u.msg.camera == CameraId::kEffector) {
-      bridge.to_detection_frame(u, io.detections.back());
-      io.detections.publish();
-    } else if (u.capture_us >= 0) {
-      io.similarity.put(app::SimilarityReading{u.msg.goal_similarity, u.capture_us});
-    }
+    bridge.publish(u, io);
   };
   link::ClientConfig cc = link_cfg;
   cc.now_us = [&clock] { return clock.now_us(); };
