@@ -93,5 +93,49 @@ TEST(TaskBridge, EmptyGoalIsRefused) {
   EXPECT_FALSE(bridge.set_task(task_with({})));
 }
 
+link::DetectionUpdate reply(CameraId camera, std::int64_t capture_us, std::vector<std::string> labels) {
+  link::DetectionUpdate u;
+  u.capture_us = capture_us;
+  u.msg.camera = camera;
+  u.msg.goal_similarity = 0.75;
+  for (const auto& l : labels) u.msg.detections.push_back(Detection{l, Box{0.4, 0.5, 0.1, 0.2}, 0.8});
+  return u;
+}
+
+TEST(TaskBridge, PublishPutsEffectorDetectionsAndShelfSimilarityInTheLoopsMailboxes) {
+  TaskBridge bridge(affine_calibration());
+  ASSERT_TRUE(bridge.set_task(task_with({top_shelf(), bottom_two_shelves()})));
+  ControlIo io;
+  bridge.publish(reply(CameraId::kEffector, 1'000, {"query 1", "not a query", "query 0"}), io);
+  ASSERT_TRUE(io.detections.refresh());
+  const control::DetectionFrame& f = io.detections.latest();
+  EXPECT_EQ(f.capture_us, 1'000);
+  ASSERT_EQ(f.count, 2u);  // the label of no group is dropped
+  EXPECT_EQ(f.items[0].group, 1u);
+  EXPECT_EQ(f.items[1].group, 0u);
+  EXPECT_FALSE(io.similarity.refresh());  // an effector reply carries no S
+
+  bridge.publish(reply(CameraId::kShelf, 2'000, {"query 0"}), io);
+  ASSERT_TRUE(io.similarity.refresh());
+  EXPECT_DOUBLE_EQ(io.similarity.latest().value, 0.75);
+  EXPECT_EQ(io.similarity.latest().measured_us, 2'000);
+  EXPECT_FALSE(io.detections.refresh());  // nor does a shelf reply touch the effector detections
+  // S of a frame whose capture time is unknown is not given to the loop.
+  bridge.publish(reply(CameraId::kShelf, -1, {}), io);
+  EXPECT_FALSE(io.similarity.refresh());
+}
+
+TEST(TaskBridge, SetQueriesMapsDetectionsWithoutATaskMessage) {
+  TaskBridge bridge(affine_calibration());
+  const proto::TaskMsg msg = task_with({top_shelf()});
+  ASSERT_TRUE(bridge.set_task(msg));
+  bridge.set_queries({"pink bottle"});
+  EXPECT_FALSE(bridge.is_current(msg));  // the task message is no longer what runs
+  control::DetectionFrame f;
+  bridge.to_detection_frame(reply(CameraId::kEffector, 5, {"query 0", "pink bottle"}), f);
+  ASSERT_EQ(f.count, 1u);
+  EXPECT_EQ(f.items[0].group, 0u);
+}
+
 }  // namespace
 }  // namespace grasp::app
