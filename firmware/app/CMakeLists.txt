@@ -27,7 +27,7 @@ endif()
 # grasp_fw_daemon: `grasp-fw run`'s wiring (cameras -> JPEG -> link; link -> TaskBridge ->
 # mailboxes -> RT loop -> servo), the sim lockstep driver and its reply gate.
 find_package(Boost 1.74 REQUIRED)
-add_library(grasp_fw_daemon src/daemon.cpp src/bridge.cpp src/sim_lockstep.cpp)
+add_library(grasp_fw_daemon src/daemon.cpp src/daemon_config.cpp src/daemon_backends.cpp src/bridge.cpp src/sim_lockstep.cpp)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_daemon PUBLIC grasp_fw_app grasp_fw_link grasp_calib grasp_control
                       PRIVATE grasp_sim_hal spdlog::spdlog)

@@ -1,0 +1,192 @@
+// The daemon's config file: load_daemon_config, the one parser `run`, `check-config` and `probe`
+// share (daemon.hpp), and the effective config as JSON.
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "grasp/app/config.hpp"
+#include "grasp/app/daemon.hpp"
+#include "grasp/calib/homography.hpp"
+#include "grasp/link/client_config.hpp"
+#include "grasp/session/json_fields.hpp"
+
+namespace grasp::app {
+namespace {
+
+using session::check_known_keys;
+using session::read_bool;
+using session::read_int;
+using session::read_string;
+
+Status parse_run_section(const nlohmann::json& j, RunSection& r) {
+  constexpr std::string_view p = "run";
+  Status s;
+  if (!(s = check_known_keys(
+            j, p,
+            {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms", "stats_interval_s", "log_level",
+             "sim_realtime", "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done"}))) {
+    return s;
+  }
+  if (!(s = read_string(j, p, "backend", 16, r.backend))) return s;
+  if (!(s = read_int(j, p, "sim_seed", 0, INT64_MAX, r.sim_seed))) return s;
+  if (!(s = read_int(j, p, "shutdown_timeout_ms", 0, 60'000, r.shutdown_timeout_ms))) return s;
+  if (!(s = read_int(j, p, "telemetry_period_ms", 20, 60'000, r.telemetry_period_ms))) return s;
+  if (!(s = read_int(j, p, "stats_interval_s", 0, 86'400, r.stats_interval_s))) return s;
+  if (!(s = read_string(j, p, "log_level", 16, r.log_level))) return s;
+  if (!(s = read_bool(j, p, "sim_realtime", r.sim_realtime))) return s;
+  if (!(s = read_int(j, p, "sim_reply_latency_ms", 0, 60'000, r.sim_reply_latency_ms))) return s;
+  if (!(s = read_int(j, p, "sim_reply_timeout_ms", 10, 600'000, r.sim_reply_timeout_ms))) return s;
+  if (!(s = read_bool(j, p, "exit_when_done", r.exit_when_done))) return s;
+  return {};
+}
+
+bool valid_backend(const std::string& b) { return b == "config" || b == "sim" || b == "replay" || b == "hardware"; }
+bool valid_level(const std::string& n) {
+  return n == "trace" || n == "debug" || n == "info" || n == "warn" || n == "error" || n == "critical" || n == "off";
+}
+
+Result<nlohmann::json> read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return make_error(ErrorCode::kNotFound, "cannot read the file");
+  auto j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded()) return make_error(ErrorCode::kBadJson, "not valid JSON");
+  if (!j.is_object()) return make_error(ErrorCode::kInvalidArgument, "must be a JSON object");
+  return j;
+}
+
+}  // namespace
+
+DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& o) {
+  DaemonConfigLoad out;
+  auto& errors = out.errors;
+  if (!file.is_object()) {
+    errors.push_back("config: must be a JSON object");
+    return out;
+  }
+  DaemonConfig cfg;
+  // The daemon's own sections are taken out here; the rest is grasp-fw's (app/config.hpp).
+  static constexpr std::string_view kDaemonKeys[] = {"link", "run", "calibration"};
+  static constexpr std::string_view kFwKeys[] = {"loop", "servo", "cameras", "jpeg", "control"};
+  nlohmann::json fw_j = nlohmann::json::object();
+  for (const auto& [key, value] : file.items()) {
+    // key is re-bound for the lambda: capturing a structured binding needs C++20 and clang >= 16.
+    const auto is = [&key = key](const auto& keys) {
+      return std::find(std::begin(keys), std::end(keys), key) != std::end(keys);
+    };
+    if (is(kFwKeys)) {
+      fw_j[key] = value;
+    } else if (!is(kDaemonKeys)) {
+      errors.push_back(key + ": unknown key (allowed: link, run, calibration, loop, servo, cameras, jpeg, control)");
+    }
+  }
+
+  // run
+  const nlohmann::json run_j = file.contains("run") ? file.at("run") : nlohmann::json::object();
+  bool run_ok = true;
+  if (auto s = parse_run_section(run_j, cfg.run); !s) {
+    errors.push_back(s.error().message);
+    run_ok = false;
+  }
+  if (!o.backend.empty()) cfg.run.backend = o.backend;
+  if (!o.log_level.empty()) cfg.run.log_level = o.log_level;
+  if (o.realtime) cfg.run.sim_realtime = true;
+  if (o.exit_when_done) cfg.run.exit_when_done = true;
+  if (run_ok && !valid_backend(cfg.run.backend)) {
+    errors.push_back("run.backend: must be config, sim, replay or hardware; got \"" + cfg.run.backend + "\"");
+  }
+  if (run_ok && !valid_level(cfg.run.log_level)) {
+    errors.push_back("run.log_level: must be trace, debug, info, warn, error, critical or off; got \"" +
+                     cfg.run.log_level + "\"");
+  }
+
+  // link (flags > environment > file, as documented in docs/DAEMONS.md)
+  nlohmann::json link_j = file.contains("link") ? file.at("link") : nlohmann::json::object();
+  if (link_j.is_object()) {
+    if (!o.host.empty()) link_j["host"] = o.host;
+    if (o.port >= 0) link_j["port"] = o.port;
+    if (!o.robot_name.empty()) link_j["robot_name"] = o.robot_name;
+    if (!o.psk_file.empty()) {
+      link_j.erase("psk_hex");
+      link_j["psk_file"] = o.psk_file;
+    } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
+      link_j.erase("psk_file");
+      link_j["psk_hex"] = env;
+    }
+  }
+  if (auto l = link::parse_client_config(link_j); l) {
+    cfg.link = std::move(*l);
+  } else {
+    const bool about_key = l.error().message.find("psk") != std::string::npos;
+    errors.push_back(l.error().message + (about_key ? " (generate a key with: openssl rand -hex 32)" : ""));
+  }
+
+  // calibration
+  if (file.contains("calibration")) {
+    if (auto c = calib::shelf_calibration_from_json(file.at("calibration")); c) {
+      cfg.calibration = *c;
+    } else {
+      errors.push_back(c.error().message);
+    }
+  }
+
+  // grasp-fw's sections: parse_fw_config stops at its first problem, so on failure each section
+  // is parsed alone to report the first problem of every one of them.
+  if (auto fw = app::parse_fw_config(fw_j); fw) {
+    cfg.fw = std::move(*fw);
+  } else {
+    const std::size_t before = errors.size();
+    for (const auto& [key, value] : fw_j.items()) {
+      if (auto one = app::parse_fw_config(nlohmann::json{{key, value}}); !one) errors.push_back(one.error().message);
+    }
+    if (errors.size() == before) errors.push_back(fw.error().message);  // a rule across sections
+  }
+
+  if (errors.empty()) {
+    if (cfg.run.backend == "sim") {
+      cfg.fw.servo.backend = app::ServoBackend::kSim;
+      cfg.fw.effector_camera.backend = app::CameraBackend::kSim;
+      if (cfg.fw.shelf_camera.backend != app::CameraBackend::kNone)
+        cfg.fw.shelf_camera.backend = app::CameraBackend::kSim;
+    } else if (cfg.run.backend == "replay") {
+      for (auto* cam : {&cfg.fw.effector_camera, &cfg.fw.shelf_camera}) {
+        if (cam->backend != app::CameraBackend::kNone) cam->backend = app::CameraBackend::kReplay;
+      }
+    } else if (cfg.run.backend == "hardware" && cfg.fw.servo.backend == app::ServoBackend::kSim) {
+      errors.push_back("servo.backend: \"sim\" with --backend hardware (run.backend)");
+    }
+  }
+  if (!o.sim_result.empty() && cfg.run.backend != "sim") errors.push_back("--sim-result needs --backend sim");
+  if (errors.empty()) out.config = std::move(cfg);
+  return out;
+}
+
+DaemonConfigLoad load_daemon_config(const RunOptions& o) {
+  auto j = read_json(o.config_path);
+  if (!j) {
+    DaemonConfigLoad out;
+    out.errors.push_back(j.error().message);
+    return out;
+  }
+  return parse_daemon_config(*j, o);
+}
+
+nlohmann::json to_json(const DaemonConfig& c) {
+  nlohmann::json j = app::to_json(c.fw);
+  j["link"] = to_json(c.link);
+  j["calibration"] = calib::to_json(c.calibration);
+  j["run"] = {{"backend", c.run.backend},
+              {"sim_seed", c.run.sim_seed},
+              {"shutdown_timeout_ms", c.run.shutdown_timeout_ms},
+              {"telemetry_period_ms", c.run.telemetry_period_ms},
+              {"stats_interval_s", c.run.stats_interval_s},
+              {"log_level", c.run.log_level},
+              {"sim_realtime", c.run.sim_realtime},
+              {"sim_reply_latency_ms", c.run.sim_reply_latency_ms},
+              {"sim_reply_timeout_ms", c.run.sim_reply_timeout_ms},
+              {"exit_when_done", c.run.exit_when_done}};
+  return j;
+}
+
+}  // namespace grasp::app
