@@ -1,10 +1,9 @@
 #pragma once
-// The in-process lockstep episode runner: one simulated World, the REAL firmware
-// TaskController stepped at 50 Hz on the sim clock, and the host side (scene_detector.hpp) on
-// the rendered frames, with detections delayed by the emulated network + inference latency
-// (latency.hpp). Everything is drawn from the spec's seed, so the same spec gives the same
-// EpisodeResult (minus the measured wall-clock fields), and a 60 s episode runs in well under a
-// second.
+// The in-process lockstep episode runner: one simulated World, grasp-fw's own control loop
+// (app::ControlTick over the sim's servo twin, firmware_loop.hpp) ticking at 50 Hz on the sim
+// clock, and the host side (scene_detector.hpp) on the frames of the camera twins, with detections delayed by the
+// emulated network + inference latency (latency.hpp). Everything is drawn from the spec's seed, so the same spec gives
+// the same EpisodeResult (minus the measured wall-clock fields), and a 60 s episode runs in well under a second.
 //
 // Two kinds of episode:
 //   kGraspLift  the paper's Table I/II trial: one target object; success = correct detection,
