@@ -1,10 +1,14 @@
 # grasp_proto_session (grasp::proto_session): the I/O-free link session core both daemons share:
-# the handshake rules and keys, the heartbeat watchdog, reconnect backoff, the strict JSON reader
+# the handshake rules and keys, the initiator and responder state machines, the codecs of a
+# connection, atomic stats counters, the heartbeat watchdog, reconnect backoff, the strict JSON reader
 # and PSK loading. No sockets, no timers: times are inputs. Unit-tested in tests/unit/proto/session.
 add_library(grasp_proto_session
   src/backoff.cpp
+  src/codecs.cpp
   src/handshake.cpp
+  src/initiator.cpp
   src/json_fields.cpp
+  src/responder.cpp
 )
 add_library(grasp::proto_session ALIAS grasp_proto_session)
 target_include_directories(grasp_proto_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
