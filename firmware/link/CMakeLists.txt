@@ -6,6 +6,9 @@ find_package(spdlog REQUIRED)
 add_library(grasp_fw_link
   src/client_config.cpp
   src/client.cpp
+  src/connection.cpp
+  src/receive.cpp
+  src/send_path.cpp
 )
 target_include_directories(grasp_fw_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_link PUBLIC grasp_proto grasp_proto_session grasp_hal Boost::headers
