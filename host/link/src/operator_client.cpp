@@ -1,10 +1,15 @@
 #include "grasp/host_link/operator_client.hpp"
 
+#include <array>
 #include <chrono>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <boost/asio.hpp>
 
-#include "grasp/session/handshake.hpp"
+#include "grasp/session/codecs.hpp"
+#include "grasp/session/initiator.hpp"
 
 namespace grasp::host_link {
 namespace asio = boost::asio;
@@ -12,15 +17,15 @@ using tcp = asio::ip::tcp;
 
 namespace {
 
+constexpr std::uint8_t kOperatorLinkId = 2;
+
 // One blocking conversation with a deadline: every step is an async operation run on a private
 // io_context until it completes or the deadline passes (then the socket is closed).
 class Conversation {
  public:
-  Conversation(std::int64_t timeout_ms, std::vector<std::uint8_t> psk)
-      : deadline_(std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms)) {
-    encoder_ = proto::Encoder::create({2, psk, 0, {}}).value();
-    decoder_ = proto::Decoder::create({proto::kDefaultMaxPayload, psk, nullptr}).value();
-  }
+  // `deadline`: of the whole conversation. `codecs`: the PSK ones (handshake_codecs).
+  Conversation(std::chrono::steady_clock::time_point deadline, session::Codecs codecs)
+      : deadline_(deadline), encoder_(std::move(codecs.encoder)), decoder_(std::move(codecs.decoder)) {}
 
   Status connect(const std::string& host, std::uint16_t port) {
     boost::system::error_code ec;
@@ -73,9 +78,13 @@ class Conversation {
     }
   }
 
-  void rekey(const std::vector<std::uint8_t>& key) {
-    encoder_ = proto::Encoder::create({2, key, 0, {}}).value();
-    decoder_ = proto::Decoder::create({proto::kDefaultMaxPayload, key, nullptr}).value();
+  // After the handshake: false when the server sent more than its HelloAck before our key
+  // confirmation (nothing may be buffered under the old key).
+  bool rekey(session::Codecs codecs) {
+    if (decoder_.buffered() != 0) return false;
+    encoder_ = std::move(codecs.encoder);
+    decoder_ = std::move(codecs.decoder);
+    return true;
   }
 
  private:
@@ -105,28 +114,31 @@ class Conversation {
 
 }  // namespace
 
-Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task) {
+Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task, proto::TagAlgorithm* negotiated) {
   if (o.robot.empty()) return make_error(ErrorCode::kInvalidArgument, "--robot: must name the robot");
-  Conversation c(o.timeout_ms, o.psk);
+  std::vector<std::string> caps = {std::string(session::kCapabilityOperator)};
+  if (o.offer_poly1305) caps.emplace_back(session::kCapabilityTagPoly1305);
+  session::Initiator initiator(
+      session::InitiatorConfig{proto::Role::kHost, o.robot, std::move(caps), o.psk, o.timeout_ms});
+  auto codecs = session::handshake_codecs(kOperatorLinkId, o.psk, proto::kDefaultMaxPayload);
+  if (!codecs) return codecs.error();
+  // The initiator's deadline bounds the whole conversation (connect, handshake and the answer).
+  const auto start = std::chrono::steady_clock::now();
+  const proto::Hello hello = initiator.begin(0);
+  Conversation c(start + std::chrono::microseconds(initiator.deadline_us()), std::move(*codecs));
   if (auto s = c.connect(o.host, o.port); !s) return s;
-  proto::Hello hello;
-  hello.role = proto::Role::kHost;
-  hello.robot_name = o.robot;
-  hello.capabilities = {std::string(session::kCapabilityOperator)};
-  hello.nonce = proto::make_nonce();
   if (auto s = c.send(hello); !s) return s;
   auto reply = c.receive();
   if (!reply) return make_error(reply.error().code, "handshake: " + reply.error().message);
-  if (auto* err = std::get_if<proto::ErrorMsg>(&*reply)) {
-    return make_error(err->code, "server refused the connection: " + err->message);
+  auto est = initiator.on_message(*reply);
+  if (!est) return est.error();
+  auto session_codecs = session::session_codecs(kOperatorLinkId, est->keys, proto::kDefaultMaxPayload);
+  if (!session_codecs) return session_codecs.error();
+  if (!c.rekey(std::move(*session_codecs))) {
+    return make_error(ErrorCode::kInvalidArgument, "handshake: server sent data before the session key was confirmed");
   }
-  auto* ack = std::get_if<proto::HelloAck>(&*reply);
-  if (!ack) return make_error(ErrorCode::kInvalidArgument, "handshake: expected hello_ack");
-  if (auto s = session::check_hello_ack(*ack, hello.nonce); !s) return s;
-  auto key = session::derive_session_key(o.psk, hello.nonce, ack->nonce);
-  if (!key) return key.error();
-  c.rekey(*key);
-  if (auto s = c.send(proto::HeartbeatMsg{}); !s) return s;
+  if (negotiated != nullptr) *negotiated = est->keys.tag;
+  if (auto s = c.send(session::Initiator::confirmation(0)); !s) return s;
   if (auto s = c.send(task); !s) return s;
   auto answer = c.receive();
   if (!answer) return answer.error();
