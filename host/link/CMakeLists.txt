@@ -6,6 +6,9 @@ add_library(grasp_host_link
   src/operator_client.cpp
   src/serve_config.cpp
   src/server.cpp
+  src/session.cpp
+  src/session_tx.cpp
+  src/worker.cpp
 )
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_host_link PUBLIC grasp_proto grasp_perception grasp_proto_session Boost::headers

@@ -50,7 +50,7 @@
 
 namespace grasp::host_link {
 
-class Session;  // server.cpp
+class Session;  // src/session.hpp
 
 struct ServerConfig {
   std::string bind_address = "0.0.0.0";

@@ -1,0 +1,67 @@
+#pragma once
+// Server::Impl (private to grasp_host_link): the server's lifetime, its accept loop and the
+// registry of sessions.
+//
+//   server.cpp      the public API, the accept loop, start/stop
+//   session.cpp     one connection: reading, the responder handshake, heartbeats, messages
+//   session_tx.cpp  one connection's writes (the network strand's queue, the worker's direct send)
+//   worker.cpp      one robot's inference runner
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <boost/asio.hpp>
+
+#include "grasp/host_link/server.hpp"
+#include "server_counters.hpp"
+#include "worker.hpp"
+
+namespace grasp::host_link {
+
+struct Server::Impl {
+  explicit Impl(ServerConfig c) : cfg(std::move(c)), io(static_cast<int>(cfg.io_threads)) {
+    budget->limit = static_cast<int>(cfg.io_threads) - 1;
+  }
+  ServerConfig cfg;
+  DetectorFactory factory;
+  // io_threads threads run `io`. All network state (sessions, sockets, timers, the maps below)
+  // lives on one strand, `net`, so it is touched by one thread at a time exactly as with a single
+  // network thread; only inference (run_inline) runs off the strand.
+  boost::asio::io_context io;
+  boost::asio::strand<boost::asio::io_context::executor_type> net{boost::asio::make_strand(io)};
+  std::optional<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> guard;
+  boost::asio::ip::tcp::acceptor acceptor{net};  // accepted sockets (and so all their handlers) use the strand
+  std::vector<std::thread> threads;
+  std::shared_ptr<detail::InlineBudget> budget = std::make_shared<detail::InlineBudget>();
+  std::shared_ptr<detail::Counters> counters = std::make_shared<detail::Counters>();
+  std::shared_ptr<detail::WorkerRegistry> workers = std::make_shared<detail::WorkerRegistry>();
+  std::shared_ptr<ServerObserver> observer;  // set before start(), read-only afterwards
+  std::atomic<std::uint16_t> bound_port{0};
+  std::atomic<bool> running{false};
+
+  // Network-strand state.
+  std::uint64_t next_id = 1;
+  std::map<std::uint64_t, std::weak_ptr<Session>> connections;
+  std::map<std::string, std::weak_ptr<Session>> robots;
+  std::optional<proto::TaskMsg> default_task;
+  std::map<std::string, proto::TaskMsg> robot_tasks;
+
+  void accept();
+  void refuse(boost::asio::ip::tcp::socket& socket);
+  Status deliver_task(const std::string& robot, const proto::TaskMsg& task);
+  void close_all();
+};
+
+namespace detail {
+// "address:port" of a connected socket, "?" when unknown.
+std::string describe(const boost::asio::ip::tcp::socket& s);
+}  // namespace detail
+
+}  // namespace grasp::host_link
