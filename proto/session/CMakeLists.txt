@@ -9,6 +9,7 @@ add_library(grasp_proto_session
   src/initiator.cpp
   src/json_fields.cpp
   src/responder.cpp
+  src/watchdog.cpp
 )
 add_library(grasp::proto_session ALIAS grasp_proto_session)
 target_include_directories(grasp_proto_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "client_impl.hpp"
+#include "grasp/session/handshake.hpp"
 
 namespace grasp::link {
 namespace asio = boost::asio;
@@ -28,22 +29,8 @@ Status validate(const ClientConfig& cfg) {
     return make_error(ErrorCode::kInvalidArgument,
                       "link.robot_name: must be 1.." + std::to_string(proto::kMaxNameLength) + " characters");
   }
-  if (cfg.psk.empty() && !cfg.allow_unsigned) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "link.psk_hex: a pre-shared key is required (or set link.allow_unsigned for development)");
-  }
-  if (!cfg.psk.empty() && cfg.psk.size() < proto::kMinPskSize) {
-    return make_error(ErrorCode::kInvalidArgument, "link.psk_hex: must be >= " + std::to_string(proto::kMinPskSize) +
-                                                       " bytes, got " + std::to_string(cfg.psk.size()));
-  }
-  if (cfg.heartbeat.period_ms < 10 || cfg.heartbeat.period_ms > 60'000) {
-    return make_error(ErrorCode::kInvalidArgument, "link.heartbeat_period_ms: must be in [10, 60000], got " +
-                                                       std::to_string(cfg.heartbeat.period_ms));
-  }
-  if (cfg.heartbeat.miss_limit < 1 || cfg.heartbeat.miss_limit > 100) {
-    return make_error(ErrorCode::kInvalidArgument, "link.heartbeat_miss_limit: must be in [1, 100], got " +
-                                                       std::to_string(cfg.heartbeat.miss_limit));
-  }
+  if (auto s = session::validate_psk(cfg.psk, cfg.allow_unsigned); !s) return s;
+  if (auto s = session::validate(cfg.heartbeat); !s) return s;
   if (cfg.connect_timeout_ms < 1)
     return make_error(ErrorCode::kInvalidArgument, "link.connect_timeout_ms: must be >= 1");
   if (cfg.handshake_timeout_ms < 1)

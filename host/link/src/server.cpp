@@ -11,6 +11,8 @@
 
 #include <boost/asio.hpp>
 
+#include "grasp/session/handshake.hpp"
+#include "grasp/session/watchdog.hpp"
 #include "server_impl.hpp"
 #include "session.hpp"
 
@@ -24,22 +26,11 @@ Status validate(const ServerConfig& cfg) {
   asio::ip::make_address(cfg.bind_address, ec);
   if (ec) return bad("link.bind: not an IP address: \"" + cfg.bind_address + "\"");
   if (cfg.name.empty() || cfg.name.size() > proto::kMaxNameLength) return bad("link.name: must be 1..64 characters");
-  if (cfg.psk.empty() && !cfg.allow_unsigned) {
-    return bad("link.psk_hex: a pre-shared key is required (or set link.allow_unsigned for development)");
-  }
-  if (!cfg.psk.empty() && cfg.psk.size() < proto::kMinPskSize) {
-    return bad("link.psk_hex: must be >= " + std::to_string(proto::kMinPskSize) + " bytes, got " +
-               std::to_string(cfg.psk.size()));
-  }
+  if (auto s = session::validate_psk(cfg.psk, cfg.allow_unsigned); !s) return s;
   if (cfg.max_sessions < 1 || cfg.max_sessions > 1024) {
     return bad("link.max_sessions: must be in [1, 1024], got " + std::to_string(cfg.max_sessions));
   }
-  if (cfg.heartbeat.period_ms < 10 || cfg.heartbeat.period_ms > 60'000) {
-    return bad("link.heartbeat_period_ms: must be in [10, 60000], got " + std::to_string(cfg.heartbeat.period_ms));
-  }
-  if (cfg.heartbeat.miss_limit < 1 || cfg.heartbeat.miss_limit > 100) {
-    return bad("link.heartbeat_miss_limit: must be in [1, 100], got " + std::to_string(cfg.heartbeat.miss_limit));
-  }
+  if (auto s = session::validate(cfg.heartbeat); !s) return s;
   if (cfg.handshake_timeout_ms < 1) return bad("link.handshake_timeout_ms: must be >= 1");
   if (cfg.frame_timeout_ms < 1) return bad("link.frame_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return bad("link.max_payload: must be >= 1024");

@@ -69,6 +69,18 @@ Result<SessionCodecKeys> session_codec_keys(std::span<const std::uint8_t> psk, s
   return out;
 }
 
+Status validate_psk(std::span<const std::uint8_t> psk, bool allow_unsigned) {
+  if (psk.empty() && !allow_unsigned) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "link.psk_hex: a pre-shared key is required (or set link.allow_unsigned for development)");
+  }
+  if (!psk.empty() && psk.size() < proto::kMinPskSize) {
+    return make_error(ErrorCode::kInvalidArgument, "link.psk_hex: must be >= " + std::to_string(proto::kMinPskSize) +
+                                                       " bytes, got " + std::to_string(psk.size()));
+  }
+  return {};
+}
+
 Status check_hello(const proto::Hello& hello) {
   if (hello.protocol_version != proto::kProtocolVersion) {
     return make_error(ErrorCode::kBadVersion, "hello.protocol_version: expected " +

@@ -1,1 +1,1 @@
-grasp_add_test(proto_session_test SOURCES backoff_test.cpp counters_test.cpp handshake_test.cpp handshake_fsm_test.cpp LIBS grasp_proto_session OpenSSL::Crypto)
+grasp_add_test(proto_session_test SOURCES backoff_test.cpp config_rules_test.cpp counters_test.cpp handshake_test.cpp handshake_fsm_test.cpp LIBS grasp_proto_session OpenSSL::Crypto)

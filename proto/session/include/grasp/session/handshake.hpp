@@ -65,6 +65,10 @@ Result<std::vector<std::uint8_t>> derive_session_key(std::span<const std::uint8_
 Result<SessionCodecKeys> session_codec_keys(std::span<const std::uint8_t> psk, std::string_view initiator_nonce,
                                             std::string_view responder_nonce, bool poly1305, HandshakeRole self);
 
+// Both daemons' rule for the configured key: >= proto::kMinPskSize bytes, or empty only with
+// allow_unsigned. Errors name the key ("link.psk_hex: ...").
+Status validate_psk(std::span<const std::uint8_t> psk, bool allow_unsigned);
+
 // Checks a received Hello: protocol version, and for the server the expected role.
 Status check_hello(const proto::Hello& hello);
 // Checks a received HelloAck against the Hello we sent (version, role kHost, nonce echo).

@@ -5,12 +5,17 @@
 
 #include <cstdint>
 
+#include "grasp/proto/result.hpp"
+
 namespace grasp::session {
 
 struct HeartbeatConfig {
   std::int64_t period_ms = 200;  // 5 Hz
   int miss_limit = 3;            // periods without any received message -> lost
 };
+
+// Both daemons' rule, naming the key: "link.heartbeat_period_ms: must be in [10, 60000], got 5".
+Status validate(const HeartbeatConfig& cfg);
 
 class Watchdog {
  public:
