@@ -122,9 +122,10 @@ Status send_operator_task(const OperatorOptions& o, const proto::TaskMsg& task, 
       session::InitiatorConfig{proto::Role::kHost, o.robot, std::move(caps), o.psk, o.timeout_ms});
   auto codecs = session::handshake_codecs(kOperatorLinkId, o.psk, proto::kDefaultMaxPayload);
   if (!codecs) return codecs.error();
-  // The initiator's deadline bounds the whole conversation (connect, handshake and the answer).
+  // The initiator's deadline bounds the whole conversation (connect, handshake and the answer);
+  // its times count from `start`.
   const auto start = std::chrono::steady_clock::now();
-  const proto::Hello hello = initiator.begin(0);
+  const proto::Hello hello = initiator.begin(/*now_us=*/0);
   Conversation c(start + std::chrono::microseconds(initiator.deadline_us()), std::move(*codecs));
   if (auto s = c.connect(o.host, o.port); !s) return s;
   if (auto s = c.send(hello); !s) return s;
