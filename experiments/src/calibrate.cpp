@@ -46,8 +46,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
   if (!det) return det.error();
   sim::Renderer renderer;
   std::vector<sim::DrawItem> items;
-  sim::Image img;
-  perception::RgbImage rgb;
+  image::RgbImage img;
   const std::vector<std::string> query{"red marker"};
 
   auto shoot = [&](double gx, double gz) -> Result<MarkerShot> {
@@ -66,9 +65,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
     items.push_back(marker);
     renderer.render(items, world->camera(CameraId::kShelf), world->lighting(), world->frame_seed(CameraId::kShelf),
                     img);
-    rgb.resize(static_cast<int>(img.width), static_cast<int>(img.height));
-    std::copy(img.rgb.begin(), img.rgb.end(), rgb.pixels.begin());
-    auto d = (*det)->detect(rgb, query);
+    auto d = (*det)->detect(img, query);
     if (!d) return d.error();
     MarkerShot s;
     if (!d->empty()) {

@@ -14,9 +14,7 @@
 namespace grasp::experiments {
 namespace {
 
-cv::Mat to_bgr(const sim::Image& img) {
-  return render::bgr_from_rgb(img.rgb.data(), static_cast<int>(img.width), static_cast<int>(img.height));
-}
+cv::Mat to_bgr(const image::RgbImage& img) { return render::bgr_from_rgb(img); }
 
 cv::Mat annotate(const KeyFrame& k, const GoalState& goal) {
   return render::annotate_frame(to_bgr(k.image), {k.detections, &goal, k.has_target, k.target,

@@ -43,7 +43,7 @@ struct InFlight {
   CameraId camera = CameraId::kEffector;
   std::vector<Detection> detections;
   std::vector<sim::GroundTruthBox> gt;
-  sim::Image image;  // only when recording
+  image::RgbImage image;  // only when recording
   double similarity = 0.0;
 };
 
@@ -208,7 +208,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
 
   sim::Renderer renderer;
   sim::Renderer shelf_renderer;
-  sim::Image frame;
+  image::RgbImage frame;
   std::vector<sim::GroundTruthBox> gt;
   std::deque<InFlight> in_flight;
 
@@ -216,7 +216,7 @@ Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibratio
   in.link_up = true;
   std::vector<sim::GroundTruthBox> current_gt;  // ground truth of the frame the loop is acting on
   std::vector<Detection> current_dets;
-  sim::Image current_image;
+  image::RgbImage current_image;
   std::vector<double> rtt_ms, infer_ms, host_ms;
   double latest_s = -1.0;
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 
 #include "grasp/experiments/ground_truth.hpp"
 
@@ -58,9 +57,12 @@ Result<std::unique_ptr<SceneDetector>> SceneDetector::create(const SceneDetector
   if (!emb) return emb.error();
   d->embedded_ = std::move(*emb);
   if (cfg.jpeg_roundtrip) {
-    auto dec = perception::JpegDecoder::create();
+    auto enc = image::JpegEncoder::create(cfg.jpeg_quality);
+    if (!enc) return enc.error();
+    d->encoder_ = std::move(*enc);
+    auto dec = image::JpegDecoder::create();
     if (!dec) return dec.error();
-    d->decoder_ = std::make_unique<perception::JpegDecoder>(std::move(*dec));
+    d->decoder_ = std::make_unique<image::JpegDecoder>(std::move(*dec));
   }
   return d;
 }
@@ -94,7 +96,7 @@ bool SceneDetector::uses_oracle(const std::string& query) const {
   return false;
 }
 
-Result<SceneDetection> SceneDetector::detect(const sim::Image& frame, std::span<const sim::GroundTruthBox> gt,
+Result<SceneDetection> SceneDetector::detect(const image::RgbImage& frame, std::span<const sim::GroundTruthBox> gt,
                                              const sim::World& world, std::span<const std::string> queries) {
   SceneDetection out;
   const auto t0 = std::chrono::steady_clock::now();
@@ -103,16 +105,16 @@ Result<SceneDetection> SceneDetector::detect(const sim::Image& frame, std::span<
   for (const auto& q : queries) (uses_oracle(q) ? oracle_queries_ : embedded_queries_).push_back(q);
 
   if (!embedded_queries_.empty()) {
-    rgb_.resize(static_cast<int>(frame.width), static_cast<int>(frame.height));
-    std::memcpy(rgb_.pixels.data(), frame.rgb.data(), std::min(rgb_.pixels.size(), frame.rgb.size()));
+    const image::RgbImage* seen = &frame;
     if (cfg_.jpeg_roundtrip) {
-      auto jpg = perception::encode_jpeg(rgb_, cfg_.jpeg_quality);
+      auto jpg = encoder_->encode(image::ImageView::of(frame));
       if (!jpg) return jpg.error();
       out.jpeg_bytes = jpg->size();
       if (auto s = decoder_->decode(*jpg, rgb_); !s) return s.error();
+      seen = &rgb_;
     }
     const auto td = std::chrono::steady_clock::now();
-    auto dets = embedded_->detect(rgb_, embedded_queries_);
+    auto dets = embedded_->detect(*seen, embedded_queries_);
     out.detect_ms = ms_since(td);
     if (!dets) return dets.error();
     out.detections = std::move(*dets);

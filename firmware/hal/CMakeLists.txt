@@ -1,11 +1,10 @@
-# grasp_hal: narrow hardware interfaces (clock, servo, camera, jpeg) and the backends that need
-# no device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera, JPEG).
+# grasp_hal: narrow hardware interfaces (clock, servo, camera) and the backends that need no
+# device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera). JPEG/PNG
+# codecs come from proto/image (grasp::image).
 # Device-library backends are separate targets found via pkg-config: grasp_hal_gpiod (libgpiod)
 # and grasp_hal_libcamera (libcamera). Both exist natively and for arm64 (multiarch).
 find_package(PkgConfig REQUIRED)
 find_package(spdlog REQUIRED)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 
 add_library(grasp_hal
   src/clock.cpp
@@ -13,13 +12,10 @@ add_library(grasp_hal
   src/soft_pwm.cpp
   src/pca9685.cpp
   src/sysfs_pwm.cpp
-  src/jpeg.cpp
-  src/image_io.cpp
   src/replay_camera.cpp
 )
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_hal PUBLIC grasp_proto Threads::Threads
-                      PRIVATE spdlog::spdlog PkgConfig::TURBOJPEG PkgConfig::PNG)
+target_link_libraries(grasp_hal PUBLIC grasp_proto grasp::image Threads::Threads PRIVATE spdlog::spdlog)
 
 pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)
 if(GPIOD_FOUND)

@@ -1,6 +1,7 @@
 # grasp_sim: the simulated world (table, shelf, objects, arm, servo dynamics, cameras,
 # grasp model, scenarios, detector error injection) and its hal/ backends.
-# Pure C++ + Eigen: no OpenCV, so it cross-builds for aarch64 with the firmware.
+# Pure C++ + Eigen: no OpenCV, so it cross-builds for aarch64 with the firmware. Frames are
+# grasp::image::RgbImage (proto/image; the renderer uses only the type, not the codecs).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(grasp_sim
@@ -14,7 +15,7 @@ add_library(grasp_sim
   src/detection_noise.cpp
 )
 target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_sim PUBLIC grasp_proto Eigen3::Eigen Threads::Threads)
+target_link_libraries(grasp_sim PUBLIC grasp_proto grasp::image Eigen3::Eigen Threads::Threads)
 # Same seed, same frames on the laptop and on the Pi: GCC contracts a*b+c into one fused
 # multiply-add on aarch64 by default (not on x86-64 without -mfma), which rounds differently, so
 # scene layouts drifted by an ulp and rendered frames by a few pixels. Off, x86-64 code is
@@ -24,7 +25,7 @@ target_link_libraries(grasp_sim PUBLIC grasp_proto Eigen3::Eigen Threads::Thread
 target_compile_options(grasp_sim PRIVATE -ffp-contract=off)
 
 # hal/ backends over the world (SimServoOutput, SimCamera); separate so grasp_sim itself
-# needs nothing but Eigen and proto.
+# needs nothing but Eigen and proto/.
 if(TARGET grasp_hal)
   add_library(grasp_sim_hal src/sim_hal.cpp)
   target_link_libraries(grasp_sim_hal PUBLIC grasp_sim grasp_hal)

@@ -15,10 +15,11 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/perception/embedded_detector.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "grasp/perception/scene_state.hpp"
 #include "grasp/render/render.hpp"
+#include "grasp/render/report.hpp"
 #ifdef GRASP_HAVE_TORCH
 #include <nlohmann/json.hpp>
 
@@ -46,15 +47,15 @@ struct DetectArgs {
 };
 
 // JPEG goes through the hardened libjpeg-turbo path; other formats through OpenCV.
-Result<gp::RgbImage> load_image(const std::string& path) {
+Result<image::RgbImage> load_image(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot open");
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  gp::RgbImage img;
+  image::RgbImage img;
   if (bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) {
-    gp::JpegLimits lim;
+    image::DecodeLimits lim;
     lim.allow_progressive = true;  // a local file, not a network frame
-    auto dec = gp::JpegDecoder::create(lim);
+    auto dec = image::JpegDecoder::create(lim);
     if (!dec) return dec.error();
     if (auto st = dec->decode(bytes, img); !st) return make_error(st.error().code, path + ": " + st.error().message);
     return img;
@@ -63,18 +64,16 @@ Result<gp::RgbImage> load_image(const std::string& path) {
   if (!bgr) return bgr.error();
   cv::Mat rgb;
   cv::cvtColor(*bgr, rgb, cv::COLOR_BGR2RGB);
-  img.resize(rgb.cols, rgb.rows);
+  img.resize(static_cast<std::uint32_t>(rgb.cols), static_cast<std::uint32_t>(rgb.rows));
   for (int y = 0; y < rgb.rows; ++y)
     std::memcpy(img.pixels.data() + static_cast<std::size_t>(y) * rgb.cols * 3, rgb.ptr(y),
                 static_cast<std::size_t>(rgb.cols) * 3);
   return img;
 }
 
-Status write_annotated(const gp::RgbImage& img, const std::vector<Detection>& dets,
+Status write_annotated(const image::RgbImage& img, const std::vector<Detection>& dets,
                        const std::vector<std::string>& queries, const std::string& path) {
-  const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.pixels.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  cv::Mat bgr = render::bgr_from_rgb(img);
   std::vector<render::LabeledBox> boxes;
   for (const auto& d : dets) {
     const auto qi = static_cast<std::size_t>(std::find(queries.begin(), queries.end(), d.label) - queries.begin());

@@ -1,23 +1,22 @@
 # grasp_perception: detectors (embedded colour detector, GroundingDINO text side and
-# post-processing), JPEG decoding, goal similarity, scene-state JSON. No Torch.
+# post-processing), goal similarity, scene-state JSON. No Torch. Images and JPEG decoding are
+# grasp::image (proto/image).
 # grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found.
 find_package(spdlog REQUIRED)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 add_library(grasp_perception
   src/detector.cpp
   src/embedded_detector.cpp
   src/gdino_config.cpp
   src/gdino_text.cpp
-  src/jpeg.cpp
   src/scene_state.cpp
   src/similarity.cpp
   src/tokenizer.cpp
 )
 target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_perception
-  PUBLIC grasp_proto nlohmann_json::nlohmann_json
-  PRIVATE grasp::opencv PkgConfig::TURBOJPEG spdlog::spdlog)
+  PUBLIC grasp_proto grasp::image nlohmann_json::nlohmann_json
+  PRIVATE grasp::opencv spdlog::spdlog)
 
 # GRASP_WITH_TORCH (root cache var): ON = required, OFF = skip, AUTO = if found.
 string(TOUPPER "${GRASP_WITH_TORCH}" _grasp_torch)

@@ -1,12 +1,10 @@
 # grasp_render: goal-state and annotated-frame pictures (PNG) with OpenCV core/imgproc.
 # File I/O goes through OpenCV's imgcodecs when the build has it (native), else through
-# libpng + libjpeg-turbo (image_codec.cpp; the arm64 cross build). image_codec.cpp is compiled
-# in both, so its native tests cover the arm64 path too.
-pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-add_library(grasp_render src/render.cpp src/report.cpp src/image_codec.cpp)
+# grasp::image's libpng + libjpeg-turbo codecs (mat_codec.cpp adapts cv::Mat; the arm64 cross
+# build). mat_codec.cpp is compiled in both, so its native tests cover the arm64 path too.
+add_library(grasp_render src/render.cpp src/report.cpp src/mat_codec.cpp)
 target_include_directories(grasp_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_render PUBLIC grasp_proto grasp::opencv PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG)
+target_link_libraries(grasp_render PUBLIC grasp_proto grasp::image grasp::opencv)
 if(GRASP_OPENCV_HAVE_IMGCODECS)
   target_compile_definitions(grasp_render PRIVATE GRASP_RENDER_IMGCODECS=1)
 else()

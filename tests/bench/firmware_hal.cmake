@@ -1,5 +1,5 @@
-# hal/ micro-benchmarks: JPEG encoder reuse vs a fresh TurboJPEG handle+buffer per frame,
-# LatestBox vs a mutex-protected slot.
+# hal/ micro-benchmarks: the firmware's JPEG encoder (grasp::image, reused) vs a fresh TurboJPEG
+# handle+buffer per frame, LatestBox vs a mutex-protected slot.
 if(TARGET grasp_hal)
   pkg_check_modules(TURBOJPEG_BENCH IMPORTED_TARGET libturbojpeg)
   grasp_add_bench(firmware_hal_bench SOURCES ${CMAKE_CURRENT_LIST_DIR}/firmware_hal_bench.cpp

@@ -6,8 +6,9 @@
 #include <mutex>
 #include <vector>
 
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/hal/camera.hpp"
 #include "grasp/hal/latest_box.hpp"
+#include "grasp/image/jpeg.hpp"
 
 using namespace grasp::hal;
 
@@ -34,10 +35,10 @@ void BM_JpegEncoderReused(benchmark::State& st) {
   f.height = static_cast<std::uint32_t>(h);
   f.planes = {px.data(), nullptr, nullptr};
   f.strides_bytes = {static_cast<std::uint32_t>(w * 3), 0, 0};
-  auto enc = JpegEncoder::create(80);
+  auto enc = grasp::image::JpegEncoder::create(80);
   std::size_t bytes = 0;
   for (auto _ : st) {
-    auto j = (*enc)->encode(f);
+    auto j = (*enc)->encode(image_view(f));
     bytes = j->size();
     benchmark::DoNotOptimize(j->data());
   }

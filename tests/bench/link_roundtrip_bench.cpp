@@ -1,7 +1,7 @@
 // Frame round trip over loopback through the real link, and the link's own overhead against a
 // raw TCP request/response of the same sizes, in the same run.
 //
-//   BM_FrameRoundTrip/W/H: capture (a prepared RGB frame) -> JPEG (hal::JpegEncoder) ->
+//   BM_FrameRoundTrip/W/H: capture (a prepared RGB frame) -> JPEG (image::JpegEncoder) ->
 //     link::Client::submit_frame -> TCP -> host_link::Server: JPEG decode -> EmbeddedDetector
 //     -> Detections reply -> published in the client's detections mailbox. Counters: p50_us,
 //     p99_us of the whole trip, and link_p50_us = trip - encode - host decode - host inference
@@ -18,8 +18,8 @@
 //     the client not offer them, for the HMAC-SHA256 figure (counter poly1305 = 1 or 0).
 //   BM_RawTcpSameWork/W/H: the same trip without the link: blocking sockets, one thread each
 //     side, no framing, crypto, JSON or event loop. The client thread encodes the same frame
-//     (hal::JpegEncoder) and sends the framed frame's number of bytes (the JPEG first); the
-//     server thread decodes it (perception::JpegDecoder) and runs its own EmbeddedDetector with
+//     (image::JpegEncoder) and sends the framed frame's number of bytes (the JPEG first); the
+//     server thread decodes it (image::JpegDecoder) and runs its own EmbeddedDetector with
 //     the same query, then answers 160 bytes (about a Detections reply) carrying its decode and
 //     inference times. raw_p50_us = trip - encode - decode - inference, the same subtraction as
 //     link_p50_us. Both ends thus idle, compute and wake exactly as on the link's trip: on this
@@ -50,12 +50,12 @@
 #include <thread>
 #include <vector>
 
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/hal/camera.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/link/handshake.hpp"
 #include "grasp/perception/embedded_detector.hpp"
-#include "grasp/perception/jpeg.hpp"
 
 namespace {
 
@@ -99,14 +99,15 @@ std::vector<std::uint8_t> make_rgb(int w, int h) {
   return px;
 }
 
-grasp::hal::FrameView view_of(const std::vector<std::uint8_t>& rgb, int w, int h) {
+// As the firmware hands a captured frame to the encoder.
+grasp::image::ImageView view_of(const std::vector<std::uint8_t>& rgb, int w, int h) {
   grasp::hal::FrameView frame;
   frame.format = grasp::hal::PixelFormat::kRgb24;
   frame.width = static_cast<std::uint32_t>(w);
   frame.height = static_cast<std::uint32_t>(h);
   frame.planes[0] = rgb.data();
   frame.strides_bytes[0] = static_cast<std::uint32_t>(w * 3);
-  return frame;
+  return grasp::hal::image_view(frame);
 }
 
 std::unique_ptr<grasp::perception::EmbeddedDetector> make_detector() {
@@ -115,8 +116,8 @@ std::unique_ptr<grasp::perception::EmbeddedDetector> make_detector() {
   return std::move(grasp::perception::EmbeddedDetector::create(cfg)).value();
 }
 
-grasp::perception::JpegLimits bench_jpeg_limits() {
-  grasp::perception::JpegLimits l;
+grasp::image::DecodeLimits bench_jpeg_limits() {
+  grasp::image::DecodeLimits l;
   l.max_width = 4096;
   l.max_height = 4096;
   l.max_pixels = 4096 * 4096;
@@ -187,7 +188,7 @@ void BM_FrameRoundTrip(benchmark::State& state) {
     }
     std::this_thread::yield();
   }
-  auto encoder = grasp::hal::JpegEncoder::create(80).value();
+  auto encoder = grasp::image::JpegEncoder::create(80).value();
   const auto rgb = make_rgb(w, h);
   const auto frame = view_of(rgb, w, h);
 
@@ -323,15 +324,15 @@ void BM_RawTcpSameWork(benchmark::State& state) {
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
   const auto n = static_cast<std::size_t>(state.range(2));  // the framed frame's size
   const auto [fd, sfd] = loopback_pair();
-  auto encoder = grasp::hal::JpegEncoder::create(80).value();
+  auto encoder = grasp::image::JpegEncoder::create(80).value();
   const auto rgb = make_rgb(w, h);
   const auto frame = view_of(rgb, w, h);
   const std::size_t jpeg_size = encoder->encode(frame).value().size();  // deterministic encoder
   std::thread host([sfd = sfd, n, jpeg_size] {
-    auto decoder = grasp::perception::JpegDecoder::create(bench_jpeg_limits()).value();
+    auto decoder = grasp::image::JpegDecoder::create(bench_jpeg_limits()).value();
     auto detector = make_detector();
     const std::vector<std::string> queries{"red objects"};
-    grasp::perception::RgbImage image;
+    grasp::image::RgbImage image;
     std::vector<std::uint8_t> buf(n), reply(kReplyBytes, 0x2a);
     while (read_n(sfd, buf.data(), n)) {
       const auto t0 = Clock::now();
@@ -390,7 +391,7 @@ int main(int argc, char** argv) {
   for (auto [w, h] : {std::pair{640, 480}, std::pair{1280, 720}}) {
     const auto rgb = make_rgb(w, h);
     const auto frame = view_of(rgb, w, h);
-    auto enc = grasp::hal::JpegEncoder::create(80).value();
+    auto enc = grasp::image::JpegEncoder::create(80).value();
     const auto jpeg = enc->encode(frame).value();
     const std::string key = std::to_string(w) + "x" + std::to_string(h);
     framed[key] =

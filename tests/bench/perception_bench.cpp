@@ -6,9 +6,9 @@
 #include <cstring>
 #include <opencv2/core.hpp>
 
+#include "grasp/image/jpeg.hpp"
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/gdino_text.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "synth.hpp"
 
 namespace gp = grasp::perception;
@@ -63,7 +63,7 @@ void BM_EncodeCaptionWithMasks(benchmark::State& state) {
 }
 BENCHMARK(BM_EncodeCaptionWithMasks);
 
-gp::RgbImage sim_frame(int w, int h) {
+image::RgbImage sim_frame(int w, int h) {
   using namespace gp::testing;
   cv::Mat m = table(w, h);
   const double s = w / 640.0;
@@ -130,9 +130,9 @@ BENCHMARK(BM_EmbeddedDetector640x480)
 void BM_JpegDecode(benchmark::State& state) {
   const int w = static_cast<int>(state.range(0));
   const int h = static_cast<int>(state.range(1));
-  const auto jpg = gp::encode_jpeg(sim_frame(w, h), 80).value();
-  auto dec = gp::JpegDecoder::create().value();
-  gp::RgbImage out;
+  const auto jpg = image::encode_jpeg(sim_frame(w, h), 80).value();
+  auto dec = image::JpegDecoder::create().value();
+  image::RgbImage out;
   if (!dec.decode(jpg, out).ok()) {
     state.SkipWithError("decode failed");
     return;

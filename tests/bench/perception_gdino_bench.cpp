@@ -21,7 +21,7 @@ void BM_GdinoPrePostVsForward(benchmark::State& state) {
     state.SkipWithError(det.error().message.c_str());
     return;
   }
-  gp::RgbImage img;
+  image::RgbImage img;
   img.resize(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 31);
   const std::vector<std::string> q = {"bright ball", "dim cube", "pink bottle", "metal things"};

@@ -54,16 +54,16 @@ double fill_seconds(std::size_t bytes) {
 void render_bench(benchmark::State& state, CameraId id, Level level, std::uint32_t w, std::uint32_t h) {
   World world = make_world(level, w, h);
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   world.render(id, r, img, &gt);  // warm buffers
-  const double fill = fill_seconds(img.rgb.size());
+  const double fill = fill_seconds(img.pixels.size());
   std::uint64_t tris = 0;
   const double t0 = cpu_now_s();
   for (auto _ : state) {
     const RenderStats s = world.render(id, r, img, &gt);
     tris = s.triangles_drawn;
-    benchmark::DoNotOptimize(img.rgb.data());
+    benchmark::DoNotOptimize(img.pixels.data());
   }
   const double per_frame = (cpu_now_s() - t0) / static_cast<double>(state.iterations());
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);

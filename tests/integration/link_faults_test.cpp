@@ -14,8 +14,8 @@
 
 #include "fake_detector.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/client.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "raw_peer.hpp"
 #include "wait.hpp"
 
@@ -29,10 +29,10 @@ using link::testing::wait_until;
 const std::vector<std::uint8_t> kPsk(32, 0x6b);
 
 std::vector<std::uint8_t> test_jpeg() {
-  perception::RgbImage img;
+  image::RgbImage img;
   img.resize(64, 48);
   for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 13);
-  return perception::encode_jpeg(img, 80).value();
+  return image::encode_jpeg(img, 80).value();
 }
 
 proto::TaskMsg test_task() { return link::testing::red_objects_top_shelf_task(1); }

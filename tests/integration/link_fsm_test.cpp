@@ -15,9 +15,9 @@
 #include "fake_detector.hpp"
 #include "grasp/control/config.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "wait.hpp"
 
 namespace grasp {
@@ -59,9 +59,9 @@ struct Robot {
     client = link::Client::create(cc).value();
     control::ControlConfig ccfg;
     controller = std::make_unique<control::TaskController>(ccfg);
-    perception::RgbImage img;
+    image::RgbImage img;
     img.resize(64, 48);
-    jpeg = perception::encode_jpeg(img, 80).value();
+    jpeg = image::encode_jpeg(img, 80).value();
   }
 
   // Takes a newly arrived task unless it is the one already running.

@@ -15,7 +15,7 @@
 
 #include "grasp/app/rt_loop.hpp"
 #include "grasp/hal/clock.hpp"
-#include "grasp/hal/replay_camera.hpp"
+#include "grasp/image/file.hpp"
 
 namespace grasp::app {
 
@@ -292,7 +292,7 @@ Status write_histogram_png(const std::filesystem::path& file, const std::vector<
     const int y = kTop + plot_h - static_cast<int>(plot_h * std::log10(d + 1.0) / log_peak);
     for (int x = kLeft - 6; x < kLeft; ++x) put(x, y, 0, 0, 0);
   }
-  return hal::write_png_rgb(file, kW, kH, px.data());
+  return image::write_png_file(file, image::ImageView::packed(image::PixelLayout::kRgb8, px.data(), kW, kH));
 }
 
 }  // namespace grasp::app

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
+
+#include "grasp/image/file.hpp"
 
 namespace grasp::hal {
 
@@ -20,6 +23,7 @@ struct ReplayCamera::Impl {
   std::int64_t period_us = 33'333;
   std::uint64_t sequence = 0;
   std::vector<std::uint8_t> pixels;  // reused: the frame handed out
+  image::RgbImage decoded;           // reused: the file's pixels
 };
 
 namespace {
@@ -28,11 +32,31 @@ std::uint8_t clamp_u8(double v) { return static_cast<std::uint8_t>(std::clamp(st
 
 // RGB -> I420 with JFIF (full-range BT.601) coefficients, which is what JPEG uses, so an
 // encode/decode round trip preserves colours. Chroma is the mean of each 2x2 block.
-void rgb_to_i420(const RgbImage& src, std::uint8_t* y, std::uint8_t* u, std::uint8_t* v) {
+// The pixel cap is the replay's only bound; the file-size cap fits an uncompressed 16-bit RGBA PNG
+// of that many pixels, so no image the cap admits is refused for its file size.
+image::DecodeLimits replay_limits(std::uint32_t max_pixels) {
+  image::DecodeLimits l;
+  l.max_width = max_pixels;
+  l.max_height = max_pixels;
+  l.max_pixels = max_pixels;
+  const std::uint64_t bytes = 9ULL * max_pixels + (1ULL << 20);
+  l.max_bytes = static_cast<std::size_t>(std::min<std::uint64_t>(bytes, std::numeric_limits<std::size_t>::max()));
+  l.allow_progressive = true;  // local files, not network frames
+  return l;
+}
+
+Status decode_frame_file(const fs::path& file, std::uint32_t max_pixels, image::RgbImage& out) {
+  if (auto st = image::read_image_file(file, replay_limits(max_pixels), out); !st) {
+    return make_error(st.error().code, "camera: " + st.error().message);
+  }
+  return {};
+}
+
+void rgb_to_i420(const image::RgbImage& src, std::uint8_t* y, std::uint8_t* u, std::uint8_t* v) {
   const std::uint32_t w = src.width, h = src.height, cw = (w + 1) / 2, ch = (h + 1) / 2;
   for (std::uint32_t r = 0; r < h; ++r) {
     for (std::uint32_t c = 0; c < w; ++c) {
-      const std::uint8_t* p = &src.rgb[(static_cast<std::size_t>(r) * w + c) * 3];
+      const std::uint8_t* p = &src.pixels[(static_cast<std::size_t>(r) * w + c) * 3];
       y[static_cast<std::size_t>(r) * w + c] = clamp_u8(0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]);
     }
   }
@@ -44,7 +68,7 @@ void rgb_to_i420(const RgbImage& src, std::uint8_t* y, std::uint8_t* u, std::uin
         for (std::uint32_t dc = 0; dc < 2; ++dc) {
           const std::uint32_t rr = 2 * r + dr, cc = 2 * c + dc;
           if (rr >= h || cc >= w) continue;
-          const std::uint8_t* p = &src.rgb[(static_cast<std::size_t>(rr) * w + cc) * 3];
+          const std::uint8_t* p = &src.pixels[(static_cast<std::size_t>(rr) * w + cc) * 3];
           sr += p[0];
           sg += p[1];
           sb += p[2];
@@ -94,13 +118,13 @@ Result<CameraConfig> ReplayCamera::configure(const CameraConfig& requested) {
   if (!(requested.fps > 0.0 && requested.fps <= 1000.0)) {
     return make_error(ErrorCode::kInvalidArgument, "camera: fps must be in (0, 1000]");
   }
-  auto first = decode_image_file(impl_->files.front(), impl_->options.max_pixels);
-  if (!first) return first.error();
+  image::RgbImage& first = impl_->decoded;
+  if (auto st = decode_frame_file(impl_->files.front(), impl_->options.max_pixels, first); !st) return st.error();
   impl_->config = requested;
-  impl_->config.width = first->width;
-  impl_->config.height = first->height;
+  impl_->config.width = first.width;
+  impl_->config.height = first.height;
   impl_->period_us = static_cast<std::int64_t>(std::llround(1e6 / requested.fps));
-  const std::size_t w = first->width, h = first->height;
+  const std::size_t w = first.width, h = first.height;
   impl_->pixels.resize(requested.format == PixelFormat::kYuv420 ? w * h + 2 * ((w + 1) / 2) * ((h + 1) / 2)
                                                                 : w * h * 3);
   impl_->configured = true;
@@ -131,11 +155,11 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
   }
   m.clock->sleep_until_us(due);
   const fs::path& file = m.files[m.sequence % m.files.size()];
-  auto img = decode_image_file(file, m.options.max_pixels);
-  if (!img) return img.error();
-  if (img->width != m.config.width || img->height != m.config.height) {
-    return make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is " + std::to_string(img->width) +
-                                                       "x" + std::to_string(img->height) + ", the replay is " +
+  if (auto st = decode_frame_file(file, m.options.max_pixels, m.decoded); !st) return st.error();
+  const image::RgbImage& img = m.decoded;
+  if (img.width != m.config.width || img.height != m.config.height) {
+    return make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is " + std::to_string(img.width) +
+                                                       "x" + std::to_string(img.height) + ", the replay is " +
                                                        std::to_string(m.config.width) + "x" +
                                                        std::to_string(m.config.height));
   }
@@ -146,18 +170,18 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
   const std::size_t w = f.width, h = f.height;
   switch (m.config.format) {
     case PixelFormat::kRgb24:
-      std::copy(img->rgb.begin(), img->rgb.end(), m.pixels.begin());
+      std::copy(img.pixels.begin(), img.pixels.end(), m.pixels.begin());
       break;
     case PixelFormat::kBgr24:
       for (std::size_t i = 0; i < w * h; ++i) {
-        m.pixels[3 * i] = img->rgb[3 * i + 2];
-        m.pixels[3 * i + 1] = img->rgb[3 * i + 1];
-        m.pixels[3 * i + 2] = img->rgb[3 * i];
+        m.pixels[3 * i] = img.pixels[3 * i + 2];
+        m.pixels[3 * i + 1] = img.pixels[3 * i + 1];
+        m.pixels[3 * i + 2] = img.pixels[3 * i];
       }
       break;
     case PixelFormat::kYuv420: {
       const std::size_t cw = (w + 1) / 2, ch = (h + 1) / 2;
-      rgb_to_i420(*img, m.pixels.data(), m.pixels.data() + w * h, m.pixels.data() + w * h + cw * ch);
+      rgb_to_i420(img, m.pixels.data(), m.pixels.data() + w * h, m.pixels.data() + w * h + cw * ch);
       f.planes = {m.pixels.data(), m.pixels.data() + w * h, m.pixels.data() + w * h + cw * ch};
       f.strides_bytes = {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(cw), static_cast<std::uint32_t>(cw)};
       break;

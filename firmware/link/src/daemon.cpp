@@ -22,7 +22,7 @@
 #include "grasp/app/control_tick.hpp"
 #include "grasp/app/rt_loop.hpp"
 #include "grasp/calib/homography.hpp"
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/link/client_config.hpp"
@@ -70,7 +70,7 @@ class CaptureThread {
   ~CaptureThread() { stop(); }
 
   Status start() {
-    auto enc = hal::JpegEncoder::create(quality_);
+    auto enc = image::JpegEncoder::create(quality_);
     if (!enc) return enc.error();
     encoder_ = std::move(*enc);
     if (auto s = cam_.start(); !s) return s;
@@ -96,7 +96,7 @@ class CaptureThread {
         }
         continue;
       }
-      auto jpeg = encoder_->encode(*f);
+      auto jpeg = encoder_->encode(hal::image_view(*f));
       if (jpeg) {
         // Frames are only sent while the link is up (the client refuses them otherwise).
         client_.submit_frame(id_, f->capture_time_us + offset_us_, static_cast<std::uint16_t>(f->width),
@@ -113,7 +113,7 @@ class CaptureThread {
   Client& client_;
   int quality_;
   std::int64_t offset_us_;
-  std::unique_ptr<hal::JpegEncoder> encoder_;
+  std::unique_ptr<image::JpegEncoder> encoder_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> errors_{0};

@@ -32,7 +32,7 @@ Status SimLockstep::start() {
       return make_error(ErrorCode::kInvalidArgument,
                         "sim lockstep: camera " + std::string(to_string(c.id)) + " is not configured");
     }
-    auto enc = hal::JpegEncoder::create(cfg_.jpeg_quality);
+    auto enc = image::JpegEncoder::create(cfg_.jpeg_quality);
     if (!enc) return enc.error();
     encoders_.push_back(std::move(*enc));
     if (auto s = c.camera->start(); !s) return s;
@@ -98,7 +98,7 @@ void SimLockstep::capture_due(std::int64_t t_us) {
       spdlog::warn("sim camera {}: {}", to_string(c.id), frame.error().describe());
       continue;
     }
-    auto jpeg = encoders_[i]->encode(*frame);
+    auto jpeg = encoders_[i]->encode(hal::image_view(*frame));
     const auto capture_us = static_cast<std::int64_t>(frame->capture_time_us);
     if (!jpeg) {
       c.camera->release(*frame);

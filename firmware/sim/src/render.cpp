@@ -7,7 +7,7 @@
 
 namespace grasp::sim {
 
-std::uint64_t image_hash(const Image& img) noexcept {
+std::uint64_t image_hash(const image::RgbImage& img) noexcept {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   auto mix = [&h](std::uint8_t b) {
     h ^= b;
@@ -15,7 +15,7 @@ std::uint64_t image_hash(const Image& img) noexcept {
   };
   for (int i = 0; i < 4; ++i) mix(static_cast<std::uint8_t>(img.width >> (8 * i)));
   for (int i = 0; i < 4; ++i) mix(static_cast<std::uint8_t>(img.height >> (8 * i)));
-  for (std::uint8_t b : img.rgb) mix(b);
+  for (std::uint8_t b : img.pixels) mix(b);
   return h;
 }
 
@@ -242,7 +242,7 @@ Renderer::Renderer() {
 }
 
 RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel& camera, const Lighting& light,
-                             std::uint64_t noise_seed, Image& out, std::vector<GroundTruthBox>* gt) {
+                             std::uint64_t noise_seed, image::RgbImage& out, std::vector<GroundTruthBox>* gt) {
   RenderStats stats;
   const std::uint32_t W = camera.width, H = camera.height;
   const std::size_t npx = static_cast<std::size_t>(W) * H;
@@ -256,9 +256,9 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
   std::fill(inv_depth_.begin(), inv_depth_.begin() + static_cast<std::ptrdiff_t>(npx), 0.0f);
   std::fill(ids_.begin(), ids_.end(), DrawItem::kStaticId);
   for (std::size_t i = 0; i < npx; ++i) {
-    out.rgb[3 * i] = light.background.r;
-    out.rgb[3 * i + 1] = light.background.g;
-    out.rgb[3 * i + 2] = light.background.b;
+    out.pixels[3 * i] = light.background.r;
+    out.pixels[3 * i + 1] = light.background.g;
+    out.pixels[3 * i + 2] = light.background.b;
   }
   // Silhouette stamps: (frame << 16 | id); clearing on wrap keeps them exact forever.
   stamp_counter_ = (stamp_counter_ + 1) & 0xFFFFu;
@@ -430,7 +430,7 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
             if (z_inv <= inv_depth_[p]) continue;
             inv_depth_[p] = z_inv;
             ids_[p] = it.id;
-            std::uint8_t* o = out.rgb.data() + 3 * p;
+            std::uint8_t* o = out.pixels.data() + 3 * p;
             if (textured) {
               const float g = texture_gain(it.texture, lnum / z_inv);
               for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k] * g));
@@ -473,7 +473,7 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
       z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
       z ^= z >> 31;
       const std::int16_t* n = noise_.data() + (z % kNoiseTable);
-      std::uint8_t* px = out.rgb.data() + static_cast<std::size_t>(pv) * row_bytes;
+      std::uint8_t* px = out.pixels.data() + static_cast<std::size_t>(pv) * row_bytes;
       for (std::size_t i = 0; i < row_bytes; ++i) {
         const int v = px[i] + n[i];
         px[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));

@@ -161,7 +161,7 @@ Result<hal::FrameView> SimCamera::render_into_free_slot() {
   f.sequence = sequence_++;
   f.slot = slot;
   if (cfg_.format == hal::PixelFormat::kRgb24) {
-    f.planes[0] = s.rgb.rgb.data();
+    f.planes[0] = s.rgb.pixels.data();
     f.strides_bytes[0] = 3 * f.width;
   } else {
     convert_rgb(s.rgb, cfg_.format, s.converted);
@@ -187,16 +187,16 @@ std::span<const GroundTruthBox> SimCamera::ground_truth(const hal::FrameView& fr
   return slots_[frame.slot].gt;
 }
 
-void convert_rgb(const Image& rgb, hal::PixelFormat format, std::vector<std::uint8_t>& out) {
+void convert_rgb(const image::RgbImage& rgb, hal::PixelFormat format, std::vector<std::uint8_t>& out) {
   const std::uint32_t W = rgb.width, H = rgb.height;
-  const std::uint8_t* in = rgb.rgb.data();
+  const std::uint8_t* in = rgb.pixels.data();
   if (format == hal::PixelFormat::kRgb24) {
-    out.assign(rgb.rgb.begin(), rgb.rgb.end());
+    out.assign(rgb.pixels.begin(), rgb.pixels.end());
     return;
   }
   if (format == hal::PixelFormat::kBgr24) {
-    out.resize(rgb.rgb.size());
-    for (std::size_t i = 0; i < rgb.rgb.size(); i += 3) {
+    out.resize(rgb.pixels.size());
+    for (std::size_t i = 0; i < rgb.pixels.size(); i += 3) {
       out[i] = in[i + 2];
       out[i + 1] = in[i + 1];
       out[i + 2] = in[i];

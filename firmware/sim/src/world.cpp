@@ -369,14 +369,15 @@ std::uint64_t World::frame_seed(CameraId id) const noexcept {
   return mix64(h, static_cast<std::uint64_t>(now_us_));
 }
 
-RenderStats World::render(CameraId id, Renderer& renderer, Image& out, std::vector<GroundTruthBox>* gt) const {
+RenderStats World::render(CameraId id, Renderer& renderer, image::RgbImage& out,
+                          std::vector<GroundTruthBox>* gt) const {
   thread_local std::vector<DrawItem> items;
   draw_list(id, items);
   return renderer.render(items, camera(id), lighting_, frame_seed(id), out, gt);
 }
 
 std::vector<std::pair<std::string, Box>> World::placed_boxes(Renderer& renderer) const {
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   render(CameraId::kShelf, renderer, img, &gt);
   std::vector<std::pair<std::string, Box>> out;

@@ -102,8 +102,8 @@ struct Worker {
   std::vector<perception::LabeledBox> goal_boxes;
 
   std::unique_ptr<perception::Detector> detector;
-  std::optional<perception::JpegDecoder> jpeg;
-  perception::RgbImage image;  // decode target, owned by the current runner
+  std::optional<image::JpegDecoder> jpeg;
+  image::RgbImage image;  // decode target, owned by the current runner
   perception::SimilarityConfig similarity;
   std::atomic<std::uint64_t> last_send_us{0};
   std::function<void(Reply)> deliver;  // writes the reply (Session::deliver_reply), on the runner's thread
@@ -249,7 +249,7 @@ struct Worker {
   }
 
  public:
-  Reply process(const FrameJob& job, perception::RgbImage& image, const std::shared_ptr<const GoalState>& g,
+  Reply process(const FrameJob& job, image::RgbImage& image, const std::shared_ptr<const GoalState>& g,
                 std::uint32_t id, const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes) {
     const std::int64_t t0 = now_us();
     auto frame = proto::parse_frame_view(job.payload);
@@ -669,7 +669,7 @@ class Session : public std::enable_shared_from_this<Session> {
     watchdog_.start(now_us());
     if (!operator_) {
       auto det = srv_.factory();
-      auto jpeg = perception::JpegDecoder::create(srv_.cfg.jpeg_limits);
+      auto jpeg = image::JpegDecoder::create(srv_.cfg.jpeg_limits);
       if (!det || !jpeg) {
         const Error e = !det ? det.error() : jpeg.error();
         spdlog::error("robot '{}': cannot create its detector: {}", robot_, e.describe());

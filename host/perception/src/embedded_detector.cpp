@@ -316,7 +316,8 @@ const QueryPlan& EmbeddedDetector::plan_for(const std::string& query) {
   return plans_.emplace(query, std::move(plan)).first->second;
 }
 
-Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, std::span<const std::string> queries) {
+Result<std::vector<Detection>> EmbeddedDetector::detect(const image::RgbImage& image,
+                                                        std::span<const std::string> queries) {
   if (!image.valid())
     return make_error(ErrorCode::kInvalidArgument,
                       "embedded detector: image " + std::to_string(image.width) + "x" + std::to_string(image.height) +
@@ -333,10 +334,11 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const RgbImage& image, s
     const QueryPlan& plan = plan_for(query);
     if (!plan.groundable) continue;
     if (!converted) {
-      const int ww = std::min(config_.work_width, image.width);
-      const int wh = std::max(1, static_cast<int>(std::lround(static_cast<double>(image.height) * ww / image.width)));
-      const cv::Mat src(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
-      if (ww == image.width) {
+      const int iw = static_cast<int>(image.width), ih = static_cast<int>(image.height);
+      const int ww = std::min(config_.work_width, iw);
+      const int wh = std::max(1, static_cast<int>(std::lround(static_cast<double>(ih) * ww / iw)));
+      const cv::Mat src(ih, iw, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
+      if (ww == iw) {
         src.copyTo(w.small);
       } else {
         cv::resize(src, w.small, {ww, wh}, 0, 0, cv::INTER_AREA);

@@ -102,14 +102,15 @@ struct GdinoDetector::Impl {
   }
 
   // RGB8 -> resized float CHW with ImageNet mean/std.
-  void preprocess(const RgbImage& image) {
+  void preprocess(const image::RgbImage& image) {
     const int W = config.input_width;
     const int H = config.input_height;
-    const cv::Mat src(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
+    const cv::Mat src(static_cast<int>(image.height), static_cast<int>(image.width), CV_8UC3,
+                      const_cast<std::uint8_t*>(image.pixels.data()));
     // Never alias `resized` to the caller's pixels: a later resize into a same-sized header
     // would write into memory the caller has since freed.
     const cv::Mat* in = &src;
-    if (image.width != W || image.height != H) {
+    if (static_cast<int>(image.width) != W || static_cast<int>(image.height) != H) {
       cv::resize(src, resized, {W, H}, 0, 0, cv::INTER_LINEAR);
       in = &resized;
     }
@@ -197,7 +198,8 @@ Result<std::unique_ptr<GdinoDetector>> GdinoDetector::create(const GdinoConfig& 
   return std::unique_ptr<GdinoDetector>(new GdinoDetector(std::move(impl)));
 }
 
-Result<std::vector<Detection>> GdinoDetector::detect(const RgbImage& image, std::span<const std::string> queries) {
+Result<std::vector<Detection>> GdinoDetector::detect(const image::RgbImage& image,
+                                                     std::span<const std::string> queries) {
   if (!image.valid()) return make_error(ErrorCode::kInvalidArgument, "gdino: image is not valid RGB8");
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();

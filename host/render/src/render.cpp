@@ -8,7 +8,8 @@
 #if GRASP_RENDER_IMGCODECS
 #include <opencv2/imgcodecs.hpp>
 #else
-#include "grasp/render/image_codec.hpp"
+#include "grasp/image/file.hpp"
+#include "grasp/render/mat_codec.hpp"
 #endif
 
 namespace grasp::render {
@@ -189,20 +190,14 @@ Status write_png(const cv::Mat& image, const std::string& path) {
 }
 
 Result<cv::Mat> read_image(const std::string& path) {
+#if !GRASP_RENDER_IMGCODECS
+  // Bounded before reading: the largest image the codec accepts, generously compressed.
+  auto bytes = image::read_file(path, codec::file_limits().max_bytes);
+  if (!bytes) return bytes.error();
+  return codec::decode_bgr(*bytes, path);
+#else
   std::ifstream probe(path, std::ios::binary);
   if (!probe) return make_error(ErrorCode::kNotFound, path + ": cannot open");
-#if !GRASP_RENDER_IMGCODECS
-  probe.seekg(0, std::ios::end);
-  const std::streamoff size = probe.tellg();
-  if (size < 0) return make_error(ErrorCode::kIo, path + ": cannot tell its size");
-  // Bounded before reading: the largest image the codec accepts, generously compressed.
-  if (size > (std::streamoff{1} << 30)) return make_error(ErrorCode::kTooLarge, path + ": file larger than 1 GiB");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
-  probe.seekg(0, std::ios::beg);
-  probe.read(reinterpret_cast<char*>(bytes.data()), size);
-  if (probe.gcount() != size) return make_error(ErrorCode::kIo, path + ": read failed");
-  return codec::decode_bgr(bytes, path);
-#else
   cv::Mat img;
   try {
     img = cv::imread(path, cv::IMREAD_COLOR);

@@ -41,8 +41,9 @@ std::string key_frame_caption(double t_s, const std::string& state, const std::s
   return caption;
 }
 
-cv::Mat bgr_from_rgb(const std::uint8_t* rgb, int width, int height) {
-  cv::Mat view(height, width, CV_8UC3, const_cast<std::uint8_t*>(rgb));
+cv::Mat bgr_from_rgb(const image::RgbImage& rgb) {
+  cv::Mat view(static_cast<int>(rgb.height), static_cast<int>(rgb.width), CV_8UC3,
+               const_cast<std::uint8_t*>(rgb.pixels.data()));
   cv::Mat bgr;
   cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
   return bgr;

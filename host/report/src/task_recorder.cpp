@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "grasp/perception/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/render/render.hpp"
 #include "grasp/render/report.hpp"
 
@@ -23,11 +23,11 @@ void push_bounded(std::vector<double>& v, double x) {
 }
 
 Result<cv::Mat> decode_bgr(const std::vector<std::uint8_t>& jpeg) {
-  auto dec = perception::JpegDecoder::create({});
+  auto dec = image::JpegDecoder::create({});
   if (!dec) return dec.error();
-  perception::RgbImage img;
+  image::RgbImage img;
   if (auto s = dec->decode(jpeg, img); !s) return s.error();
-  return render::bgr_from_rgb(img.pixels.data(), img.width, img.height);
+  return render::bgr_from_rgb(img);
 }
 
 }  // namespace

@@ -9,3 +9,4 @@ target_compile_definitions(proto_wire_test PRIVATE GRASP_PROTOCOL_MD="${CMAKE_SO
 grasp_add_test(proto_corpus_replay_test SOURCES corpus_replay_test.cpp LIBS grasp_proto)
 target_include_directories(proto_corpus_replay_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
 target_compile_definitions(proto_corpus_replay_test PRIVATE GRASP_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz/corpus")
+add_subdirectory(image)

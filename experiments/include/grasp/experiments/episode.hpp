@@ -69,7 +69,7 @@ struct KeyFrame {
   std::string label;  // why it was kept: "first detection", "ALIGN", "GRASP", ...
   double t_s = 0.0;
   CameraId camera = CameraId::kEffector;
-  sim::Image image;
+  image::RgbImage image;
   std::vector<Detection> detections;
   bool has_target = false;
   Box target;
@@ -138,7 +138,7 @@ struct EpisodeResult {
   std::uint64_t trajectory_hash = 0;  // folds the world state every tick
   // demo
   std::vector<KeyFrame> key_frames;
-  sim::Image final_shelf;
+  image::RgbImage final_shelf;
   std::vector<Detection> final_shelf_detections;
 };
 

@@ -24,8 +24,8 @@
 #include <string>
 #include <vector>
 
+#include "grasp/image/jpeg.hpp"
 #include "grasp/perception/embedded_detector.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "grasp/proto/result.hpp"
 #include "grasp/sim/detection_noise.hpp"
 #include "grasp/sim/render.hpp"
@@ -65,7 +65,7 @@ class SceneDetector {
   static Result<std::unique_ptr<SceneDetector>> create(const SceneDetectorConfig& cfg, std::uint64_t seed);
 
   // `gt` is the renderer's ground truth for `frame`; `world` resolves object ids to specs.
-  Result<SceneDetection> detect(const sim::Image& frame, std::span<const sim::GroundTruthBox> gt,
+  Result<SceneDetection> detect(const image::RgbImage& frame, std::span<const sim::GroundTruthBox> gt,
                                 const sim::World& world, std::span<const std::string> queries);
 
   // Which backend a query goes to under the configured mode.
@@ -78,8 +78,9 @@ class SceneDetector {
   SceneDetectorConfig cfg_;
   sim::DetectionNoise noise_;
   std::unique_ptr<perception::EmbeddedDetector> embedded_;
-  std::unique_ptr<perception::JpegDecoder> decoder_;
-  perception::RgbImage rgb_;
+  std::unique_ptr<image::JpegEncoder> encoder_;  // with jpeg_roundtrip: reused across frames
+  std::unique_ptr<image::JpegDecoder> decoder_;
+  image::RgbImage rgb_;  // the decoded frame
   std::vector<std::string> embedded_queries_;
   std::vector<std::string> oracle_queries_;
   std::map<std::string, std::vector<std::string>> lookalikes_;  // per query, bounded by distinct queries

@@ -4,7 +4,7 @@
 
 #include "../hal/temp_dir.hpp"
 #include "grasp/app/bench_loop.hpp"
-#include "grasp/hal/replay_camera.hpp"
+#include "grasp/image/file.hpp"
 
 using namespace grasp::app;
 
@@ -57,14 +57,14 @@ TEST(BenchLoop, HistogramPngIsWrittenAndDecodable) {
   b[35] = 900;
   const auto file = d.path() / "h.png";
   ASSERT_TRUE(write_histogram_png(file, a, b, 500).ok());
-  auto img = grasp::hal::decode_image_file(file, 1 << 22);
+  auto img = grasp::image::read_image_file(file, {});
   ASSERT_TRUE(img.ok()) << img.error().message;
   EXPECT_EQ(img->width, 900u);
   // Some pixels are the grasp-fw blue, some the cyclictest orange.
   bool blue = false, orange = false;
-  for (std::size_t i = 0; i < img->rgb.size(); i += 3) {
-    blue |= img->rgb[i] == 31 && img->rgb[i + 1] == 119 && img->rgb[i + 2] == 180;
-    orange |= img->rgb[i] == 255 && img->rgb[i + 1] == 127 && img->rgb[i + 2] == 14;
+  for (std::size_t i = 0; i < img->pixels.size(); i += 3) {
+    blue |= img->pixels[i] == 31 && img->pixels[i + 1] == 119 && img->pixels[i + 2] == 180;
+    orange |= img->pixels[i] == 255 && img->pixels[i + 1] == 127 && img->pixels[i + 2] == 14;
   }
   EXPECT_TRUE(blue);
   EXPECT_TRUE(orange);

@@ -2,8 +2,9 @@
 
 #include <fstream>
 
-#include "grasp/hal/jpeg.hpp"
 #include "grasp/hal/replay_camera.hpp"
+#include "grasp/image/file.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "temp_dir.hpp"
 
 using namespace grasp::hal;
@@ -25,23 +26,21 @@ std::vector<std::uint8_t> solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) 
   return px;
 }
 
+grasp::image::ImageView rgb_view(const std::vector<std::uint8_t>& rgb) {
+  return grasp::image::ImageView::packed(grasp::image::PixelLayout::kRgb8, rgb.data(), kW, kH);
+}
+
 void write_jpeg(const fs::path& file, const std::vector<std::uint8_t>& rgb) {
-  auto enc = JpegEncoder::create(95);
-  FrameView v;
-  v.format = PixelFormat::kRgb24;
-  v.width = kW;
-  v.height = kH;
-  v.planes = {rgb.data(), nullptr, nullptr};
-  v.strides_bytes = {kW * 3, 0, 0};
-  auto bytes = (*enc)->encode(v);
-  std::ofstream(file, std::ios::binary)
-      .write(reinterpret_cast<const char*>(bytes->data()), static_cast<std::streamsize>(bytes->size()));
+  auto enc = grasp::image::JpegEncoder::create(95);
+  auto bytes = (*enc)->encode(rgb_view(rgb));
+  EXPECT_TRUE(grasp::image::write_file(file, *bytes).ok());
 }
 
 // Folder: 000.png (red), 001.jpg (green), notes.txt (ignored).
 struct Folder {
   Folder() {
-    EXPECT_TRUE(write_png_rgb(dir.path() / "000.png", kW, kH, solid(255, 0, 0).data()).ok());
+    const auto red = solid(255, 0, 0);
+    EXPECT_TRUE(grasp::image::write_png_file(dir.path() / "000.png", rgb_view(red)).ok());
     write_jpeg(dir.path() / "001.jpg", solid(0, 255, 0));
     std::ofstream(dir.path() / "notes.txt") << "not a frame";
   }
@@ -139,20 +138,30 @@ TEST(ReplayCamera, EmptyOrMissingFolderNamesIt) {
   EXPECT_NE(b.error().message.find("nope not found"), std::string::npos);
 }
 
-TEST(ImageIo, OversizedImageIsRefusedBeforeDecoding) {
+// The codecs' own bounds and corrupt-file handling are tested in tests/unit/proto/image/.
+TEST(ReplayCamera, FramesAboveMaxPixelsAreRefusedNamingTheFile) {
   Folder f;
-  auto r = decode_image_file(f.dir.path() / "001.jpg", 100);
-  ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().code, ErrorCode::kTooLarge);
-  auto p = decode_image_file(f.dir.path() / "000.png", 100);
-  ASSERT_FALSE(p.ok());
-  EXPECT_EQ(p.error().code, ErrorCode::kTooLarge);
+  ManualClock clock(0);
+  auto cam = ReplayCamera::create(clock, {.folder = f.dir.path(), .max_pixels = kW * kH - 1});
+  ASSERT_TRUE(cam.ok());
+  auto cfg = (*cam)->configure({.format = PixelFormat::kRgb24, .fps = 30});
+  ASSERT_FALSE(cfg.ok());
+  EXPECT_EQ(cfg.error().code, ErrorCode::kTooLarge);
+  EXPECT_NE(cfg.error().message.find("camera: "), std::string::npos) << cfg.error().message;
+  EXPECT_NE(cfg.error().message.find("000.png"), std::string::npos) << cfg.error().message;
 }
 
-TEST(ImageIo, CorruptJpegIsAnErrorNotACrash) {
-  TempDir d;
-  std::ofstream(d.path() / "bad.jpg", std::ios::binary) << "\xFF\xD8garbage";
-  auto r = decode_image_file(d.path() / "bad.jpg", 1 << 20);
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("bad.jpg"), std::string::npos);
+TEST(ReplayCamera, CorruptFrameIsAnErrorNotACrash) {
+  Folder f;
+  ManualClock clock(0);
+  auto cam = ReplayCamera::create(clock, {.folder = f.dir.path(), .loop = false});
+  ASSERT_TRUE((*cam)->configure({.format = PixelFormat::kRgb24, .fps = 30}).ok());
+  std::ofstream(f.dir.path() / "001.jpg", std::ios::binary | std::ios::trunc) << "\xFF\xD8\xFFgarbage";
+  ASSERT_TRUE((*cam)->start().ok());
+  auto first = (*cam)->next_frame(1'000'000);
+  ASSERT_TRUE(first.ok());
+  (*cam)->release(*first);
+  auto bad = (*cam)->next_frame(1'000'000);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("001.jpg"), std::string::npos) << bad.error().message;
 }

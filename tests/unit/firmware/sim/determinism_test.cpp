@@ -38,7 +38,7 @@ Trace run(std::uint64_t seed) {
     t.states.push_back(w->state_hash());
   }
   Renderer r;
-  Image img;
+  image::RgbImage img;
   w->render(CameraId::kEffector, r, img);
   t.effector_frame = image_hash(img);
   w->render(CameraId::kShelf, r, img);

@@ -66,7 +66,7 @@ TEST(Projection, RenderedCubeLandsWhereProjectionSays) {
   // front face (at 0.95 m) spans 0.10 * fx / 0.95 px.
   std::vector<DrawItem> items = {cube({0.4, 0.5, 0.05}, 0.10, 0)};
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   r.render(items, cam, no_noise(), 1, img, &gt);
   const GroundTruthBox* g = find_gt(gt, 0);
@@ -92,7 +92,7 @@ TEST(Occlusion, NearerObjectHidesFartherOneInThePixels) {
   std::vector<DrawItem> items = {cube({0.3, 0.5, 0.1}, 0.10, 0, {200, 30, 30}),
                                  cube({0.3, 0.1, 0.1}, 0.05, 1, {30, 200, 30})};
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   r.render(items, cam, no_noise(), 1, img, &gt);
   const std::uint8_t* centre = img.pixel(kW / 2, kH / 2);
@@ -115,7 +115,7 @@ TEST(Rendering, LambertShadingDependsOnTheLight) {
   const CameraModel cam = forward_camera();
   std::vector<DrawItem> items = {cube({0.3, 0.5, 0.1}, 0.2, 0, {200, 200, 200})};
   Renderer r;
-  Image img;
+  image::RgbImage img;
   Lighting lit = no_noise();
   lit.to_light = Eigen::Vector3d(0, -1, 0);  // straight at the visible face
   r.render(items, cam, lit, 1, img);
@@ -131,7 +131,7 @@ TEST(Rendering, SensorNoiseIsSeededAndZeroMean) {
   const CameraModel cam = forward_camera();
   std::vector<DrawItem> items;  // background only
   Renderer r;
-  Image a, b, c;
+  image::RgbImage a, b, c;
   Lighting l;
   l.noise_sigma = 4.0;
   r.render(items, cam, l, 42, a);
@@ -140,12 +140,12 @@ TEST(Rendering, SensorNoiseIsSeededAndZeroMean) {
   EXPECT_EQ(image_hash(a), image_hash(b));
   EXPECT_NE(image_hash(a), image_hash(c));
   double sum = 0, sq = 0;
-  for (std::size_t i = 0; i < a.rgb.size(); i += 3) {
-    const double d = static_cast<double>(a.rgb[i]) - l.background.r;
+  for (std::size_t i = 0; i < a.pixels.size(); i += 3) {
+    const double d = static_cast<double>(a.pixels[i]) - l.background.r;
     sum += d;
     sq += d * d;
   }
-  const double n = static_cast<double>(a.rgb.size() / 3);
+  const double n = static_cast<double>(a.pixels.size() / 3);
   EXPECT_NEAR(sum / n, 0.0, 0.3);
   EXPECT_NEAR(std::sqrt(sq / n), 4.0, 0.5);
 }
@@ -157,7 +157,7 @@ TEST(Rendering, ObjectCrossingTheNearPlaneIsClippedNotDropped) {
   d.size_m = {0.05, 1.0, 0.02};
   std::vector<DrawItem> items = {d};
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   r.render(items, cam, no_noise(), 1, img, &gt);
   const GroundTruthBox* g = find_gt(gt, 0);
@@ -196,7 +196,7 @@ TEST(WorldRender, ObjectOnTheTableProjectsWhereTheEffectorCameraPointsAtIt) {
   auto w = World::create(cfg, sc);
   ASSERT_TRUE(w.ok());
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   w->render(CameraId::kEffector, r, img, &gt);
   const GroundTruthBox* b = find_gt(gt, 0);
@@ -223,7 +223,7 @@ TEST(CrossArchitecture, SortingSceneFramesAreTheSameBytesOnEveryMachine) {
   auto w = World::create(WorldConfig{}, *sc);  // the daemon's 640x480 cameras, wood table
   ASSERT_TRUE(w.ok());
   Renderer r;
-  Image img;
+  image::RgbImage img;
   struct View {
     double x_m, y_m, yaw_deg;
     std::uint64_t hash;

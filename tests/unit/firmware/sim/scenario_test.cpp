@@ -33,7 +33,7 @@ double target_visible_fraction(const Scenario& sc) {
   std::vector<DrawItem> items;
   w->draw_list(CameraId::kEffector, items);
   Renderer r;
-  Image img;
+  image::RgbImage img;
   std::vector<GroundTruthBox> gt;
   r.render(items, cam, w->lighting(), 1, img, &gt);
   for (const auto& g : gt)

@@ -35,8 +35,7 @@ struct Gate {
 class FakeDetector final : public perception::Detector {
  public:
   FakeDetector(Box box, std::shared_ptr<Gate> gate) : box_(box), gate_(std::move(gate)) {}
-  Result<std::vector<Detection>> detect(const perception::RgbImage& image,
-                                        std::span<const std::string> queries) override {
+  Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) override {
     if (!image.valid()) return make_error(ErrorCode::kInvalidArgument, "fake detector: invalid image");
     if (gate_) {
       std::unique_lock<std::mutex> l(gate_->mu);

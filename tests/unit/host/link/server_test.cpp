@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "fake_detector.hpp"
-#include "grasp/perception/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "raw_peer.hpp"
 #include "wait.hpp"
 
@@ -22,10 +22,10 @@ const std::vector<std::uint8_t> kPsk(32, 0x33);
 constexpr Box kTopShelf{0.5, 0.17, 0.8, 0.3};
 
 std::vector<std::uint8_t> test_jpeg(int w = 64, int h = 48) {
-  perception::RgbImage img;
+  image::RgbImage img;
   img.resize(w, h);
   for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 7);
-  return perception::encode_jpeg(img, 80).value();
+  return image::encode_jpeg(img, 80).value();
 }
 
 proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {

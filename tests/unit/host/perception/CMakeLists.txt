@@ -1,11 +1,10 @@
-# Imported targets are directory-scoped, so bring OpenCV and TurboJPEG into this scope too.
+# Imported targets are directory-scoped, so bring OpenCV into this scope too.
 include(GraspOpenCV)
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 grasp_add_test(perception_test
-  SOURCES similarity_test.cpp tokenizer_test.cpp gdino_text_test.cpp jpeg_test.cpp
+  SOURCES similarity_test.cpp tokenizer_test.cpp gdino_text_test.cpp
           scene_state_test.cpp embedded_detector_test.cpp
-  LIBS grasp_perception grasp::opencv PkgConfig::TURBOJPEG)
+  LIBS grasp_perception grasp::opencv)
 target_include_directories(perception_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The libtorch backend is tested against a tiny TorchScript model generated at build time

@@ -8,7 +8,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "grasp/perception/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "synth.hpp"
 
 namespace grasp::perception {
@@ -29,7 +29,7 @@ struct Fixture {
     if (!cfg.note_once) cfg.note_once = std::make_shared<NoteOnce>();  // not the process's: tests stay independent
     det = EmbeddedDetector::create(cfg).value();
   }
-  std::vector<Detection> run(const RgbImage& img, std::vector<std::string> q) {
+  std::vector<Detection> run(const image::RgbImage& img, std::vector<std::string> q) {
     auto r = det->detect(img, q);
     EXPECT_TRUE(r.ok());
     return r.ok() ? std::move(r).value() : std::vector<Detection>{};
@@ -38,7 +38,7 @@ struct Fixture {
 
 // The simulator's kind of frame: a red cube, a blue ball, a green bottle, a small yellow
 // cube on a grey table, with a left-to-right lighting gradient and sensor noise.
-RgbImage sim_frame(std::uint32_t seed, double noise = 6.0) {
+image::RgbImage sim_frame(std::uint32_t seed, double noise = 6.0) {
   cv::Mat m = table(640, 480);
   cv::rectangle(m, cv::Rect(100, 300, 80, 80), {200, 30, 30}, cv::FILLED);   // red cube
   cv::circle(m, {400, 340}, 45, {30, 60, 200}, cv::FILLED, cv::LINE_AA);     // blue ball
@@ -158,7 +158,7 @@ TEST(EmbeddedDetector, HeavyNoiseAndDimLightStillFindTheObjects) {
 
 // A photo-like scene: wall and table, a shaded glossy pink bottle with a highlight, a yellow
 // tape roll (an annulus), a brown box, clutter of grey objects, blur and JPEG q75.
-RgbImage photo_scene() {
+image::RgbImage photo_scene() {
   cv::Mat m(480, 640, CV_8UC3);
   cv::rectangle(m, cv::Rect(0, 0, 640, 200), {215, 218, 222}, cv::FILLED);    // wall
   cv::rectangle(m, cv::Rect(0, 200, 640, 280), {120, 118, 115}, cv::FILLED);  // table
@@ -178,9 +178,9 @@ RgbImage photo_scene() {
   cv::rectangle(m, cv::Rect(40, 330, 40, 70), {170, 172, 175}, cv::FILLED);
   lighting_and_noise(m, 4.0, 11, 0.85, 1.05);
   cv::GaussianBlur(m, m, {5, 5}, 1.2);
-  const auto jpg = encode_jpeg(to_rgb_image(m), 75).value();
-  auto dec = JpegDecoder::create().value();
-  RgbImage out;
+  const auto jpg = image::encode_jpeg(to_rgb_image(m), 75).value();
+  auto dec = image::JpegDecoder::create().value();
+  image::RgbImage out;
   EXPECT_TRUE(dec.decode(jpg, out).ok());
   return out;
 }
@@ -248,7 +248,7 @@ TEST(EmbeddedDetector, GreyBackgroundNoteIsSaidOnceAcrossDetectorsSharingANoteOn
   cv::Mat m = flat_grey_table();
   cv::rectangle(m, cv::Rect(200, 150, 60, 160), {186, 190, 198}, cv::FILLED);
   lighting_and_noise(m, 3.0, 21, 1.0, 1.0);
-  const RgbImage img = to_rgb_image(m);
+  const image::RgbImage img = to_rgb_image(m);
   std::vector<std::string> notes, repeats;
   EmbeddedDetectorConfig cfg;
   cfg.on_note = [&](std::string_view n) { notes.emplace_back(n); };
@@ -375,7 +375,7 @@ TEST(EmbeddedDetector, HeapDoesNotGrowFrameAfterFrame) {
 
 TEST(EmbeddedDetector, InvalidImageIsAnError) {
   Fixture f;
-  RgbImage bad;
+  image::RgbImage bad;
   bad.width = 10;
   bad.height = 10;  // no pixels
   const std::vector<std::string> q = {"red"};

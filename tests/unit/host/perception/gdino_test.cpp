@@ -23,8 +23,8 @@ GdinoConfig tiny_config() {
   return c;
 }
 
-RgbImage solid(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
-  RgbImage img;
+image::RgbImage solid(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+  image::RgbImage img;
   img.resize(w, h);
   for (std::size_t i = 0; i < img.pixels.size(); i += 3) {
     img.pixels[i] = r;

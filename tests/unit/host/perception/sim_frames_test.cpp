@@ -33,7 +33,7 @@ TEST_P(SimFrames, EasyTargetIsFoundInsideItsGroundTruthBox) {
   auto world = sim::World::create(cfg, *sc);
   ASSERT_TRUE(world.ok()) << world.error().message;
   sim::Renderer renderer;
-  sim::Image frame;
+  image::RgbImage frame;
   std::vector<sim::GroundTruthBox> gt;
   world->render(CameraId::kEffector, renderer, frame, &gt);
   const auto target = world->find(c.target);
@@ -43,21 +43,18 @@ TEST_P(SimFrames, EasyTargetIsFoundInsideItsGroundTruthBox) {
     if (g.id == *target) truth = &g;
   ASSERT_NE(truth, nullptr) << c.target << " is not in the effector camera's view";
 
-  RgbImage img;
-  img.resize(static_cast<int>(frame.width), static_cast<int>(frame.height));
-  img.pixels = frame.rgb;
   EmbeddedDetectorConfig dcfg;
   dcfg.on_warning = [](std::string_view) {};
   auto det = EmbeddedDetector::create(dcfg).value();
   const std::vector<std::string> q = {c.query};
-  auto dets = det->detect(img, q);
+  auto dets = det->detect(frame, q);
   ASSERT_TRUE(dets.ok());
   if (dets->empty()) {
     // Diagnose: what does the colour alone find?
     const std::vector<std::string> colour_only = {std::string(c.query).substr(0, std::string(c.query).find(' '))};
     std::string seen;
     // Held in a local: a range-for over *temporary would iterate a destroyed Result.
-    const auto colour_dets = det->detect(img, colour_only);
+    const auto colour_dets = det->detect(frame, colour_only);
     if (colour_dets) {
       for (const auto& d : *colour_dets) {
         seen += " [" + std::to_string(d.box.cx) + "," + std::to_string(d.box.cy) + "," + std::to_string(d.box.w) + "," +

@@ -56,10 +56,8 @@ class SortingFrames : public ::testing::Test {
     det_ = EmbeddedDetector::create(cfg).value();
   }
 
-  std::vector<Detection> detect(const sim::Image& frame) {
-    img_.resize(static_cast<int>(frame.width), static_cast<int>(frame.height));
-    img_.pixels = frame.rgb;
-    auto d = det_->detect(img_, kQueries);
+  std::vector<Detection> detect(const image::RgbImage& frame) {
+    auto d = det_->detect(frame, kQueries);
     EXPECT_TRUE(d.ok());
     return d.ok() ? std::move(d).value() : std::vector<Detection>{};
   }
@@ -91,7 +89,6 @@ class SortingFrames : public ::testing::Test {
   }
 
   std::unique_ptr<EmbeddedDetector> det_;
-  RgbImage img_;
   std::vector<std::string> warnings_, notes_;
 };
 
@@ -99,7 +96,7 @@ TEST_F(SortingFrames, EveryBlueAndMetalObjectIsFoundFromTheSearchStationsOnTheWo
   for (std::uint64_t seed : {1U, 2U}) {
     sim::World w = world(seed, sim::WorldConfig{});  // the daemon's world: wood-grain table
     sim::Renderer r;
-    sim::Image frame;
+    image::RgbImage frame;
     std::vector<sim::GroundTruthBox> gt;
     std::vector<double> best(w.objects().size(), -1.0);  // -1: never seen whole
     for (const auto& q : search_views()) {
@@ -155,7 +152,7 @@ TEST_F(SortingFrames, ShelfViewFindsThePlacedObjectsAndNoMetalOffTheMetalObjects
   for (auto& it : items)
     if (it.id != sim::DrawItem::kStaticId && placed[it.id]) it.pose.t += shift[it.id];
   sim::Renderer r;
-  sim::Image frame;
+  image::RgbImage frame;
   std::vector<sim::GroundTruthBox> gt;
   r.render(items, w.camera(CameraId::kShelf), w.lighting(), w.frame_seed(CameraId::kShelf), frame, &gt);
   const auto dets = detect(frame);
@@ -210,7 +207,7 @@ TEST_F(SortingFrames, GreyTableIsNeverReportedAsMetal) {
   // Nothing on the table: every object moved far off it.
   for (std::size_t i = 0; i < w.objects().size(); ++i) ASSERT_TRUE(w.place_object(i, 5.0, 5.0, 0.0).ok());
   sim::Renderer r;
-  sim::Image frame;
+  image::RgbImage frame;
   int views_with_table = 0;
   for (const auto& q : search_views()) {
     w.reset_arm(q);

@@ -8,12 +8,12 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "grasp/perception/image.hpp"
+#include "grasp/image/rgb_image.hpp"
 
 namespace grasp::perception::testing {
 
-inline RgbImage to_rgb_image(const cv::Mat& rgb) {
-  RgbImage img;
+inline image::RgbImage to_rgb_image(const cv::Mat& rgb) {
+  image::RgbImage img;
   img.resize(rgb.cols, rgb.rows);
   for (int y = 0; y < rgb.rows; ++y)
     std::memcpy(img.pixels.data() + static_cast<std::size_t>(y) * rgb.cols * 3, rgb.ptr(y),

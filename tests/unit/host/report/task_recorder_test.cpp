@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "grasp/perception/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "test_task.hpp"
 
 namespace grasp::host_report {
@@ -14,10 +14,10 @@ namespace {
 GoalState red_on_top() { return link::testing::red_objects_top_shelf_task(3).goal; }
 
 std::vector<std::uint8_t> jpeg(int w = 64, int h = 48) {
-  perception::RgbImage img;
+  image::RgbImage img;
   img.resize(w, h);
   for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 5);
-  return perception::encode_jpeg(img, 80).value();
+  return image::encode_jpeg(img, 80).value();
 }
 
 struct Rig {

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "grasp/image/rgb_image.hpp"
 #include "grasp/proto/result.hpp"
 
 namespace grasp::hal {
@@ -45,6 +46,27 @@ struct FrameView {
   std::uint64_t sequence = 0;        // increments per delivered frame; gaps mean drops
   std::uint32_t slot = 0;            // backend's buffer index, used by release()
 };
+
+// The frame as the image codecs see it (grasp::image::JpegEncoder::encode). Never allocates.
+inline image::ImageView image_view(const FrameView& frame) noexcept {
+  image::ImageView v;
+  switch (frame.format) {
+    case PixelFormat::kRgb24:
+      v.layout = image::PixelLayout::kRgb8;
+      break;
+    case PixelFormat::kBgr24:
+      v.layout = image::PixelLayout::kBgr8;
+      break;
+    case PixelFormat::kYuv420:
+      v.layout = image::PixelLayout::kI420;
+      break;
+  }
+  v.width = frame.width;
+  v.height = frame.height;
+  v.planes = frame.planes;
+  v.strides_bytes = frame.strides_bytes;
+  return v;
+}
 
 class Camera {
  public:

@@ -1,14 +1,13 @@
 #pragma once
 // Replay camera: plays a folder of JPEG/PNG frames (sorted by file name) in a loop, paced by the
-// Clock at the configured fps. Frames are decoded on demand (libjpeg-turbo, libpng) into one
-// reused buffer, and converted to the requested format (RGB, BGR or I420). configure() reports
+// Clock at the configured fps. Frames are decoded on demand (grasp::image: libjpeg-turbo, libpng)
+// into one reused buffer, and converted to the requested format (RGB, BGR or I420). configure() reports
 // the size of the first image; images of other sizes are rejected when reached (kInvalidArgument).
 // Holds one frame at a time: next_frame() before release() of the previous one is an error.
 
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "grasp/hal/camera.hpp"
 #include "grasp/hal/clock.hpp"
@@ -40,16 +39,5 @@ class ReplayCamera final : public Camera {
   explicit ReplayCamera(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
-
-// Decodes one JPEG or PNG file to packed RGB (also used by tests and tools).
-struct RgbImage {
-  std::uint32_t width = 0;
-  std::uint32_t height = 0;
-  std::vector<std::uint8_t> rgb;  // width*height*3
-};
-Result<RgbImage> decode_image_file(const std::filesystem::path& file, std::uint32_t max_pixels);
-// Writes packed RGB as PNG (tests, bench charts).
-Status write_png_rgb(const std::filesystem::path& file, std::uint32_t width, std::uint32_t height,
-                     const std::uint8_t* rgb);
 
 }  // namespace grasp::hal

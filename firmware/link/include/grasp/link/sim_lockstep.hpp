@@ -28,7 +28,7 @@
 #include "grasp/app/control_tick.hpp"
 #include "grasp/control/types.hpp"
 #include "grasp/hal/clock.hpp"
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/bridge.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/link/reply_gate.hpp"
@@ -98,7 +98,7 @@ class SimLockstep {
   app::ControlIo& io_;
   std::vector<SimCameraEntry> cameras_;
   std::vector<std::int64_t> next_capture_us_;
-  std::vector<std::unique_ptr<hal::JpegEncoder>> encoders_;
+  std::vector<std::unique_ptr<image::JpegEncoder>> encoders_;
   SimLockstepConfig cfg_;
 
   mutable std::mutex mu_;

@@ -3,9 +3,9 @@
 // (so occlusion is right), flat Lambert shading with a per-run light, procedural
 // textures, seeded sensor noise, and per-object ground-truth boxes (visible and amodal).
 //
-// Pure C++ + Eigen (no OpenCV: the firmware cross-builds without it). Triangles of a few
-// primitive meshes are clipped at the near plane and scan-converted with edge functions;
-// cost is proportional to covered pixels, so a 640x480 frame renders in a few ms.
+// Pure C++ + Eigen (no OpenCV: the firmware cross-builds without it). Frames are grasp::image::RgbImage. Triangles of a
+// few primitive meshes are clipped at the near plane and scan-converted with edge functions; cost is proportional to
+// covered pixels, so a 640x480 frame renders in a few ms.
 //
 // Image coordinates: pixel (u, v) with (0, 0) the top-left corner of the top-left pixel,
 // pixel centres at +0.5. Normalized boxes divide by width/height ((0,0) top-left, (1,1)
@@ -22,30 +22,15 @@
 
 #include <Eigen/Core>
 
+#include "grasp/image/rgb_image.hpp"
 #include "grasp/proto/scene.hpp"
 #include "grasp/sim/geometry.hpp"
 #include "grasp/sim/objects.hpp"
 
 namespace grasp::sim {
 
-// Packed RGB24, row-major, stride = 3 * width.
-struct Image {
-  std::uint32_t width = 0;
-  std::uint32_t height = 0;
-  std::vector<std::uint8_t> rgb;
-
-  void resize(std::uint32_t w, std::uint32_t h) {
-    width = w;
-    height = h;
-    rgb.resize(static_cast<std::size_t>(w) * h * 3);
-  }
-  [[nodiscard]] const std::uint8_t* pixel(std::uint32_t u, std::uint32_t v) const {
-    return rgb.data() + (static_cast<std::size_t>(v) * width + u) * 3;
-  }
-};
-
 // 64-bit FNV-1a over the pixels (and size): a cheap frame fingerprint for determinism checks.
-std::uint64_t image_hash(const Image& img) noexcept;
+std::uint64_t image_hash(const image::RgbImage& img) noexcept;
 
 struct CameraModel {
   Pose pose;  // camera -> world; camera axes are OpenCV's (x right, y down, z forward)
@@ -110,7 +95,7 @@ class Renderer {
   // When `gt` is non-null it receives one entry per object id that has any silhouette
   // pixel in the image, sorted by id.
   RenderStats render(std::span<const DrawItem> items, const CameraModel& camera, const Lighting& light,
-                     std::uint64_t noise_seed, Image& out, std::vector<GroundTruthBox>* gt = nullptr);
+                     std::uint64_t noise_seed, image::RgbImage& out, std::vector<GroundTruthBox>* gt = nullptr);
 
   // Object id per pixel of the last render (DrawItem::kStaticId where scenery or nothing is).
   [[nodiscard]] std::span<const std::uint16_t> id_buffer() const noexcept { return ids_; }

@@ -95,7 +95,7 @@ class SimCamera final : public hal::Camera {
  private:
   struct Slot {
     bool in_use = false;
-    Image rgb;
+    image::RgbImage rgb;
     std::vector<std::uint8_t> converted;
     std::vector<GroundTruthBox> gt;
   };
@@ -115,6 +115,6 @@ class SimCamera final : public hal::Camera {
 
 // RGB24 -> the requested packed or planar format (BT.601 full-range YUV for I420,
 // as libjpeg-turbo's tjCompressFromYUV expects).
-void convert_rgb(const Image& rgb, hal::PixelFormat format, std::vector<std::uint8_t>& out);
+void convert_rgb(const image::RgbImage& rgb, hal::PixelFormat format, std::vector<std::uint8_t>& out);
 
 }  // namespace grasp::sim

@@ -129,7 +129,8 @@ class World {
   // Noise seed for a frame of camera `id` at the current time (same state -> same pixels).
   [[nodiscard]] std::uint64_t frame_seed(CameraId id) const noexcept;
   // Render the camera's current view. gt (optional) receives per-object ground truth.
-  RenderStats render(CameraId id, Renderer& renderer, Image& out, std::vector<GroundTruthBox>* gt = nullptr) const;
+  RenderStats render(CameraId id, Renderer& renderer, image::RgbImage& out,
+                     std::vector<GroundTruthBox>* gt = nullptr) const;
 
   // Ground truth of placement: the shelf-image boxes of every object resting on a shelf
   // (visible boxes from a shelf-camera render, labelled with the object's name).

@@ -41,9 +41,9 @@
 #include <string>
 #include <vector>
 
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/watchdog.hpp"
 #include "grasp/perception/detector.hpp"
-#include "grasp/perception/jpeg.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
@@ -70,7 +70,7 @@ struct ServerConfig {
   // inference alternates between the pool threads and loses its CPU's caches (decode +45%,
   // inference +70%), more than the ~40 us wake-up it saves (docs/PERFORMANCE.md).
   std::size_t io_threads = 1;
-  perception::JpegLimits jpeg_limits{1920, 1080, 1920LL * 1080LL, 4u << 20, false};
+  image::DecodeLimits jpeg_limits{1920, 1080, 1920ULL * 1080ULL, 4u << 20, false};
   perception::SimilarityConfig similarity;
 };
 

@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "grasp/perception/image.hpp"
+#include "grasp/image/rgb_image.hpp"
 #include "grasp/proto/result.hpp"
 #include "grasp/proto/scene.hpp"
 
@@ -29,7 +29,7 @@ class Detector {
   Detector(const Detector&) = delete;
   Detector& operator=(const Detector&) = delete;
 
-  virtual Result<std::vector<Detection>> detect(const RgbImage& image, std::span<const std::string> queries) = 0;
+  virtual Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) = 0;
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
 };
 

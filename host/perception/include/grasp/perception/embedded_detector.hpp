@@ -112,7 +112,7 @@ class EmbeddedDetector final : public Detector {
   static Result<std::unique_ptr<EmbeddedDetector>> create(EmbeddedDetectorConfig config = {});
   ~EmbeddedDetector() override;
 
-  Result<std::vector<Detection>> detect(const RgbImage& image, std::span<const std::string> queries) override;
+  Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) override;
   [[nodiscard]] std::string_view name() const noexcept override { return "embedded"; }
 
  private:

@@ -45,7 +45,7 @@ class GdinoDetector final : public Detector {
   static Result<std::unique_ptr<GdinoDetector>> create(const GdinoConfig& config);
   ~GdinoDetector() override;
 
-  Result<std::vector<Detection>> detect(const RgbImage& image, std::span<const std::string> queries) override;
+  Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) override;
   [[nodiscard]] std::string_view name() const noexcept override { return "gdino"; }
 
   // Timing of the last detect(), for benchmarks and the host's per-frame timings.

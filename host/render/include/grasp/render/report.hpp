@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "grasp/image/rgb_image.hpp"
 #include "grasp/proto/goal.hpp"
 #include "grasp/proto/scene.hpp"
 
@@ -37,7 +38,7 @@ Result<cv::Mat> shelf_view_with_goal(const cv::Mat& shelf_bgr, const GoalState& 
 // there are none).
 cv::Mat contact_sheet(std::span<const cv::Mat> tiles, int cols = 4, int tile_w = 320, int tile_h = 240);
 
-// RGB24 pixels (width*height*3) -> a BGR cv::Mat copy.
-cv::Mat bgr_from_rgb(const std::uint8_t* rgb, int width, int height);
+// An RGB image -> a BGR cv::Mat copy.
+cv::Mat bgr_from_rgb(const image::RgbImage& rgb);
 
 }  // namespace grasp::render

@@ -1,13 +1,14 @@
 #include <gtest/gtest.h>
 #include <turbojpeg.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
 #include <vector>
 
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 
 // Count every C++ heap allocation in this binary (the encoder's own code is C++).
 namespace {
@@ -21,7 +22,8 @@ void* operator new(std::size_t n) {
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
-using namespace grasp::hal;
+using namespace grasp::image;
+using grasp::ErrorCode;
 
 namespace {
 
@@ -57,14 +59,8 @@ std::vector<std::uint8_t> decode_rgb(std::span<const std::uint8_t> jpeg, int& w,
   return out;
 }
 
-FrameView rgb_view(const std::vector<std::uint8_t>& rgb, PixelFormat f = PixelFormat::kRgb24) {
-  FrameView v;
-  v.format = f;
-  v.width = kW;
-  v.height = kH;
-  v.planes = {rgb.data(), nullptr, nullptr};
-  v.strides_bytes = {kW * 3, 0, 0};
-  return v;
+ImageView rgb_view(const std::vector<std::uint8_t>& rgb, PixelLayout layout = PixelLayout::kRgb8) {
+  return ImageView::packed(layout, rgb.data(), kW, kH, kW * 3);
 }
 
 }  // namespace
@@ -92,7 +88,7 @@ TEST(JpegEncoder, BgrInputIsSwizzledNotMisread) {
     bgr[i + 1] = rgb[i + 1];
     bgr[i + 2] = rgb[i];
   }
-  auto jpeg = (*enc)->encode(rgb_view(bgr, PixelFormat::kBgr24));
+  auto jpeg = (*enc)->encode(rgb_view(bgr, PixelLayout::kBgr8));
   ASSERT_TRUE(jpeg.ok());
   int w = 0, h = 0;
   const auto back = decode_rgb(*jpeg, w, h);
@@ -108,8 +104,8 @@ TEST(JpegEncoder, Yuv420PlanesRoundTripTheLumaPlane) {
     u[i] = static_cast<std::uint8_t>(100 + i % 50);
     v[i] = 140;
   }
-  FrameView f;
-  f.format = PixelFormat::kYuv420;
+  ImageView f;
+  f.layout = PixelLayout::kI420;
   f.width = kW;
   f.height = kH;
   f.planes = {y.data(), u.data(), v.data()};
@@ -129,7 +125,7 @@ TEST(JpegEncoder, Yuv420PlanesRoundTripTheLumaPlane) {
 TEST(JpegEncoder, SteadyStateAllocatesNothingAndReusesTheBuffer) {
   auto enc = JpegEncoder::create(80);
   const auto rgb = test_rgb();
-  const FrameView view = rgb_view(rgb);
+  const ImageView view = rgb_view(rgb);
   auto first = (*enc)->encode(view);  // warm-up: sizes the buffer
   ASSERT_TRUE(first.ok());
   const std::uint8_t* buffer = first->data();
@@ -145,7 +141,7 @@ TEST(JpegEncoder, SteadyStateAllocatesNothingAndReusesTheBuffer) {
 TEST(JpegEncoder, QualityOutsideOneToHundredIsRejected) {
   auto bad = JpegEncoder::create(0);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("quality must be in [1, 100], got 0"), std::string::npos);
+  EXPECT_NE(bad.error().message.find("JPEG: quality must be in [1, 100], got 0"), std::string::npos);
   auto enc = JpegEncoder::create(50);
   EXPECT_FALSE((*enc)->set_quality(101).ok());
   EXPECT_EQ((*enc)->quality(), 50);
@@ -158,4 +154,54 @@ TEST(JpegEncoder, LowerQualityGivesSmallerFiles) {
   ASSERT_TRUE((*enc)->set_quality(30).ok());
   const auto lo = (*enc)->encode(rgb_view(rgb))->size();
   EXPECT_LT(lo, hi);
+}
+
+TEST(JpegEncoder, PaddedRowsAreReadWithTheirStride) {
+  auto enc = JpegEncoder::create(90);
+  const auto rgb = test_rgb();
+  constexpr std::uint32_t kStride = kW * 3 + 17;
+  std::vector<std::uint8_t> padded(static_cast<std::size_t>(kStride) * kH, 0xAB);
+  for (std::uint32_t y = 0; y < kH; ++y) std::copy_n(&rgb[y * kW * 3], kW * 3, &padded[y * kStride]);
+  auto jpeg = (*enc)->encode(ImageView::packed(PixelLayout::kRgb8, padded.data(), kW, kH, kStride));
+  ASSERT_TRUE(jpeg.ok()) << jpeg.error().message;
+  int w = 0, h = 0;
+  const auto back = decode_rgb(*jpeg, w, h);
+  EXPECT_GT(psnr(rgb.data(), back.data(), rgb.size()), 30.0);
+}
+
+TEST(JpegEncoder, EmptyViewsAndUnencodableLayoutsAreNamedErrors) {
+  auto enc = JpegEncoder::create(80);
+  const auto empty = (*enc)->encode(ImageView{});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.error().code, ErrorCode::kInvalidArgument);
+  const std::vector<std::uint8_t> px(kW * kH * 4);
+  const auto bgra = (*enc)->encode(ImageView::packed(PixelLayout::kBgra8, px.data(), kW, kH));
+  ASSERT_FALSE(bgra.ok());
+  EXPECT_EQ(bgra.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(bgra.error().message.find("bgra8"), std::string::npos);
+  ImageView no_chroma;
+  no_chroma.layout = PixelLayout::kI420;
+  no_chroma.width = kW;
+  no_chroma.height = kH;
+  no_chroma.planes = {px.data(), nullptr, nullptr};
+  no_chroma.strides_bytes = {kW, kW / 2, kW / 2};
+  const auto i420 = (*enc)->encode(no_chroma);
+  ASSERT_FALSE(i420.ok());
+  EXPECT_NE(i420.error().message.find("chroma"), std::string::npos);
+  const auto short_rows = (*enc)->encode(ImageView::packed(PixelLayout::kRgb8, px.data(), kW, kH, kW * 3 - 1));
+  EXPECT_EQ(short_rows.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST(JpegEncoder, OneShotEncodeGivesTheReusedEncodersBytes) {
+  RgbImage img;
+  img.resize(kW, kH);
+  img.pixels = test_rgb();
+  auto enc = JpegEncoder::create(85);
+  const auto reused = (*enc)->encode(ImageView::of(img));
+  ASSERT_TRUE(reused.ok());
+  const auto once = encode_jpeg(img, 85);
+  ASSERT_TRUE(once.ok());
+  EXPECT_TRUE(std::equal(once->begin(), once->end(), reused->begin(), reused->end()));
+  EXPECT_EQ(encode_jpeg(RgbImage{}, 85).error().code, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(encode_jpeg(img, 0).error().code, ErrorCode::kInvalidArgument);
 }

@@ -1,6 +1,7 @@
-// The libpng/libjpeg-turbo codec that the arm64 grasp-host uses instead of OpenCV imgcodecs.
-// Built and run in every build, so the native suite covers the arm64 file-I/O path.
-#include "grasp/render/image_codec.hpp"
+// The cv::Mat adapters over grasp::image's libpng/libjpeg-turbo codecs, which the arm64 grasp-host
+// uses instead of OpenCV imgcodecs. Built and run in every build, so the native suite covers the
+// arm64 file-I/O path. The codecs themselves are tested in tests/unit/proto/image/.
+#include "grasp/render/mat_codec.hpp"
 
 #include <gtest/gtest.h>
 
@@ -58,7 +59,7 @@ void put_be32(std::uint8_t* p, std::uint32_t v) {
   p[3] = static_cast<std::uint8_t>(v);
 }
 
-TEST(ImageCodec, PngRoundTripKeepsBgrPixelsExactly) {
+TEST(MatCodec, PngRoundTripKeepsBgrPixelsExactly) {
   const cv::Mat img = gradient_bgr(37, 23);
   auto png = codec::encode_png(img);
   ASSERT_TRUE(png.ok()) << png.error().describe();
@@ -68,7 +69,7 @@ TEST(ImageCodec, PngRoundTripKeepsBgrPixelsExactly) {
   EXPECT_EQ(cv::norm(img, *back, cv::NORM_INF), 0.0);
 }
 
-TEST(ImageCodec, PngOfGreyDecodesToEqualChannels) {
+TEST(MatCodec, PngOfGreyDecodesToEqualChannels) {
   cv::Mat grey(10, 12, CV_8UC1);
   for (int i = 0; i < grey.rows * grey.cols; ++i) grey.data[i] = static_cast<uchar>(i * 3);
   auto png = codec::encode_png(grey);
@@ -80,7 +81,7 @@ TEST(ImageCodec, PngOfGreyDecodesToEqualChannels) {
   for (const auto& c : ch) EXPECT_EQ(cv::norm(grey, c, cv::NORM_INF), 0.0);
 }
 
-TEST(ImageCodec, PngWithAlphaIsComposedOverBlack) {
+TEST(MatCodec, PngWithAlphaIsComposedOverBlack) {
   cv::Mat bgra(4, 4, CV_8UC4, cv::Scalar(10, 200, 30, 255));
   bgra.at<cv::Vec4b>(0, 0) = cv::Vec4b(250, 250, 250, 0);  // fully transparent
   auto png = codec::encode_png(bgra);
@@ -91,7 +92,7 @@ TEST(ImageCodec, PngWithAlphaIsComposedOverBlack) {
   EXPECT_EQ(back->at<cv::Vec3b>(2, 3), cv::Vec3b(10, 200, 30));
 }
 
-TEST(ImageCodec, DecodesJpegWithinQuantisationError) {
+TEST(MatCodec, DecodesJpegWithinQuantisationError) {
   cv::Mat img(48, 64, CV_8UC3, cv::Scalar(40, 120, 220));
   img(cv::Rect(10, 10, 20, 20)).setTo(cv::Scalar(200, 30, 60));
   const auto jpg = jpeg_of(img, 95);
@@ -103,7 +104,7 @@ TEST(ImageCodec, DecodesJpegWithinQuantisationError) {
   EXPECT_LT(cv::norm(img, *back, cv::NORM_L1) / (img.total() * 3.0), 4.0);
 }
 
-TEST(ImageCodec, RejectsPngHeaderAboveTheSizeLimitBeforeDecoding) {
+TEST(MatCodec, RejectsPngHeaderAboveTheSizeLimitBeforeDecoding) {
   auto png = codec::encode_png(gradient_bgr(16, 16));
   ASSERT_TRUE(png.ok());
   std::vector<std::uint8_t> bytes = *png;
@@ -118,7 +119,7 @@ TEST(ImageCodec, RejectsPngHeaderAboveTheSizeLimitBeforeDecoding) {
   EXPECT_NE(r.error().message.find("huge.png"), std::string::npos);
 }
 
-TEST(ImageCodec, RejectsJpegHeaderAboveTheSizeLimit) {
+TEST(MatCodec, RejectsJpegHeaderAboveTheSizeLimit) {
   auto jpg = jpeg_of(gradient_bgr(16, 16), 80);
   ASSERT_FALSE(jpg.empty());
   std::size_t sof = 0;
@@ -139,7 +140,7 @@ TEST(ImageCodec, RejectsJpegHeaderAboveTheSizeLimit) {
   EXPECT_EQ(r.error().code, ErrorCode::kTooLarge);
 }
 
-TEST(ImageCodec, RejectsTruncatedPngAsCorrupt) {
+TEST(MatCodec, RejectsTruncatedPngAsCorrupt) {
   auto png = codec::encode_png(gradient_bgr(64, 64));
   ASSERT_TRUE(png.ok());
   std::vector<std::uint8_t> cut(png->begin(), png->begin() + static_cast<std::ptrdiff_t>(png->size() / 2));
@@ -149,7 +150,7 @@ TEST(ImageCodec, RejectsTruncatedPngAsCorrupt) {
   EXPECT_NE(r.error().message.find("cut.png"), std::string::npos);
 }
 
-TEST(ImageCodec, RejectsOtherFormatsNamingTheInput) {
+TEST(MatCodec, RejectsOtherFormatsNamingTheInput) {
   const std::vector<std::uint8_t> bmp = {'B', 'M', 0, 0, 0, 0, 0, 0, 0, 0};
   auto r = codec::decode_bgr(bmp, "shelf.bmp");
   ASSERT_FALSE(r.ok());
@@ -158,7 +159,7 @@ TEST(ImageCodec, RejectsOtherFormatsNamingTheInput) {
   EXPECT_FALSE(codec::decode_bgr({}, "empty").ok());
 }
 
-TEST(ImageCodec, RejectsPixelTypesPngCannotHold) {
+TEST(MatCodec, RejectsPixelTypesPngCannotHold) {
   EXPECT_EQ(codec::encode_png(cv::Mat(4, 4, CV_32FC3)).error().code, ErrorCode::kInvalidArgument);
   EXPECT_EQ(codec::encode_png(cv::Mat()).error().code, ErrorCode::kInvalidArgument);
 }
@@ -175,7 +176,7 @@ TEST(RenderFiles, WrittenPngReadsBackWithTheSamePixels) {
 }
 
 #if GRASP_TEST_IMGCODECS
-TEST(ImageCodec, AgreesWithOpenCvImgcodecsBothWays) {
+TEST(MatCodec, AgreesWithOpenCvImgcodecsBothWays) {
   const cv::Mat img = gradient_bgr(31, 17);
   auto ours = codec::encode_png(img);
   ASSERT_TRUE(ours.ok());
