@@ -12,6 +12,7 @@
 #include "synth.hpp"
 
 namespace gp = grasp::perception;
+namespace image = grasp::image;
 
 namespace {
 

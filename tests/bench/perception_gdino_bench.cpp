@@ -7,6 +7,7 @@
 #include "grasp/perception/gdino.hpp"
 
 namespace gp = grasp::perception;
+namespace image = grasp::image;
 
 namespace {
 
