@@ -5,7 +5,7 @@
 # carry the headers and .so links, so fall back to finding those directly.
 # imgcodecs is required natively but optional when cross-compiling: Debian's
 # libopencv-imgcodecs-dev:arm64 depends on libgdal32, which is not Multi-Arch: same, so it cannot
-# be co-installed with the amd64 one (render/ then encodes PNG with libpng, see image_codec.hpp).
+# be co-installed with the amd64 one (render/ then encodes PNG with libpng, see mat_codec.hpp).
 if(TARGET grasp::opencv)
   return()
 endif()
