@@ -20,3 +20,4 @@ if(ZLIB_FOUND)
 endif()
 
 add_subdirectory(session)
+add_subdirectory(image)

@@ -123,14 +123,14 @@ int debug_level() {
   return level;
 }
 
-Status capture_image(sim::SimCamera& camera, sim::Image& image, std::vector<sim::GroundTruthBox>& gt) {
+Status capture_image(sim::SimCamera& camera, image::RgbImage& image, std::vector<sim::GroundTruthBox>& gt) {
   auto f = camera.capture_now();
   if (!f) return f.error();
   // The twins deliver RGB24 at the world camera's own size (never configured otherwise here).
   image.resize(f->width, f->height);
   const std::size_t row = 3 * static_cast<std::size_t>(f->width);
   for (std::uint32_t v = 0; v < f->height; ++v) {
-    std::memcpy(image.rgb.data() + v * row, f->planes[0] + static_cast<std::size_t>(v) * f->strides_bytes[0], row);
+    std::memcpy(image.pixels.data() + v * row, f->planes[0] + static_cast<std::size_t>(v) * f->strides_bytes[0], row);
   }
   const auto truth = camera.ground_truth(*f);
   gt.assign(truth.begin(), truth.end());

@@ -69,7 +69,7 @@ Status judge_grasp_lift(Backends& b, const RunEnd& end, EpisodeResult& res);
 Status judge_sort(Backends& b, const RunEnd& end, EpisodeResult& res);
 
 // A camera twin's frame now, as an Image with its ground truth (the frame is released).
-Status capture_image(sim::SimCamera& camera, sim::Image& image, std::vector<sim::GroundTruthBox>& gt);
+Status capture_image(sim::SimCamera& camera, image::RgbImage& image, std::vector<sim::GroundTruthBox>& gt);
 
 // The ground-truth object whose visible box best overlaps `box` (IoU), or -1.
 int match_object(const Box& box, const std::vector<sim::GroundTruthBox>& gt);

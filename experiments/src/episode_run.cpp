@@ -25,7 +25,7 @@ struct InFlight {
   CameraId camera = CameraId::kEffector;
   std::vector<Detection> detections;
   std::vector<sim::GroundTruthBox> gt;
-  sim::Image image;  // only when recording
+  image::RgbImage image;  // only when recording
   double similarity = 0.0;
 };
 
@@ -60,7 +60,7 @@ class EmulatedHost {
   // Ground truth, detections and picture of the frame the loop is acting on.
   std::vector<sim::GroundTruthBox> current_gt;
   std::vector<Detection> current_dets;
-  sim::Image current_image;
+  image::RgbImage current_image;
   double latest_s = -1.0;
   std::vector<double> rtt_ms, infer_ms, host_ms;
 
@@ -138,7 +138,7 @@ class EmulatedHost {
   std::int64_t next_shelf_us_;
   std::int64_t delivered_capture_us_ = control::DetectionFrame{}.capture_us;
   std::deque<InFlight> in_flight_;
-  sim::Image frame_;
+  image::RgbImage frame_;
   std::vector<sim::GroundTruthBox> gt_;
 };
 

@@ -1,5 +1,6 @@
-# grasp_hal: narrow hardware interfaces (clock, servo, camera, jpeg) and the backends that need
-# no device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera, JPEG).
+# grasp_hal: narrow hardware interfaces (clock, servo, camera) and the backends that need no
+# device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera). JPEG/PNG
+# codecs come from proto/image (grasp::image).
 # Device-library backends are separate targets found via pkg-config: grasp_hal_gpiod (libgpiod)
 # and grasp_hal_libcamera (libcamera). Both exist natively and for arm64 (multiarch).
 
@@ -9,13 +10,10 @@ add_library(grasp_hal
   src/soft_pwm.cpp
   src/pca9685.cpp
   src/sysfs_pwm.cpp
-  src/jpeg.cpp
-  src/image_io.cpp
   src/replay_camera.cpp
 )
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_hal PUBLIC grasp_proto Threads::Threads
-                      PRIVATE spdlog::spdlog grasp::turbojpeg grasp::png)
+target_link_libraries(grasp_hal PUBLIC grasp_proto grasp::image Threads::Threads PRIVATE spdlog::spdlog)
 
 if(TARGET grasp::gpiod)
   add_library(grasp_hal_gpiod src/gpiod_servo.cpp)

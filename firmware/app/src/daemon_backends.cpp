@@ -90,7 +90,7 @@ int build_backends(const DaemonConfig& config, DaemonBackends& b) {
 }
 
 Status CaptureThread::start() {
-  auto enc = hal::JpegEncoder::create(quality_);
+  auto enc = image::JpegEncoder::create(quality_);
   if (!enc) return enc.error();
   encoder_ = std::move(*enc);
   if (auto s = cam_.start(); !s) return s;
@@ -115,7 +115,7 @@ void CaptureThread::run() {
       }
       continue;
     }
-    auto jpeg = encoder_->encode(*f);
+    auto jpeg = encoder_->encode(hal::image_view(*f));
     if (jpeg) {
       // Frames are only sent while the link is up (the client refuses them otherwise).
       client_.submit_frame(id_, f->capture_time_us + offset_us_, static_cast<std::uint16_t>(f->width),

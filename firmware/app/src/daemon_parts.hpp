@@ -13,7 +13,7 @@
 #include "grasp/app/daemon.hpp"
 #include "grasp/hal/camera.hpp"
 #include "grasp/hal/clock.hpp"
-#include "grasp/hal/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/hal/servo.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/sim/sim_hal.hpp"
@@ -63,7 +63,7 @@ class CaptureThread {
   link::Client& client_;
   int quality_;
   std::int64_t offset_us_;
-  std::unique_ptr<hal::JpegEncoder> encoder_;
+  std::unique_ptr<image::JpegEncoder> encoder_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> errors_{0};

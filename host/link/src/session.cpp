@@ -267,7 +267,7 @@ void Session::on_confirmed(proto::RawMessage raw, std::uint64_t receive_us) {
 // A robot's session came up: its worker, its registration under its name, its task.
 bool Session::start_robot() {
   auto det = srv_.factory();
-  auto jpeg = perception::JpegDecoder::create(srv_.cfg.jpeg_limits);
+  auto jpeg = image::JpegDecoder::create(srv_.cfg.jpeg_limits);
   if (!det || !jpeg) {
     const Error e = !det ? det.error() : jpeg.error();
     spdlog::error("robot '{}': cannot create its detector: {}", robot_, e.describe());

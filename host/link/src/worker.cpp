@@ -117,7 +117,7 @@ bool Worker::serve_until_empty(Taken& t, bool inline_runner) {
   }
 }
 
-Reply Worker::process(const FrameJob& job, perception::RgbImage& image, const std::shared_ptr<const GoalState>& g,
+Reply Worker::process(const FrameJob& job, image::RgbImage& image, const std::shared_ptr<const GoalState>& g,
                       std::uint32_t id, const std::vector<std::string>& q,
                       const std::vector<perception::LabeledBox>& boxes) {
   const std::int64_t t0 = now_us();

@@ -17,7 +17,7 @@
 
 #include "grasp/host_link/server.hpp"
 #include "grasp/perception/detector.hpp"
-#include "grasp/perception/jpeg.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "server_counters.hpp"
@@ -74,8 +74,8 @@ struct Worker {
   std::vector<perception::LabeledBox> goal_boxes;
 
   std::unique_ptr<perception::Detector> detector;
-  std::optional<perception::JpegDecoder> jpeg;
-  perception::RgbImage image;  // decode target, owned by the current runner
+  std::optional<image::JpegDecoder> jpeg;
+  image::RgbImage image;  // decode target, owned by the current runner
   perception::SimilarityConfig similarity;
   std::atomic<std::uint64_t> last_send_us{0};
   std::function<void(Reply)> deliver;  // writes the reply (Session::deliver_reply), on the runner's thread
@@ -104,7 +104,7 @@ struct Worker {
   void run_inline(InlineBudget& budget);
 
   // Decode -> detect -> goal similarity for one frame: the reply to send.
-  Reply process(const FrameJob& job, perception::RgbImage& image, const std::shared_ptr<const GoalState>& g,
+  Reply process(const FrameJob& job, image::RgbImage& image, const std::shared_ptr<const GoalState>& g,
                 std::uint32_t id, const std::vector<std::string>& q, const std::vector<perception::LabeledBox>& boxes);
 
  private:

@@ -3,7 +3,7 @@ include(GraspOpenCV)  # GRASP_OPENCV_HAVE_IMGCODECS in this directory scope
 if(GRASP_OPENCV_HAVE_IMGCODECS)
   grasp_add_test(render_test SOURCES render_test.cpp LIBS grasp_render)
 endif()
-grasp_add_test(render_codec_test SOURCES image_codec_test.cpp LIBS grasp_render grasp::opencv grasp::turbojpeg)
+grasp_add_test(render_codec_test SOURCES mat_codec_test.cpp LIBS grasp_render grasp::opencv grasp::turbojpeg)
 if(GRASP_OPENCV_HAVE_IMGCODECS)
   target_compile_definitions(render_codec_test PRIVATE GRASP_TEST_IMGCODECS=1)
 endif()
