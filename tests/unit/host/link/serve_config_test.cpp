@@ -99,25 +99,25 @@ TEST(OperatorClient, NegotiatesPoly1305WithTheServerAndHmacWhenNotOffering) {
   cfg.psk = psk;
   auto server =
       Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-        return std::unique_ptr<perception::Detector>(std::make_unique<link::testing::FakeDetector>(Box{}, nullptr));
+        return std::unique_ptr<perception::Detector>(std::make_unique<grasp::testing::FakeDetector>(Box{}, nullptr));
       }).value();
   ASSERT_TRUE(server->start().ok());
-  link::testing::RawPeer robot;
+  grasp::testing::BlockingPeer robot;
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-9"));
-  ASSERT_TRUE(link::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
+  ASSERT_TRUE(grasp::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
 
   OperatorOptions o;
   o.port = server->port();
   o.robot = "pi-9";
   o.psk = psk;
   proto::TagAlgorithm tag = proto::TagAlgorithm::kHmacSha256;
-  const Status poly = send_operator_task(o, link::testing::red_objects_top_shelf_task(1, "sort"), &tag);
+  const Status poly = send_operator_task(o, grasp::testing::red_objects_top_shelf_task(1, "sort"), &tag);
   ASSERT_TRUE(poly.ok()) << poly.error().describe();
   EXPECT_EQ(tag, proto::TagAlgorithm::kChaCha20Poly1305);
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
 
   o.offer_poly1305 = false;
-  const Status hmac = send_operator_task(o, link::testing::red_objects_top_shelf_task(2, "sort"), &tag);
+  const Status hmac = send_operator_task(o, grasp::testing::red_objects_top_shelf_task(2, "sort"), &tag);
   ASSERT_TRUE(hmac.ok()) << hmac.error().describe();
   EXPECT_EQ(tag, proto::TagAlgorithm::kHmacSha256);
   auto t = robot.recv_type(proto::MessageType::kTask);
