@@ -93,18 +93,6 @@ TEST_F(ServeTask, ServeWithAnUnplannableTaskIsARuntimeError) {
   EXPECT_NE(r.err.find("grasp-host serve: --task: "), std::string::npos) << r.err;
 }
 
-// From here on serve gets as far as listening: a child process, stopped by the test.
-TEST_F(ServeTask, ServeOnAPortInUseIsARuntimeError) {
-  if (bin_.empty()) GTEST_SKIP() << "runs the grasp-host binary: native builds only";
-  const int taken = grasp::testing::listen_loopback(0);
-  ASSERT_GE(taken, 0);
-  const auto port = std::to_string(grasp::testing::local_port(taken));
-  const auto r = serve({"--bind", "127.0.0.1", "--port", port, "--psk-file", psk_file_});
-  ::close(taken);
-  ASSERT_TRUE(r.exit_code) << "serve did not exit: " << r.output;
-  EXPECT_EQ(*r.exit_code, kExitError) << r.output;
-  EXPECT_NE(r.output.find("grasp-host serve: "), std::string::npos) << r.output;
-}
 
 TEST_F(ServeTask, TaskWithoutAKeyIsAUsageError) {
   const auto r = run_grasp_host({"task", "put the blue objects on the top shelf", "--robot", "arm", "--port", "1"});
@@ -131,8 +119,21 @@ TEST_F(ServeTask, TaskWithNoServerListeningIsARuntimeError) {
   EXPECT_NE(r.err.find("grasp-host task: "), std::string::npos) << r.err;
 }
 
+// These two start the built grasp-host as a child process, so they exist only where it can be run
+// directly (native builds); a cross build compiles them out rather than skipping at run time.
+#ifdef GRASP_HOST_BIN
+TEST_F(ServeTask, ServeOnAPortInUseIsARuntimeError) {
+  const int taken = grasp::testing::listen_loopback(0);
+  ASSERT_GE(taken, 0);
+  const auto port = std::to_string(grasp::testing::local_port(taken));
+  const auto r = serve({"--bind", "127.0.0.1", "--port", port, "--psk-file", psk_file_});
+  ::close(taken);
+  ASSERT_TRUE(r.exit_code) << "serve did not exit: " << r.output;
+  EXPECT_EQ(*r.exit_code, kExitError) << r.output;
+  EXPECT_NE(r.output.find("grasp-host serve: "), std::string::npos) << r.output;
+}
+
 TEST_F(ServeTask, TaskReachesTheConnectedRobotAndServeStopsOnSigterm) {
-  if (bin_.empty()) GTEST_SKIP() << "runs the grasp-host binary: native builds only";
   const auto port_file = dir_.path() / "port";
   ChildProcess serve({bin_, "serve", "--bind", "127.0.0.1", "--port", "0", "--port-file", port_file.string(),
                       "--psk-file", psk_file_, "--log-level", "info"},
@@ -178,6 +179,8 @@ TEST_F(ServeTask, TaskReachesTheConnectedRobotAndServeStopsOnSigterm) {
   ASSERT_TRUE(rc) << "serve did not stop on SIGTERM: " << serve.log();
   EXPECT_EQ(*rc, kExitOk) << serve.log();
 }
+
+#endif  // GRASP_HOST_BIN
 
 }  // namespace
 }  // namespace grasp::host
