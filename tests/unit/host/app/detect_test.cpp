@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "grasp/image/file.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/testing/temp_dir.hpp"
 #include "run_cli.hpp"
 
@@ -24,10 +24,31 @@ constexpr int kHeight = 240;
 constexpr double kBlockCx = 80.0 / kWidth;
 constexpr double kBlockCy = 104.0 / kHeight;
 
+// Written with grasp::image, not OpenCV's imgcodecs: the arm64 build has no imgcodecs, and the test
+// runs there too.
 std::filesystem::path write_scene(const std::filesystem::path& path) {
-  cv::Mat bgr(kHeight, kWidth, CV_8UC3, cv::Scalar(60, 60, 60));
-  cv::rectangle(bgr, cv::Point(48, 72), cv::Point(112, 136), cv::Scalar(30, 30, 210), cv::FILLED);
-  cv::imwrite(path.string(), bgr);
+  grasp::image::RgbImage rgb;
+  rgb.resize(kWidth, kHeight);
+  for (std::uint32_t v = 0; v < rgb.height; ++v) {
+    for (std::uint32_t u = 0; u < rgb.width; ++u) {
+      const bool block = u >= 48 && u <= 112 && v >= 72 && v <= 136;
+      std::uint8_t* px = rgb.pixels.data() + (static_cast<std::size_t>(v) * rgb.width + u) * 3;
+      px[0] = block ? 210 : 60;
+      px[1] = block ? 30 : 60;
+      px[2] = block ? 30 : 60;
+    }
+  }
+  if (path.extension() == ".jpg") {
+    auto jpeg = grasp::image::encode_jpeg(rgb, 95);
+    EXPECT_TRUE(jpeg.ok());
+    if (jpeg) {
+      EXPECT_TRUE(grasp::image::write_file(path, *jpeg).ok());
+    }
+  } else {
+    const auto view =
+        grasp::image::ImageView::packed(grasp::image::PixelLayout::kRgb8, rgb.pixels.data(), rgb.width, rgb.height);
+    EXPECT_TRUE(grasp::image::write_png_file(path, view).ok());
+  }
   return path;
 }
 
@@ -81,10 +102,10 @@ TEST_F(Detect, PngWritesTheAnnotatedImage) {
   const auto out = dir_.path() / "boxes.png";
   const auto r = run_grasp_host({"detect", img.string(), "-q", "red block", "--png", out.string()});
   ASSERT_EQ(r.exit_code, kExitOk) << r.err;
-  const cv::Mat back = cv::imread(out.string());
-  ASSERT_FALSE(back.empty());
-  EXPECT_EQ(back.cols, kWidth);
-  EXPECT_EQ(back.rows, kHeight);
+  const auto back = grasp::image::read_image_file(out, {});
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->width, static_cast<std::uint32_t>(kWidth));
+  EXPECT_EQ(back->height, static_cast<std::uint32_t>(kHeight));
 }
 
 TEST_F(Detect, MissingImageIsARuntimeErrorNamingThePath) {
