@@ -21,14 +21,15 @@ add_library(grasp_experiments
   src/fw_sim_config.cpp
   src/sort_score.cpp
 )
+add_library(grasp::experiments ALIAS grasp_experiments)
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
-  PUBLIC grasp_sim grasp_sim_hal grasp_control grasp_calib grasp_perception grasp_planner grasp_render grasp_proto
-         grasp_fw_app grasp_fw_daemon Eigen3::Eigen
+  PUBLIC grasp::sim grasp::sim_hal grasp::control grasp::calib grasp::perception grasp::planner grasp::render grasp::proto
+         grasp::fw_app grasp::fw_daemon Eigen3::Eigen
   PRIVATE grasp::opencv Threads::Threads)
 
 add_executable(grasp-bench app/main.cpp)
-target_link_libraries(grasp-bench PRIVATE grasp_experiments grasp::opencv Threads::Threads)
+target_link_libraries(grasp-bench PRIVATE grasp::experiments grasp::opencv Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-bench PRIVATE CLI11::CLI11)
 endif()

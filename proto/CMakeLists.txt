@@ -10,6 +10,7 @@ add_library(grasp_proto
   src/messages.cpp
   src/detections_json.cpp
 )
+add_library(grasp::proto ALIAS grasp_proto)
 target_include_directories(grasp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_proto PUBLIC nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 

@@ -9,29 +9,31 @@ add_library(grasp_fw_app
   src/backends.cpp
   src/bench_loop.cpp
 )
+add_library(grasp::fw_app ALIAS grasp_fw_app)
 target_include_directories(grasp_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_fw_app PUBLIC grasp_hal grasp_control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
+target_link_libraries(grasp_fw_app PUBLIC grasp::hal grasp::control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
                       Threads::Threads)
 if(TARGET grasp_hal_gpiod)
-  target_link_libraries(grasp_fw_app PRIVATE grasp_hal_gpiod)
+  target_link_libraries(grasp_fw_app PRIVATE grasp::hal_gpiod)
   target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_GPIOD=1)
 endif()
 if(TARGET grasp_hal_libcamera)
-  target_link_libraries(grasp_fw_app PRIVATE grasp_hal_libcamera)
+  target_link_libraries(grasp_fw_app PRIVATE grasp::hal_libcamera)
   target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_LIBCAMERA=1)
 endif()
 
 # grasp_fw_daemon: `grasp-fw run`'s wiring (cameras -> JPEG -> link; link -> TaskBridge ->
 # mailboxes -> RT loop -> servo), the sim lockstep driver and its reply gate.
 add_library(grasp_fw_daemon src/daemon.cpp src/daemon_config.cpp src/daemon_backends.cpp src/bridge.cpp src/sim_lockstep.cpp)
+add_library(grasp::fw_daemon ALIAS grasp_fw_daemon)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_fw_daemon PUBLIC grasp_fw_app grasp_fw_link grasp_calib grasp_control
-                      PRIVATE grasp_sim_hal spdlog::spdlog)
+target_link_libraries(grasp_fw_daemon PUBLIC grasp::fw_app grasp::fw_link grasp::calib grasp::control
+                      PRIVATE grasp::sim_hal spdlog::spdlog)
 target_compile_definitions(grasp_fw_daemon PRIVATE BOOST_ASIO_NO_DEPRECATED)
 
 add_executable(grasp-fw src/main.cpp)
-target_link_libraries(grasp-fw PRIVATE grasp_fw_app)
-target_link_libraries(grasp-fw PRIVATE grasp_fw_daemon)
+target_link_libraries(grasp-fw PRIVATE grasp::fw_app)
+target_link_libraries(grasp-fw PRIVATE grasp::fw_daemon)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
 endif()

@@ -16,5 +16,6 @@ add_library(grasp_control
   src/table_point.cpp
   src/config.cpp
 )
+add_library(grasp::control ALIAS grasp_control)
 target_include_directories(grasp_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_control PUBLIC grasp_proto grasp_proto_session Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(grasp_control PUBLIC grasp::proto grasp::proto_session Eigen3::Eigen nlohmann_json::nlohmann_json)

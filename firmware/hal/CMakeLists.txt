@@ -12,15 +12,18 @@ add_library(grasp_hal
   src/sysfs_pwm.cpp
   src/replay_camera.cpp
 )
+add_library(grasp::hal ALIAS grasp_hal)
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_hal PUBLIC grasp_proto grasp::image Threads::Threads PRIVATE spdlog::spdlog)
+target_link_libraries(grasp_hal PUBLIC grasp::proto grasp::image Threads::Threads PRIVATE spdlog::spdlog)
 
 if(TARGET grasp::gpiod)
   add_library(grasp_hal_gpiod src/gpiod_servo.cpp)
-  target_link_libraries(grasp_hal_gpiod PUBLIC grasp_hal PRIVATE grasp::gpiod)
+  add_library(grasp::hal_gpiod ALIAS grasp_hal_gpiod)
+  target_link_libraries(grasp_hal_gpiod PUBLIC grasp::hal PRIVATE grasp::gpiod)
 endif()
 
 if(TARGET grasp::libcamera)
   add_library(grasp_hal_libcamera src/libcamera_camera.cpp)
-  target_link_libraries(grasp_hal_libcamera PUBLIC grasp_hal PRIVATE grasp::libcamera)
+  add_library(grasp::hal_libcamera ALIAS grasp_hal_libcamera)
+  target_link_libraries(grasp_hal_libcamera PUBLIC grasp::hal PRIVATE grasp::libcamera)
 endif()

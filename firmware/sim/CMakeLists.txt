@@ -13,8 +13,9 @@ add_library(grasp_sim
   src/scenario.cpp
   src/detection_noise.cpp
 )
+add_library(grasp::sim ALIAS grasp_sim)
 target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_sim PUBLIC grasp_proto grasp::image Eigen3::Eigen Threads::Threads)
+target_link_libraries(grasp_sim PUBLIC grasp::proto grasp::image Eigen3::Eigen Threads::Threads)
 # Same seed, same frames on the laptop and on the Pi: GCC contracts a*b+c into one fused
 # multiply-add on aarch64 by default (not on x86-64 without -mfma), which rounds differently, so
 # scene layouts drifted by an ulp and rendered frames by a few pixels. Off, x86-64 code is
@@ -27,5 +28,6 @@ target_compile_options(grasp_sim PRIVATE -ffp-contract=off)
 # needs nothing but Eigen and proto/.
 if(TARGET grasp_hal)
   add_library(grasp_sim_hal src/sim_hal.cpp)
-  target_link_libraries(grasp_sim_hal PUBLIC grasp_sim grasp_hal)
+  add_library(grasp::sim_hal ALIAS grasp_sim_hal)
+  target_link_libraries(grasp_sim_hal PUBLIC grasp::sim grasp::hal)
 endif()

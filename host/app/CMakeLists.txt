@@ -6,17 +6,18 @@ add_library(grasp_host_cli STATIC
   cmd_plan.cpp
   cmd_serve.cpp
   cmd_task.cpp)
+add_library(grasp::host_cli ALIAS grasp_host_cli)
 target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(grasp_host_cli PUBLIC CLI11::CLI11 grasp_proto Threads::Threads)
-target_link_libraries(grasp_host_cli PUBLIC grasp_planner grasp_render)  # plan
+target_link_libraries(grasp_host_cli PUBLIC CLI11::CLI11 grasp::proto Threads::Threads)
+target_link_libraries(grasp_host_cli PUBLIC grasp::planner grasp::render)  # plan
 # detect: grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
-target_link_libraries(grasp_host_cli PUBLIC grasp_perception grasp_render grasp::opencv)
+target_link_libraries(grasp_host_cli PUBLIC grasp::perception grasp::render grasp::opencv)
 if(TARGET grasp_gdino)
-  target_link_libraries(grasp_host_cli PUBLIC grasp_gdino)
+  target_link_libraries(grasp_host_cli PUBLIC grasp::gdino)
 endif()
 # serve and task: the link server and the operator client.
-target_link_libraries(grasp_host_cli PUBLIC grasp_host_link grasp_host_report spdlog::spdlog)
+target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report spdlog::spdlog)
 
 add_executable(grasp-host main.cpp)
-target_link_libraries(grasp-host PRIVATE grasp_host_cli)
+target_link_libraries(grasp-host PRIVATE grasp::host_cli)

@@ -8,7 +8,8 @@ add_library(grasp_host_link
   src/session_tx.cpp
   src/worker.cpp
 )
+add_library(grasp::host_link ALIAS grasp_host_link)
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_host_link PUBLIC grasp_proto grasp_perception grasp_proto_session Boost::headers
+target_link_libraries(grasp_host_link PUBLIC grasp::proto grasp::perception grasp::proto_session Boost::headers
                       Threads::Threads PRIVATE spdlog::spdlog)
 target_compile_definitions(grasp_host_link PRIVATE BOOST_ASIO_NO_DEPRECATED)

@@ -13,14 +13,16 @@ add_library(grasp_perception
   src/similarity.cpp
   src/tokenizer.cpp
 )
+add_library(grasp::perception ALIAS grasp_perception)
 target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_perception
-  PUBLIC grasp_proto grasp::image nlohmann_json::nlohmann_json
-  PRIVATE grasp_proto_session grasp::opencv spdlog::spdlog)
+  PUBLIC grasp::proto grasp::image nlohmann_json::nlohmann_json
+  PRIVATE grasp::proto_session grasp::opencv spdlog::spdlog)
 
 if(Torch_FOUND OR TORCH_FOUND)
   add_library(grasp_gdino src/gdino.cpp)
-  target_link_libraries(grasp_gdino PUBLIC grasp_perception PRIVATE grasp::opencv ${TORCH_LIBRARIES})
+  add_library(grasp::gdino ALIAS grasp_gdino)
+  target_link_libraries(grasp_gdino PUBLIC grasp::perception PRIVATE grasp::opencv ${TORCH_LIBRARIES})
   target_compile_options(grasp_gdino PRIVATE ${TORCH_CXX_FLAGS})
   # Torch's headers are noisy under -Wpedantic.
   target_compile_options(grasp_gdino PRIVATE -Wno-pedantic -Wno-unused-parameter)

@@ -21,6 +21,7 @@ add_library(grasp_planner
   src/planner.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/schema_text.cpp
 )
+add_library(grasp::planner ALIAS grasp_planner)
 target_include_directories(grasp_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(grasp_planner PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE grasp_proto_session CURL::libcurl Threads::Threads)
+target_link_libraries(grasp_planner PUBLIC grasp::proto nlohmann_json::nlohmann_json PRIVATE grasp::proto_session CURL::libcurl Threads::Threads)

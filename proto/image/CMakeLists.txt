@@ -11,4 +11,4 @@ add_library(grasp_image
 )
 add_library(grasp::image ALIAS grasp_image)
 target_include_directories(grasp_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_image PUBLIC grasp_proto PRIVATE grasp::turbojpeg grasp::png)
+target_link_libraries(grasp_image PUBLIC grasp::proto PRIVATE grasp::turbojpeg grasp::png)

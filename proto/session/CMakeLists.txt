@@ -14,4 +14,4 @@ add_library(grasp_proto_session
 )
 add_library(grasp::proto_session ALIAS grasp_proto_session)
 target_include_directories(grasp_proto_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_proto_session PUBLIC grasp_proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
+target_link_libraries(grasp_proto_session PUBLIC grasp::proto nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)

@@ -3,14 +3,14 @@
 if(TARGET grasp_perception)
   include(GraspOpenCV)
   grasp_add_bench(bench_perception SOURCES ${CMAKE_CURRENT_LIST_DIR}/perception_bench.cpp
-                  LIBS grasp_perception grasp::opencv)
+                  LIBS grasp::perception grasp::opencv)
   if(TARGET bench_perception)
     target_include_directories(bench_perception PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/host/perception)
   endif()
 endif()
 if(TARGET grasp_gdino AND TARGET perception_tiny_gdino)
   grasp_add_bench(bench_perception_gdino SOURCES ${CMAKE_CURRENT_LIST_DIR}/perception_gdino_bench.cpp
-                  LIBS grasp_gdino)
+                  LIBS grasp::gdino)
   if(TARGET bench_perception_gdino)
     target_compile_definitions(bench_perception_gdino PRIVATE GRASP_TINY_GDINO_DIR="${GRASP_TINY_GDINO_DIR}")
     add_dependencies(bench_perception_gdino perception_tiny_gdino)

@@ -8,12 +8,12 @@ endif()
 if(NOT CMAKE_CROSSCOMPILING)
   grasp_add_test(link_faults_test
     SOURCES link_faults_test.cpp
-    LIBS grasp_host_link grasp_fw_link grasp_perception grasp_test_support)
+    LIBS grasp::host_link grasp::fw_link grasp::perception grasp::test_support)
 endif()
 
 grasp_add_test(link_fsm_test
   SOURCES link_fsm_test.cpp
-  LIBS grasp_host_link grasp_fw_daemon grasp_control grasp_perception grasp_test_support)
+  LIBS grasp::host_link grasp::fw_daemon grasp::control grasp::perception grasp::test_support)
 
 # The real executables as processes (native only: they run the binaries directly).
 if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)

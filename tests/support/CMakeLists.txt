@@ -8,8 +8,8 @@ add_library(grasp_test_support STATIC
   src/socket.cpp)
 add_library(grasp::test_support ALIAS grasp_test_support)
 target_include_directories(grasp_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_test_support PUBLIC grasp_proto grasp_proto_session Threads::Threads)
+target_link_libraries(grasp_test_support PUBLIC grasp::proto grasp::proto_session Threads::Threads)
 
 if(GRASP_BUILD_TESTS)
-  grasp_add_test(test_support_test SOURCES blocking_peer_test.cpp LIBS grasp_test_support)
+  grasp_add_test(test_support_test SOURCES blocking_peer_test.cpp LIBS grasp::test_support)
 endif()

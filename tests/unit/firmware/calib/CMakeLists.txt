@@ -1,1 +1,1 @@
-grasp_add_test(calib_test SOURCES homography_test.cpp place_slots_test.cpp LIBS grasp_calib)
+grasp_add_test(calib_test SOURCES homography_test.cpp place_slots_test.cpp LIBS grasp::calib)

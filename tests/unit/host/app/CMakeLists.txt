@@ -3,7 +3,7 @@
 # only: the test starts the built binary directly).
 grasp_add_test(host_app_test
   SOURCES cli_test.cpp plan_test.cpp detect_test.cpp serve_task_test.cpp
-  LIBS grasp_host_cli grasp_test_support)
+  LIBS grasp::host_cli grasp::test_support)
 if(NOT CMAKE_CROSSCOMPILING)
   target_compile_definitions(host_app_test PRIVATE GRASP_HOST_BIN="$<TARGET_FILE:grasp-host>")
   add_dependencies(host_app_test grasp-host)

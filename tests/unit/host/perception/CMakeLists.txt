@@ -4,7 +4,7 @@ include(GraspOpenCV)
 grasp_add_test(perception_test
   SOURCES similarity_test.cpp tokenizer_test.cpp gdino_text_test.cpp gdino_config_test.cpp
           scene_state_test.cpp embedded_detector_test.cpp
-  LIBS grasp_perception grasp::opencv)
+  LIBS grasp::perception grasp::opencv)
 target_include_directories(perception_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The libtorch backend is tested against a tiny TorchScript model generated at build time
@@ -23,7 +23,7 @@ if(TARGET grasp_gdino)
       COMMENT "Generating the tiny TorchScript GroundingDINO stand-in")
     add_custom_target(perception_tiny_gdino DEPENDS ${_tiny_outputs})
     set(GRASP_TINY_GDINO_DIR ${_tiny_dir} CACHE INTERNAL "tiny GroundingDINO fixtures (bench uses them too)")
-    grasp_add_test(perception_gdino_test SOURCES gdino_test.cpp LIBS grasp_gdino)
+    grasp_add_test(perception_gdino_test SOURCES gdino_test.cpp LIBS grasp::gdino)
     target_compile_definitions(perception_gdino_test PRIVATE GRASP_TINY_GDINO_DIR="${_tiny_dir}")
     add_dependencies(perception_gdino_test perception_tiny_gdino)
   else()
@@ -34,5 +34,5 @@ endif()
 # The embedded detector on the simulator's renders, when firmware/sim is in the build.
 if(TARGET grasp_sim)
   grasp_add_test(perception_sim_frames_test SOURCES sim_frames_test.cpp sim_sorting_frames_test.cpp
-    LIBS grasp_perception grasp_sim)
+    LIBS grasp::perception grasp::sim)
 endif()

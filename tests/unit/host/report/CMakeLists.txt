@@ -1,3 +1,3 @@
 grasp_add_test(host_report_test
   SOURCES task_recorder_test.cpp
-  LIBS grasp_host_report grasp_test_support)
+  LIBS grasp::host_report grasp::test_support)
