@@ -64,7 +64,7 @@ DetectionsMsg detections(std::size_t n) {
   return d;
 }
 
-constexpr std::size_t kJpegBytes = 60 * 1000 - kFrameSubHeaderSize;  // 60 KB payload
+constexpr std::size_t kJpegBytes = std::size_t{60} * 1000 - kFrameSubHeaderSize;  // 60 KB payload
 
 void BM_Frame60K(benchmark::State& state) {
   const std::int64_t sign = state.range(0);

@@ -85,7 +85,7 @@ std::string RealtimeReport::summary() const {
 
 void prefault_stack(std::size_t bytes) noexcept {
   // volatile keeps the compiler from dropping the writes; alloca-free, bounded by the caller.
-  constexpr std::size_t kChunk = 16 * 1024;
+  constexpr std::size_t kChunk = std::size_t{16} * 1024;
   volatile unsigned char buf[kChunk];
   for (std::size_t i = 0; i < kChunk; i += 4096) buf[i] = 0;
   if (bytes > kChunk) prefault_stack(bytes - kChunk);

@@ -13,7 +13,7 @@ namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
 
 namespace {
-constexpr std::size_t kReadChunk = 64 * 1024;  // <= 64 KiB per feed never hits the Decoder's limit
+constexpr std::size_t kReadChunk = std::size_t{64} * 1024;  // <= 64 KiB per feed never hits the Decoder's limit
 }  // namespace
 
 Client::Impl::Impl(ClientConfig c, ClientHooks h)

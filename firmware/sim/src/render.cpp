@@ -357,7 +357,7 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
       // Fan-triangulate the clipped polygon.
       for (int f = 1; f + 1 < n; ++f) {
         std::array<const ClipVert*, 3> v = {&poly[0], &poly[static_cast<std::size_t>(f)],
-                                            &poly[static_cast<std::size_t>(f + 1)]};
+                                            &poly[static_cast<std::size_t>(f) + 1]};
         float sx[3], sy[3], iz[3];
         bool all_far = true;
         for (int k = 0; k < 3; ++k) {

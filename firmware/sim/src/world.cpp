@@ -449,7 +449,7 @@ std::uint64_t World::state_hash() const noexcept {
     for (int k = 0; k < 3; ++k) h = mix64(h, bits(o.pose.t[k]));
     for (int k = 0; k < 9; ++k) h = mix64(h, bits(o.pose.R.data()[k]));
     h = mix64(h, static_cast<std::uint64_t>(o.support));
-    h = mix64(h, static_cast<std::uint64_t>(o.on_object + 1));
+    h = mix64(h, static_cast<std::uint64_t>(o.on_object) + 1);
   }
   return h;
 }

@@ -18,7 +18,7 @@ using detail::now_us;
 
 namespace {
 
-constexpr std::size_t kReadChunk = 64 * 1024;
+constexpr std::size_t kReadChunk = std::size_t{64} * 1024;
 constexpr std::uint8_t kServerLinkId = 0;
 
 session::ResponderConfig responder_config(const ServerConfig& cfg) {

@@ -120,7 +120,7 @@ TEST(SimCamera, BgrSwapsChannelsOfTheRgbRender) {
   auto a = rgb.capture_now();
   auto b = bgr.capture_now();
   ASSERT_TRUE(a.ok() && b.ok());
-  for (std::size_t i = 0; i < 64 * 48; i += 97) {
+  for (std::size_t i = 0; i < std::size_t{64} * 48; i += 97) {
     EXPECT_EQ(a->planes[0][3 * i], b->planes[0][3 * i + 2]);
     EXPECT_EQ(a->planes[0][3 * i + 2], b->planes[0][3 * i]);
   }

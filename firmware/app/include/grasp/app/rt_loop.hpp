@@ -94,7 +94,8 @@ struct RealtimeReport {
 // Call on the loop thread before run(): SCHED_FIFO at `priority`, mlockall, CPU pinning,
 // stack prefault. Each step that is not permitted (container, no CAP_SYS_NICE/IPC_LOCK,
 // qemu) logs a clear warning and the loop continues without it.
-RealtimeReport make_thread_realtime(const LoopConfig& config, std::size_t prefault_stack_bytes = 256 * 1024);
+RealtimeReport make_thread_realtime(const LoopConfig& config,
+                                    std::size_t prefault_stack_bytes = std::size_t{256} * 1024);
 
 // Touches `bytes` of stack so later ticks do not page-fault on it.
 void prefault_stack(std::size_t bytes) noexcept;
