@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@ using Clock = std::chrono::steady_clock;
 
 std::vector<std::string> instructions() {
   std::vector<std::string> out;
+  out.reserve(std::size(planner::cases::kCases));
   for (const auto& c : planner::cases::kCases) out.emplace_back(c.instruction);
   return out;
 }
@@ -28,7 +31,7 @@ std::vector<std::string> instructions() {
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  const auto idx = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  const auto idx = static_cast<std::size_t>(std::lround(p * static_cast<double>(v.size() - 1)));
   return v[std::min(idx, v.size() - 1)];
 }
 
@@ -61,6 +64,7 @@ BENCHMARK(BM_CompileInstruction);
 void BM_BaselineSerializeGoal(benchmark::State& state) {
   const auto texts = instructions();
   std::vector<GoalState> goals;
+  goals.reserve(texts.size());
   for (const auto& t : texts) goals.push_back(*planner::compile_instruction(t, default_workspace()));
   std::vector<double> us;
   us.reserve(1 << 16);

@@ -109,6 +109,7 @@ TEST(RuleF05, ReservedFlagBitsMustBeZero) {
 TEST(RuleF06, SequenceIncrementsByOnePerFrameAndWraps) {
   Encoder e = make_encoder({}, 0, nullptr, 0xFFFFFFFEu);
   std::vector<std::uint32_t> seqs;
+  seqs.reserve(3);
   for (int i = 0; i < 3; ++i) seqs.push_back(read_header(e.encode(MessageType::kHeartbeat, {}).data()).sequence);
   EXPECT_EQ(seqs, (std::vector<std::uint32_t>{0xFFFFFFFEu, 0xFFFFFFFFu, 0u}));
   EXPECT_EQ(e.next_sequence(), 1u);
@@ -530,6 +531,7 @@ TEST(RuleF16, TimestampsStrictlyIncreaseSoNoNonceRepeatsEvenWhenTheClockStallsOr
   *clock.now = 5000;
   Encoder e = make_poly_encoder(test_key(3), clock.fn(), 0xFFFFFFFEu);
   std::vector<std::uint64_t> ts;
+  ts.reserve(5);
   for (int i = 0; i < 3; ++i) ts.push_back(read_header(e.encode(MessageType::kHeartbeat, {}).data()).timestamp_us);
   *clock.now = 10;  // stepped back
   ts.push_back(read_header(e.encode(MessageType::kHeartbeat, {}).data()).timestamp_us);
@@ -625,6 +627,7 @@ TEST(RuleD01, ByteAtATimeAndRandomChunksGiveTheSameMessages) {
   std::mt19937 rng(42);
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<std::size_t> chunks;
+    chunks.reserve(16);
     for (int i = 0; i < 16; ++i) chunks.push_back(1 + rng() % 700);
     Decoder d = make_decoder();
     EXPECT_EQ(decode_chunked(d, stream, chunks), expected) << "trial " << trial;
@@ -647,6 +650,7 @@ TEST(RuleD02, GarbageBeforeAndInsideTheStreamIsSkippedWithOneErrorPerRun) {
   Decoder ref = make_decoder();
   const auto expected = decode_all(ref, stream);
   std::vector<std::string> kinds;
+  kinds.reserve(expected.size());
   for (const auto& s : expected) kinds.push_back(s.substr(0, s.find(' ', 4)));
   EXPECT_EQ(kinds, (std::vector<std::string>{"err bad_magic", "ok heartbeat", "err bad_magic", "ok telemetry",
                                              // the torn header reads its length from the next frame's bytes
@@ -685,7 +689,7 @@ TEST(RuleD03, ATruncatedFrameYieldsNothingUntilItCompletes) {
 
 TEST(RuleD04, TheBufferIsBoundedEvenWhenTheCallerDoesNotDrain) {
   Decoder d = make_decoder({}, 1024);
-  EXPECT_EQ(d.buffer_limit(), frame_size(1024, true) + 64 * 1024);
+  EXPECT_EQ(d.buffer_limit(), frame_size(1024, true) + std::size_t{64} * 1024);
   std::vector<std::uint8_t> noise(1 << 20, 'x');
   const std::size_t took = d.feed(noise);
   EXPECT_EQ(took, d.buffer_limit());
@@ -698,7 +702,7 @@ TEST(RuleD04, TheBufferIsBoundedEvenWhenTheCallerDoesNotDrain) {
 
 TEST(RuleD04, StreamingGarbageInChunksKeepsCapacitySmall) {
   Decoder d = make_decoder();
-  std::vector<std::uint8_t> chunk(64 * 1024);
+  std::vector<std::uint8_t> chunk(std::size_t{64} * 1024);
   for (std::size_t i = 0; i < chunk.size(); ++i) chunk[i] = static_cast<std::uint8_t>(i * 13 + 1);
   for (int i = 0; i < 160; ++i) {  // 10 MiB of noise
     ASSERT_EQ(d.feed(chunk), chunk.size());
