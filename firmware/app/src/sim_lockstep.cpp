@@ -67,7 +67,7 @@ void SimLockstep::on_detections(const link::DetectionUpdate& u, const TaskBridge
   bool taken = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    taken = gate_.on_reply(u.msg.camera, u.capture_us, std::move(r));
+    taken = gate_.on_reply(u.msg.camera, u.capture_us, r);
   }
   if (taken) cv_.notify_all();
 }

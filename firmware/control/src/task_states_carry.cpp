@@ -24,11 +24,9 @@ void TaskController::on_grasp(const TickInput& in, TickOutput& out) noexcept {
   target_ = arm_.clamp_to_limits(target_, commanded_);
   if (in.gripper == GripperState::kClosedEmpty) {
     grasp_missed(now, out);
-  } else if (in.gripper == GripperState::kHolding) {
-    carrying_ = true;
-    enter(TaskState::kLift, now);
-  } else if (now - state_entered_us_ >= fsm_.grasp_us && reached(target_, {Joint::kClaw})) {
-    // Without gripper feedback: the claw is commanded shut and has had grasp_ms.
+  } else if (in.gripper == GripperState::kHolding ||
+             // Without gripper feedback: the claw is commanded shut and has had grasp_ms.
+             (now - state_entered_us_ >= fsm_.grasp_us && reached(target_, {Joint::kClaw}))) {
     carrying_ = true;
     enter(TaskState::kLift, now);
   }
