@@ -177,8 +177,154 @@ void print_progress(const Progress& p) {
                p.similarity < 0 ? "  - " : (std::to_string(p.similarity).substr(0, 4)).c_str(), p.placed);
 }
 
+struct EpisodeArgs {
+  std::string target = "pink bottle";
+  std::string level = "easy";
+  std::string query;
+  std::string config = "full";
+  std::string instruction;
+  bool as_json = false;
+  bool verbose = false;
+  double time_limit_s = 240.0;
+};
+
+void print_episode(const EpisodeSpec& spec, const EpisodeResult& r) {
+  std::printf("%s %s [%s]: %s  total %.1fs  network %.2fs  inference p95 %.2fs  frames %u  host %.1f ms  wall %.2fs\n",
+              r.level.c_str(), r.target.empty() ? r.query.c_str() : r.target.c_str(), r.config.c_str(),
+              r.outcome.c_str(), r.total_s, r.network_mean_s, r.inference_p95_s, r.frames, r.host_ms_mean, r.wall_s);
+  if (spec.kind == EpisodeKind::kSort) {
+    std::printf("  placed correctly %zu/%zu, misplaced %zu, S %.2f, placement check %s\n", r.placed_correctly,
+                r.objects_of_interest, r.misplaced, r.similarity_final, r.placement_check ? "passed" : "failed");
+  }
+}
+
+int run_episode_command(const EpisodeArgs& a, const Common& common) {
+  EpisodeSpec spec;
+  if (!a.instruction.empty()) {
+    spec.kind = EpisodeKind::kSort;
+    spec.instruction = a.instruction;
+  }
+  spec.target = a.target;
+  spec.query = a.query;
+  if (!sim::parse_level(a.level, spec.level)) return fail("--level: must be easy, medium or hard");
+  auto ab = parse_ablation(a.config);
+  if (!ab) return fail(ab.error().message);
+  spec.ablation = *ab;
+  auto so = suite_options(common);
+  if (!so) return fail(so.error().message);
+  spec.seed = common.seed;
+  spec.latency = so->latency;
+  spec.detector = so->detector;
+  spec.time_limit_s = a.time_limit_s;
+  if (a.verbose) spec.on_progress = print_progress;
+  auto r = run_episode(spec);
+  if (!r) return fail(r.error().describe());
+  if (a.as_json) {
+    std::cout << result_json(*r).dump(2) << '\n';
+  } else {
+    print_episode(spec, *r);
+  }
+  return 0;
+}
+
+int run_calibrate_command(const std::string& cal_out) {
+  auto r = calibrate_in_sim(experiment_world_config());
+  if (!r) return fail(r.error().describe());
+  std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
+  std::printf("  reprojection error over the fitted points: rms %.2f mm, max %.2f mm\n", 1000.0 * r->rms_error_m,
+              1000.0 * r->max_error_m);
+  std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
+  const nlohmann::json section = {{"calibration", calib::to_json(r->calibration.shelf)}};
+  if (!cal_out.empty()) {
+    std::ofstream f(cal_out);
+    f << section.dump(2) << '\n';
+    if (!f) return fail("cannot write " + cal_out);
+    std::printf("  wrote %s\n", cal_out.c_str());
+  } else {
+    std::printf("%s\n", section.dump(2).c_str());
+  }
+  return 0;
+}
+
+int run_sim_config_command(const FwSimConfigOptions& sc_opts, const std::string& sc_out,
+                           const std::string& sc_host_out) {
+  auto j = firmware_sim_config(sc_opts);
+  if (!j) return fail(j.error().describe());
+  if (!sc_host_out.empty()) {
+    auto h = host_sim_config(sc_opts);
+    if (!h) return fail(h.error().describe());
+    std::ofstream hf(sc_host_out);
+    hf << h->dump(2) << '\n';
+    if (!hf) return fail("cannot write " + sc_host_out);
+  }
+  if (sc_out.empty()) {
+    std::cout << j->dump(2) << '\n';
+    return 0;
+  }
+  std::ofstream f(sc_out);
+  f << j->dump(2) << '\n';
+  if (!f) return fail("cannot write " + sc_out);
+  return 0;
+}
+
+int run_score_command(const std::string& score_metrics, const std::string& score_sim) {
+  auto read = [](const std::string& path) {
+    std::ifstream f(path);
+    return f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json(nlohmann::json::value_t::discarded);
+  };
+  nlohmann::json m = read(score_metrics);
+  if (m.is_discarded() || !m.is_object() || !m.contains("goal"))
+    return fail(score_metrics + ": not a task report's metrics.json");
+  const nlohmann::json sr = read(score_sim);
+  if (sr.is_discarded()) return fail(score_sim + ": not valid JSON");
+  auto goal = goal_state_from_json(m["goal"]);
+  if (!goal) return fail(score_metrics + ": goal: " + goal.error().message);
+  auto objects = objects_from_sim_result(sr);
+  if (!objects) return fail(score_sim + ": " + objects.error().message);
+  auto s = score_sort(*goal, *objects);
+  if (!s) return fail(s.error().describe());
+  m["ground_truth"] = to_json(*s);
+  m["ground_truth"]["sim_time_s"] = sr.value("sim_time_s", 0.0);
+  m["ground_truth"]["trajectory_hash"] = sr.value("trajectory_hash", std::string());
+  std::ofstream f(score_metrics);
+  f << m.dump(2) << '\n';
+  if (!f) return fail("cannot write " + score_metrics);
+  std::printf("%s: %zu/%zu objects of interest placed correctly, %zu misplaced, %.0f s simulated\n",
+              s->success ? "success" : "incomplete", s->placed_correctly, s->objects_of_interest, s->misplaced,
+              sr.value("sim_time_s", 0.0));
+  return 0;
+}
+
+int run_demo_command(const std::string& demo_instruction, const std::string& demo_out, const Common& common) {
+  DemoOptions o;
+  o.instruction = demo_instruction;
+  o.seed = common.seed;
+  o.out_dir = demo_out;
+  auto lat = latency_profile(common.latency);
+  if (!lat) return fail(lat.error().message);
+  o.latency = *lat;
+  std::fprintf(stderr, "[demo] in-process lockstep run: \"%s\"\n", o.instruction.c_str());
+  auto dir = run_demo(o, print_progress);
+  if (!dir) return fail(dir.error().describe());
+  std::ifstream mf(*dir / "metrics.json");
+  const auto m = nlohmann::json::parse(mf, nullptr, false);
+  if (!m.is_discarded()) {
+    std::fprintf(
+        stderr,
+        "[demo] %s: %d/%d objects placed correctly, S=%.2f, placement check %s, %.0f s simulated, %.1f s wall\n",
+        m.value("outcome", "?").c_str(), m.value("placed_correctly", 0), m.value("objects_of_interest", 0),
+        m.value("similarity_final", 0.0), m.value("placement_check", false) ? "passed" : "failed",
+        m.value("sim_time_s", 0.0), m.value("wall_s", 0.0));
+  }
+  std::printf("%s\n", dir->string().c_str());
+  return 0;
+}
+
 }  // namespace
 
+// CLI11 throws outside CLI11_PARSE only for a mistake in the option set-up (a duplicate name),
+// where terminating with its message is the right outcome; parse errors are handled by it.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 int main(int argc, char** argv) {
   CLI::App app{"grasp-bench: the paper's experiments, sim calibration and the demo report (in-process simulator)"};
   app.require_subcommand(1);
@@ -201,20 +347,17 @@ int main(int argc, char** argv) {
   add_common(exp);
 
   auto* ep = app.add_subcommand("episode", "run one episode and print its metrics");
-  std::string target = "pink bottle", level = "easy", query, config = "full", instruction;
-  bool as_json = false, verbose = false;
-  double time_limit_s = 240.0;
-  ep->add_option("--target", target, "object to grasp (sim catalogue name)")->capture_default_str();
-  ep->add_option("--level", level, "easy | medium | hard")->capture_default_str();
-  ep->add_option("--query", query, "detector query (default: the target's name)");
-  ep->add_option("--config", config, "full | open_loop | no_smoothing_deadband | random_selection | first_selection")
+  EpisodeArgs ea;
+  ep->add_option("--target", ea.target, "object to grasp (sim catalogue name)")->capture_default_str();
+  ep->add_option("--level", ea.level, "easy | medium | hard")->capture_default_str();
+  ep->add_option("--query", ea.query, "detector query (default: the target's name)");
+  ep->add_option("--config", ea.config, "full | open_loop | no_smoothing_deadband | random_selection | first_selection")
       ->capture_default_str();
-  ep->add_option("--sort", instruction, "run a sorting episode with this instruction instead");
-  ep->add_option("--time-limit", time_limit_s, "simulated seconds");
-  ep->add_flag("--json", as_json, "print the metrics as JSON");
-  ep->add_flag("-v,--verbose", verbose, "print state changes on stderr");
+  ep->add_option("--sort", ea.instruction, "run a sorting episode with this instruction instead");
+  ep->add_option("--time-limit", ea.time_limit_s, "simulated seconds");
+  ep->add_flag("--json", ea.as_json, "print the metrics as JSON");
+  ep->add_flag("-v,--verbose", ea.verbose, "print state changes on stderr");
   add_common(ep);
-
   auto* cal = app.add_subcommand("calibrate", "fit the shelf-image -> gantry homography from rendered markers");
   std::string cal_out;
   cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
@@ -247,134 +390,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (*exp) return run_experiments(which, common, out);
-
-  if (*ep) {
-    EpisodeSpec spec;
-    if (!instruction.empty()) {
-      spec.kind = EpisodeKind::kSort;
-      spec.instruction = instruction;
-    }
-    spec.target = target;
-    spec.query = query;
-    if (!sim::parse_level(level, spec.level)) return fail("--level: must be easy, medium or hard");
-    auto ab = parse_ablation(config);
-    if (!ab) return fail(ab.error().message);
-    spec.ablation = *ab;
-    auto so = suite_options(common);
-    if (!so) return fail(so.error().message);
-    spec.seed = common.seed;
-    spec.latency = so->latency;
-    spec.detector = so->detector;
-    spec.time_limit_s = time_limit_s;
-    if (verbose) spec.on_progress = print_progress;
-    auto r = run_episode(spec);
-    if (!r) return fail(r.error().describe());
-    if (as_json) {
-      std::cout << result_json(*r).dump(2) << '\n';
-    } else {
-      std::printf(
-          "%s %s [%s]: %s  total %.1fs  network %.2fs  inference p95 %.2fs  frames %u  host %.1f ms  wall %.2fs\n",
-          r->level.c_str(), r->target.empty() ? r->query.c_str() : r->target.c_str(), r->config.c_str(),
-          r->outcome.c_str(), r->total_s, r->network_mean_s, r->inference_p95_s, r->frames, r->host_ms_mean, r->wall_s);
-      if (spec.kind == EpisodeKind::kSort) {
-        std::printf("  placed correctly %zu/%zu, misplaced %zu, S %.2f, placement check %s\n", r->placed_correctly,
-                    r->objects_of_interest, r->misplaced, r->similarity_final,
-                    r->placement_check ? "passed" : "failed");
-      }
-    }
-    return 0;
-  }
-
-  if (*cal) {
-    auto r = calibrate_in_sim(experiment_world_config());
-    if (!r) return fail(r.error().describe());
-    std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
-    std::printf("  reprojection error over the fitted points: rms %.2f mm, max %.2f mm\n", 1000.0 * r->rms_error_m,
-                1000.0 * r->max_error_m);
-    std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
-    const nlohmann::json section = {{"calibration", calib::to_json(r->calibration.shelf)}};
-    if (!cal_out.empty()) {
-      std::ofstream f(cal_out);
-      f << section.dump(2) << '\n';
-      if (!f) return fail("cannot write " + cal_out);
-      std::printf("  wrote %s\n", cal_out.c_str());
-    } else {
-      std::printf("%s\n", section.dump(2).c_str());
-    }
-    return 0;
-  }
-
-  if (*sc) {
-    auto j = firmware_sim_config(sc_opts);
-    if (!j) return fail(j.error().describe());
-    if (!sc_host_out.empty()) {
-      auto h = host_sim_config(sc_opts);
-      if (!h) return fail(h.error().describe());
-      std::ofstream hf(sc_host_out);
-      hf << h->dump(2) << '\n';
-      if (!hf) return fail("cannot write " + sc_host_out);
-    }
-    if (sc_out.empty()) {
-      std::cout << j->dump(2) << '\n';
-      return 0;
-    }
-    std::ofstream f(sc_out);
-    f << j->dump(2) << '\n';
-    if (!f) return fail("cannot write " + sc_out);
-    return 0;
-  }
-
-  if (*score) {
-    auto read = [](const std::string& path) {
-      std::ifstream f(path);
-      return f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json(nlohmann::json::value_t::discarded);
-    };
-    nlohmann::json m = read(score_metrics);
-    if (m.is_discarded() || !m.is_object() || !m.contains("goal"))
-      return fail(score_metrics + ": not a task report's metrics.json");
-    const nlohmann::json sr = read(score_sim);
-    if (sr.is_discarded()) return fail(score_sim + ": not valid JSON");
-    auto goal = goal_state_from_json(m["goal"]);
-    if (!goal) return fail(score_metrics + ": goal: " + goal.error().message);
-    auto objects = objects_from_sim_result(sr);
-    if (!objects) return fail(score_sim + ": " + objects.error().message);
-    auto s = score_sort(*goal, *objects);
-    if (!s) return fail(s.error().describe());
-    m["ground_truth"] = to_json(*s);
-    m["ground_truth"]["sim_time_s"] = sr.value("sim_time_s", 0.0);
-    m["ground_truth"]["trajectory_hash"] = sr.value("trajectory_hash", std::string());
-    std::ofstream f(score_metrics);
-    f << m.dump(2) << '\n';
-    if (!f) return fail("cannot write " + score_metrics);
-    std::printf("%s: %zu/%zu objects of interest placed correctly, %zu misplaced, %.0f s simulated\n",
-                s->success ? "success" : "incomplete", s->placed_correctly, s->objects_of_interest, s->misplaced,
-                sr.value("sim_time_s", 0.0));
-    return 0;
-  }
-
-  if (*demo) {
-    DemoOptions o;
-    o.instruction = demo_instruction;
-    o.seed = common.seed;
-    o.out_dir = demo_out;
-    auto lat = latency_profile(common.latency);
-    if (!lat) return fail(lat.error().message);
-    o.latency = *lat;
-    std::fprintf(stderr, "[demo] in-process lockstep run: \"%s\"\n", o.instruction.c_str());
-    auto dir = run_demo(o, print_progress);
-    if (!dir) return fail(dir.error().describe());
-    std::ifstream mf(*dir / "metrics.json");
-    const auto m = nlohmann::json::parse(mf, nullptr, false);
-    if (!m.is_discarded()) {
-      std::fprintf(
-          stderr,
-          "[demo] %s: %d/%d objects placed correctly, S=%.2f, placement check %s, %.0f s simulated, %.1f s wall\n",
-          m.value("outcome", "?").c_str(), m.value("placed_correctly", 0), m.value("objects_of_interest", 0),
-          m.value("similarity_final", 0.0), m.value("placement_check", false) ? "passed" : "failed",
-          m.value("sim_time_s", 0.0), m.value("wall_s", 0.0));
-    }
-    std::printf("%s\n", dir->string().c_str());
-    return 0;
-  }
+  if (*ep) return run_episode_command(ea, common);
+  if (*cal) return run_calibrate_command(cal_out);
+  if (*sc) return run_sim_config_command(sc_opts, sc_out, sc_host_out);
+  if (*score) return run_score_command(score_metrics, score_sim);
+  if (*demo) return run_demo_command(demo_instruction, demo_out, common);
   return 2;
 }

@@ -27,6 +27,37 @@ struct MarkerShot {
   Eigen::Vector2d image = Eigen::Vector2d::Zero();
 };
 
+// Gantry y that puts the jaws at jaw_depth_m with yaw 0 and the placing pitch.
+double placing_gantry_y(const sim::ArmGeometry& geo, const SimCalibrationOptions& options) {
+  sim::JointState probe;
+  probe.pitch_deg = options.place_pitch_deg;
+  const double jaw_ahead_m = sim::claw_pose(geo, probe).t.y();
+  return options.jaw_depth_m - jaw_ahead_m;
+}
+
+sim::DrawItem marker_at(const Eigen::Vector3d& position) {
+  sim::DrawItem marker;
+  marker.primitive = sim::Primitive::kBox;
+  marker.pose.t = position;
+  marker.size_m = Eigen::Vector3d::Constant(kMarkerSize_m);
+  marker.colour = kMarkerColour;
+  return marker;
+}
+
+// Copies the fit into the result and its shelf calibration (the plane at gantry y = gantry_y).
+void record_fit(const calib::FitReport& fit, double gantry_y, const SimCalibrationOptions& options,
+                SimCalibrationResult& r) {
+  r.rms_error_m = fit.rms_error_m;
+  r.max_error_m = fit.max_error_m;
+  r.calibration.place_pitch_deg = options.place_pitch_deg;
+  r.calibration.shelf.shelf_to_gantry = fit.homography;
+  r.calibration.shelf.plane_axes = {"gantry_x_m", "gantry_z_m"};
+  r.calibration.shelf.fixed_axis = "gantry_y_m";
+  r.calibration.shelf.fixed_m = gantry_y;
+  r.calibration.shelf.rms_error_m = fit.rms_error_m;
+  r.calibration.shelf.points = r.points.size();
+}
+
 }  // namespace
 
 Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options) {
@@ -36,11 +67,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
   auto world = sim::World::create(cfg, empty);
   if (!world) return world.error();
   const sim::ArmGeometry& geo = cfg.arm.geometry;
-  // Gantry y that puts the jaws at jaw_depth_m with yaw 0 and the placing pitch.
-  sim::JointState probe;
-  probe.pitch_deg = options.place_pitch_deg;
-  const double jaw_ahead_m = sim::claw_pose(geo, probe).t.y();
-  const double gantry_y = options.jaw_depth_m - jaw_ahead_m;
+  const double gantry_y = placing_gantry_y(geo, options);
 
   auto det = perception::EmbeddedDetector::create();
   if (!det) return det.error();
@@ -57,12 +84,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
     q.pitch_deg = options.place_pitch_deg;
     const sim::Pose jaw = sim::claw_pose(geo, q);
     world->draw_list(CameraId::kShelf, items);
-    sim::DrawItem marker;
-    marker.primitive = sim::Primitive::kBox;
-    marker.pose.t = jaw.t;
-    marker.size_m = Eigen::Vector3d::Constant(kMarkerSize_m);
-    marker.colour = kMarkerColour;
-    items.push_back(marker);
+    items.push_back(marker_at(jaw.t));
     renderer.render(items, world->camera(CameraId::kShelf), world->lighting(), world->frame_seed(CameraId::kShelf),
                     img);
     auto d = (*det)->detect(img, query);
@@ -89,15 +111,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
     return make_error(fit.error().code, "sim calibration (" + std::to_string(r.points.size()) + " of " +
                                             std::to_string(r.markers) + " markers detected): " + fit.error().message);
   }
-  r.rms_error_m = fit->rms_error_m;
-  r.max_error_m = fit->max_error_m;
-  r.calibration.place_pitch_deg = options.place_pitch_deg;
-  r.calibration.shelf.shelf_to_gantry = fit->homography;
-  r.calibration.shelf.plane_axes = {"gantry_x_m", "gantry_z_m"};
-  r.calibration.shelf.fixed_axis = "gantry_y_m";
-  r.calibration.shelf.fixed_m = gantry_y;
-  r.calibration.shelf.rms_error_m = fit->rms_error_m;
-  r.calibration.shelf.points = r.points.size();
+  record_fit(*fit, gantry_y, options, r);
 
   // Held-out check: points between the grid points, detected the same way.
   std::vector<calib::Correspondence> check;

@@ -56,6 +56,7 @@ int successes(const std::vector<const EpisodeResult*>& rs) {
 
 std::vector<double> field(const std::vector<const EpisodeResult*>& rs, double EpisodeResult::*f) {
   std::vector<double> v;
+  v.reserve(rs.size());
   for (const auto* r : rs) v.push_back(r->*f);
   return v;
 }
@@ -181,13 +182,17 @@ std::string sorting_markdown(const std::vector<EpisodeResult>& results) {
   return o.str();
 }
 
-Status write_chart_png(const std::filesystem::path& path, const std::vector<EpisodeResult>& table1,
-                       const std::vector<EpisodeResult>& table2, const std::vector<EpisodeResult>& sorting) {
-  struct Bar {
-    std::string label;
-    double paper;  // fraction, < 0 = no paper figure
-    double ours;
-  };
+struct ChartBar {
+  std::string label;
+  double paper;  // fraction, < 0 = no paper figure
+  double ours;
+};
+using ChartPanels = std::vector<std::pair<std::string, std::vector<ChartBar>>>;
+
+// One panel per non-empty result set: paper vs. simulated success (or objects placed, sorting).
+ChartPanels chart_panels(const std::vector<EpisodeResult>& table1, const std::vector<EpisodeResult>& table2,
+                         const std::vector<EpisodeResult>& sorting) {
+  using Bar = ChartBar;
   std::vector<std::pair<std::string, std::vector<Bar>>> panels;
   if (!table1.empty()) {
     std::vector<Bar> bars;
@@ -224,41 +229,53 @@ Status write_chart_png(const std::filesystem::path& path, const std::vector<Epis
     }
     panels.emplace_back("Sorting: objects placed correctly (no paper figure)", bars);
   }
-  if (panels.empty()) return make_error(ErrorCode::kInvalidArgument, "chart: no results");
-  const int panel_h = 300, width = 1100, margin = 60;
-  cv::Mat img(panel_h * static_cast<int>(panels.size()) + 40, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  return panels;
+}
+
+constexpr int kChartPanelH = 300, kChartWidth = 1100, kChartMargin = 60;
+
+// Draws panel p (title, axis, 25 % grid lines and its paper/ours bar pairs).
+void draw_chart_panel(cv::Mat& img, std::size_t p, const std::string& title, const std::vector<ChartBar>& bars) {
+  const int panel_h = kChartPanelH, width = kChartWidth, margin = kChartMargin;
   const cv::Scalar paper_c(170, 120, 60), ours_c(40, 140, 230), ink(40, 40, 40);
+  const int top = 40 + static_cast<int>(p) * panel_h;
+  const int base = top + panel_h - 70;
+  const int plot_h = panel_h - 110;
+  cv::putText(img, title, {margin, top + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.6, ink, 1, cv::LINE_AA);
+  cv::line(img, {margin, base}, {width - 20, base}, ink, 1);
+  for (int t = 0; t <= 4; ++t) {
+    const int y = base - plot_h * t / 4;
+    cv::line(img, {margin - 4, y}, {width - 20, y}, cv::Scalar(225, 225, 225), 1);
+    cv::putText(img, std::to_string(25 * t) + "%", {8, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
+  }
+  if (bars.empty()) return;
+  const int slot = (width - margin - 30) / static_cast<int>(bars.size());
+  for (std::size_t b = 0; b < bars.size(); ++b) {
+    const int x0 = margin + static_cast<int>(b) * slot + slot / 8;
+    const int bw = slot * 3 / 8;
+    if (bars[b].paper >= 0.0) {
+      cv::rectangle(img, {x0, base - static_cast<int>(plot_h * bars[b].paper)}, {x0 + bw - 2, base}, paper_c,
+                    cv::FILLED);
+    }
+    cv::rectangle(img, {x0 + bw, base - static_cast<int>(plot_h * bars[b].ours)}, {x0 + 2 * bw - 2, base}, ours_c,
+                  cv::FILLED);
+    std::string label = bars[b].label;
+    if (label.size() > 18) label = label.substr(0, 17) + ".";
+    cv::putText(img, label, {x0 - slot / 10, base + 18 + 14 * static_cast<int>(b % 2)}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
+                ink, 1, cv::LINE_AA);
+  }
+}
+
+Status write_chart_png(const std::filesystem::path& path, const std::vector<EpisodeResult>& table1,
+                       const std::vector<EpisodeResult>& table2, const std::vector<EpisodeResult>& sorting) {
+  const ChartPanels panels = chart_panels(table1, table2, sorting);
+  if (panels.empty()) return make_error(ErrorCode::kInvalidArgument, "chart: no results");
+  const int panel_h = kChartPanelH, width = kChartWidth;
+  cv::Mat img(panel_h * static_cast<int>(panels.size()) + 40, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const cv::Scalar paper_c(170, 120, 60), ours_c(40, 140, 230);
   cv::putText(img, "paper", {width - 250, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, paper_c, 2);
   cv::putText(img, "ours (simulated)", {width - 170, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ours_c, 2);
-  for (std::size_t p = 0; p < panels.size(); ++p) {
-    const int top = 40 + static_cast<int>(p) * panel_h;
-    const int base = top + panel_h - 70;
-    const int plot_h = panel_h - 110;
-    cv::putText(img, panels[p].first, {margin, top + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.6, ink, 1, cv::LINE_AA);
-    cv::line(img, {margin, base}, {width - 20, base}, ink, 1);
-    for (int t = 0; t <= 4; ++t) {
-      const int y = base - plot_h * t / 4;
-      cv::line(img, {margin - 4, y}, {width - 20, y}, cv::Scalar(225, 225, 225), 1);
-      cv::putText(img, std::to_string(25 * t) + "%", {8, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
-    }
-    const auto& bars = panels[p].second;
-    if (bars.empty()) continue;
-    const int slot = (width - margin - 30) / static_cast<int>(bars.size());
-    for (std::size_t b = 0; b < bars.size(); ++b) {
-      const int x0 = margin + static_cast<int>(b) * slot + slot / 8;
-      const int bw = slot * 3 / 8;
-      if (bars[b].paper >= 0.0) {
-        cv::rectangle(img, {x0, base - static_cast<int>(plot_h * bars[b].paper)}, {x0 + bw - 2, base}, paper_c,
-                      cv::FILLED);
-      }
-      cv::rectangle(img, {x0 + bw, base - static_cast<int>(plot_h * bars[b].ours)}, {x0 + 2 * bw - 2, base}, ours_c,
-                    cv::FILLED);
-      std::string label = bars[b].label;
-      if (label.size() > 18) label = label.substr(0, 17) + ".";
-      cv::putText(img, label, {x0 - slot / 10, base + 18 + 14 * static_cast<int>(b % 2)}, cv::FONT_HERSHEY_SIMPLEX,
-                  0.38, ink, 1, cv::LINE_AA);
-    }
-  }
+  for (std::size_t p = 0; p < panels.size(); ++p) draw_chart_panel(img, p, panels[p].first, panels[p].second);
   if (!cv::imwrite(path.string(), img)) return make_error(ErrorCode::kIo, "cannot write " + path.string());
   return {};
 }

@@ -82,11 +82,10 @@ sim::WorldConfig experiment_world_config() {
   return w;
 }
 
-control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, const LatencyConfig& latency) {
-  control::ControlConfig c;
-  const sim::SimArmConfig& arm = world.arm;
-  const double loop_s = static_cast<double>(kLoopPeriodUs) * 1e-6;
+namespace {
 
+// Actuators from the sim arm's channels, and each joint's limits, slew and home (the search pose).
+void set_arm_limits(const sim::SimArmConfig& arm, double loop_s, control::ControlConfig& c) {
   c.arm.actuator_count = static_cast<std::uint32_t>(std::min<std::size_t>(arm.channels.size(), control::kMaxActuators));
   for (std::uint32_t i = 0; i < c.arm.actuator_count; ++i)
     c.arm.actuators[i] = actuator_from(arm.channels[i], arm.wrist_mix);
@@ -117,7 +116,9 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   gantry(Joint::kGantryY, sim::Role::kGantryY, start.gantry_y_m);
   gantry(Joint::kGantryZ, sim::Role::kGantryZ, start.gantry_z_m);
   set_joint(Joint::kClaw, 0.0, 1.0, 1.5 * loop_s, 0.0);
+}
 
+void set_controller(control::ControlConfig& c) {
   // Controller: the sim camera's axes (sim arm.hpp) need s_yaw = -1 (a box right of centre
   // needs negative yaw) and s_pitch = +1 (a box below centre needs more pitch down). Gains: a
   // box at the frame edge (e = 0.5) is 31 deg off axis horizontally, so k = 40 deg per unit
@@ -130,7 +131,9 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.controller.gain = 1.0;
   c.controller.alpha = 0.5;
   c.controller.deadband = 0.03;
+}
 
+void set_fsm_search(const sim::JointState& start, control::ControlConfig& c) {
   // FSM geometry. Search from above the near half of the table, looking down and ahead, so a
   // z-approach (descend while keeping the box centred) brings the jaws onto anything within
   // reach (the jaws are wrist_to_jaw_m ahead of the pivot).
@@ -155,7 +158,10 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   c.fsm.grasp_us = 900'000;
   c.fsm.release_us = 700'000;
   c.fsm.settle_us = 200'000;
+}
 
+// Timeouts from the latency profile's detection cycle; returns the cycle in ms for the other steps.
+double set_fsm_timing(const LatencyConfig& latency, control::ControlConfig& c) {
   // Detection timing. A reply describes a frame ~RTT old and the next one comes ~inference
   // later, so the age seen by the loop peaks near RTT + inference: stale only beyond 2x that.
   const double infer_ms = latency.measured_inference ? 30.0 : latency.inference_ms;
@@ -174,6 +180,10 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // A station where something is seen but nothing gets delivered is given up after ~50 detection
   // cycles (~3 min at paper latency; the old app-layer station switch used 240 s).
   c.fsm.station_timeout_us = static_cast<std::int64_t>(std::max(30000.0, 50.0 * cycle_ms) * 1000.0);
+  return cycle_ms;
+}
+
+void set_fsm_grasp_and_memory(const sim::SimArmConfig& arm, double cycle_ms, control::ControlConfig& c) {
   // The sim's claw cannot report holding: check with the camera after LIFT (two frames). A held
   // object keeps its GRASP-time size (0.9-1.1x in the sim runs); one left on the table is seen
   // from 10+ cm higher and shrinks to ~0.3-0.6x. Its centre moves up to ~0.2 either way, because
@@ -214,6 +224,20 @@ control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, con
   // large): turn a quarter about the jaws before closing. The brown block's box is about square
   // there (0.69 x 0.77), so it closes directly.
   c.fsm.orient_aspect = 1.3;
+}
+
+}  // namespace
+
+control::ControlConfig control_config_for_sim(const sim::WorldConfig& world, const LatencyConfig& latency) {
+  control::ControlConfig c;
+  const sim::SimArmConfig& arm = world.arm;
+  const double loop_s = static_cast<double>(kLoopPeriodUs) * 1e-6;
+
+  set_arm_limits(arm, loop_s, c);
+  set_controller(c);
+  set_fsm_search(search_start_pose(), c);
+  const double cycle_ms = set_fsm_timing(latency, c);
+  set_fsm_grasp_and_memory(arm, cycle_ms, c);
   return c;
 }
 
