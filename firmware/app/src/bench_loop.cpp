@@ -242,6 +242,21 @@ Result<BenchLoopReport> run_bench_loop(const BenchLoopOptions& o) {
   return report;
 }
 
+namespace {
+
+// The 1 us histogram h summed into `bars` bins of bin_us each (the last one takes the overflow).
+std::vector<std::uint64_t> binned_histogram(const std::vector<std::uint64_t>& h, double bin_us, int bars) {
+  std::vector<std::uint64_t> out(static_cast<std::size_t>(bars), 0);
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const auto k = std::min<std::size_t>(static_cast<std::size_t>(bars) - 1,
+                                         static_cast<std::size_t>(static_cast<double>(i) / bin_us));
+    out[k] += h[i];
+  }
+  return out;
+}
+
+}  // namespace
+
 Status write_histogram_png(const std::filesystem::path& file, const std::vector<std::uint64_t>& a,
                            const std::vector<std::uint64_t>& b, std::int64_t x_max_us) {
   constexpr int kW = 900, kH = 420, kLeft = 50, kRight = 20, kTop = 20, kBottom = 40;
@@ -255,15 +270,7 @@ Status write_histogram_png(const std::filesystem::path& file, const std::vector<
     p[2] = bl;
   };
   const double bin_us = std::max(1.0, static_cast<double>(x_max_us) / kBars);
-  auto binned = [&](const std::vector<std::uint64_t>& h) {
-    std::vector<std::uint64_t> out(kBars, 0);
-    for (std::size_t i = 0; i < h.size(); ++i) {
-      const auto k = std::min<std::size_t>(kBars - 1, static_cast<std::size_t>(static_cast<double>(i) / bin_us));
-      out[k] += h[i];
-    }
-    return out;
-  };
-  const auto ba = binned(a), bb = binned(b);
+  const auto ba = binned_histogram(a, bin_us, kBars), bb = binned_histogram(b, bin_us, kBars);
   std::uint64_t peak = 1;
   for (int i = 0; i < kBars; ++i)
     peak = std::max({peak, ba[static_cast<std::size_t>(i)], bb[static_cast<std::size_t>(i)]});

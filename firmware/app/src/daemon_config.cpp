@@ -47,17 +47,8 @@ Result<nlohmann::json> read_json(const std::string& path) {
   return j;
 }
 
-}  // namespace
-
-DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& o) {
-  DaemonConfigLoad out;
-  auto& errors = out.errors;
-  if (!file.is_object()) {
-    errors.push_back("config: must be an object, got " + session::show_json(file));
-    return out;
-  }
-  DaemonConfig cfg;
-  // The daemon's own sections are taken out here; the rest is grasp-fw's (app/config.hpp).
+// The daemon's own sections are taken out here; the rest (returned) is grasp-fw's (app/config.hpp).
+nlohmann::json fw_sections(const nlohmann::json& file, std::vector<std::string>& errors) {
   static constexpr std::string_view kDaemonKeys[] = {"link", "run", "calibration"};
   static constexpr std::string_view kFwKeys[] = {"loop", "servo", "cameras", "jpeg", "control"};
   nlohmann::json fw_j = nlohmann::json::object();
@@ -72,8 +63,10 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
       errors.push_back(key + ": unknown key (allowed: link, run, calibration, loop, servo, cameras, jpeg, control)");
     }
   }
+  return fw_j;
+}
 
-  // run
+void parse_run(const nlohmann::json& file, const RunOptions& o, DaemonConfig& cfg, std::vector<std::string>& errors) {
   const nlohmann::json run_j = file.contains("run") ? file.at("run") : nlohmann::json::object();
   bool run_ok = true;
   if (auto s = parse_run_section(run_j, cfg.run); !s) {
@@ -91,7 +84,9 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
     errors.push_back("run.log_level: must be one of trace, debug, info, warn, error, critical, off, got \"" +
                      cfg.run.log_level + "\"");
   }
+}
 
+void parse_link(const nlohmann::json& file, const RunOptions& o, DaemonConfig& cfg, std::vector<std::string>& errors) {
   // link (flags > environment > file, as documented in docs/DAEMONS.md)
   nlohmann::json link_j = file.contains("link") ? file.at("link") : nlohmann::json::object();
   if (link_j.is_object()) {
@@ -112,8 +107,9 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
     const bool about_key = l.error().message.rfind("link.psk", 0) == 0;
     errors.push_back(l.error().message + (about_key ? " (generate a key with: openssl rand -hex 32)" : ""));
   }
+}
 
-  // calibration
+void parse_calibration(const nlohmann::json& file, DaemonConfig& cfg, std::vector<std::string>& errors) {
   if (file.contains("calibration")) {
     if (auto c = calib::shelf_calibration_from_json(file.at("calibration")); c) {
       cfg.calibration = *c;
@@ -121,7 +117,9 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
       errors.push_back(c.error().message);
     }
   }
+}
 
+void parse_fw(const nlohmann::json& fw_j, DaemonConfig& cfg, std::vector<std::string>& errors) {
   // grasp-fw's sections: parse_fw_config stops at its first problem, so on failure each section
   // is parsed alone to report the first problem of every one of them.
   if (auto fw = app::parse_fw_config(fw_j); fw) {
@@ -133,7 +131,10 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
     }
     if (errors.size() == before) errors.push_back(fw.error().message);  // a rule across sections
   }
+}
 
+// The backend named by run.backend overrides the servo and camera backends of the sections.
+void apply_backend(DaemonConfig& cfg, std::vector<std::string>& errors) {
   if (errors.empty()) {
     if (cfg.run.backend == "sim") {
       cfg.fw.servo.backend = app::ServoBackend::kSim;
@@ -148,6 +149,24 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
       errors.push_back("servo.backend: \"sim\" with --backend hardware (run.backend)");
     }
   }
+}
+
+}  // namespace
+
+DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& o) {
+  DaemonConfigLoad out;
+  auto& errors = out.errors;
+  if (!file.is_object()) {
+    errors.push_back("config: must be an object, got " + session::show_json(file));
+    return out;
+  }
+  DaemonConfig cfg;
+  const nlohmann::json fw_j = fw_sections(file, errors);
+  parse_run(file, o, cfg, errors);
+  parse_link(file, o, cfg, errors);
+  parse_calibration(file, cfg, errors);
+  parse_fw(fw_j, cfg, errors);
+  apply_backend(cfg, errors);
   if (!o.sim_result.empty() && cfg.run.backend != "sim") errors.push_back("--sim-result needs --backend sim");
   if (errors.empty()) out.config = std::move(cfg);
   return out;

@@ -16,6 +16,76 @@
 #define GRASP_VERSION "0.0.0"
 #endif
 
+namespace {
+
+int run_bench_loop_command(grasp::app::BenchLoopOptions& bench, const std::string& png, bool no_cyclic) {
+  bench.run_cyclictest = !no_cyclic;
+  if (!png.empty()) bench.png = png;
+  auto r = grasp::app::run_bench_loop(bench);
+  if (!r) {
+    spdlog::error("{}", r.error().message);
+    return 1;
+  }
+  std::fputs(r->text(bench).c_str(), stdout);
+  if (bench.png) {
+    std::printf("  chart: %s (blue grasp-fw, orange cyclictest; log count; x ticks every 10 bars)\n", png.c_str());
+  }
+  return 0;
+}
+
+int run_check_config(const grasp::app::RunOptions& check_opts) {
+  const auto loaded = grasp::app::load_daemon_config(check_opts);
+  if (!loaded.config) {
+    for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", check_opts.config_path, e);
+    fmt::print(stderr, "{}: {} error(s)\n", check_opts.config_path, loaded.errors.size());
+    return grasp::app::kExitConfig;
+  }
+  std::cout << grasp::app::to_json(*loaded.config).dump(2) << "\n";
+  return grasp::app::kExitOk;
+}
+
+int run_probe(const grasp::app::RunOptions& probe_opts) {
+  const auto loaded = grasp::app::load_daemon_config(probe_opts);
+  if (!loaded.config) {
+    for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", probe_opts.config_path, e);
+    return grasp::app::kExitConfig;
+  }
+  const grasp::app::FwConfig* cfg = &loaded.config->fw;
+  grasp::hal::SteadyClock clock;
+  int failures = 0;
+  auto servo = grasp::app::make_hardware_servo(cfg->servo, clock);
+  if (servo) {
+    std::printf("servo: ok, %zu channels\n", (*servo)->channel_count());
+  } else {
+    std::printf("servo: %s\n", servo.error().message.c_str());
+    ++failures;
+  }
+  for (const auto* cam : {&cfg->effector_camera, &cfg->shelf_camera}) {
+    const char* name = cam == &cfg->effector_camera ? "effector" : "shelf";
+    if (cam->backend == grasp::app::CameraBackend::kNone) continue;
+    auto c = grasp::app::make_hardware_camera(*cam, clock);
+    if (!c) {
+      std::printf("camera %s: %s\n", name, c.error().message.c_str());
+      ++failures;
+      continue;
+    }
+    auto applied = (*c)->configure(cam->capture);
+    if (applied) {
+      std::printf("camera %s: ok, %ux%u %s\n", name, applied->width, applied->height,
+                  std::string(grasp::hal::to_string(applied->format)).c_str());
+    } else {
+      std::printf("camera %s: %s\n", name, applied.error().message.c_str());
+      ++failures;
+    }
+  }
+  return failures == 0 ? 0 : 3;
+}
+
+}  // namespace
+
+// CLI11 throws outside app.parse() only for a mistake in the option set-up (a duplicate name),
+// where terminating with its message is the right outcome; parse errors are caught below.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 int main(int argc, char** argv) {
   CLI::App app{"grasp-fw: GRASP Raspberry Pi firmware daemon"};
   app.set_version_flag("--version", std::string("grasp-fw ") + GRASP_VERSION);
@@ -85,65 +155,8 @@ int main(int argc, char** argv) {
 
   if (*rn) return grasp::app::run_daemon(run_opts);
 
-  if (*bl) {
-    bench.run_cyclictest = !no_cyclic;
-    if (!png.empty()) bench.png = png;
-    auto r = grasp::app::run_bench_loop(bench);
-    if (!r) {
-      spdlog::error("{}", r.error().message);
-      return 1;
-    }
-    std::fputs(r->text(bench).c_str(), stdout);
-    if (bench.png) {
-      std::printf("  chart: %s (blue grasp-fw, orange cyclictest; log count; x ticks every 10 bars)\n", png.c_str());
-    }
-    return 0;
-  }
-  if (*cc) {
-    const auto loaded = grasp::app::load_daemon_config(check_opts);
-    if (!loaded.config) {
-      for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", check_opts.config_path, e);
-      fmt::print(stderr, "{}: {} error(s)\n", check_opts.config_path, loaded.errors.size());
-      return grasp::app::kExitConfig;
-    }
-    std::cout << grasp::app::to_json(*loaded.config).dump(2) << "\n";
-    return grasp::app::kExitOk;
-  }
-  if (*pr) {
-    const auto loaded = grasp::app::load_daemon_config(probe_opts);
-    if (!loaded.config) {
-      for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", probe_opts.config_path, e);
-      return grasp::app::kExitConfig;
-    }
-    const grasp::app::FwConfig* cfg = &loaded.config->fw;
-    grasp::hal::SteadyClock clock;
-    int failures = 0;
-    auto servo = grasp::app::make_hardware_servo(cfg->servo, clock);
-    if (servo) {
-      std::printf("servo: ok, %zu channels\n", (*servo)->channel_count());
-    } else {
-      std::printf("servo: %s\n", servo.error().message.c_str());
-      ++failures;
-    }
-    for (const auto* cam : {&cfg->effector_camera, &cfg->shelf_camera}) {
-      const char* name = cam == &cfg->effector_camera ? "effector" : "shelf";
-      if (cam->backend == grasp::app::CameraBackend::kNone) continue;
-      auto c = grasp::app::make_hardware_camera(*cam, clock);
-      if (!c) {
-        std::printf("camera %s: %s\n", name, c.error().message.c_str());
-        ++failures;
-        continue;
-      }
-      auto applied = (*c)->configure(cam->capture);
-      if (applied) {
-        std::printf("camera %s: ok, %ux%u %s\n", name, applied->width, applied->height,
-                    std::string(grasp::hal::to_string(applied->format)).c_str());
-      } else {
-        std::printf("camera %s: %s\n", name, applied.error().message.c_str());
-        ++failures;
-      }
-    }
-    return failures == 0 ? 0 : 3;
-  }
+  if (*bl) return run_bench_loop_command(bench, png, no_cyclic);
+  if (*cc) return run_check_config(check_opts);
+  if (*pr) return run_probe(probe_opts);
   return 0;
 }
