@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <spdlog/spdlog.h>
@@ -58,7 +59,7 @@ hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& 
   if (!model_override.empty()) gj["model"] = model_override;
   auto gcfg = perception::gdino_config_from_json(gj);
   if (!gcfg) {
-    const Error e = gcfg.error();
+    const Error& e = gcfg.error();
     return [e]() -> Result<std::unique_ptr<perception::Detector>> { return e; };
   }
   return [g = *gcfg]() -> Result<std::unique_ptr<perception::Detector>> {
@@ -97,8 +98,8 @@ Result<proto::TaskMsg> plan_task(const std::string& instruction, const std::stri
   return t;
 }
 
-int run_serve(const ServeArgs& a) {
-  hl::ServeConfig cfg;
+// The config file with the flags applied over it, validated; an exit code when it is unusable.
+std::optional<int> load_effective_config(const ServeArgs& a, hl::ServeConfig& cfg) {
   if (!a.config_path.empty()) {
     auto c = hl::load_serve_config(a.config_path);
     if (!c) {
@@ -138,6 +139,75 @@ int run_serve(const ServeArgs& a) {
               << (cfg.server.psk.empty() ? " (generate one with: openssl rand -hex 32)" : "") << '\n';
     return kExitUsage;
   }
+  return std::nullopt;
+}
+
+// Logs the server's counters every interval_s seconds (never when interval_s <= 0).
+void schedule_stats(boost::asio::steady_timer& timer, std::int64_t interval_s, hl::Server& server) {
+  if (interval_s <= 0) return;
+  timer.expires_after(std::chrono::seconds(interval_s));
+  timer.async_wait([&timer, interval_s, &server](const boost::system::error_code& ec) {
+    if (ec) return;
+    const auto s = server.stats();
+    spdlog::info(
+        "stats: {} connections, {} frames in, {} processed, {} dropped, {} detections out, {} errors "
+        "({} jpeg), timeouts: {} handshake / {} slow / {} heartbeat",
+        s.active_connections, s.frames_received, s.frames_processed, s.frames_dropped, s.detections_sent,
+        s.protocol_errors, s.jpeg_errors, s.handshake_timeouts, s.slow_peer_timeouts, s.heartbeat_timeouts);
+    schedule_stats(timer, interval_s, server);
+  });
+}
+
+// Task progress and its end: polled, because the recorder is fed from the server's threads.
+struct TaskWatch {
+  boost::asio::io_context& io;
+  boost::asio::steady_timer timer;
+  const ServeArgs& a;
+  std::shared_ptr<host_report::TaskRecorder> recorder;
+  const proto::TaskMsg* task;
+  int& signal_number;
+  bool report_written = false;
+  std::int64_t last_progress_ms = 0;
+  std::int64_t elapsed_ms = 0;
+
+  void write_report() {
+    if (a.report_dir.empty() || report_written) return;
+    report_written = true;
+    if (auto s = recorder->write(a.report_dir); !s) {
+      spdlog::error("report: {}", s.error().describe());
+    } else {
+      spdlog::info("report written to {}", a.report_dir);
+    }
+  }
+
+  void arm() {
+    if (!recorder) return;
+    timer.expires_after(std::chrono::milliseconds(50));
+    timer.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      elapsed_ms += 50;
+      if (a.progress_period_s > 0 &&
+          elapsed_ms - last_progress_ms >= static_cast<std::int64_t>(a.progress_period_s * 1000)) {
+        last_progress_ms = elapsed_ms;
+        spdlog::info("progress: {}", recorder->progress());
+      }
+      if (recorder->done()) {
+        spdlog::info("task {} done: {}", task->task_id, recorder->progress());
+        write_report();
+        if (a.exit_after_task) {
+          signal_number = 0;
+          io.stop();
+          return;
+        }
+      }
+      arm();
+    });
+  }
+};
+
+int run_serve(const ServeArgs& a) {
+  hl::ServeConfig cfg;
+  if (auto rc = load_effective_config(a, cfg)) return *rc;
   auto factory = make_factory(cfg, a.model);
   // Load one detector now so a broken model is a start-up error, not a per-robot surprise.
   if (auto probe = factory(); !probe) {
@@ -194,66 +264,16 @@ int run_serve(const ServeArgs& a) {
     io.stop();
   });
   boost::asio::steady_timer stats_timer(io);
-  std::function<void()> arm_stats = [&] {
-    if (cfg.stats_interval_s <= 0) return;
-    stats_timer.expires_after(std::chrono::seconds(cfg.stats_interval_s));
-    stats_timer.async_wait([&](const boost::system::error_code& ec) {
-      if (ec) return;
-      const auto s = (*server)->stats();
-      spdlog::info(
-          "stats: {} connections, {} frames in, {} processed, {} dropped, {} detections out, {} errors "
-          "({} jpeg), timeouts: {} handshake / {} slow / {} heartbeat",
-          s.active_connections, s.frames_received, s.frames_processed, s.frames_dropped, s.detections_sent,
-          s.protocol_errors, s.jpeg_errors, s.handshake_timeouts, s.slow_peer_timeouts, s.heartbeat_timeouts);
-      arm_stats();
-    });
-  };
-  arm_stats();
-  bool report_written = false;
-  auto write_report = [&] {
-    if (a.report_dir.empty() || report_written) return;
-    report_written = true;
-    if (auto s = recorder->write(a.report_dir); !s) {
-      spdlog::error("report: {}", s.error().describe());
-    } else {
-      spdlog::info("report written to {}", a.report_dir);
-    }
-  };
-  // Task progress and its end: polled, because the recorder is fed from the server's threads.
-  boost::asio::steady_timer task_timer(io);
-  std::int64_t last_progress_ms = 0;
-  std::int64_t elapsed_ms = 0;
-  std::function<void()> arm_task = [&] {
-    if (!recorder) return;
-    task_timer.expires_after(std::chrono::milliseconds(50));
-    task_timer.async_wait([&](const boost::system::error_code& ec) {
-      if (ec) return;
-      elapsed_ms += 50;
-      if (a.progress_period_s > 0 &&
-          elapsed_ms - last_progress_ms >= static_cast<std::int64_t>(a.progress_period_s * 1000)) {
-        last_progress_ms = elapsed_ms;
-        spdlog::info("progress: {}", recorder->progress());
-      }
-      if (recorder->done()) {
-        spdlog::info("task {} done: {}", task->task_id, recorder->progress());
-        write_report();
-        if (a.exit_after_task) {
-          signal_number = 0;
-          io.stop();
-          return;
-        }
-      }
-      arm_task();
-    });
-  };
-  arm_task();
+  schedule_stats(stats_timer, cfg.stats_interval_s, **server);
+  TaskWatch watch{io, boost::asio::steady_timer(io), a, recorder, task ? &*task : nullptr, signal_number};
+  watch.arm();
   io.run();
   if (signal_number != 0)
     spdlog::info("signal {}: shutting down", signal_number);
   else
     spdlog::info("task finished: shutting down (--exit-after-task)");
   (*server)->stop();
-  if (recorder) write_report();
+  if (recorder) watch.write_report();
   return kExitOk;
 }
 

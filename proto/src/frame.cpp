@@ -15,7 +15,7 @@ namespace grasp::proto {
 
 namespace {
 
-constexpr std::size_t kFeedSlack = 64 * 1024;
+constexpr std::size_t kFeedSlack = std::size_t{64} * 1024;
 constexpr std::uint32_t kMaxConfigurablePayload = 1u << 30;  // 1 GiB
 
 void put_u32(std::uint8_t* p, std::uint32_t v) noexcept {
@@ -349,7 +349,54 @@ struct Decoder::Impl {
     in_garbage = true;
     return make_error(code, std::move(message));
   }
+
+  // The checks of a frame whose extent is trusted (its CRC matched): type, flags and, with a
+  // key, tag and replay. A rejected frame (`total` bytes) is skipped whole. Returns whether the
+  // frame was authenticated.
+  Result<bool> check_trusted(const FrameHeader& h, const std::uint8_t* p, std::span<const std::uint8_t> covered,
+                             std::size_t total);
 };
+
+Result<bool> Decoder::Impl::check_trusted(const FrameHeader& h, const std::uint8_t* p,
+                                          std::span<const std::uint8_t> covered, std::size_t total) {
+  Impl& d = *this;
+  if (!is_known_message_type(static_cast<std::uint8_t>(h.type))) {
+    return d.fail(ErrorCode::kUnknownType,
+                  "type: unknown message type " + std::to_string(static_cast<unsigned>(h.type)), total);
+  }
+  const auto hex_flags = [&] {
+    return std::string("0x") + "0123456789abcdef"[h.flags >> 4] + "0123456789abcdef"[h.flags & 15];
+  };
+  if ((h.flags & kReservedFlagsMask) != 0) {
+    return d.fail(ErrorCode::kUnsupported, "flags: reserved bits set (" + hex_flags() + ")", total);
+  }
+  if (h.is_poly1305() && !h.is_signed()) {
+    return d.fail(ErrorCode::kUnsupported, "flags: the poly1305 bit without the signed bit (" + hex_flags() + ")",
+                  total);
+  }
+  if (!d.tagger) return false;
+  if (!h.is_signed()) {
+    return d.fail(ErrorCode::kBadAuth, "unauthenticated: unsigned frame while a pre-shared key is configured", total);
+  }
+  const TagAlgorithm got_alg = h.is_poly1305() ? TagAlgorithm::kChaCha20Poly1305 : TagAlgorithm::kHmacSha256;
+  if (got_alg != d.config.tag) {
+    return d.fail(ErrorCode::kBadAuth,
+                  "tag: frame " + std::to_string(h.sequence) + " is tagged with " + std::string(to_string(got_alg)) +
+                      ", this link expects " + std::string(to_string(d.config.tag)),
+                  total);
+  }
+  const std::span<const std::uint8_t> tag(p + kHeaderSize + h.payload_len + kCrcSize, kTagSize);
+  if (!d.tagger->verify(h, covered, tag)) {
+    return d.fail(ErrorCode::kBadAuth,
+                  std::string(got_alg == TagAlgorithm::kHmacSha256 ? "hmac" : "poly1305") + ": tag of frame " +
+                      std::to_string(h.sequence) + " does not verify",
+                  total);
+  }
+  if (Status s = d.config.replay->check_and_update(h.link_id, h.timestamp_us, h.sequence); !s) {
+    return d.fail(ErrorCode::kReplay, "replay: " + s.error().message, total);
+  }
+  return true;
+}
 
 Decoder::Decoder() : impl_(std::make_unique<Impl>()) {
   impl_->config = DecoderConfig{};
@@ -460,52 +507,14 @@ std::optional<Result<MessageView>> Decoder::next_view() {
     }
 
     // 4. The frame's extent is now trusted: a rejected frame is skipped whole.
-    if (!is_known_message_type(static_cast<std::uint8_t>(h.type))) {
-      return d.fail(ErrorCode::kUnknownType,
-                    "type: unknown message type " + std::to_string(static_cast<unsigned>(h.type)), total);
-    }
-    const auto hex_flags = [&] {
-      return std::string("0x") + "0123456789abcdef"[h.flags >> 4] + "0123456789abcdef"[h.flags & 15];
-    };
-    if ((h.flags & kReservedFlagsMask) != 0) {
-      return d.fail(ErrorCode::kUnsupported, "flags: reserved bits set (" + hex_flags() + ")", total);
-    }
-    if (h.is_poly1305() && !h.is_signed()) {
-      return d.fail(ErrorCode::kUnsupported, "flags: the poly1305 bit without the signed bit (" + hex_flags() + ")",
-                    total);
-    }
-    bool authenticated = false;
-    if (d.tagger) {
-      if (!h.is_signed()) {
-        return d.fail(ErrorCode::kBadAuth, "unauthenticated: unsigned frame while a pre-shared key is configured",
-                      total);
-      }
-      const TagAlgorithm got_alg = h.is_poly1305() ? TagAlgorithm::kChaCha20Poly1305 : TagAlgorithm::kHmacSha256;
-      if (got_alg != d.config.tag) {
-        return d.fail(ErrorCode::kBadAuth,
-                      "tag: frame " + std::to_string(h.sequence) + " is tagged with " +
-                          std::string(to_string(got_alg)) + ", this link expects " +
-                          std::string(to_string(d.config.tag)),
-                      total);
-      }
-      const std::span<const std::uint8_t> tag(p + kHeaderSize + h.payload_len + kCrcSize, kTagSize);
-      if (!d.tagger->verify(h, covered, tag)) {
-        return d.fail(ErrorCode::kBadAuth,
-                      std::string(got_alg == TagAlgorithm::kHmacSha256 ? "hmac" : "poly1305") + ": tag of frame " +
-                          std::to_string(h.sequence) + " does not verify",
-                      total);
-      }
-      if (Status s = d.config.replay->check_and_update(h.link_id, h.timestamp_us, h.sequence); !s) {
-        return d.fail(ErrorCode::kReplay, "replay: " + s.error().message, total);
-      }
-      authenticated = true;
-    }
+    const Result<bool> authenticated = d.check_trusted(h, p, covered, total);
+    if (!authenticated) return authenticated.error();
 
     d.head += total;
     d.in_garbage = false;
     d.stats.messages++;
     return Result<MessageView>(
-        MessageView{h, std::span<const std::uint8_t>(p + kHeaderSize, h.payload_len), authenticated});
+        MessageView{h, std::span<const std::uint8_t>(p + kHeaderSize, h.payload_len), *authenticated});
   }
 }
 
