@@ -109,7 +109,7 @@ class Conversation {
   std::chrono::steady_clock::time_point deadline_;
   proto::Encoder encoder_;
   proto::Decoder decoder_;
-  std::array<std::uint8_t, 64 * 1024> buf_{};
+  std::array<std::uint8_t, std::size_t{64} * 1024> buf_{};
 };
 
 }  // namespace
