@@ -130,9 +130,10 @@ struct GdinoDetector::Impl {
       const std::uint8_t* px = in->ptr<std::uint8_t>(y);
       const std::size_t row = static_cast<std::size_t>(y) * W;
       for (int x = 0; x < W; ++x) {
-        r[row + x] = px[3 * x] * scale[0] + offset[0];
-        g[row + x] = px[3 * x + 1] * scale[1] + offset[1];
-        b[row + x] = px[3 * x + 2] * scale[2] + offset[2];
+        const std::uint8_t* p = px + 3 * static_cast<std::ptrdiff_t>(x);
+        r[row + x] = p[0] * scale[0] + offset[0];
+        g[row + x] = p[1] * scale[1] + offset[1];
+        b[row + x] = p[2] * scale[2] + offset[2];
       }
     }
   }

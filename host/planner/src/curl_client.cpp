@@ -64,7 +64,12 @@ class CurlClient final : public HttpClient {
     if (!h) return make_error(ErrorCode::kInternal, "libcurl: curl_easy_init failed");
     Sink sink;
     curl_slist* hdrs = nullptr;
-    for (const auto& [k, v] : req.headers) hdrs = curl_slist_append(hdrs, (k + ": " + v).c_str());
+    for (const auto& [k, v] : req.headers) {
+      std::string line = k;
+      line += ": ";
+      line += v;
+      hdrs = curl_slist_append(hdrs, line.c_str());
+    }
     // Without this curl sends "Expect: 100-continue" for large bodies and waits a second.
     hdrs = curl_slist_append(hdrs, "Expect:");
     char errbuf[CURL_ERROR_SIZE] = {0};
