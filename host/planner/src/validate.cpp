@@ -67,7 +67,9 @@ Status check(const json& root, const json& s0, const json& v, const std::string&
     }
     const bool closed = s->contains("additionalProperties") && (*s)["additionalProperties"] == false;
     for (const auto& [k, item] : v.items()) {
-      const std::string p = path.empty() ? k : path + "." + k;
+      std::string p = path;
+      if (!p.empty()) p += ".";
+      p += k;
       if (props.contains(k)) {
         if (auto st = check(root, props[k], item, p, depth + 1); !st.ok()) return st;
       } else if (closed) {
@@ -98,6 +100,7 @@ void normalize_reply(json& j) {
     bounds.push_back(&g["region"]["bounds"]);
   }
   std::vector<Box> plain;
+  plain.reserve(boxes.size());
   for (auto* b : boxes) plain.push_back(Box{(*b)[0], (*b)[1], (*b)[2], (*b)[3]});
   double max_x = 0.0;
   double max_y = 0.0;

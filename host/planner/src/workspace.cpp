@@ -111,7 +111,7 @@ std::string describe_place(const WorkspaceLayout& layout, const Place& p) {
     const auto& name = layout.shelves[static_cast<unsigned>(std::countr_zero(p.shelves))].name;
     return name + (p.column == Column::kLeft ? " left" : " right") + " corner";
   }
-  const std::string col = column_words(p.column);
+  std::string col = column_words(p.column);
   if (col.empty()) return vertical.empty() ? describe_shelves(layout, p.shelves) : vertical;
   if (vertical.empty()) return col;
   return col + " of the " + vertical;
