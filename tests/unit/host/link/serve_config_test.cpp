@@ -54,8 +54,8 @@ TEST(ServeConfig, ErrorsNameTheKey) {
             "similarity.normalization: must be one of divide_by_two, max_over_matched_pairs, got \"max\"");
 }
 
-TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
-  const std::vector<std::uint8_t> psk(32, 0x21);
+// A loopback server with a fake detector, for the operator-client tests.
+std::unique_ptr<Server> start_server(const std::vector<std::uint8_t>& psk) {
   ServerConfig cfg;
   cfg.bind_address = "127.0.0.1";
   cfg.port = 0;
@@ -64,7 +64,14 @@ TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
       Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
         return std::unique_ptr<perception::Detector>(std::make_unique<grasp::testing::FakeDetector>(Box{}, nullptr));
       }).value();
-  ASSERT_TRUE(server->start().ok());
+  if (!server->start().ok()) return nullptr;
+  return server;
+}
+
+TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
+  const std::vector<std::uint8_t> psk(32, 0x21);
+  auto server = start_server(psk);
+  ASSERT_NE(server, nullptr);
   grasp::testing::BlockingPeer robot;
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-7"));
   ASSERT_TRUE(grasp::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
@@ -93,15 +100,8 @@ TEST(OperatorClient, TaskReachesTheRobotThroughTheServer) {
 
 TEST(OperatorClient, NegotiatesPoly1305WithTheServerAndHmacWhenNotOffering) {
   const std::vector<std::uint8_t> psk(32, 0x31);
-  ServerConfig cfg;
-  cfg.bind_address = "127.0.0.1";
-  cfg.port = 0;
-  cfg.psk = psk;
-  auto server =
-      Server::create(cfg, []() -> Result<std::unique_ptr<perception::Detector>> {
-        return std::unique_ptr<perception::Detector>(std::make_unique<grasp::testing::FakeDetector>(Box{}, nullptr));
-      }).value();
-  ASSERT_TRUE(server->start().ok());
+  auto server = start_server(psk);
+  ASSERT_NE(server, nullptr);
   grasp::testing::BlockingPeer robot;
   ASSERT_TRUE(robot.connect(server->port(), psk) && robot.handshake("pi-9"));
   ASSERT_TRUE(grasp::testing::wait_until([&] { return server->stats().sessions_up == 1; }));
