@@ -7,6 +7,7 @@ add_library(grasp_fw_app
   src/control_tick.cpp
   src/config.cpp
   src/backends.cpp
+  src/camera_report.cpp
   src/bench_loop.cpp
 )
 add_library(grasp::fw_app ALIAS grasp_fw_app)
@@ -38,3 +39,9 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
 endif()
 target_compile_definitions(grasp-fw PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
+# list-cameras and probe.
+target_sources(grasp-fw PRIVATE src/cmd_cameras.cpp)
+if(TARGET grasp_hal_libcamera)
+  target_link_libraries(grasp-fw PRIVATE grasp::hal_libcamera)
+  target_compile_definitions(grasp-fw PRIVATE GRASP_HAVE_LIBCAMERA=1)
+endif()

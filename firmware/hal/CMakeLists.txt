@@ -1,6 +1,6 @@
 # grasp_hal: narrow hardware interfaces (clock, servo, camera) and the backends that need no
-# device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera). JPEG/PNG
-# codecs come from proto/image (grasp::image).
+# device library (soft-PWM logic, sysfs PWM, PCA9685 over i2c-dev, replay camera, the pure camera
+# selection rules). JPEG/PNG codecs come from proto/image (grasp::image).
 # Device-library backends are separate targets found via pkg-config: grasp_hal_gpiod (libgpiod)
 # and grasp_hal_libcamera (libcamera). Both exist natively and for arm64 (multiarch).
 
@@ -11,6 +11,7 @@ add_library(grasp_hal
   src/pca9685.cpp
   src/sysfs_pwm.cpp
   src/replay_camera.cpp
+  src/camera_selection.cpp
 )
 add_library(grasp::hal ALIAS grasp_hal)
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -23,7 +24,7 @@ if(TARGET grasp::gpiod)
 endif()
 
 if(TARGET grasp::libcamera)
-  add_library(grasp_hal_libcamera src/libcamera_camera.cpp)
+  add_library(grasp_hal_libcamera src/libcamera_manager.cpp src/libcamera_camera.cpp)
   add_library(grasp::hal_libcamera ALIAS grasp_hal_libcamera)
   target_link_libraries(grasp_hal_libcamera PUBLIC grasp::hal PRIVATE grasp::libcamera)
 endif()

@@ -50,18 +50,24 @@ Result<std::unique_ptr<hal::ServoOutput>> make_hardware_servo(const ServoSetting
   return make_error(ErrorCode::kInvalidArgument, "servo.backend sim: no hardware to open; the simulator provides it");
 }
 
-Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& s, hal::Clock& clock) {
-  switch (s.backend) {
-    case CameraBackend::kLibcamera: {
+namespace {
+
+std::string camera_name(CameraId id) { return "camera " + std::string(to_string(id)); }
+
 #if GRASP_HAVE_LIBCAMERA
-      hal::LibcameraOptions o;
-      o.camera_id = s.camera_id;
-      o.rotate_180 = s.rotate_180;
-      return hal::create_libcamera_camera(o);
-#else
-      return make_error(ErrorCode::kUnsupported, "camera backend libcamera: this grasp-fw was built without libcamera");
+hal::LibcameraOptions libcamera_options(const CameraSettings& s, CameraId id) {
+  hal::LibcameraOptions o;
+  o.name = camera_name(id);
+  o.select = s.select;
+  o.rotate_180 = s.rotate_180;
+  return o;
+}
 #endif
-    }
+
+Result<std::unique_ptr<hal::Camera>> make_other_camera(const CameraSettings& s, hal::Clock& clock) {
+  switch (s.backend) {
+    case CameraBackend::kLibcamera:
+      return make_error(ErrorCode::kUnsupported, "camera backend libcamera: this grasp-fw was built without libcamera");
     case CameraBackend::kReplay: {
       hal::ReplayOptions o;
       o.folder = s.replay_dir;
@@ -76,6 +82,52 @@ Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& 
       break;
   }
   return make_error(ErrorCode::kInvalidArgument, "camera backend none: this camera is disabled");
+}
+
+}  // namespace
+
+Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& s, hal::Clock& clock) {
+#if GRASP_HAVE_LIBCAMERA
+  if (s.backend == CameraBackend::kLibcamera) {
+    auto o = libcamera_options(s, CameraId::kEffector);
+    o.name = "camera";
+    return hal::create_libcamera_camera(o);
+  }
+#endif
+  return make_other_camera(s, clock);
+}
+
+std::vector<OpenedCamera> open_hardware_cameras(const FwConfig& fw, hal::Clock& clock) {
+  std::vector<OpenedCamera> out;
+  [[maybe_unused]] std::vector<std::size_t> libcamera_slots;
+#if GRASP_HAVE_LIBCAMERA
+  std::vector<hal::LibcameraOptions> libcamera;
+#endif
+  for (auto [s, id] :
+       {std::pair{&fw.effector_camera, CameraId::kEffector}, std::pair{&fw.shelf_camera, CameraId::kShelf}}) {
+    if (s->backend == CameraBackend::kNone || s->backend == CameraBackend::kSim) continue;
+#if GRASP_HAVE_LIBCAMERA
+    if (s->backend == CameraBackend::kLibcamera) {
+      libcamera_slots.push_back(out.size());
+      libcamera.push_back(libcamera_options(*s, id));
+      out.push_back({id, make_error(ErrorCode::kInternal, camera_name(id) + ": not opened")});
+      continue;
+    }
+#endif
+    auto cam = make_other_camera(*s, clock);
+    if (!cam) {
+      // The backends name themselves "camera: "; here the name says which camera it is.
+      std::string_view what = cam.error().message;
+      if (what.rfind("camera: ", 0) == 0) what.remove_prefix(8);
+      cam = make_error(cam.error().code, camera_name(id) + ": " + std::string(what));
+    }
+    out.push_back({id, std::move(cam)});
+  }
+#if GRASP_HAVE_LIBCAMERA
+  auto opened = hal::create_libcamera_cameras(libcamera);
+  for (std::size_t i = 0; i < opened.size(); ++i) out[libcamera_slots[i]].camera = std::move(opened[i]);
+#endif
+  return out;
 }
 
 }  // namespace grasp::app

@@ -12,14 +12,18 @@ using session::JsonSection;
 namespace {
 
 void parse_camera(const JsonSection& parent, std::string_view key, CameraSettings& cam) {
-  JsonSection s =
-      parent.section(key, {"backend", "camera_id", "replay_dir", "width", "height", "fps", "format", "rotate_180"});
+  JsonSection s = parent.section(key, {"backend", "camera_id", "camera_model", "camera_location", "camera_index",
+                                       "replay_dir", "width", "height", "fps", "format", "rotate_180"});
+  std::string location = cam.select.location ? std::string(hal::to_string(*cam.select.location)) : "any";
   s.choice<CameraBackend>("backend", cam.backend,
                           {{"sim", CameraBackend::kSim},
                            {"libcamera", CameraBackend::kLibcamera},
                            {"replay", CameraBackend::kReplay},
                            {"none", CameraBackend::kNone}})
-      .string("camera_id", 4096, cam.camera_id)
+      .string("camera_id", 4096, cam.select.id)
+      .string("camera_model", 255, cam.select.model)
+      .choice("camera_location", location, {"any", "front", "back", "external"})
+      .integer("camera_index", -1, 15, cam.select.index)
       .string("replay_dir", 4096, cam.replay_dir)
       .integer("width", 64, 4096, cam.capture.width)
       .integer("height", 48, 3072, cam.capture.height)
@@ -29,6 +33,11 @@ void parse_camera(const JsonSection& parent, std::string_view key, CameraSetting
                                  {"rgb24", hal::PixelFormat::kRgb24},
                                  {"bgr24", hal::PixelFormat::kBgr24}})
       .boolean("rotate_180", cam.rotate_180);
+  if (hal::CameraLocation l{}; hal::parse_camera_location(location, l)) {
+    cam.select.location = l;
+  } else {
+    cam.select.location.reset();
+  }
   if (s.ok() && parent.has(key) && cam.backend == CameraBackend::kReplay && cam.replay_dir.empty()) {
     s.fail("replay_dir", "required when backend is \"replay\"");
   }
@@ -99,7 +108,10 @@ const char* camera_name(CameraBackend b) {
 
 json camera_json(const CameraSettings& c) {
   return {{"backend", camera_name(c.backend)},
-          {"camera_id", c.camera_id},
+          {"camera_id", c.select.id},
+          {"camera_model", c.select.model},
+          {"camera_location", c.select.location ? std::string(hal::to_string(*c.select.location)) : "any"},
+          {"camera_index", c.select.index},
           {"replay_dir", c.replay_dir},
           {"width", c.capture.width},
           {"height", c.capture.height},
@@ -125,6 +137,14 @@ Result<FwConfig> parse_fw_config(const json& j) {
   parse_camera(cameras, "shelf", cfg.shelf_camera);
   root.section("jpeg", {"quality"}).integer("quality", 1, 100, cfg.jpeg_quality);
   if (auto st = root.status(); !st) return st.error();
+  if (cfg.effector_camera.backend == CameraBackend::kLibcamera &&
+      cfg.shelf_camera.backend == CameraBackend::kLibcamera) {
+    if (Status s = hal::check_distinct_selectors(
+            {{"cameras.effector", cfg.effector_camera.select}, {"cameras.shelf", cfg.shelf_camera.select}});
+        !s) {
+      return s.error();
+    }
+  }
   if (const json* control_j = root.get("control")) {
     auto control = control::parse_control_config(*control_j);
     if (!control) return make_error(control.error().code, "control." + control.error().message);

@@ -47,7 +47,17 @@ int make_servo(const FwConfig& fw, DaemonBackends& b) {
   return kExitOk;
 }
 
+// The hardware cameras are opened together first (open_hardware_cameras, as `probe` does), so
+// the libcamera ones share one CameraManager and one device is never opened twice.
 int make_cameras(const FwConfig& fw, DaemonBackends& b) {
+  std::vector<OpenedCamera> opened = open_hardware_cameras(fw, b.clock);
+  for (auto& o : opened) {
+    if (!o.camera) {
+      spdlog::error("{}", o.camera.error().describe());
+      return kExitRuntime;
+    }
+  }
+  auto next_opened = opened.begin();
   for (auto [settings, id] :
        {std::pair{&fw.effector_camera, CameraId::kEffector}, std::pair{&fw.shelf_camera, CameraId::kShelf}}) {
     if (settings->backend == CameraBackend::kNone) continue;
@@ -56,12 +66,7 @@ int make_cameras(const FwConfig& fw, DaemonBackends& b) {
       c.camera = std::make_unique<sim::SimCamera>(b.world, id);
       c.offset_us = b.world_offset_us;
     } else {
-      auto cam = make_hardware_camera(*settings, b.clock);
-      if (!cam) {
-        spdlog::error("camera {}: {}", to_string(id), cam.error().describe());
-        return kExitRuntime;
-      }
-      c.camera = std::move(*cam);
+      c.camera = std::move(*(next_opened++)->camera);
     }
     if (auto applied = c.camera->configure(settings->capture); !applied) {
       spdlog::error("camera {}: {}", to_string(id), applied.error().describe());

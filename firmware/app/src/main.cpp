@@ -1,4 +1,5 @@
-// grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config, probe.
+// grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config; list-cameras and
+// probe are in cmd_cameras.cpp.
 #include <cstdio>
 #include <iostream>
 
@@ -7,10 +8,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
 #include "grasp/app/daemon.hpp"  // run
+
+#include "cmd_cameras.hpp"  // list-cameras, probe
 
 #ifndef GRASP_VERSION
 #define GRASP_VERSION "0.0.0"
@@ -42,43 +44,6 @@ int run_check_config(const grasp::app::RunOptions& check_opts) {
   }
   std::cout << grasp::app::to_json(*loaded.config).dump(2) << "\n";
   return grasp::app::kExitOk;
-}
-
-int run_probe(const grasp::app::RunOptions& probe_opts) {
-  const auto loaded = grasp::app::load_daemon_config(probe_opts);
-  if (!loaded.config) {
-    for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", probe_opts.config_path, e);
-    return grasp::app::kExitConfig;
-  }
-  const grasp::app::FwConfig* cfg = &loaded.config->fw;
-  grasp::hal::SteadyClock clock;
-  int failures = 0;
-  auto servo = grasp::app::make_hardware_servo(cfg->servo, clock);
-  if (servo) {
-    std::printf("servo: ok, %zu channels\n", (*servo)->channel_count());
-  } else {
-    std::printf("servo: %s\n", servo.error().message.c_str());
-    ++failures;
-  }
-  for (const auto* cam : {&cfg->effector_camera, &cfg->shelf_camera}) {
-    const char* name = cam == &cfg->effector_camera ? "effector" : "shelf";
-    if (cam->backend == grasp::app::CameraBackend::kNone) continue;
-    auto c = grasp::app::make_hardware_camera(*cam, clock);
-    if (!c) {
-      std::printf("camera %s: %s\n", name, c.error().message.c_str());
-      ++failures;
-      continue;
-    }
-    auto applied = (*c)->configure(cam->capture);
-    if (applied) {
-      std::printf("camera %s: ok, %ux%u %s\n", name, applied->width, applied->height,
-                  std::string(grasp::hal::to_string(applied->format)).c_str());
-    } else {
-      std::printf("camera %s: %s\n", name, applied.error().message.c_str());
-      ++failures;
-    }
-  }
-  return failures == 0 ? 0 : 3;
 }
 
 }  // namespace
@@ -123,9 +88,12 @@ int main(int argc, char** argv) {
   add_overrides(cc, check_opts);
 
   grasp::app::RunOptions probe_opts;
-  auto* pr = app.add_subcommand("probe", "open the servo and cameras a config names and report");
+  std::string snapshot_dir;
+  auto* pr = app.add_subcommand("probe", "open the servo and all the cameras a config names at once, as run does");
   pr->add_option("file", probe_opts.config_path, "JSON config")->required();
   add_overrides(pr, probe_opts);
+  pr->add_option("--snapshot", snapshot_dir, "write one JPEG per camera into this folder (effector.jpg, shelf.jpg)");
+  auto* lc = app.add_subcommand("list-cameras", "list the cameras libcamera sees: id, model, location, formats");
 
   // run: the daemon (firmware/link/daemon.hpp; exit codes 0 ok, 1 runtime, 2 config).
   grasp::app::RunOptions run_opts;
@@ -157,6 +125,7 @@ int main(int argc, char** argv) {
 
   if (*bl) return run_bench_loop_command(bench, png, no_cyclic);
   if (*cc) return run_check_config(check_opts);
-  if (*pr) return run_probe(probe_opts);
+  if (*pr) return grasp::app::run_probe(probe_opts, snapshot_dir);
+  if (*lc) return grasp::app::run_list_cameras();
   return 0;
 }

@@ -1,9 +1,8 @@
-// libcamera backend. Builds against Debian's 0.0.3 and >= 0.2 (Raspberry Pi OS):
+// libcamera backend: one camera's capture (the manager, listing and selection are in
+// libcamera_manager.cpp). Builds against Debian's 0.0.3 and >= 0.2 (Raspberry Pi OS):
 //  - 0.0.3 generateConfiguration takes StreamRoles (a vector); 0.1+ takes Span<const StreamRole>.
 //    Passing a std::vector works for both.
 //  - 0.0.3..0.1 rotate with CameraConfiguration::transform; 0.2+ with ::orientation.
-#include "grasp/hal/libcamera_camera.hpp"
-
 #include <sys/mman.h>
 
 #include <condition_variable>
@@ -13,6 +12,8 @@
 
 #include <libcamera/libcamera.h>
 #include <libcamera/version.h>
+
+#include "libcamera_internal.hpp"
 
 #define GRASP_LIBCAMERA_AT_LEAST(maj, min) \
   (LIBCAMERA_VERSION_MAJOR > (maj) || (LIBCAMERA_VERSION_MAJOR == (maj) && LIBCAMERA_VERSION_MINOR >= (min)))
@@ -30,27 +31,31 @@ struct MappedBuffer {
 
 class LibcameraCamera final : public Camera {
  public:
-  LibcameraCamera(std::unique_ptr<lc::CameraManager> cm, std::shared_ptr<lc::Camera> cam, LibcameraOptions options)
-      : cm_(std::move(cm)), cam_(std::move(cam)), options_(std::move(options)) {}
+  LibcameraCamera(std::shared_ptr<LibcameraManager> cm, std::shared_ptr<lc::Camera> cam, LibcameraOptions options,
+                  std::string device)
+      : cm_(std::move(cm)), cam_(std::move(cam)), options_(std::move(options)), device_(std::move(device)) {}
+  LibcameraCamera(const LibcameraCamera&) = delete;
+  LibcameraCamera& operator=(const LibcameraCamera&) = delete;
 
+  // The camera goes before the manager (cm_ is the first member, so it is destroyed last).
   ~LibcameraCamera() override {
     stop();
     free_buffers();
     cam_->release();
     cam_.reset();
-    cm_->stop();
   }
 
   Result<CameraConfig> configure(const CameraConfig& requested) override {
-    if (running_) return make_error(ErrorCode::kInvalidArgument, "camera: configure() while running; stop() first");
+    if (running_)
+      return make_error(ErrorCode::kInvalidArgument, options_.name + ": configure() while running; stop() first");
     if (!(requested.fps > 0.0 && requested.fps <= 240.0)) {
-      return make_error(ErrorCode::kInvalidArgument, "camera: fps must be in (0, 240]");
+      return make_error(ErrorCode::kInvalidArgument, options_.name + ": fps must be in (0, 240]");
     }
     free_buffers();
     std::vector<lc::StreamRole> roles{lc::StreamRole::VideoRecording};
     config_ = cam_->generateConfiguration(roles);
     if (!config_ || config_->empty()) {
-      return make_error(ErrorCode::kUnsupported, "camera: " + cam_->id() + " offers no video stream");
+      return make_error(ErrorCode::kUnsupported, options_.name + ": " + cam_->id() + " offers no video stream");
     }
     lc::StreamConfiguration& sc = config_->at(0);
     // formats::RGB888 is B,G,R in memory and BGR888 is R,G,B (DRM fourcc naming).
@@ -76,7 +81,7 @@ class LibcameraCamera final : public Camera {
     }
     if (config_->validate() == lc::CameraConfiguration::Invalid) {
       return make_error(ErrorCode::kUnsupported,
-                        "camera: " + cam_->id() + " rejects " + std::to_string(requested.width) + "x" +
+                        options_.name + ": " + cam_->id() + " rejects " + std::to_string(requested.width) + "x" +
                             std::to_string(requested.height) + " " + std::string(to_string(requested.format)));
     }
     PixelFormat got = requested.format;
@@ -87,9 +92,10 @@ class LibcameraCamera final : public Camera {
     else if (sc.pixelFormat == lc::formats::BGR888)
       got = PixelFormat::kRgb24;
     else
-      return make_error(ErrorCode::kUnsupported, "camera: " + cam_->id() + " only offers " + sc.pixelFormat.toString());
+      return make_error(ErrorCode::kUnsupported,
+                        options_.name + ": " + cam_->id() + " only offers " + sc.pixelFormat.toString());
     if (cam_->configure(config_.get()) < 0) {
-      return make_error(ErrorCode::kIo, "camera: configuring " + cam_->id() + " failed");
+      return make_error(ErrorCode::kIo, options_.name + ": configuring " + cam_->id() + " failed");
     }
     stream_ = sc.stream();
     stride_ = sc.stride;
@@ -103,7 +109,7 @@ class LibcameraCamera final : public Camera {
 
   Status start() override {
     if (running_) return {};
-    if (!stream_) return make_error(ErrorCode::kInvalidArgument, "camera: start() before configure()");
+    if (!stream_) return make_error(ErrorCode::kInvalidArgument, options_.name + ": start() before configure()");
     lc::ControlList controls(lc::controls::controls);
     const auto frame_us = static_cast<std::int64_t>(1e6 / applied_.fps);
     const std::array<std::int64_t, 2> limits{frame_us, frame_us};
@@ -111,19 +117,20 @@ class LibcameraCamera final : public Camera {
     cam_->requestCompleted.connect(this, &LibcameraCamera::on_request_completed);
     if (cam_->start(&controls) < 0) {
       cam_->requestCompleted.disconnect(this, &LibcameraCamera::on_request_completed);
-      return make_error(ErrorCode::kIo, "camera: starting " + cam_->id() + " failed");
+      return make_error(ErrorCode::kIo, options_.name + ": starting " + cam_->id() + " failed");
     }
     running_ = true;
     for (std::size_t i = 0; i < requests_.size(); ++i) {
       if (held_[i]) continue;
       requests_[i]->reuse(lc::Request::ReuseBuffers);
-      if (cam_->queueRequest(requests_[i].get()) < 0) return make_error(ErrorCode::kIo, "camera: queueRequest failed");
+      if (cam_->queueRequest(requests_[i].get()) < 0)
+        return make_error(ErrorCode::kIo, options_.name + ": queueRequest failed");
     }
     return {};
   }
 
   Result<FrameView> next_frame(std::int64_t timeout_us) override {
-    if (!running_) return make_error(ErrorCode::kInvalidArgument, "camera: next_frame() while stopped");
+    if (!running_) return make_error(ErrorCode::kInvalidArgument, options_.name + ": next_frame() while stopped");
     lc::Request* req = wait_completed(timeout_us);
     if (!req) {
       // rpicam-apps restarts the camera when frames stop (a wedged sensor or ISP); do it once.
@@ -132,7 +139,8 @@ class LibcameraCamera final : public Camera {
       if (Status s = start(); !s) return s.error();
       req = wait_completed(timeout_us);
       if (!req)
-        return make_error(ErrorCode::kTimeout, "camera: " + cam_->id() + " delivered no frame (restarted once)");
+        return make_error(ErrorCode::kTimeout,
+                          options_.name + ": " + cam_->id() + " delivered no frame (restarted once)");
     }
     const auto slot = static_cast<std::uint32_t>(req->cookie());
     const lc::FrameBuffer* fb = req->findBuffer(stream_);
@@ -161,6 +169,8 @@ class LibcameraCamera final : public Camera {
     req->reuse(lc::Request::ReuseBuffers);
     cam_->queueRequest(req);
   }
+
+  [[nodiscard]] std::string device() const override { return device_; }
 
   void stop() noexcept override {
     if (!running_) return;
@@ -192,12 +202,14 @@ class LibcameraCamera final : public Camera {
 
   Status allocate() {
     allocator_ = std::make_unique<lc::FrameBufferAllocator>(cam_);
-    if (allocator_->allocate(stream_) < 0) return make_error(ErrorCode::kIo, "camera: buffer allocation failed");
+    if (allocator_->allocate(stream_) < 0)
+      return make_error(ErrorCode::kIo, options_.name + ": buffer allocation failed");
     const auto& buffers = allocator_->buffers(stream_);
     for (std::size_t i = 0; i < buffers.size(); ++i) {
       lc::FrameBuffer* fb = buffers[i].get();
       auto req = cam_->createRequest(i);
-      if (!req || req->addBuffer(stream_, fb) < 0) return make_error(ErrorCode::kIo, "camera: cannot create request");
+      if (!req || req->addBuffer(stream_, fb) < 0)
+        return make_error(ErrorCode::kIo, options_.name + ": cannot create request");
       // Planes of one buffer often share a dmabuf fd: map each fd once, up to max(offset+length).
       MappedBuffer mb;
       std::map<int, std::size_t> extent;
@@ -208,7 +220,7 @@ class LibcameraCamera final : public Camera {
       std::map<int, const std::uint8_t*> base;
       for (const auto& [fd, len] : extent) {
         void* m = mmap(nullptr, len, PROT_READ, MAP_SHARED, fd, 0);
-        if (m == MAP_FAILED) return make_error(ErrorCode::kIo, "camera: mmap of a frame buffer failed");
+        if (m == MAP_FAILED) return make_error(ErrorCode::kIo, options_.name + ": mmap of a frame buffer failed");
         mb.maps.emplace_back(m, len);
         base[fd] = static_cast<const std::uint8_t*>(m);
       }
@@ -239,9 +251,10 @@ class LibcameraCamera final : public Camera {
     allocator_.reset();
   }
 
-  std::unique_ptr<lc::CameraManager> cm_;
+  std::shared_ptr<LibcameraManager> cm_;
   std::shared_ptr<lc::Camera> cam_;
   LibcameraOptions options_;
+  std::string device_;
   std::unique_ptr<lc::CameraConfiguration> config_;
   std::unique_ptr<lc::FrameBufferAllocator> allocator_;
   lc::Stream* stream_ = nullptr;
@@ -259,39 +272,11 @@ class LibcameraCamera final : public Camera {
 
 }  // namespace
 
-Result<std::unique_ptr<Camera>> create_libcamera_camera(const LibcameraOptions& options) {
-  if (options.buffer_count < 2 || options.buffer_count > 16) {
-    return make_error(ErrorCode::kInvalidArgument, "camera: buffer_count must be in [2, 16]");
-  }
-  auto cm = std::make_unique<lc::CameraManager>();
-  if (const int rc = cm->start(); rc < 0) {
-    return make_error(ErrorCode::kIo, "camera: libcamera CameraManager failed to start (" + std::to_string(rc) + ")");
-  }
-  const auto cameras = cm->cameras();
-  if (cameras.empty()) {
-    cm->stop();
-    return make_error(ErrorCode::kNotFound,
-                      "camera: no libcamera cameras found (checked /dev/media* and /dev/video*; PiCam: "
-                      "camera_auto_detect=1 in config.txt and the ribbon seated; UVC: plugged in?)");
-  }
-  std::shared_ptr<lc::Camera> cam;
-  if (options.camera_id.empty()) {
-    cam = cameras.front();
-  } else {
-    cam = cm->get(options.camera_id);
-    if (!cam) {
-      std::string ids;
-      for (const auto& c : cameras) ids += (ids.empty() ? "" : ", ") + c->id();
-      cm->stop();
-      return make_error(ErrorCode::kNotFound,
-                        "camera: libcamera camera '" + options.camera_id + "' not found; present: " + ids);
-    }
-  }
-  if (cam->acquire() < 0) {
-    cm->stop();
-    return make_error(ErrorCode::kIo, "camera: " + cam->id() + " is in use by another process");
-  }
-  return std::unique_ptr<Camera>(new LibcameraCamera(std::move(cm), std::move(cam), options));
+std::unique_ptr<Camera> make_libcamera_camera(std::shared_ptr<LibcameraManager> manager,
+                                              std::shared_ptr<lc::Camera> camera, LibcameraOptions options,
+                                              std::string device) {
+  return std::make_unique<LibcameraCamera>(std::move(manager), std::move(camera), std::move(options),
+                                           std::move(device));
 }
 
 }  // namespace grasp::hal

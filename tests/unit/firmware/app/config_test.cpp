@@ -85,3 +85,49 @@ TEST(FwConfig, ToJsonRoundTrips) {
   EXPECT_EQ(b->servo.sysfs_channels.size(), 2u);
   EXPECT_EQ(b->servo.sysfs_channels[1].chip, 1u);
 }
+
+TEST(FwConfig, CameraSelectorsAreReadAndTheOldCameraIdKeyStillWorks) {
+  auto r = parse_fw_config(json::parse(R"({"cameras": {
+    "effector": {"backend": "libcamera", "camera_id": "/base/soc/i2c0mux/i2c@1/imx219@10"},
+    "shelf": {"backend": "libcamera", "camera_model": "Brio 100", "camera_location": "external", "camera_index": 0}}})"));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->effector_camera.select.id, "/base/soc/i2c0mux/i2c@1/imx219@10");
+  EXPECT_FALSE(r->effector_camera.select.location.has_value());
+  EXPECT_EQ(r->effector_camera.select.index, -1);
+  EXPECT_EQ(r->shelf_camera.select.model, "Brio 100");
+  EXPECT_EQ(r->shelf_camera.select.location, grasp::hal::CameraLocation::kExternal);
+  EXPECT_EQ(r->shelf_camera.select.index, 0);
+  // The effective config (check-config's output) reads back to the same selectors.
+  auto again = parse_fw_config(to_json(*r));
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->effector_camera.select, r->effector_camera.select);
+  EXPECT_EQ(again->shelf_camera.select, r->shelf_camera.select);
+}
+
+TEST(FwConfig, CameraSelectorRejectionsNameTheKey) {
+  EXPECT_EQ(error_of({{"cameras", {{"shelf", {{"camera_location", "left"}}}}}}),
+            "cameras.shelf.camera_location: must be one of any, front, back, external, got \"left\"");
+  EXPECT_EQ(error_of({{"cameras", {{"shelf", {{"camera_index", 16}}}}}}),
+            "cameras.shelf.camera_index: must be in [-1, 15], got 16");
+}
+
+TEST(FwConfig, TwoLibcameraCamerasThatMustBeTheSameDeviceAreRefused) {
+  const json both_empty = {{"cameras",
+                            {{"effector", {{"backend", "libcamera"}, {"camera_id", ""}}},
+                             {"shelf", {{"backend", "libcamera"}, {"camera_id", ""}}}}}};
+  EXPECT_EQ(error_of(both_empty),
+            "cameras.shelf: selects the same camera as cameras.effector (any camera); set camera_id, camera_model, "
+            "camera_location or camera_index");
+  const json same_id = {{"cameras",
+                         {{"effector", {{"backend", "libcamera"}, {"camera_id", "/base/x"}}},
+                          {"shelf", {{"backend", "libcamera"}, {"camera_id", "/base/x"}, {"camera_index", 0}}}}}};
+  EXPECT_EQ(
+      error_of(same_id).rfind("cameras.shelf: selects the same camera as cameras.effector (id '/base/x', index 0)", 0),
+      0u)
+      << error_of(same_id);
+  // Equal selectors on different backends do not compete for a device.
+  const json replay_shelf = {
+      {"cameras",
+       {{"effector", {{"backend", "libcamera"}}}, {"shelf", {{"backend", "replay"}, {"replay_dir", "/data"}}}}}};
+  EXPECT_EQ(error_of(replay_shelf), "(accepted)");
+}

@@ -68,6 +68,10 @@ TEST_F(DaemonConfigTest, ShippedDeployConfigPasses) {
   EXPECT_EQ(r.config->run.stats_interval_s, 60);
   EXPECT_EQ(r.config->fw.servo.backend, grasp::app::ServoBackend::kPca9685);
   EXPECT_EQ(r.config->fw.servo.pca9685_channels, r.config->fw.control.arm.actuator_count);
+  // The paper's two cameras: the PiCam v2 (imx219) on the effector, a USB webcam (external) on the
+  // shelf, so the two can never resolve to the same device.
+  EXPECT_EQ(r.config->fw.effector_camera.select.model, "imx219");
+  EXPECT_EQ(r.config->fw.shelf_camera.select.location, grasp::hal::CameraLocation::kExternal);
 }
 
 TEST_F(DaemonConfigTest, ShippedExampleConfigPasses) {
@@ -146,8 +150,8 @@ TEST_F(DaemonConfigTest, UnknownKeysAreNamedInEverySection) {
             "calibration.scale: unknown key (allowed: shelf_to_gantry, plane_axes, fixed_axis, fixed_m, rms_error_m, "
             "points)\n");
   EXPECT_EQ(joined(parse(json{{"cameras", {{"effector", {{"fsp", 15}}}}}}).errors),
-            "cameras.effector.fsp: unknown key (allowed: backend, camera_id, replay_dir, width, height, fps, format, "
-            "rotate_180)\n");
+            "cameras.effector.fsp: unknown key (allowed: backend, camera_id, camera_model, camera_location, "
+            "camera_index, replay_dir, width, height, fps, format, rotate_180)\n");
 }
 
 TEST_F(DaemonConfigTest, SectionsThatAreNotObjectsAreNamed) {

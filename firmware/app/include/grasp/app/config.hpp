@@ -15,12 +15,19 @@
 //                  "sysfs_pwm": { "root": "/sys/class/pwm", "channels": [[0,0],[0,1]] },
 //                  "pca9685":   { "bus": "/dev/i2c-1", "address": 64, "osc_hz": 25000000,
 //                                 "pwm_hz": 50, "channels": 4 } },
-//     "cameras": { "effector": { "backend": "libcamera", "camera_id": "", "replay_dir": "",
+//     "cameras": { "effector": { "backend": "libcamera", "camera_id": "", "camera_model": "imx219",
+//                                "camera_location": "any", "camera_index": -1, "replay_dir": "",
 //                                "width": 640, "height": 480, "fps": 15, "format": "yuv420",
 //                                "rotate_180": false },
 //                  "shelf":    { ... same keys ... } },
 //     "jpeg":    { "quality": 80 },
 //     "control": { ... see firmware/control ... } }
+//
+// A libcamera camera is selected by camera_id, camera_model, camera_location (any, front, back,
+// external) and camera_index (-1: any), all of which must hold (hal/camera_selection.hpp); empty,
+// "any" and -1 leave a criterion out. Two libcamera cameras whose selectors are equal, or name the
+// same camera_id, are refused here ("cameras.shelf: selects the same camera as cameras.effector");
+// those that differ here but land on one device are refused when they are opened.
 
 #include <cstdint>
 #include <filesystem>
@@ -32,6 +39,7 @@
 #include "grasp/app/rt_loop.hpp"
 #include "grasp/control/config.hpp"
 #include "grasp/hal/camera.hpp"
+#include "grasp/hal/camera_selection.hpp"
 #include "grasp/hal/sysfs_pwm.hpp"
 #include "grasp/proto/result.hpp"
 
@@ -56,7 +64,7 @@ struct ServoSettings {
 
 struct CameraSettings {
   CameraBackend backend = CameraBackend::kSim;
-  std::string camera_id;
+  hal::CameraSelector select;  // libcamera: which device (camera_id, camera_model, ...)
   std::string replay_dir;
   hal::CameraConfig capture;
   bool rotate_180 = false;

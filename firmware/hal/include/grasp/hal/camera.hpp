@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 #include "grasp/image/rgb_image.hpp"
@@ -77,6 +78,9 @@ class Camera {
   virtual Result<FrameView> next_frame(std::int64_t timeout_us) = 0;
   virtual void release(const FrameView& frame) noexcept = 0;
   virtual void stop() noexcept = 0;
+  // Which device this is, for reports ("id '/base/...' (model 'imx219', location external)");
+  // empty when the backend has nothing to add to its configuration.
+  [[nodiscard]] virtual std::string device() const { return {}; }
 };
 
 }  // namespace grasp::hal
