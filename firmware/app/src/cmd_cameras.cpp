@@ -32,7 +32,9 @@ std::string name_of(CameraId id) { return "camera " + std::string(to_string(id))
 int probe_servo(const FwConfig& cfg, hal::Clock& clock) {
   auto servo = make_hardware_servo(cfg.servo, clock);
   if (!servo) {
-    std::printf("servo: %s\n", servo.error().message.c_str());
+    std::string_view what = servo.error().message;  // the backends already say "servo: "
+    if (what.rfind("servo: ", 0) != 0) std::printf("servo: ");
+    std::printf("%.*s\n", static_cast<int>(what.size()), what.data());
     return 1;
   }
   std::printf("servo: ok, %zu channels\n", (*servo)->channel_count());

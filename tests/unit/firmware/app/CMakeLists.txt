@@ -18,3 +18,14 @@ endif()
 grasp_add_test(app_bench_loop_test SOURCES bench_loop_test.cpp LIBS grasp::fw_app grasp::test_support)
 grasp_add_test(app_bridge_test SOURCES bridge_test.cpp LIBS grasp::fw_daemon)
 grasp_add_test(app_reply_gate_test SOURCES reply_gate_test.cpp LIBS grasp::fw_daemon)
+# `grasp-fw list-cameras` and `probe` run as child processes against the real libcamera (native
+# only: the binary runs directly, and libcamera spins under qemu-user).
+if(TARGET grasp-fw AND TARGET grasp_hal_libcamera AND NOT CMAKE_CROSSCOMPILING)
+  grasp_add_test(app_cameras_cli_test SOURCES cameras_cli_test.cpp LIBS grasp::image grasp::test_support nlohmann_json::nlohmann_json)
+  add_dependencies(app_cameras_cli_test grasp-fw)
+  target_compile_definitions(app_cameras_cli_test PRIVATE
+    GRASP_FW_BINARY="$<TARGET_FILE:grasp-fw>"
+    GRASP_DEPLOY_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/deploy/config/firmware.json")
+endif()
+# list-cameras' format over described cameras (no libcamera needed).
+grasp_add_test(app_camera_report_test SOURCES camera_report_test.cpp LIBS grasp::fw_app)
