@@ -16,8 +16,10 @@ dpkg -x "$work"/libcamera-dev_*.deb "$work/root"
 inc="$work/root/usr/include/libcamera"
 ver=$(awk '/define LIBCAMERA_VERSION_(MAJOR|MINOR|PATCH)/{printf "%s%s", sep, $3; sep="."}' "$inc/libcamera/version.h")
 for headers in /usr/include/libcamera "$inc"; do
-  g++ -std=c++20 -fsyntax-only -I"$headers" -I"$ROOT/firmware/hal/include" -I"$ROOT/proto/include" \
-      "$ROOT/firmware/hal/src/libcamera_camera.cpp"
-  echo "libcamera backend compiles against $headers"
+  for src in libcamera_camera.cpp libcamera_manager.cpp; do
+    g++ -std=c++20 -fsyntax-only -I"$headers" -I"$ROOT/firmware/hal/include" -I"$ROOT/proto/include" -I"$ROOT/proto/image/include" \
+        "$ROOT/firmware/hal/src/$src"
+  done
+  echo "libcamera backend (libcamera_camera.cpp, libcamera_manager.cpp) compiles against $headers"
 done
 echo "checked: Debian 12 libcamera 0.0.3 and libcamera $ver"
