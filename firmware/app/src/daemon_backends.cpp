@@ -51,12 +51,12 @@ int make_servo(const FwConfig& fw, DaemonBackends& b) {
 // the libcamera ones share one CameraManager and one device is never opened twice.
 int make_cameras(const FwConfig& fw, DaemonBackends& b) {
   std::vector<OpenedCamera> opened = open_hardware_cameras(fw, b.clock);
+  bool all_opened = true;
   for (auto& o : opened) {
-    if (!o.camera) {
-      spdlog::error("{}", o.camera.error().describe());
-      return kExitRuntime;
-    }
+    if (!o.camera) spdlog::error("{}", o.camera.error().describe());
+    all_opened = all_opened && o.camera.ok();
   }
+  if (!all_opened) return kExitRuntime;
   auto next_opened = opened.begin();
   for (auto [settings, id] :
        {std::pair{&fw.effector_camera, CameraId::kEffector}, std::pair{&fw.shelf_camera, CameraId::kShelf}}) {

@@ -96,6 +96,22 @@ TEST_F(CamerasCli, ProbeOfTheShippedConfigNamesBothLibcameraCamerasAndExitsThree
   EXPECT_NE(r.output.find("\ncamera shelf: no libcamera cameras found"), std::string::npos) << r.output;
 }
 
+// What used to abort: `run` opening the shipped config's two libcamera cameras, each with its own
+// CameraManager. Now both go through the one manager and fail by name (no camera here), exit 1.
+TEST_F(CamerasCli, RunWithTheShippedTwoLibcameraCamerasFailsByNameNotByAbort) {
+  if (any_camera_nodes()) GTEST_SKIP() << "this machine has camera nodes";
+  std::ifstream shipped(GRASP_DEPLOY_FIRMWARE_CONFIG);
+  json cfg = json::parse(shipped);
+  cfg["link"] = {{"allow_unsigned", true}, {"host", "127.0.0.1"}};
+  cfg["servo"] = fake_sysfs_servo();
+  const auto r = grasp_fw({"run", "--config", write_json("run.json", cfg).string()});
+  ASSERT_TRUE(r.exit_code.has_value()) << r.output;
+  EXPECT_NE(*r.exit_code, 128 + SIGABRT) << shown(r);
+  EXPECT_EQ(*r.exit_code, 1) << shown(r);
+  EXPECT_NE(r.output.find("camera effector: no libcamera cameras found"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("camera shelf: no libcamera cameras found"), std::string::npos) << r.output;
+}
+
 TEST_F(CamerasCli, ProbeRefusesTwoLibcameraCamerasWithTheSameSelectorBeforeOpeningAny) {
   const json cfg = {{"link", {{"allow_unsigned", true}}},
                     {"cameras",
