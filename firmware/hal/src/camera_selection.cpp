@@ -89,6 +89,58 @@ std::string list_some(const std::vector<CameraDescriptor>& present, const std::v
 
 constexpr const char* kHowToChoose = "; set camera_id, camera_model, camera_location or camera_index";
 
+// Steps 1 to 3 for request r, given every request's matches and the unique picks of step 2.
+Result<std::size_t> resolve_one(const std::vector<CameraDescriptor>& present,
+                                const std::vector<CameraRequest>& requests,
+                                const std::vector<std::vector<std::size_t>>& found,
+                                const std::vector<std::optional<std::size_t>>& pick, std::size_t r) {
+  if (pick[r]) return *pick[r];
+  std::string msg = requests[r].name;
+  msg += ": ";
+  if (found[r].empty()) {
+    msg += "no camera matches ";
+    msg += describe(requests[r].selector);
+    msg += "; ";
+    msg += list_present(present);
+    return make_error(ErrorCode::kNotFound, std::move(msg));
+  }
+  std::vector<std::size_t> left;
+  for (const std::size_t c : found[r]) {
+    bool taken = false;
+    for (std::size_t o = 0; o < requests.size(); ++o) taken = taken || (o != r && pick[o] == c);
+    if (!taken) left.push_back(c);
+  }
+  if (left.size() == 1) return left.front();
+  msg += describe(requests[r].selector);
+  msg += left.empty() ? " matches only cameras other cameras select (" : " is ambiguous: matches ";
+  msg += list_some(present, found[r]);
+  if (left.empty()) msg += ')';
+  msg += kHowToChoose;
+  return make_error(ErrorCode::kInvalidArgument, std::move(msg));
+}
+
+// Step 4 over the final picks: both of a pair on one device are refused, so it stays unused.
+std::vector<Result<std::size_t>> refuse_shared(const std::vector<CameraDescriptor>& present,
+                                               const std::vector<CameraRequest>& requests,
+                                               const std::vector<Result<std::size_t>>& out) {
+  std::vector<Result<std::size_t>> checked = out;
+  for (std::size_t r = 0; r < requests.size(); ++r) {
+    if (!out[r]) continue;
+    for (std::size_t o = 0; o < requests.size(); ++o) {
+      if (o == r || !out[o] || *out[o] != *out[r]) continue;
+      std::string msg = requests[r].name;
+      msg += ": resolves to the same device as ";
+      msg += requests[o].name;
+      msg += ", ";
+      msg += describe(present[*out[r]]);
+      msg += kHowToChoose;
+      checked[r] = make_error(ErrorCode::kInvalidArgument, std::move(msg));
+      break;
+    }
+  }
+  return checked;
+}
+
 }  // namespace
 
 std::vector<Result<std::size_t>> resolve_cameras(const std::vector<CameraDescriptor>& present,
@@ -102,47 +154,8 @@ std::vector<Result<std::size_t>> resolve_cameras(const std::vector<CameraDescrip
   }
   std::vector<Result<std::size_t>> out;
   out.reserve(requests.size());
-  for (std::size_t r = 0; r < requests.size(); ++r) {
-    const std::string& name = requests[r].name;
-    const std::string sel = describe(requests[r].selector);
-    if (found[r].empty()) {
-      out.emplace_back(
-          make_error(ErrorCode::kNotFound, name + ": no camera matches " + sel + "; " + list_present(present)));
-      continue;
-    }
-    if (!pick[r]) {
-      std::vector<std::size_t> left;
-      for (const std::size_t c : found[r]) {
-        bool taken = false;
-        for (std::size_t o = 0; o < requests.size(); ++o) taken = taken || (o != r && pick[o] == c);
-        if (!taken) left.push_back(c);
-      }
-      if (left.size() != 1) {
-        const std::string why =
-            left.empty() ? " matches only cameras other cameras select (" : " is ambiguous: matches ";
-        out.emplace_back(make_error(
-            ErrorCode::kInvalidArgument,
-            name + ": " + sel + why + list_some(present, found[r]) + (left.empty() ? ")" : "") + kHowToChoose));
-        continue;
-      }
-      out.emplace_back(left.front());
-      continue;
-    }
-    out.emplace_back(*pick[r]);
-  }
-  // Step 4 over the final picks: the device of a refused pair stays unused.
-  std::vector<Result<std::size_t>> checked = out;
-  for (std::size_t r = 0; r < requests.size(); ++r) {
-    if (!out[r]) continue;
-    for (std::size_t o = 0; o < requests.size(); ++o) {
-      if (o == r || !out[o] || *out[o] != *out[r]) continue;
-      checked[r] = make_error(ErrorCode::kInvalidArgument, requests[r].name + ": resolves to the same device as " +
-                                                               requests[o].name + ", " + describe(present[*out[r]]) +
-                                                               kHowToChoose);
-      break;
-    }
-  }
-  return checked;
+  for (std::size_t r = 0; r < requests.size(); ++r) out.push_back(resolve_one(present, requests, found, pick, r));
+  return refuse_shared(present, requests, out);
 }
 
 Status check_distinct_selectors(const std::vector<CameraRequest>& requests) {

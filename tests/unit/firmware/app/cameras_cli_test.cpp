@@ -38,7 +38,7 @@ class CamerasCli : public ::testing::Test {
     return run_process(args, tmp_.path() / "out.log", 60'000);
   }
   fs::path write_json(const std::string& name, const json& j) {
-    const fs::path p = tmp_.path() / name;
+    fs::path p = tmp_.path() / name;
     std::ofstream(p) << j.dump(2);
     return p;
   }
@@ -49,7 +49,7 @@ class CamerasCli : public ::testing::Test {
       fs::create_directories(d);
       for (const char* f : {"period", "duty_cycle", "enable"}) std::ofstream(d / f) << "0\n";
     }
-    std::ofstream(tmp_.path() / "sys/pwmchip0/export");
+    std::ofstream(tmp_.path() / "sys/pwmchip0/export") << "";
     return {{"backend", "sysfs_pwm"},
             {"sysfs_pwm", {{"root", (tmp_.path() / "sys").string()}, {"channels", {{0, 0}, {0, 1}}}}}};
   }
