@@ -119,6 +119,7 @@ Result<SceneDetection> SceneDetector::detect(const image::RgbImage& frame, std::
     if (!dets) return dets.error();
     out.detections = std::move(*dets);
   }
+  const std::size_t oracle_first = out.detections.size();
   if (!oracle_queries_.empty()) {
     const auto objects = world.objects();
     for (const auto& g : gt) {
@@ -147,8 +148,15 @@ Result<SceneDetection> SceneDetector::detect(const image::RgbImage& frame, std::
       }
     }
   }
+  // The oracle's native order. GroundingDINO's decoder queries are the encoder's top proposals in
+  // descending encoder score (upstream transformer.py, torch.topk), and predict() keeps them in
+  // that order: close to the final logit order, not the same. The oracle's pre-noise logit plays
+  // the encoder score; the noise below then moves the final logits (logit_sigma) but not the order.
+  std::stable_sort(out.detections.begin() + static_cast<std::ptrdiff_t>(oracle_first), out.detections.end(),
+                   [](const Detection& a, const Detection& b) { return a.logit > b.logit; });
+  // Not sorted afterwards: the embedded detector's boxes stay in its scan order, and ranking is
+  // the selector's job. The noise's false positives come last (DetectionNoise appends them).
   noise_.apply(out.detections, queries);
-  perception::sort_by_logit(out.detections);
   out.host_ms = ms_since(t0);
   return out;
 }

@@ -1,27 +1,60 @@
 #include "grasp/perception/detector.hpp"
 
 #include <algorithm>
+#include <numeric>
 
 #include "grasp/perception/similarity.hpp"
 
 namespace grasp::perception {
+namespace {
+
+// Indices of `detections`, highest logit first (stable).
+std::vector<std::size_t> by_logit(const std::vector<Detection>& detections) {
+  std::vector<std::size_t> order(detections.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return detections[a].logit > detections[b].logit; });
+  return order;
+}
+
+// The detections whose `keep` flag is set, in their input order.
+std::vector<Detection> kept_in_order(std::vector<Detection>& detections, const std::vector<bool>& keep) {
+  std::vector<Detection> out;
+  out.reserve(detections.size());
+  for (std::size_t i = 0; i < detections.size(); ++i)
+    if (keep[i]) out.push_back(std::move(detections[i]));
+  return out;
+}
+
+}  // namespace
 
 void sort_by_logit(std::vector<Detection>& detections) {
   std::stable_sort(detections.begin(), detections.end(),
                    [](const Detection& a, const Detection& b) { return a.logit > b.logit; });
 }
 
+void keep_highest(std::vector<Detection>& detections, std::size_t n) {
+  if (detections.size() <= n) return;
+  const auto order = by_logit(detections);
+  std::vector<bool> keep(detections.size(), false);
+  for (std::size_t k = 0; k < n; ++k) keep[order[k]] = true;
+  detections = kept_in_order(detections, keep);
+}
+
 std::vector<Detection> nms_per_label(std::vector<Detection> detections, double iou_threshold) {
-  sort_by_logit(detections);
-  std::vector<Detection> kept;
+  std::vector<bool> keep(detections.size(), false);
+  std::vector<std::size_t> kept;
   kept.reserve(detections.size());
-  for (auto& d : detections) {
-    const bool suppressed = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
-      return k.label == d.label && iou(k.box, d.box) > iou_threshold;
+  for (const std::size_t i : by_logit(detections)) {
+    const Detection& d = detections[i];
+    const bool suppressed = std::any_of(kept.begin(), kept.end(), [&](std::size_t k) {
+      return detections[k].label == d.label && iou(detections[k].box, d.box) > iou_threshold;
     });
-    if (!suppressed) kept.push_back(std::move(d));
+    if (suppressed) continue;
+    keep[i] = true;
+    kept.push_back(i);
   }
-  return kept;
+  return kept_in_order(detections, keep);
 }
 
 }  // namespace grasp::perception

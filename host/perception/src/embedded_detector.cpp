@@ -8,6 +8,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 namespace grasp::perception {
 namespace {
@@ -157,7 +158,18 @@ using ToneMask = std::array<std::uint8_t, kToneBins>;  // 1 where a tone is back
 // One tone covering this much of the frame is a flat grey surface (table, wall, board) in view.
 constexpr double kGreySurfaceFraction = 0.10;
 
-struct EmbeddedDetector::Work {
+namespace {
+
+// What kinds of colour a query's mask holds: they decide the colour-strength measure and
+// whether the grey filters apply.
+struct MaskKinds {
+  bool chromatic = false;
+  bool grey = false;
+  Kind achromatic = Kind::kWhite;
+};
+
+// The detector's per-frame buffers, reused frame after frame (no heap growth once warm).
+struct FrameBuffers {
   cv::Mat small, hsv, morph_kernel, mask, tmp, labels, stats, centroids;
   cv::Mat tone;  // CV_16U tone bin per grey pixel (valid where the grey mask is set)
   std::array<cv::Mat, kColours.size()> colour_masks;
@@ -167,7 +179,12 @@ struct EmbeddedDetector::Work {
   std::vector<double> sum_s, sum_v;
   std::vector<std::uint32_t> colour_px;  // per component x plan colour, for "X and Y" queries
   std::vector<cv::Point> points, hull, poly;
+  MaskKinds kinds;  // of the current query's mask
 };
+
+}  // namespace
+
+struct EmbeddedDetector::Work : FrameBuffers {};
 
 namespace {
 
@@ -343,6 +360,291 @@ const QueryPlan& EmbeddedDetector::plan_for(const std::string& query) {
   return plans_.emplace(query, std::move(plan)).first->second;
 }
 
+namespace {
+
+// One connected component of the query's mask, in work-image pixels.
+struct Blob {
+  int label = 0;
+  int bx = 0, by = 0, bw = 0, bh = 0, area = 0;
+  double frac = 0.0;  // area / frame
+  bool cut = false;   // touches a frame edge: a partial silhouette
+};
+
+// The outline measures the shape words are judged on.
+struct BlobShape {
+  double box_fill = 0.0;  // area / axis-aligned box
+  double fill = 0.0;      // area / rotated rectangle (the box fill when not measured)
+  double aspect = 1.0;
+  int corners = 0;
+};
+
+Blob blob_at(const FrameBuffers& w, int l, double frame_px) {
+  Blob b;
+  b.label = l;
+  b.bx = w.stats.at<int>(l, cv::CC_STAT_LEFT);
+  b.by = w.stats.at<int>(l, cv::CC_STAT_TOP);
+  b.bw = w.stats.at<int>(l, cv::CC_STAT_WIDTH);
+  b.bh = w.stats.at<int>(l, cv::CC_STAT_HEIGHT);
+  b.area = w.stats.at<int>(l, cv::CC_STAT_AREA);
+  b.frac = b.area / frame_px;
+  b.cut = b.bx == 0 || b.by == 0 || b.bx + b.bw == w.labels.cols || b.by + b.bh == w.labels.rows;
+  return b;
+}
+
+// "black and yellow screwdriver": every named colour must be a real part of the blob -- unless
+// the blob is cut by the frame edge, where the missing part may be out of view (the claw above
+// the yellow half of the handle): then it is a weaker match. nullopt: not this object.
+std::optional<double> conjunction_gain(const FrameBuffers& w, std::size_t nc, const Blob& b) {
+  if (nc == 0) return 1.0;
+  bool all = true;
+  for (std::size_t k = 0; k < nc; ++k)
+    all = all && w.colour_px[static_cast<std::size_t>(b.label) * nc + k] >= std::max(4.0, 0.08 * b.area);
+  if (!all && !b.cut) return std::nullopt;
+  return all ? 1.0 : 0.7;
+}
+
+// Grey seen in a frame corner (touching two perpendicular edges) is what lies past the table's
+// edge -- floor, wall -- not an object on it.
+bool in_frame_corner(const FrameBuffers& w, const Blob& b) {
+  const bool left = b.bx == 0, right = b.bx + b.bw == w.labels.cols;
+  const bool top = b.by == 0, bottom = b.by + b.bh == w.labels.rows;
+  return (left || right) && (top || bottom);
+}
+
+// Shape words are judged on the blob's minimum-area rotated rectangle, so a block turned 30
+// degrees is still a block and a tilted bottle still elongated. Without `rotated` only the
+// axis-aligned box is measured (cheap; enough when no shape word applies).
+BlobShape measure_shape(FrameBuffers& w, const Blob& b, bool rotated) {
+  BlobShape s;
+  s.box_fill = static_cast<double>(b.area) / (static_cast<double>(b.bw) * b.bh);
+  s.fill = s.box_fill;
+  s.aspect = static_cast<double>(std::max(b.bw, b.bh)) / std::max(1, std::min(b.bw, b.bh));
+  if (!rotated) return s;
+  w.points.clear();
+  for (int y = b.by; y < b.by + b.bh; ++y) {
+    const int* lab = w.labels.ptr<int>(y);
+    for (int x = b.bx; x < b.bx + b.bw; ++x)
+      if (lab[x] == b.label) w.points.emplace_back(x, y);
+  }
+  const cv::RotatedRect rr = cv::minAreaRect(w.points);
+  const double rw = std::max(1.0, static_cast<double>(rr.size.width) + 1.0);  // pixel extents
+  const double rh = std::max(1.0, static_cast<double>(rr.size.height) + 1.0);
+  s.fill = std::min(1.0, b.area / (rw * rh));
+  s.aspect = std::max(rw, rh) / std::min(rw, rh);
+  // Corners tell a box (4-6 after perspective) from a ball (a smooth outline).
+  cv::convexHull(w.points, w.hull);
+  cv::approxPolyDP(w.hull, w.poly, 0.04 * cv::arcLength(w.hull, true), true);
+  s.corners = static_cast<int>(w.poly.size());
+  return s;
+}
+
+// How well a whole (uncut) blob matches the query's shape word; nullopt: it does not.
+std::optional<double> whole_shape_gain(QueryPlan::Shape shape, const BlobShape& s) {
+  switch (shape) {
+    case QueryPlan::Shape::kRound:
+      if (s.aspect > 1.45 || s.fill < 0.55 || s.fill > 0.95 || s.corners <= 6) return std::nullopt;
+      return 1.0;
+    case QueryPlan::Shape::kBoxy: {
+      // fill >= 0.6 admits a cube's hexagonal silhouette in perspective and a block partly
+      // hidden behind another object; longer than ~2:1 reads as a prism, bottle or bar.
+      if (s.fill < 0.6 || s.aspect > 2.2 || s.corners > 7) return std::nullopt;
+      // Longer than a cube in perspective (a prism seen from above) is a weaker block, and so
+      // is a smooth, full, squat outline (a cylinder's disc seen from above).
+      double gain = 1.0 - 0.3 * std::clamp((s.aspect - 1.6) / 0.6, 0.0, 1.0);
+      if (s.corners >= 7 && s.fill >= 0.7 && s.aspect <= 1.35) gain *= 0.7;
+      return gain;
+    }
+    case QueryPlan::Shape::kPrism:
+      // A rectangular prism is a box longer than it is wide (9 x 3.5 cm: 2.6:1 from above); seen
+      // along its axis it is squarer, so only clearly non-box outlines are rejected.
+      if (s.fill < 0.55 || s.corners > 8 || s.aspect > 6.0) return std::nullopt;
+      // The squarer, the weaker the match (end-on, mostly hidden, or a cube): 0.55 at 1.1:1,
+      // full from 2:1.
+      return 0.55 + 0.45 * std::clamp((s.aspect - 1.1) / 0.9, 0.0, 1.0);
+    case QueryPlan::Shape::kCylinder:
+      // A bottle, can or cup is elongated from the side, a disc from above, and from close above
+      // a crescent around its own cap: only a long thin outline (a marker, a highlighter lying
+      // down) is inconsistent with it.
+      if (s.aspect > 4.0) return std::nullopt;
+      return 1.0;
+    case QueryPlan::Shape::kElongated:
+      if (s.aspect < 1.4) return std::nullopt;
+      return 1.0;
+    case QueryPlan::Shape::kAny:
+      return 1.0;
+  }
+  return 1.0;
+}
+
+// The shape factor of a blob's logit; nullopt: rejected. A blob cut by the frame edge (the
+// object is near, or half out of view) shows a partial silhouette: its shape says nothing about
+// the object, so shape words do not reject it; it ranks a little lower than a whole match.
+std::optional<double> shape_gain(const QueryPlan& plan, const MaskKinds& kinds, const Blob& b, const BlobShape& s) {
+  double gain = 1.0;
+  if (b.cut && plan.shape != QueryPlan::Shape::kAny) gain = 0.9;
+  // What is left of grey structure after the background guard (board edges, panel faces in
+  // shade) is strips and frames; a metal thing, even a thin wrench at an angle, fills most of
+  // its rotated rectangle.
+  if (kinds.grey && (s.fill < 0.45 || s.aspect > 7.0)) return std::nullopt;
+  if (kinds.grey && b.cut) gain = 0.9;
+  if (!b.cut) {
+    const auto whole = whole_shape_gain(plan.shape, s);
+    if (!whole) return std::nullopt;
+    // Only the box and prism words grade a whole match; the others accept it as it is.
+    if (plan.shape == QueryPlan::Shape::kBoxy || plan.shape == QueryPlan::Shape::kPrism) gain = *whole;
+  }
+  return gain;
+}
+
+bool size_matches(const QueryPlan& plan, const EmbeddedDetectorConfig& config, double frac) {
+  if (plan.size == QueryPlan::Size::kSmall && frac > config.small_max_fraction) return false;
+  if (plan.size == QueryPlan::Size::kLarge && frac < config.large_min_fraction) return false;
+  return true;
+}
+
+// Saturation relative to what a clearly coloured object shows (pink and brown are desaturated
+// by nature): a full-strength match at S >= 0.45; value for white and black; greyness for grey.
+double colour_strength(const MaskKinds& kinds, double mean_s, double mean_v) {
+  if (kinds.chromatic) return std::min(1.0, mean_s / 0.45);
+  if (kinds.achromatic == Kind::kWhite) return mean_v;
+  if (kinds.achromatic == Kind::kBlack) return 1.0 - mean_v;
+  return 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
+}
+
+// Per component: the sums of saturation and value and, for "X and Y" queries, the pixels of each
+// named colour.
+void sum_components(FrameBuffers& w, const QueryPlan& plan, std::size_t n, std::size_t nc) {
+  w.sum_s.assign(n, 0.0);
+  w.sum_v.assign(n, 0.0);
+  w.colour_px.assign(n * nc, 0U);
+  for (int y = 0; y < w.labels.rows; ++y) {
+    const int* lab = w.labels.ptr<int>(y);
+    const std::uint8_t* px = w.hsv.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w.labels.cols; ++x) {
+      const int l = lab[x];
+      if (l == 0) continue;
+      w.sum_s[static_cast<std::size_t>(l)] += px[3 * x + 1];
+      w.sum_v[static_cast<std::size_t>(l)] += px[3 * x + 2];
+      for (std::size_t k = 0; k < nc; ++k)
+        if (w.colour_masks[static_cast<std::size_t>(plan.colours[k])].ptr<std::uint8_t>(y)[x] != 0)
+          ++w.colour_px[static_cast<std::size_t>(l) * nc + k];
+    }
+  }
+}
+
+// The detection a component makes for the query, if any. Confidence = (0.2 + 0.45 fill + 0.35
+// colour strength) x shape gain x colour gain, clamped to [0,1].
+std::optional<Detection> blob_detection(FrameBuffers& w, const std::string& query, const QueryPlan& plan,
+                                        const MaskKinds& kinds, const EmbeddedDetectorConfig& config, int l) {
+  const double frame_px = static_cast<double>(w.small.rows) * w.small.cols;
+  const Blob b = blob_at(w, l, frame_px);
+  if (b.frac < config.min_area_fraction || b.frac > config.max_area_fraction) return std::nullopt;
+  const std::size_t nc = plan.all_colours ? plan.colours.size() : 0;
+  const auto colour_gain = conjunction_gain(w, nc, b);
+  if (!colour_gain) return std::nullopt;
+  if (kinds.grey && in_frame_corner(w, b)) return std::nullopt;
+  const BlobShape s = measure_shape(w, b, (plan.shape != QueryPlan::Shape::kAny && !b.cut) || kinds.grey);
+  const auto gain = shape_gain(plan, kinds, b, s);
+  if (!gain) return std::nullopt;
+  if (!size_matches(plan, config, b.frac)) return std::nullopt;
+  const double mean_s = w.sum_s[static_cast<std::size_t>(l)] / b.area / 255.0;
+  const double mean_v = w.sum_v[static_cast<std::size_t>(l)] / b.area / 255.0;
+  const double strength = colour_strength(kinds, mean_s, mean_v);
+  const double logit =
+      std::clamp((0.2 + 0.45 * std::max(s.box_fill, s.fill) + 0.35 * strength) * *gain * *colour_gain, 0.0, 1.0);
+  if (logit < config.min_logit) return std::nullopt;
+  Detection d;
+  d.label = query;
+  const double cols = w.labels.cols, rows = w.labels.rows;
+  d.box = Box{(b.bx + b.bw / 2.0) / cols, (b.by + b.bh / 2.0) / rows, b.bw / cols, b.bh / rows};
+  d.logit = logit;
+  return d;
+}
+
+// The colour's own mask over the work image, from its HSV ranges.
+void colour_mask(const FrameBuffers& w, const Colour& col, cv::Mat& m, cv::Mat& tmp) {
+  for (int r = 0; r < col.n_ranges; ++r) {
+    const HsvRange& h = col.ranges[static_cast<std::size_t>(r)];
+    cv::inRange(w.hsv, cv::Scalar(h.h_lo, h.s_lo, h.v_lo), cv::Scalar(h.h_hi, h.s_hi, h.v_hi), r == 0 ? m : tmp);
+    if (r > 0) cv::bitwise_or(m, tmp, m);
+  }
+}
+
+}  // namespace
+
+void EmbeddedDetector::prepare_frame(const image::RgbImage& image) {
+  Work& w = *work_;
+  const int iw = static_cast<int>(image.width), ih = static_cast<int>(image.height);
+  const int ww = std::min(config_.work_width, iw);
+  const int wh = std::max(1, static_cast<int>(std::lround(static_cast<double>(ih) * ww / iw)));
+  const cv::Mat src(ih, iw, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
+  if (ww == iw) {
+    src.copyTo(w.small);
+  } else {
+    cv::resize(src, w.small, {ww, wh}, 0, 0, cv::INTER_AREA);
+  }
+  cv::cvtColor(w.small, w.hsv, cv::COLOR_RGB2HSV);
+}
+
+void EmbeddedDetector::note_grey_background(double removed) {
+  if (removed <= 0.0 || grey_background_noted_) return;
+  grey_background_noted_ = true;
+  const std::string note = "embedded detector: grey/metal queries: the frame's dominant grey tones (" +
+                           std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
+                           "% of it: table, shelf boards, wall) are background and are not reported as objects";
+  if (config_.note_once->first())
+    config_.on_note(note);
+  else
+    config_.on_repeat_note(note);
+}
+
+// The union of the plan's colour masks (each built once per frame, grey minus its background),
+// opened and closed 3x3 into work_->mask, and what kinds of colour it holds into work_->kinds.
+void EmbeddedDetector::query_mask(const QueryPlan& plan) {
+  Work& w = *work_;
+  MaskKinds& kinds = w.kinds;
+  kinds = MaskKinds{};
+  for (std::size_t k = 0; k < plan.colours.size(); ++k) {
+    const auto ci = static_cast<std::size_t>(plan.colours[k]);
+    const Colour& col = kColours[ci];
+    if (!w.have_mask[ci]) {
+      cv::Mat& m = w.colour_masks[ci];
+      colour_mask(w, col, m, w.tmp);
+      if (col.kind == Kind::kGrey)
+        note_grey_background(remove_grey_background(w.small, w.hsv, m, w.tone, w.tone_hist, w.tone_background,
+                                                    config_.grey_background_bin_fraction));
+      w.have_mask[ci] = true;
+    }
+    if (k == 0)
+      w.colour_masks[ci].copyTo(w.mask);
+    else
+      cv::bitwise_or(w.mask, w.colour_masks[ci], w.mask);
+    if (col.kind == Kind::kChromatic)
+      kinds.chromatic = true;
+    else
+      kinds.achromatic = col.kind;
+    if (col.kind == Kind::kGrey) kinds.grey = true;
+  }
+  cv::morphologyEx(w.mask, w.tmp, cv::MORPH_OPEN, w.morph_kernel);
+  cv::morphologyEx(w.tmp, w.mask, cv::MORPH_CLOSE, w.morph_kernel);
+}
+
+void EmbeddedDetector::detect_query(const std::string& query, const QueryPlan& plan, std::vector<Detection>& out) {
+  Work& w = *work_;
+  query_mask(plan);
+  const int n = cv::connectedComponentsWithStats(w.mask, w.labels, w.stats, w.centroids, 8, CV_32S);
+  if (n <= 1) return;
+  sum_components(w, plan, static_cast<std::size_t>(n), plan.all_colours ? plan.colours.size() : 0);
+  // Components are numbered in scan order (top to bottom, left to right): that is the order the
+  // detections keep.
+  std::vector<Detection> found;
+  for (int l = 1; l < n; ++l) {
+    if (auto d = blob_detection(w, query, plan, w.kinds, config_, l)) found.push_back(std::move(*d));
+  }
+  keep_highest(found, config_.max_per_query);
+  for (auto& d : found) out.push_back(std::move(d));
+}
+
 Result<std::vector<Detection>> EmbeddedDetector::detect(const image::RgbImage& image,
                                                         std::span<const std::string> queries) {
   if (!image.valid())
@@ -350,218 +652,22 @@ Result<std::vector<Detection>> EmbeddedDetector::detect(const image::RgbImage& i
                       "embedded detector: image " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                           " with " + std::to_string(image.pixels.size()) + " bytes is not valid RGB8");
   std::vector<Detection> out;
-  Work& w = *work_;
-  bool converted = false;
-  w.have_mask.fill(false);
+  bool prepared = false;
+  work_->have_mask.fill(false);
   for (std::size_t qi = 0; qi < queries.size(); ++qi) {
     const std::string& query = queries[qi];
-    if (std::find(queries.begin(), queries.begin() + static_cast<std::ptrdiff_t>(qi), query) !=
-        queries.begin() + static_cast<std::ptrdiff_t>(qi))
-      continue;  // duplicate query: one set of detections per label
+    const auto before = queries.begin() + static_cast<std::ptrdiff_t>(qi);
+    if (std::find(queries.begin(), before, query) != before) continue;  // duplicate: one set per label
     const QueryPlan& plan = plan_for(query);
     if (!plan.groundable) continue;
-    if (!converted) {
-      const int iw = static_cast<int>(image.width), ih = static_cast<int>(image.height);
-      const int ww = std::min(config_.work_width, iw);
-      const int wh = std::max(1, static_cast<int>(std::lround(static_cast<double>(ih) * ww / iw)));
-      const cv::Mat src(ih, iw, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
-      if (ww == iw) {
-        src.copyTo(w.small);
-      } else {
-        cv::resize(src, w.small, {ww, wh}, 0, 0, cv::INTER_AREA);
-      }
-      cv::cvtColor(w.small, w.hsv, cv::COLOR_RGB2HSV);
-      converted = true;
+    if (!prepared) {
+      prepare_frame(image);
+      prepared = true;
     }
-    const double frame_px = static_cast<double>(w.small.rows) * w.small.cols;
-    bool chromatic = false, grey = false;
-    Kind achromatic = Kind::kWhite;
-    for (std::size_t k = 0; k < plan.colours.size(); ++k) {
-      const auto ci = static_cast<std::size_t>(plan.colours[k]);
-      const Colour& col = kColours[ci];
-      if (!w.have_mask[ci]) {
-        cv::Mat& m = w.colour_masks[ci];
-        for (int r = 0; r < col.n_ranges; ++r) {
-          const HsvRange& h = col.ranges[static_cast<std::size_t>(r)];
-          cv::inRange(w.hsv, cv::Scalar(h.h_lo, h.s_lo, h.v_lo), cv::Scalar(h.h_hi, h.s_hi, h.v_hi),
-                      r == 0 ? m : w.tmp);
-          if (r > 0) cv::bitwise_or(m, w.tmp, m);
-        }
-        if (col.kind == Kind::kGrey) {
-          const double removed = remove_grey_background(w.small, w.hsv, m, w.tone, w.tone_hist, w.tone_background,
-                                                        config_.grey_background_bin_fraction);
-          if (removed > 0.0 && !grey_background_noted_) {
-            grey_background_noted_ = true;
-            const std::string note = "embedded detector: grey/metal queries: the frame's dominant grey tones (" +
-                                     std::to_string(static_cast<int>(std::lround(100.0 * removed))) +
-                                     "% of it: table, shelf boards, wall) are background and are not reported "
-                                     "as objects";
-            if (config_.note_once->first())
-              config_.on_note(note);
-            else
-              config_.on_repeat_note(note);
-          }
-        }
-        w.have_mask[ci] = true;
-      }
-      if (k == 0)
-        w.colour_masks[ci].copyTo(w.mask);
-      else
-        cv::bitwise_or(w.mask, w.colour_masks[ci], w.mask);
-      if (col.kind == Kind::kChromatic)
-        chromatic = true;
-      else
-        achromatic = col.kind;
-      if (col.kind == Kind::kGrey) grey = true;
-    }
-    cv::morphologyEx(w.mask, w.tmp, cv::MORPH_OPEN, w.morph_kernel);
-    cv::morphologyEx(w.tmp, w.mask, cv::MORPH_CLOSE, w.morph_kernel);
-    const int n = cv::connectedComponentsWithStats(w.mask, w.labels, w.stats, w.centroids, 8, CV_32S);
-    if (n <= 1) continue;
-    const auto nl = static_cast<std::size_t>(n);
-    const std::size_t nc = plan.all_colours ? plan.colours.size() : 0;
-    w.sum_s.assign(nl, 0.0);
-    w.sum_v.assign(nl, 0.0);
-    w.colour_px.assign(nl * nc, 0U);
-    for (int y = 0; y < w.labels.rows; ++y) {
-      const int* lab = w.labels.ptr<int>(y);
-      const std::uint8_t* px = w.hsv.ptr<std::uint8_t>(y);
-      for (int x = 0; x < w.labels.cols; ++x) {
-        const int l = lab[x];
-        if (l == 0) continue;
-        w.sum_s[static_cast<std::size_t>(l)] += px[3 * x + 1];
-        w.sum_v[static_cast<std::size_t>(l)] += px[3 * x + 2];
-        for (std::size_t k = 0; k < nc; ++k)
-          if (w.colour_masks[static_cast<std::size_t>(plan.colours[k])].ptr<std::uint8_t>(y)[x] != 0)
-            ++w.colour_px[static_cast<std::size_t>(l) * nc + k];
-      }
-    }
-    const std::size_t first = out.size();
-    for (int l = 1; l < n; ++l) {
-      const int bx = w.stats.at<int>(l, cv::CC_STAT_LEFT);
-      const int by = w.stats.at<int>(l, cv::CC_STAT_TOP);
-      const int bw = w.stats.at<int>(l, cv::CC_STAT_WIDTH);
-      const int bh = w.stats.at<int>(l, cv::CC_STAT_HEIGHT);
-      const int area = w.stats.at<int>(l, cv::CC_STAT_AREA);
-      const double frac = area / frame_px;
-      if (frac < config_.min_area_fraction || frac > config_.max_area_fraction) continue;
-      const bool cut = bx == 0 || by == 0 || bx + bw == w.labels.cols || by + bh == w.labels.rows;
-      double colour_gain = 1.0;
-      if (nc > 0) {
-        // "black and yellow screwdriver": every named colour must be a real part of the blob --
-        // unless the blob is cut by the frame edge, where the missing part may be out of view
-        // (the claw above the yellow half of the handle): then it is a weaker match.
-        bool all = true;
-        for (std::size_t k = 0; k < nc; ++k)
-          all = all && w.colour_px[static_cast<std::size_t>(l) * nc + k] >= std::max(4.0, 0.08 * area);
-        if (!all && !cut) continue;
-        if (!all) colour_gain = 0.7;
-      }
-      const double box_fill = static_cast<double>(area) / (static_cast<double>(bw) * bh);
-      double fill = box_fill;
-      int corners = 0;
-      double aspect = static_cast<double>(std::max(bw, bh)) / std::max(1, std::min(bw, bh));
-      // A blob cut by the frame edge (the object is near, or half out of view) shows a partial
-      // silhouette: its shape says nothing about the object, so shape words do not reject it;
-      // it ranks a little lower than a whole match instead.
-      if (grey) {
-        // Grey seen in a frame corner (touching two perpendicular edges) is what lies past the
-        // table's edge -- floor, wall -- not an object on it.
-        const bool left = bx == 0, right = bx + bw == w.labels.cols, top = by == 0, bottom = by + bh == w.labels.rows;
-        if ((left || right) && (top || bottom)) continue;
-      }
-      double shape_gain = 1.0;
-      if ((plan.shape != QueryPlan::Shape::kAny && !cut) || grey) {
-        // Shape words are judged on the blob's minimum-area rotated rectangle, so a block
-        // turned 30 degrees is still a block and a tilted bottle still elongated.
-        w.points.clear();
-        for (int y = by; y < by + bh; ++y) {
-          const int* lab = w.labels.ptr<int>(y);
-          for (int x = bx; x < bx + bw; ++x)
-            if (lab[x] == l) w.points.emplace_back(x, y);
-        }
-        const cv::RotatedRect rr = cv::minAreaRect(w.points);
-        const double rw = std::max(1.0, static_cast<double>(rr.size.width) + 1.0);  // pixel extents
-        const double rh = std::max(1.0, static_cast<double>(rr.size.height) + 1.0);
-        fill = std::min(1.0, area / (rw * rh));
-        aspect = std::max(rw, rh) / std::min(rw, rh);
-        // Corners tell a box (4-6 after perspective) from a ball (a smooth outline).
-        cv::convexHull(w.points, w.hull);
-        cv::approxPolyDP(w.hull, w.poly, 0.04 * cv::arcLength(w.hull, true), true);
-        corners = static_cast<int>(w.poly.size());
-      }
-      if (cut && plan.shape != QueryPlan::Shape::kAny) shape_gain = 0.9;  // a partial silhouette
-      // What is left of grey structure after the background guard (board edges, panel faces
-      // in shade) is strips and frames; a metal thing, even a thin wrench at an angle, fills
-      // most of its rotated rectangle.
-      if (grey && (fill < 0.45 || aspect > 7.0)) continue;
-      if (grey && cut) shape_gain = 0.9;
-      if (!cut) {
-        switch (plan.shape) {
-          case QueryPlan::Shape::kRound:
-            if (aspect > 1.45 || fill < 0.55 || fill > 0.95 || corners <= 6) continue;
-            break;
-          case QueryPlan::Shape::kBoxy:
-            // fill >= 0.6 admits a cube's hexagonal silhouette in perspective and a block partly
-            // hidden behind another object; longer than ~2:1 reads as a prism, bottle or bar.
-            if (fill < 0.6 || aspect > 2.2 || corners > 7) continue;
-            // Longer than a cube in perspective (a prism seen from above) is a weaker block, and
-            // so is a smooth, full, squat outline (a cylinder's disc seen from above).
-            shape_gain = 1.0 - 0.3 * std::clamp((aspect - 1.6) / 0.6, 0.0, 1.0);
-            if (corners >= 7 && fill >= 0.7 && aspect <= 1.35) shape_gain *= 0.7;
-            break;
-          case QueryPlan::Shape::kPrism:
-            // A rectangular prism is a box longer than it is wide (9 x 3.5 cm: 2.6:1 from above);
-            // seen along its axis it is squarer, so only clearly non-box outlines are rejected.
-            if (fill < 0.55 || corners > 8 || aspect > 6.0) continue;
-            // The squarer, the weaker the match (end-on, mostly hidden, or a cube): 0.55 at
-            // 1.1:1, full from 2:1.
-            shape_gain = 0.55 + 0.45 * std::clamp((aspect - 1.1) / 0.9, 0.0, 1.0);
-            break;
-          case QueryPlan::Shape::kCylinder:
-            // A bottle, can or cup is elongated from the side, a disc from above, and from close
-            // above a crescent around its own cap: only a long thin outline (a marker, a
-            // highlighter lying down) is inconsistent with it.
-            if (aspect > 4.0) continue;
-            break;
-          case QueryPlan::Shape::kElongated:
-            if (aspect < 1.4) continue;
-            break;
-          case QueryPlan::Shape::kAny:
-            break;
-        }
-      }
-      if (plan.size == QueryPlan::Size::kSmall && frac > config_.small_max_fraction) continue;
-      if (plan.size == QueryPlan::Size::kLarge && frac < config_.large_min_fraction) continue;
-      const double mean_s = w.sum_s[static_cast<std::size_t>(l)] / area / 255.0;
-      const double mean_v = w.sum_v[static_cast<std::size_t>(l)] / area / 255.0;
-      double strength = 0.0;
-      // Saturation relative to what a clearly coloured object shows (pink and brown are
-      // desaturated by nature): a full-strength match at S >= 0.45.
-      if (chromatic)
-        strength = std::min(1.0, mean_s / 0.45);
-      else if (achromatic == Kind::kWhite)
-        strength = mean_v;
-      else if (achromatic == Kind::kBlack)
-        strength = 1.0 - mean_v;
-      else
-        strength = 0.4 + 0.6 * std::clamp(1.0 - mean_s / (60.0 / 255.0), 0.0, 1.0);  // the greyer the surer
-      const double logit =
-          std::clamp((0.2 + 0.45 * std::max(box_fill, fill) + 0.35 * strength) * shape_gain * colour_gain, 0.0, 1.0);
-      if (logit < config_.min_logit) continue;
-      Detection d;
-      d.label = query;
-      d.box = Box{(bx + bw / 2.0) / w.labels.cols, (by + bh / 2.0) / w.labels.rows,
-                  static_cast<double>(bw) / w.labels.cols, static_cast<double>(bh) / w.labels.rows};
-      d.logit = logit;
-      out.push_back(std::move(d));
-    }
-    // Keep the best max_per_query of this query.
-    std::stable_sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
-                     [](const Detection& a, const Detection& b) { return a.logit > b.logit; });
-    if (out.size() - first > config_.max_per_query) out.resize(first + config_.max_per_query);
+    detect_query(query, plan, out);
   }
-  sort_by_logit(out);
+  // Native order: per query in the queries' order, within a query in scan order. Not sorted:
+  // ranking is the selector's job.
   return out;
 }
 

@@ -128,12 +128,9 @@ std::vector<Detection> postprocess(std::span<const float> logits, std::size_t lo
       continue;
     out.push_back(std::move(d));
   }
-  if (options.nms_iou > 0) {
-    out = nms_per_label(std::move(out), options.nms_iou);
-  } else {
-    sort_by_logit(out);
-  }
-  if (out.size() > options.max_detections) out.resize(options.max_detections);
+  // Query order, as upstream predict() returns them: the selector ranks, not the detector.
+  if (options.nms_iou > 0) out = nms_per_label(std::move(out), options.nms_iou);
+  keep_highest(out, options.max_detections);
   return out;
 }
 

@@ -54,9 +54,12 @@ struct SceneDetectorConfig {
 };
 
 struct SceneDetection {
-  std::vector<Detection> detections;  // sorted by logit, labels are queries
-  double host_ms = 0.0;               // measured wall time: JPEG round trip + detector + noise
-  double detect_ms = 0.0;             // measured wall time of the detector call alone
+  // Native order, not sorted: the embedded detector's boxes (per query, scan order), then the
+  // oracle's (by pre-noise logit, as GroundingDINO's decoder queries come by encoder score), then
+  // the error injection's false positives. Labels are queries.
+  std::vector<Detection> detections;
+  double host_ms = 0.0;    // measured wall time: JPEG round trip + detector + noise
+  double detect_ms = 0.0;  // measured wall time of the detector call alone
   std::size_t jpeg_bytes = 0;
 };
 

@@ -48,6 +48,12 @@ image::RgbImage sim_frame(std::uint32_t seed, double noise = 6.0) {
   return to_rgb_image(m);
 }
 
+// The detection the highest-logit selector would take (detections come in scan order).
+const Detection& strongest(const std::vector<Detection>& d) {
+  return *std::max_element(d.begin(), d.end(),
+                           [](const Detection& a, const Detection& b) { return a.logit < b.logit; });
+}
+
 void expect_box_near(const Box& b, double cx, double cy, double w, double h, double tol = 0.02) {
   EXPECT_NEAR(b.cx, cx, tol);
   EXPECT_NEAR(b.cy, cy, tol);
@@ -74,11 +80,40 @@ TEST(EmbeddedDetector, FindsColouredPrimitivesOnANoisyTable) {
   EXPECT_TRUE(f.warnings.empty());
 }
 
-TEST(EmbeddedDetector, DetectionsAreSortedByLogit) {
+TEST(EmbeddedDetector, DetectionsComeInQueryOrderNotByLogit) {
   Fixture f;
-  const auto d = f.run(sim_frame(2), {"red", "blue", "green", "yellow"});
+  const std::vector<std::string> q = {"yellow", "green", "red", "blue"};
+  const auto d = f.run(sim_frame(2), q);
   ASSERT_EQ(d.size(), 4U);
-  for (std::size_t i = 1; i < d.size(); ++i) EXPECT_GE(d[i - 1].logit, d[i].logit);
+  for (std::size_t i = 0; i < d.size(); ++i) EXPECT_EQ(d[i].label, q[i]);
+}
+
+TEST(EmbeddedDetector, OneQuerysDetectionsComeInScanOrderNotByLogit) {
+  cv::Mat m = table(640, 480);
+  cv::circle(m, {520, 90}, 40, {200, 30, 30}, cv::FILLED, cv::LINE_AA);    // top right: a disc, fill ~0.8
+  cv::rectangle(m, cv::Rect(80, 300, 90, 90), {200, 30, 30}, cv::FILLED);  // bottom left: a full square
+  lighting_and_noise(m, 3.0, 30);
+  Fixture f;
+  const auto d = f.run(to_rgb_image(m), {"red things"});
+  ASSERT_EQ(d.size(), 2U);
+  EXPECT_NEAR(d[0].box.cy, 90.0 / 480, 0.02) << "the blob whose first pixel comes first in the scan";
+  EXPECT_NEAR(d[1].box.cy, 345.0 / 480, 0.02);
+  EXPECT_LT(d[0].logit, d[1].logit) << "so first-match and highest-logit selection differ on this frame";
+}
+
+TEST(EmbeddedDetector, MaxPerQueryKeepsTheHighestLogitsInScanOrder) {
+  cv::Mat m = table(640, 480);
+  cv::circle(m, {100, 80}, 30, {200, 30, 30}, cv::FILLED, cv::LINE_AA);     // weaker (a disc)
+  cv::rectangle(m, cv::Rect(300, 200, 60, 60), {200, 30, 30}, cv::FILLED);  // stronger (squares)
+  cv::rectangle(m, cv::Rect(450, 350, 60, 60), {200, 30, 30}, cv::FILLED);
+  lighting_and_noise(m, 3.0, 31);
+  EmbeddedDetectorConfig cfg;
+  cfg.max_per_query = 2;
+  Fixture f(cfg);
+  const auto d = f.run(to_rgb_image(m), {"red things"});
+  ASSERT_EQ(d.size(), 2U);
+  EXPECT_NEAR(d[0].box.cx, 330.0 / 640, 0.02);
+  EXPECT_NEAR(d[1].box.cx, 480.0 / 640, 0.02);
 }
 
 TEST(EmbeddedDetector, LabelsAreExactlyTheQueryStrings) {
@@ -121,7 +156,7 @@ TEST(EmbeddedDetector, ShapeWordsFilterByGeometry) {
   // bottle still ranks first.
   const auto bottles = f.run(img, {"red bottle"});
   ASSERT_FALSE(bottles.empty());
-  EXPECT_NEAR(bottles[0].box.cx, 520.0 / 640, 0.02);
+  EXPECT_NEAR(strongest(bottles).box.cx, 520.0 / 640, 0.02);
   EXPECT_EQ(f.run(img, {"red things"}).size(), 3U);
 }
 
@@ -331,7 +366,7 @@ TEST(EmbeddedDetector, PrismsAreLongBoxesAndBlocksAreNot) {
   Fixture f;
   const auto prism = f.run(to_rgb_image(m), {"brown rectangular prism"});
   ASSERT_GE(prism.size(), 1U);
-  EXPECT_NEAR(prism[0].box.cx, 180.0 / 640, 0.02) << "the long box ranks first";
+  EXPECT_NEAR(strongest(prism).box.cx, 180.0 / 640, 0.02) << "the long box ranks first";
   const auto block = f.run(to_rgb_image(m), {"brown block"});
   ASSERT_EQ(block.size(), 1U);
   EXPECT_NEAR(block[0].box.cx, 465.0 / 640, 0.02);

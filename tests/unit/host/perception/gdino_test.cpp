@@ -67,7 +67,10 @@ TEST_F(Gdino, PhrasesMapToTheirQueriesWithPerPhrasePositionIds) {
   auto r = det_->detect(solid(64, 48, 0, 0, 0), q);
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_EQ(r->size(), 6U);
-  EXPECT_EQ((*r)[0].label, "bright ball");  // sorted by logit
+  // Query-slot order, as upstream predict() returns them (not sorted): dim cube's slots come first
+  // although bright ball's logits are higher.
+  EXPECT_EQ((*r)[0].label, "dim cube");
+  EXPECT_EQ((*r)[3].label, "bright ball");
   for (const auto& label : q) {
     const auto d = with_label(*r, label);
     ASSERT_EQ(d.size(), 3U) << label;

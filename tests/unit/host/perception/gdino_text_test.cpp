@@ -131,6 +131,31 @@ TEST_F(GdinoPost, LabelIsThePhraseHoldingTheStrongestCountedToken) {
   EXPECT_NEAR(d[1].box.cx, 0.3, 1e-6);
 }
 
+TEST_F(GdinoPost, DetectionsKeepQuerySlotOrderNotLogitOrder) {
+  set(0, 7, 0.5);  // "red", weaker, in the earlier slot
+  set(1, 7, 0.9);
+  set(2, 4, 0.7);  // "blue"
+  const auto d = run();
+  ASSERT_EQ(d.size(), 3U);
+  EXPECT_NEAR(d[0].logit, 0.5, 1e-6);
+  EXPECT_NEAR(d[1].logit, 0.9, 1e-6);
+  EXPECT_NEAR(d[2].logit, 0.7, 1e-6);
+}
+
+TEST_F(GdinoPost, MaxDetectionsKeepsTheHighestLogitsInSlotOrder) {
+  set(0, 7, 0.9);
+  set(1, 7, 0.5);
+  set(2, 4, 0.7);
+  PostprocessOptions opt;
+  opt.max_detections = 2;
+  const auto d = run(opt);
+  ASSERT_EQ(d.size(), 2U);
+  EXPECT_NEAR(d[0].logit, 0.9, 1e-6);
+  EXPECT_NEAR(d[0].box.cx, 0.1, 1e-6);
+  EXPECT_NEAR(d[1].logit, 0.7, 1e-6);
+  EXPECT_NEAR(d[1].box.cx, 0.5, 1e-6);
+}
+
 TEST_F(GdinoPost, SlotsAtOrBelowBoxThresholdAreDropped) {
   set(0, 7, 0.34);
   set(1, 7, 0.36);

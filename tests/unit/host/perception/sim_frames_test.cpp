@@ -3,6 +3,7 @@
 // renderer's ground-truth box. Built only when grasp_sim is part of the build.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "grasp/perception/embedded_detector.hpp"
@@ -64,7 +65,10 @@ TEST_P(SimFrames, EasyTargetIsFoundInsideItsGroundTruthBox) {
     FAIL() << c.query << ": nothing found; colour alone finds" << seen << "; truth [" << truth->visible_box.cx << ","
            << truth->visible_box.cy << "," << truth->visible_box.w << "," << truth->visible_box.h << "]";
   }
-  const Box& best = (*dets)[0].box;
+  // The box the highest-logit selector takes (detections come in scan order).
+  const Box& best = std::max_element(dets->begin(), dets->end(), [](const Detection& a, const Detection& b) {
+                      return a.logit < b.logit;
+                    })->box;
   const Box& t = truth->visible_box;
   EXPECT_GE(best.cx, t.x_min());
   EXPECT_LE(best.cx, t.x_max());

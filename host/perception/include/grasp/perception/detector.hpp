@@ -5,12 +5,18 @@
 //   - label: exactly one of `queries` (byte-for-byte), never anything else;
 //   - box:   [cx, cy, w, h] normalized to the input image, (0,0) top-left;
 //   - logit: a confidence in [0, 1].
-// Detections are sorted by logit, highest first.
+// Detections come in the backend's NATIVE order, not sorted by logit: GroundingDINO's in the
+// order of its decoder queries, as upstream predict() returns them (the boxes above
+// box_threshold, unsorted); the embedded detector's per query, in the queries' order, and within
+// a query in scan order (connected components numbered top to bottom, left to right). Ranking is
+// the selector's job (firmware/control selection.hpp): "highest_logit" ranks, "first" takes the
+// first box in this order, as the paper's first-match ablation does.
 //
 // Lifecycle: create (backend-specific static create()) -> detect() per frame -> destroy.
 // detect() is not thread-safe (backends reuse buffers between frames); use one detector per
 // thread. It is not meant for the firmware's real-time thread (it allocates).
 
+#include <cstddef>
 #include <span>
 #include <string>
 #include <string_view>
@@ -33,11 +39,17 @@ class Detector {
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
 };
 
-// Greedy per-label non-maximum suppression: within each label keep the highest-logit box and
-// drop later boxes whose IoU with a kept box exceeds iou_threshold. Order is preserved.
+// Greedy per-label non-maximum suppression: boxes are visited highest logit first, and a box is
+// dropped when its IoU with an already kept box of the same label exceeds iou_threshold. The
+// kept boxes keep their input order.
 std::vector<Detection> nms_per_label(std::vector<Detection> detections, double iou_threshold);
 
-// Sort by logit, highest first (stable, so equal logits keep their order).
+// Keeps the `n` highest-logit detections (ties: the earlier one) and drops the rest; the kept
+// ones keep their input order.
+void keep_highest(std::vector<Detection>& detections, std::size_t n);
+
+// Sort by logit, highest first (stable, so equal logits keep their order). For displays and
+// tests; detectors do not call it.
 void sort_by_logit(std::vector<Detection>& detections);
 
 }  // namespace grasp::perception

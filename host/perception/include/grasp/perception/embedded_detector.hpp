@@ -48,6 +48,10 @@
 // the blob's fill ratio (area / box area) and its colour strength (mean saturation relative to
 // 0.45, or value for white/black, or greyness), and it drops when a shape word matches only
 // weakly or the blob is cut by the frame edge.
+//
+// Order (detector.hpp): per query in the order given, within a query in scan order (components
+// numbered by their first pixel, top to bottom, left to right); max_per_query keeps the highest
+// logits of a query without reordering them.
 
 #include <atomic>
 #include <functional>
@@ -82,7 +86,7 @@ struct EmbeddedDetectorConfig {
   double small_max_fraction = 0.02;   // "small": blob area <= this fraction of the frame
   double large_min_fraction = 0.05;   // "large": blob area >= this fraction of the frame
   double min_logit = 0.3;             // detections below are dropped
-  std::size_t max_per_query = 16;
+  std::size_t max_per_query = 16;     // per query, the highest logits are kept
   // Grey tones covering more than this fraction of the frame are background (see above).
   double grey_background_bin_fraction = 0.03;
   // Called once per distinct query the detector cannot ground. Defaults to spdlog::warn.
@@ -118,6 +122,13 @@ class EmbeddedDetector final : public Detector {
  private:
   explicit EmbeddedDetector(EmbeddedDetectorConfig config);
   const QueryPlan& plan_for(const std::string& query);
+  // The steps of detect(): downscale and convert the frame once; per groundable query, its
+  // colour mask (query_mask, which says the grey background note at most once), then its
+  // components scored into detections (detect_query).
+  void prepare_frame(const image::RgbImage& image);
+  void note_grey_background(double removed_fraction);
+  void query_mask(const QueryPlan& plan);
+  void detect_query(const std::string& query, const QueryPlan& plan, std::vector<Detection>& out);
 
   struct Work;
   EmbeddedDetectorConfig config_;

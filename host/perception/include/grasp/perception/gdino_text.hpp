@@ -78,7 +78,9 @@ struct PostprocessOptions {
 };
 
 // logits: [num_queries, logit_stride] raw (pre-sigmoid), only the first caption.length
-// columns are read; boxes: [num_queries, 4] normalized cx,cy,w,h. Returns sorted detections.
+// columns are read; boxes: [num_queries, 4] normalized cx,cy,w,h. Returns the kept slots in
+// query-slot order (upstream predict()'s order, unsorted); NMS and max_detections drop boxes
+// without reordering the rest (max_detections keeps the highest logits).
 std::vector<Detection> postprocess(std::span<const float> logits, std::size_t logit_stride,
                                    std::span<const float> boxes, std::size_t num_queries, const EncodedCaption& caption,
                                    std::span<const std::string> queries, const PostprocessOptions& options);
