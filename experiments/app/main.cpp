@@ -37,11 +37,12 @@ int fail(const std::string& what) {
 
 Result<Ablation> parse_ablation(const std::string& name) {
   for (const auto& a : {ablation_full(), ablation_open_loop(), ablation_no_smoothing_deadband(),
-                        ablation_random_selection(), ablation_first_selection()}) {
+                        ablation_random_selection(), ablation_first_selection(), ablation_paper_system()}) {
     if (a.name == name) return a;
   }
   return make_error(ErrorCode::kInvalidArgument,
-                    "--config: must be full, open_loop, no_smoothing_deadband, random_selection or first_selection");
+                    "--config: must be full, open_loop, no_smoothing_deadband, random_selection, first_selection or "
+                    "paper_system");
 }
 
 nlohmann::json result_json(const EpisodeResult& r) {
@@ -351,7 +352,8 @@ int main(int argc, char** argv) {
   ep->add_option("--target", ea.target, "object to grasp (sim catalogue name)")->capture_default_str();
   ep->add_option("--level", ea.level, "easy | medium | hard")->capture_default_str();
   ep->add_option("--query", ea.query, "detector query (default: the target's name)");
-  ep->add_option("--config", ea.config, "full | open_loop | no_smoothing_deadband | random_selection | first_selection")
+  ep->add_option("--config", ea.config,
+                 "full | open_loop | no_smoothing_deadband | random_selection | first_selection | paper_system")
       ->capture_default_str();
   ep->add_option("--sort", ea.instruction, "run a sorting episode with this instruction instead");
   ep->add_option("--time-limit", ea.time_limit_s, "simulated seconds");

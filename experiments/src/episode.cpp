@@ -54,6 +54,12 @@ Ablation ablation_first_selection() {
   return a;
 }
 
+Ablation ablation_paper_system() {
+  Ablation a = make_ablation("paper_system");
+  a.fsm_extensions = false;
+  return a;
+}
+
 Result<EpisodeResult> run_episode(const EpisodeSpec& spec, const PlaceCalibration* calibration) {
   const auto wall0 = std::chrono::steady_clock::now();
   EpisodeResult res;

@@ -63,6 +63,20 @@ Result<EpisodeTask> sort_task(const EpisodeSpec& spec, const sim::World& world, 
   return t;
 }
 
+// The FSM as the paper describes it: one search pose (the first station), approach until the
+// box is close, grasp, lift. The centring tolerance stays: it equals the deadband here
+// (control_config_for_sim), so ALIGN ends where the paper's deadband would end it.
+void strip_fsm_extensions(control::FsmConfig& f) {
+  f.search_station_count = 0;
+  f.station_timeout_us = 0;
+  f.verify_frames = 0;
+  f.grasp_when_exhausted = true;
+  f.max_object_attempts = 0;
+  f.object_timeout_us = 0;
+  f.approach_floor_enabled = false;
+  f.orient_aspect = 0.0;
+}
+
 Result<control::ControlConfig> control_config(const EpisodeSpec& spec, const sim::WorldConfig& wcfg) {
   control::ControlConfig ccfg = control_config_for_sim(wcfg, spec.latency);
   ccfg.fsm.open_loop = spec.ablation.open_loop;
@@ -73,6 +87,7 @@ Result<control::ControlConfig> control_config(const EpisodeSpec& spec, const sim
   ccfg.selection.strategy = spec.ablation.selection;
   ccfg.selection.lock_enabled = spec.ablation.target_lock;
   ccfg.fsm.latency_compensation = spec.ablation.latency_compensation;
+  if (!spec.ablation.fsm_extensions) strip_fsm_extensions(ccfg.fsm);
   ccfg.selection.seed = spec.seed * 2654435761ULL + 17;
   // GRASP_BENCH_CONTROL_PATCH: a JSON merge patch over the control config (what-if runs without
   // a rebuild, e.g. '{"fsm":{"align_tolerance":0.06}}'); validated by the firmware's parser.

@@ -73,6 +73,18 @@ std::vector<const EpisodeResult*> select(const std::vector<EpisodeResult>& resul
   return out;
 }
 
+// Whether these episodes' query went to the oracle (hybrid mode names it: "hybrid (oracle: letter T)";
+// oracle mode answers every query with ground truth).
+bool uses_oracle_boxes(const std::vector<const EpisodeResult*>& rs) {
+  return std::any_of(rs.begin(), rs.end(),
+                     [](const EpisodeResult* r) { return r->detector.find("oracle") != std::string::npos; });
+}
+
+int oracle_trials(const std::vector<const EpisodeResult*>& rs) {
+  return static_cast<int>(std::count_if(
+      rs.begin(), rs.end(), [](const EpisodeResult* r) { return r->detector.find("oracle") != std::string::npos; }));
+}
+
 }  // namespace
 
 Status write_csv(const std::filesystem::path& path, const std::string& suite,
@@ -102,47 +114,79 @@ Status write_csv(const std::filesystem::path& path, const std::string& suite,
 
 std::string table1_markdown(const std::vector<EpisodeResult>& results) {
   std::ostringstream o;
-  o << "| Difficulty | Object | Paper | Ours | Our failures | Mean total (s) |\n";
-  o << "|---|---|---|---|---|---|\n";
-  std::map<std::string, std::pair<int, int>> paper_level, ours_level;
+  const bool have_paper_system = !select(results, "", "", "paper_system").empty();
+  o << "| Difficulty | Object | Paper | Ours, paper's system | Ours, full system | Our failures (full) | "
+       "Mean total s (full) | Boxes |\n";
+  o << "|---|---|---|---|---|---|---|---|\n";
+  struct Tally {
+    int paper = 0, paper_n = 0, sys = 0, sys_n = 0, full = 0, full_n = 0;
+  };
+  std::map<std::string, Tally> level, real_boxes;  // real_boxes: the rows without oracle boxes
+  bool any_oracle = false;
+  // The paper's level figure is over its three objects, whichever of ours ran.
   for (const auto& row : paper_table1()) {
-    // The paper's level figure is over its three objects, whichever of ours ran.
-    auto& pl = paper_level[row.level];
-    pl.first += row.successes;
-    pl.second += 10;
+    level[row.level].paper += row.successes;
+    level[row.level].paper_n += 10;
   }
   for (const auto& row : paper_table1()) {
-    const auto rs = select(results, row.level, row.object, "");
-    if (rs.empty()) continue;
-    const int s = successes(rs);
-    const int n = static_cast<int>(rs.size());
-    auto& ol = ours_level[row.level];
-    ol.first += s;
-    ol.second += n;
-    o << "| " << row.level << " | " << row.paper_name << " | " << row.successes << "/10 | " << s << "/" << n << " | "
-      << failure_summary(rs) << " | " << fmt(mean(field(rs, &EpisodeResult::total_s)), 1) << " |\n";
+    const auto full = select(results, row.level, row.object, "full");
+    if (full.empty()) continue;
+    const auto sys = select(results, row.level, row.object, "paper_system");
+    const bool oracle = uses_oracle_boxes(full);
+    any_oracle = any_oracle || oracle;
+    for (Tally* t : {&level[row.level], oracle ? nullptr : &real_boxes[row.level]}) {
+      if (t == nullptr) continue;
+      if (t != &level[row.level]) {
+        t->paper += row.successes;
+        t->paper_n += 10;
+      }
+      t->sys += successes(sys);
+      t->sys_n += static_cast<int>(sys.size());
+      t->full += successes(full);
+      t->full_n += static_cast<int>(full.size());
+    }
+    o << "| " << row.level << " | " << row.paper_name << (oracle ? " †" : "") << " | " << row.successes << "/10 | "
+      << (sys.empty() ? std::string("-") : std::to_string(successes(sys)) + "/" + std::to_string(sys.size())) << " | "
+      << successes(full) << "/" << full.size() << " | " << failure_summary(full) << " | "
+      << fmt(mean(field(full, &EpisodeResult::total_s)), 1) << " | "
+      << (oracle ? "oracle (ground truth)" : "embedded detector") << " |\n";
   }
-  o << "\n| Difficulty | Paper | Ours |\n|---|---|---|\n";
-  int pt = 0, pn = 0, ot = 0, on = 0;  // overall: over the levels that ran
-  for (const char* lvl : {"easy", "medium", "hard"}) {
-    if (!ours_level.count(lvl)) continue;
-    const auto [ps, pc] = paper_level[lvl];
-    const auto [os, oc] = ours_level[lvl];
-    pt += ps;
-    pn += pc;
-    ot += os;
-    on += oc;
-    o << "| " << lvl << " | " << fmt(100.0 * ps / pc, 2) << "% | " << fmt(oc ? 100.0 * os / oc : 0.0, 2) << "% |\n";
+  if (any_oracle) {
+    o << "\n† Oracle boxes: the embedded detector cannot ground this query, so the simulator's ground-truth boxes "
+         "(logit 0.40 + 0.45 x visible fraction, look-alikes 0.2 lower) stand in for GroundingDINO.\n";
   }
-  if (on > 0) o << "| overall | " << fmt(100.0 * pt / pn, 2) << "% | " << fmt(100.0 * ot / on, 2) << "% |\n";
+  auto pct = [](int s, int n) { return n > 0 ? fmt(100.0 * s / n, 2) + "%" : std::string("-"); };
+  auto summary = [&](const std::map<std::string, Tally>& by_level, const char* overall) {
+    o << "\n| Difficulty | Paper | Ours, paper's system | Ours, full system |\n|---|---|---|---|\n";
+    Tally all;
+    for (const char* lvl : {"easy", "medium", "hard"}) {
+      const auto it = by_level.find(lvl);
+      if (it == by_level.end() || it->second.full_n == 0) continue;
+      const Tally& t = it->second;
+      all.paper += t.paper, all.paper_n += t.paper_n, all.sys += t.sys, all.sys_n += t.sys_n;
+      all.full += t.full, all.full_n += t.full_n;
+      o << "| " << lvl << " | " << pct(t.paper, t.paper_n) << " | " << (have_paper_system ? pct(t.sys, t.sys_n) : "-")
+        << " | " << pct(t.full, t.full_n) << " |\n";
+    }
+    if (all.full_n > 0)
+      o << "| " << overall << " | " << pct(all.paper, all.paper_n) << " | "
+        << (have_paper_system ? pct(all.sys, all.sys_n) : "-") << " | " << pct(all.full, all.full_n) << " |\n";
+  };
+  summary(level, "overall");
+  if (any_oracle) {
+    o << "\nWithout the oracle rows (only the objects the embedded detector really grounds; the paper's figures "
+         "over the same objects):\n";
+    summary(real_boxes, "overall, detector rows only");
+  }
   return o.str();
 }
 
 std::string table2_markdown(const std::vector<EpisodeResult>& results) {
   std::ostringstream o;
   o << "| Loop | Smoothing | Deadband | Selection | Success (paper / ours) | Network s (paper / ours) | "
-       "Inference p95 s (paper / ours) | Total s (paper / ours) | Our failures | Host detector ms (mean / p95) |\n";
-  o << "|---|---|---|---|---|---|---|---|---|---|\n";
+       "Inference p95 s (paper / ours) | Total s (paper / ours) | Our failures | Host detector ms (mean / p95) | "
+       "Oracle-box trials |\n";
+  o << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& row : paper_table2()) {
     const auto rs = select(results, "", "", row.config);
     if (rs.empty()) continue;
@@ -152,7 +196,8 @@ std::string table2_markdown(const std::vector<EpisodeResult>& results) {
       << fmt(mean(field(rs, &EpisodeResult::network_mean_s))) << " | " << fmt(row.inference_s) << " / "
       << fmt(mean(field(rs, &EpisodeResult::inference_p95_s))) << " | " << fmt(row.total_s) << " / "
       << fmt(mean(field(rs, &EpisodeResult::total_s))) << " | " << failure_summary(rs) << " | "
-      << fmt(mean(field(rs, &EpisodeResult::host_ms_mean)), 1) << " / " << fmt(percentile(host_p95, 0.5), 1) << " |\n";
+      << fmt(mean(field(rs, &EpisodeResult::host_ms_mean)), 1) << " / " << fmt(percentile(host_p95, 0.5), 1) << " | "
+      << oracle_trials(rs) << "/" << rs.size() << " |\n";
   }
   return o.str();
 }
@@ -197,7 +242,7 @@ ChartPanels chart_panels(const std::vector<EpisodeResult>& table1, const std::ve
   if (!table1.empty()) {
     std::vector<Bar> bars;
     for (const auto& row : paper_table1()) {
-      const auto rs = select(table1, row.level, row.object, "");
+      const auto rs = select(table1, row.level, row.object, "full");
       if (rs.empty()) continue;
       bars.push_back({row.paper_name, row.successes / 10.0, static_cast<double>(successes(rs)) / rs.size()});
     }

@@ -62,18 +62,23 @@ EpisodeSpec base_spec(const SuiteOptions& o) {
 }  // namespace
 
 std::vector<EpisodeSpec> table1_specs(const SuiteOptions& o) {
+  std::vector<Ablation> configs = {ablation_full()};
+  if (o.table1_paper_system) configs.push_back(ablation_paper_system());
   std::vector<EpisodeSpec> out;
-  std::uint64_t cell = 0;
-  for (const auto& row : paper_table1()) {
-    ++cell;
-    for (int i = 0; i < o.trials; ++i) {
-      EpisodeSpec s = base_spec(o);
-      s.kind = EpisodeKind::kGraspLift;
-      sim::parse_level(row.level, s.level);
-      s.target = row.object;
-      s.ablation = ablation_full();
-      s.seed = o.seed + static_cast<std::uint64_t>(i) + 1000 * cell;
-      out.push_back(std::move(s));
+  for (const auto& a : configs) {
+    std::uint64_t cell = 0;
+    for (const auto& row : paper_table1()) {
+      ++cell;
+      for (int i = 0; i < o.trials; ++i) {
+        EpisodeSpec s = base_spec(o);
+        s.kind = EpisodeKind::kGraspLift;
+        sim::parse_level(row.level, s.level);
+        s.target = row.object;
+        s.ablation = a;
+        // The same scenes for both systems: only the configuration differs.
+        s.seed = o.seed + static_cast<std::uint64_t>(i) + 1000 * cell;
+        out.push_back(std::move(s));
+      }
     }
   }
   return out;

@@ -25,8 +25,32 @@ EpisodeResult trial(const char* level, const char* target, bool ok, const char* 
 TEST(Report, TableOneShowsThePaperFigureBesideOurs) {
   std::vector<EpisodeResult> rs = {trial("easy", "brown block", true), trial("easy", "brown block", false)};
   const std::string md = table1_markdown(rs);
-  EXPECT_NE(md.find("| easy | Brown Block | 7/10 | 1/2 | misaligned x1 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| easy | 86.67% | 50.00% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | Brown Block | 7/10 | - | 1/2 | misaligned x1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | 86.67% | - | 50.00% |"), std::string::npos) << md;
+}
+
+TEST(Report, TableOneShowsThePaperSystemBesideOurFullSystem) {
+  std::vector<EpisodeResult> rs = {trial("easy", "brown block", true), trial("easy", "brown block", true),
+                                   trial("easy", "brown block", false, "paper_system"),
+                                   trial("easy", "brown block", true, "paper_system")};
+  const std::string md = table1_markdown(rs);
+  EXPECT_NE(md.find("| easy | Brown Block | 7/10 | 1/2 | 2/2 | - |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | 86.67% | 50.00% | 100.00% |"), std::string::npos) << md;
+}
+
+TEST(Report, TableOneMarksRowsAnsweredWithOracleBoxesAndSumsWithoutThem) {
+  std::vector<EpisodeResult> rs = {trial("easy", "brown block", true), trial("easy", "bubble wrap", false)};
+  rs[0].detector = "hybrid";
+  rs[1].detector = "hybrid (oracle: bubble wrap)";
+  const std::string md = table1_markdown(rs);
+  EXPECT_NE(md.find("| easy | Bubble Wrap † | 10/10 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| oracle (ground truth) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | Brown Block | 7/10 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| embedded detector |"), std::string::npos) << md;
+  // The level over the paper's three objects (26/30) and both our rows (1/2); over the detector
+  // row only: paper 7/10, ours 1/1.
+  EXPECT_NE(md.find("| easy | 86.67% | - | 50.00% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| easy | 70.00% | - | 100.00% |"), std::string::npos) << md;
 }
 
 TEST(Report, TableTwoRowsCarryThePaperLatencies) {
@@ -35,6 +59,14 @@ TEST(Report, TableTwoRowsCarryThePaperLatencies) {
   EXPECT_NE(md.find("| Open | yes | yes | Logit | 4/10 / 1/1 | 4.42 / 3.50 | 5.50 / 3.40 | 12.42 / 100.00 |"),
             std::string::npos)
       << md;
+}
+
+TEST(Report, TableTwoCountsTheTrialsAnsweredWithOracleBoxes) {
+  std::vector<EpisodeResult> rs = {trial("medium", "yellow tape", true, "first_selection"),
+                                   trial("medium", "letter T", false, "first_selection")};
+  rs[1].detector = "hybrid (oracle: letter T)";
+  const std::string md = table2_markdown(rs);
+  EXPECT_NE(md.find("| 1/2 |\n"), std::string::npos) << md;
 }
 
 TEST(Report, CsvHasAHeaderAndOneRowPerEpisode) {

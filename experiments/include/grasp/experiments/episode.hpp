@@ -43,12 +43,19 @@ struct Ablation {
   bool target_lock = true;  // our hysteresis lock (extension); off for the paper's rows
   bool latency_compensation =
       true;  // increments applied to the pose at capture time (extension); off for the paper's rows
+  // None of our FSM extensions either (the paper's own system): one search station, no
+  // station timeout, no missed-grasp check, grasp where the approach bottoms out, no object
+  // memory, no work-surface stop, no quarter turn. The Table II rows keep them (they ablate one
+  // component of our system each); Table I's "paper system" row turns them off.
+  bool fsm_extensions = true;
 };
 Ablation ablation_full();
 Ablation ablation_open_loop();
 Ablation ablation_no_smoothing_deadband();
 Ablation ablation_random_selection();
 Ablation ablation_first_selection();
+// The paper's own system: highest logit, no lock, no latency compensation, no FSM extensions.
+Ablation ablation_paper_system();
 
 inline constexpr const char* kPaperInstruction =
     "Place all the blue objects on the top shelf and the metal things on the bottom two shelves";

@@ -1,7 +1,8 @@
 #pragma once
 // The paper's experiments as lists of episodes, a parallel runner, and their tables.
 //
-//   Table I   3 levels x 3 objects x N trials (paper: N = 10), full system, kGraspLift;
+//   Table I   3 levels x 3 objects x N trials (paper: N = 10), kGraspLift, our full system and
+//             (table1_paper_system) the paper's own system on the same scenes;
 //   Table II  5 configurations x N trials (paper: N = 10) on the medium level (distractors, so
 //             target selection matters), cycling through the level's three objects;
 //   sorting   multi-object multi-region instructions (the paper's future work), N trials each.
@@ -26,6 +27,7 @@ struct SuiteOptions {
   SceneDetectorConfig detector;
   double time_limit_s = 240.0;
   double sort_time_limit_s = 1500.0;
+  bool table1_paper_system = true;  // Table I also runs ablation_paper_system() on the same seeds
 };
 
 // Paper figures, for the tables.
