@@ -8,10 +8,10 @@ build: it needs the model code, transformers and the checkpoint):
     python tools/export_groundingdino.py \
         --config /path/to/GroundingDINO/groundingdino/config/GroundingDINO_SwinT_OGC.py \
         --checkpoint groundingdino_swint_ogc.pth \
-        --out-dir models/gdino [--width 1200 --height 800 --text-length 64]
+        --out-dir models/gdino [--width 1333 --height 800 --text-length 64]
 
 It writes into --out-dir:
-    groundingdino.pt   TorchScript, forward(img, input_ids, attention_mask, position_ids,
+    groundingdino.pt   TorchScript, forward(img, img_mask, input_ids, attention_mask, position_ids,
                        token_type_ids, text_token_mask) -> (logits [1,900,256], boxes [1,900,4])
     vocab.txt          the bert-base-uncased vocabulary the C++ WordPiece tokenizer reads
     gdino.json         the matching "gdino" config block for grasp-host
@@ -31,14 +31,25 @@ PITFALLS this script handles (reported in upstream issues #46, #93, #363 and by 
 ONNX ports, e.g. hpc203/GroundingDINO-onnxrun export_onnx.py):
   * use_checkpoint=False and use_transformer_ckpt=False: torch.utils.checkpoint does not trace.
   * The tokenizer and NestedTensor inside forward() break tracing, so the wrapper takes the
-    six tensors and builds the NestedTensor (all-valid mask) itself.
+    seven tensors and builds the NestedTensor from img and img_mask itself.
   * The custom MultiScaleDeformableAttention CUDA op (groundingdino._C) cannot be serialized;
     it is replaced by the pure-PyTorch grid_sample path on every device. Some revisions import
     groundingdino._C unconditionally: then the extension must be built (pip install -e)
     even though the export does not use it.
-  * Shapes are FIXED: the image is WIDTHxHEIGHT and the text is padded to --text-length tokens.
-    Python ints read from shapes (spatial shapes, level start indices) become constants in
-    the trace, so the C++ side must feed exactly these sizes (gdino.json carries them).
+  * Shapes are FIXED: a trace bakes the feature-map sizes (spatial shapes, level start indices)
+    in as constants, so one model takes one image shape and one text length L. Upstream's
+    load_image resizes every frame keeping its aspect (RandomResize([800], max_size=1333):
+    short side 800, long side <= 1333), so frame shapes vary. The export therefore takes a
+    fixed WIDTHxHEIGHT CANVAS (default 1333x800: it holds every landscape frame at upstream's
+    size; 1333x1333 holds portrait frames too) plus its mask, exactly as upstream pads a batch
+    (util/misc.py nested_tensor_from_tensor_list): the frame at the top-left, zeros elsewhere,
+    img_mask true on the padding. The mask reaches the backbone's feature masks, the sine
+    position embedding and the deformable attention's valid ratios, so the padding does not
+    change what the weights see of the frame and the boxes come out normalized to the frame.
+    grasp-host resizes and pads as upstream (host/perception/include/grasp/perception/
+    gdino_image.hpp); gdino.json carries the canvas and the text length. The eager-vs-traced
+    check below runs a second image with a DIFFERENT frame extent in the mask, so a mask baked
+    into the trace would be caught.
   * Trace on the device you will run on (--device cuda for a CUDA libtorch): tensors created
     inside forward get the tracing device baked in.
 """
@@ -56,8 +67,8 @@ def parse_args():
     ap.add_argument("--config", required=True, help="GroundingDINO config .py (e.g. GroundingDINO_SwinT_OGC.py)")
     ap.add_argument("--checkpoint", required=True, help="weights .pth (e.g. groundingdino_swint_ogc.pth)")
     ap.add_argument("--out-dir", required=True)
-    ap.add_argument("--width", type=int, default=1200, help="model input width (C++ gdino.input_width)")
-    ap.add_argument("--height", type=int, default=800, help="model input height (C++ gdino.input_height)")
+    ap.add_argument("--width", type=int, default=1333, help="canvas width (C++ gdino.input_width)")
+    ap.add_argument("--height", type=int, default=800, help="canvas height (C++ gdino.input_height)")
     ap.add_argument("--text-length", type=int, default=64,
                     help="fixed token count L, <= 256 (C++ gdino.text_length); captions are padded to it")
     ap.add_argument("--device", default="cpu", help="cpu or cuda: trace on the device you will run on")
@@ -103,7 +114,7 @@ class ExportWrapper(torch.nn.Module):
         super().__init__()
         self.m = model
 
-    def forward(self, img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask):
+    def forward(self, img, img_mask, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask):
         from groundingdino.util.misc import NestedTensor, inverse_sigmoid
         import torch.nn.functional as F
 
@@ -119,9 +130,8 @@ class ExportWrapper(torch.nn.Module):
             "position_ids": position_ids,
             "text_self_attention_masks": text_token_mask,
         }
-        # Image: one unpadded image, so the NestedTensor mask is all False (all valid).
-        mask = torch.zeros((img.shape[0], img.shape[2], img.shape[3]), dtype=torch.bool, device=img.device)
-        samples = NestedTensor(img, mask)
+        # Image: the frame on the fixed canvas, img_mask true on the padding (upstream's NestedTensor).
+        samples = NestedTensor(img, img_mask)
         features, poss = m.backbone(samples)
         srcs, masks = [], []
         for lvl, feat in enumerate(features):
@@ -146,8 +156,10 @@ class ExportWrapper(torch.nn.Module):
 
 
 def example_text(tokenizer, caption, length):
-    """The six text tensors, built the way grasp's C++ builds them (and checked against
-    upstream's own mask builder)."""
+    """The five text tensors, built with upstream's own tokenizer and mask builder. grasp's C++
+    builds the same masks and position ids from the same token ids: perception_gdino_upstream_test
+    compares them with a verbatim copy of this mask builder (tests/unit/host/perception/
+    upstream_gdino_check.py). The token ids themselves are not compared there (no transformers)."""
     from groundingdino.models.GroundingDINO.bertwarper import generate_masks_with_special_tokens_and_transfer_map
 
     tok = tokenizer([caption], padding="max_length", max_length=length, truncation=False, return_tensors="pt")
@@ -174,17 +186,27 @@ def main():
     input_ids, attn, pos, types, tmask = [t.to(device) for t in example_text(model.tokenizer, a.caption, a.text_length)]
     mean = torch.tensor([0.485, 0.456, 0.406], device=device).view(1, 3, 1, 1)
     std = torch.tensor([0.229, 0.224, 0.225], device=device).view(1, 3, 1, 1)
-    img = ((torch.rand(1, 3, a.height, a.width, device=device) - mean) / std).float()
-    inputs = (img, input_ids, attn, pos, types, tmask)
+    def on_canvas(frame_w, frame_h):
+        """A random frame_w x frame_h frame at the canvas's top-left, zeros and mask elsewhere."""
+        img = torch.zeros(1, 3, a.height, a.width, device=device)
+        img[:, :, :frame_h, :frame_w] = (torch.rand(1, 3, frame_h, frame_w, device=device) - mean) / std
+        mask = torch.ones(1, a.height, a.width, dtype=torch.bool, device=device)
+        mask[:, :frame_h, :frame_w] = False
+        return img.float(), mask
+
+    # A 4:3 frame at upstream's size (1066x800 on the default canvas) for the trace.
+    frame_h = min(a.height, 800)
+    img, img_mask = on_canvas(min(a.width, frame_h * 4 // 3), frame_h)
+    inputs = (img, img_mask, input_ids, attn, pos, types, tmask)
 
     with torch.no_grad():
         eager_logits, eager_boxes = wrapper(*inputs)
         traced = torch.jit.trace(wrapper, inputs, check_trace=False)
-        # Check on a different image with the same shapes: constants baked from the first
-        # image would show up here.
-        img2 = ((torch.rand_like(img) - mean) / std).float()
-        e_l, e_b = wrapper(img2, *inputs[1:])
-        t_l, t_b = traced(img2, *inputs[1:])
+        # Check on a different image with another frame extent (16:9): constants baked from the
+        # first image or its mask would show up here.
+        img2, mask2 = on_canvas(a.width, min(a.height, a.width * 9 // 16))
+        e_l, e_b = wrapper(img2, mask2, *inputs[2:])
+        t_l, t_b = traced(img2, mask2, *inputs[2:])
     finite = torch.isfinite(e_l)
     err_l = (e_l[finite] - t_l[finite]).abs().max().item()
     err_b = (e_b - t_b).abs().max().item()
@@ -206,7 +228,8 @@ def main():
         shutil.copy(src, vocab_path)
     with open(os.path.join(a.out_dir, "gdino.json"), "w") as f:
         json.dump({"gdino": {"model": model_path, "vocab": vocab_path, "device": a.device,
-                             "input_width": a.width, "input_height": a.height, "text_length": a.text_length,
+                             "input_width": a.width, "input_height": a.height,
+                             "resize_short_side": 800, "resize_max_side": 1333, "text_length": a.text_length,
                              "box_threshold": 0.35, "text_threshold": 0.25}}, f, indent=2)
     print(f"wrote {model_path}, {vocab_path} and gdino.json")
 

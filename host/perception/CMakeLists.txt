@@ -8,6 +8,7 @@ add_library(grasp_perception
   src/detector.cpp
   src/embedded_detector.cpp
   src/gdino_config.cpp
+  src/gdino_image.cpp
   src/gdino_text.cpp
   src/scene_state.cpp
   src/similarity.cpp

@@ -15,7 +15,7 @@ void BM_GdinoPrePostVsForward(benchmark::State& state) {
   gp::GdinoConfig cfg;
   cfg.model = std::string(GRASP_TINY_GDINO_DIR) + "/tiny_gdino.pt";
   cfg.vocab = std::string(GRASP_TINY_GDINO_DIR) + "/vocab.txt";
-  cfg.input_width = 1200;  // the real export's size
+  cfg.input_width = 1333;  // the default export canvas (a 640x480 frame fills 1066x800 of it)
   cfg.input_height = 800;
   auto det = gp::GdinoDetector::create(cfg);
   if (!det) {

@@ -7,14 +7,12 @@
 
 #include <array>
 #include <chrono>
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 
 namespace grasp::perception {
 namespace {
 
-constexpr std::array<const char*, 6> kInputNames = {"img",          "input_ids",      "attention_mask",
-                                                    "position_ids", "token_type_ids", "text_token_mask"};
+constexpr std::array<const char*, 7> kInputNames = {
+    "img", "img_mask", "input_ids", "attention_mask", "position_ids", "token_type_ids", "text_token_mask"};
 
 double us_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
@@ -28,8 +26,7 @@ struct GdinoDetector::Impl {
   torch::jit::script::Module module;
   torch::Device device{torch::kCPU};
   EncodedCaption caption;
-  cv::Mat resized;
-  std::vector<float> img_chw;
+  GdinoImageInput image_input;
   std::vector<float> logits, boxes;
   std::size_t logit_stride = 0;
 
@@ -45,8 +42,9 @@ struct GdinoDetector::Impl {
     auto i64 = torch::TensorOptions().dtype(torch::kInt64);
     auto u8 = torch::TensorOptions().dtype(torch::kUInt8);
     std::vector<torch::jit::IValue> in;
-    in.reserve(6);
-    in.emplace_back(torch::from_blob(img_chw.data(), {1, 3, H, W}, torch::kFloat32).to(device));
+    in.reserve(kInputNames.size());
+    in.emplace_back(torch::from_blob(image_input.chw.data(), {1, 3, H, W}, torch::kFloat32).to(device));
+    in.emplace_back(torch::from_blob(image_input.mask.data(), {1, H, W}, u8).to(torch::kBool).to(device));
     in.emplace_back(torch::from_blob(caption.input_ids.data(), {1, L}, i64).to(device));
     in.emplace_back(torch::from_blob(caption.attention_mask.data(), {1, L}, u8).to(torch::kBool).to(device));
     in.emplace_back(torch::from_blob(caption.position_ids.data(), {1, L}, i64).to(device));
@@ -100,43 +98,6 @@ struct GdinoDetector::Impl {
     s += ']';
     return s;
   }
-
-  // RGB8 -> resized float CHW with ImageNet mean/std.
-  void preprocess(const image::RgbImage& image) {
-    const int W = config.input_width;
-    const int H = config.input_height;
-    const cv::Mat src(static_cast<int>(image.height), static_cast<int>(image.width), CV_8UC3,
-                      const_cast<std::uint8_t*>(image.pixels.data()));
-    // Never alias `resized` to the caller's pixels: a later resize into a same-sized header
-    // would write into memory the caller has since freed.
-    const cv::Mat* in = &src;
-    if (static_cast<int>(image.width) != W || static_cast<int>(image.height) != H) {
-      cv::resize(src, resized, {W, H}, 0, 0, cv::INTER_LINEAR);
-      in = &resized;
-    }
-    static constexpr float kMean[3] = {0.485F, 0.456F, 0.406F};
-    static constexpr float kStd[3] = {0.229F, 0.224F, 0.225F};
-    const std::size_t plane = static_cast<std::size_t>(W) * H;
-    img_chw.resize(plane * 3);
-    float scale[3], offset[3];
-    for (int c = 0; c < 3; ++c) {
-      scale[c] = 1.0F / (255.0F * kStd[c]);
-      offset[c] = -kMean[c] / kStd[c];
-    }
-    float* r = img_chw.data();
-    float* g = r + plane;
-    float* b = g + plane;
-    for (int y = 0; y < H; ++y) {
-      const std::uint8_t* px = in->ptr<std::uint8_t>(y);
-      const std::size_t row = static_cast<std::size_t>(y) * W;
-      for (int x = 0; x < W; ++x) {
-        const std::uint8_t* p = px + 3 * static_cast<std::ptrdiff_t>(x);
-        r[row + x] = p[0] * scale[0] + offset[0];
-        g[row + x] = p[1] * scale[1] + offset[1];
-        b[row + x] = p[2] * scale[2] + offset[2];
-      }
-    }
-  }
 };
 
 GdinoDetector::GdinoDetector(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -145,11 +106,16 @@ GdinoDetector::~GdinoDetector() = default;
 Result<std::unique_ptr<GdinoDetector>> GdinoDetector::create(const GdinoConfig& config) {
   if (config.input_width < 32 || config.input_height < 32)
     return make_error(ErrorCode::kInvalidArgument, "gdino.input_width/input_height: must be >= 32");
-  auto tok = WordPieceTokenizer::from_file(config.vocab);
-  if (!tok) return tok.error();
+  if (config.resize_short_side < 16 || config.resize_max_side < config.resize_short_side)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "gdino.resize_short_side/resize_max_side: need 16 <= short side <= max side");
+  // The model first: a missing model is the error to report, not the vocab that was looked for
+  // next to it.
   std::error_code ec;
   if (!std::filesystem::is_regular_file(config.model, ec))
     return make_error(ErrorCode::kNotFound, "GroundingDINO model " + config.model.string() + ": no such file");
+  auto tok = WordPieceTokenizer::from_file(config.vocab);
+  if (!tok) return tok.error();
   auto impl = std::make_unique<Impl>(config, std::move(tok).value());
   if (config.device == "cpu") {
     impl->device = torch::Device(torch::kCPU);
@@ -187,13 +153,16 @@ Result<std::unique_ptr<GdinoDetector>> GdinoDetector::create(const GdinoConfig& 
     return make_error(
         ErrorCode::kUnsupported,
         impl->where() + ": wrong signature: forward takes (" + got +
-            "); expected (img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)");
+            "); expected (img, img_mask, input_ids, attention_mask, position_ids, token_type_ids, "
+            "text_token_mask): an export from before the padded canvas? re-run tools/export_groundingdino.py");
   if (config.dry_run_on_load) {
     const std::vector<std::string> probe = {"object"};
     CaptionOptions copt;
     copt.pad_to = config.text_length;
     if (auto st = encode_caption_into(impl->tokenizer, probe, copt, impl->caption); !st) return st.error();
-    impl->img_chw.assign(static_cast<std::size_t>(config.input_width) * config.input_height * 3, 0.0F);
+    const std::size_t plane = static_cast<std::size_t>(config.input_width) * config.input_height;
+    impl->image_input.chw.assign(plane * 3, 0.0F);
+    impl->image_input.mask.assign(plane, 0);
     if (auto st = impl->forward(); !st) return st.error();
   }
   return std::unique_ptr<GdinoDetector>(new GdinoDetector(std::move(impl)));
@@ -207,7 +176,11 @@ Result<std::vector<Detection>> GdinoDetector::detect(const image::RgbImage& imag
   CaptionOptions copt;
   copt.pad_to = m.config.text_length;
   if (auto st = encode_caption_into(m.tokenizer, queries, copt, m.caption); !st) return st.error();
-  m.preprocess(image);
+  const auto layout = gdino_input_layout({static_cast<int>(image.width), static_cast<int>(image.height)},
+                                         {m.config.input_width, m.config.input_height}, m.config.resize_short_side,
+                                         m.config.resize_max_side);
+  if (!layout) return layout.error();
+  if (auto st = gdino_fill_input(image, *layout, m.image_input); !st) return st.error();
   timings_.preprocess_us = us_since(t0);
   const auto t1 = std::chrono::steady_clock::now();
   if (auto st = m.forward(); !st) return st.error();

@@ -3,7 +3,7 @@ include(GraspOpenCV)
 
 grasp_add_test(perception_test
   SOURCES similarity_test.cpp tokenizer_test.cpp gdino_text_test.cpp gdino_config_test.cpp
-          scene_state_test.cpp embedded_detector_test.cpp
+          scene_state_test.cpp embedded_detector_test.cpp gdino_image_test.cpp
   LIBS grasp::perception grasp::opencv)
 target_include_directories(perception_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -29,6 +29,21 @@ if(TARGET grasp_gdino)
   else()
     message(WARNING "${GRASP_SYSTEM_PYTHON} cannot import torch: perception_gdino_test is not built")
   endif()
+endif()
+
+# The C++ text masks and resize against verbatim copies of upstream GroundingDINO's own functions,
+# run with Debian's python3-torch (needs no libtorch on the C++ side).
+set(GRASP_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with torch, for the tiny test model")
+execute_process(COMMAND ${GRASP_SYSTEM_PYTHON} -c "import torch"
+                RESULT_VARIABLE _py_torch_upstream OUTPUT_QUIET ERROR_QUIET)
+if(_py_torch_upstream EQUAL 0)
+  grasp_add_test(perception_gdino_upstream_test SOURCES gdino_upstream_test.cpp LIBS grasp::perception)
+  target_include_directories(perception_gdino_upstream_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(perception_gdino_upstream_test PRIVATE
+    GRASP_SYSTEM_PYTHON="${GRASP_SYSTEM_PYTHON}"
+    GRASP_UPSTREAM_CHECK="${CMAKE_CURRENT_SOURCE_DIR}/upstream_gdino_check.py")
+else()
+  message(WARNING "${GRASP_SYSTEM_PYTHON} cannot import torch: perception_gdino_upstream_test is not built")
 endif()
 
 # The embedded detector on the simulator's renders, when firmware/sim is in the build.

@@ -25,12 +25,28 @@ TEST(GdinoConfig, ParsesAndValidatesKeys) {
   EXPECT_EQ(c->vocab, "v.txt");
 }
 
+TEST(GdinoConfig, DefaultsAreUpstreamsResizeOnALandscapeCanvas) {
+  auto c = gdino_config_from_json(nlohmann::json::parse(R"({"model":"m.pt","vocab":"v.txt"})"));
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->resize_short_side, 800);
+  EXPECT_EQ(c->resize_max_side, 1333);
+  EXPECT_EQ(c->input_width, 1333);
+  EXPECT_EQ(c->input_height, 800);
+  auto d = gdino_config_from_json(nlohmann::json::parse(
+      R"({"model":"m.pt","vocab":"v.txt","input_width":1066,"resize_short_side":600,"resize_max_side":1000})"));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->input_width, 1066);
+  EXPECT_EQ(d->resize_short_side, 600);
+  EXPECT_EQ(d->resize_max_side, 1000);
+}
+
 TEST(GdinoConfig, RejectionsNameTheKey) {
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","box_threshold":2})"),
             "gdino.box_threshold: must be in [0, 1], got 2");
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","devcie":"cpu"})"),
-            "gdino.devcie: unknown key (allowed: model, vocab, device, input_width, input_height, text_length, "
-            "box_threshold, text_threshold, nms_iou, max_detections, dry_run_on_load)");
+            "gdino.devcie: unknown key (allowed: model, vocab, device, input_width, input_height, "
+            "resize_short_side, resize_max_side, text_length, box_threshold, text_threshold, nms_iou, "
+            "max_detections, dry_run_on_load)");
   EXPECT_EQ(error_of(R"({"vocab":"v.txt"})"), "gdino.model: required");
   EXPECT_EQ(error_of(R"({"model":"","vocab":"v.txt"})"), "gdino.model: must not be empty");
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","device":"tpu"})"),

@@ -18,8 +18,12 @@ GdinoConfig tiny_config() {
   GdinoConfig c;
   c.model = kDir / "tiny_gdino.pt";
   c.vocab = kDir / "vocab.txt";
-  c.input_width = 64;
+  // A small canvas and resize rule of the same kind as upstream's (short side 800, long side
+  // <= 1333, canvas 1333x800): short side 48, long side <= 80, canvas 80x48.
+  c.input_width = 80;
   c.input_height = 48;
+  c.resize_short_side = 48;
+  c.resize_max_side = 80;
   return c;
 }
 
@@ -81,15 +85,33 @@ TEST_F(Gdino, PhrasesMapToTheirQueriesWithPerPhrasePositionIds) {
   }
 }
 
-TEST_F(Gdino, ImageIsResizedToTheConfiguredSizeAndNormalizedAsRgb) {
+// The tiny model reports the unpadded region of img_mask as cy = vh / (vh + vw), and raises when
+// a padded pixel is not zero or the frame is not at the canvas's top-left.
+TEST_F(Gdino, ImageIsResizedKeepingItsAspectIntoThePaddedCanvasAndNormalizedAsRgb) {
   const std::vector<std::string> q = {"bright ball"};
   auto r = det_->detect(solid(640, 480, 255, 10, 128), q);
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_FALSE(r->empty());
   const Box& b = (*r)[0].box;
-  EXPECT_NEAR(b.cy, 48.0 / (48.0 + 64.0), 1e-6);                   // H / (H + W) of the model input
+  EXPECT_NEAR(b.cy, 48.0 / (48.0 + 64.0), 1e-6);                   // 640x480 -> 64x48 of the 80x48 canvas
   EXPECT_NEAR(b.h, sigmoid((255 / 255.0 - 0.485) / 0.229), 1e-5);  // R channel, ImageNet mean/std
   EXPECT_NEAR(b.w, sigmoid((128 / 255.0 - 0.406) / 0.225), 1e-5);  // B channel
+}
+
+TEST_F(Gdino, AWideFrameIsLimitedByTheLongSide) {
+  const std::vector<std::string> q = {"bright ball"};
+  auto r = det_->detect(solid(96, 48, 0, 0, 0), q);  // 2:1: short side int(round(80 * 48 / 96)) = 40
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_FALSE(r->empty());
+  EXPECT_NEAR((*r)[0].box.cy, 40.0 / (40.0 + 80.0), 1e-6);  // 80x40
+}
+
+TEST_F(Gdino, APortraitFrameOnALandscapeCanvasIsShrunkToFit) {
+  const std::vector<std::string> q = {"bright ball"};
+  auto r = det_->detect(solid(48, 64, 0, 0, 0), q);  // upstream: 48x64, taller than the canvas
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_FALSE(r->empty());
+  EXPECT_NEAR((*r)[0].box.cy, 48.0 / (48.0 + 36.0), 1e-6);  // 36x48
 }
 
 TEST_F(Gdino, PhrasesBelowTextThresholdAreDroppedEvenWhenTheBoxIsKept) {
@@ -157,6 +179,17 @@ TEST(GdinoLoad, MissingModelFileIsNamed) {
   EXPECT_NE(d.error().message.find("no_such_model.pt"), std::string::npos);
 }
 
+TEST(GdinoLoad, MissingModelIsReportedRatherThanTheVocabLookedForBesideIt) {
+  auto cfg = tiny_config();
+  cfg.model = "/missing.pt";
+  cfg.vocab = "/vocab.txt";  // where grasp-host looks by default: next to the model
+  auto d = GdinoDetector::create(cfg);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.error().code, ErrorCode::kNotFound);
+  EXPECT_NE(d.error().message.find("/missing.pt"), std::string::npos) << d.error().message;
+  EXPECT_EQ(d.error().message.find("vocab"), std::string::npos) << d.error().message;
+}
+
 TEST(GdinoLoad, CorruptModelFileIsNamed) {
   const auto path = std::filesystem::temp_directory_path() / "grasp_corrupt_model.pt";
   {
@@ -178,7 +211,7 @@ TEST(GdinoLoad, MissingInputIsAWrongSignature) {
   auto d = GdinoDetector::create(cfg);
   ASSERT_FALSE(d.ok());
   EXPECT_NE(d.error().message.find("wrong signature"), std::string::npos);
-  EXPECT_NE(d.error().message.find("text_token_mask"), std::string::npos);
+  EXPECT_NE(d.error().message.find("img_mask"), std::string::npos);
 }
 
 TEST(GdinoLoad, WrongOutputShapeIsCaughtByTheDryRun) {

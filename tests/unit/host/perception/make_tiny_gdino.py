@@ -5,18 +5,21 @@ Run by the test build with Debian's /usr/bin/python3 (python3-torch):
     /usr/bin/python3 make_tiny_gdino.py --out-dir DIR
 
 The model has exactly the exported GroundingDINO signature
-    forward(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+    forward(img, img_mask, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
       -> (logits [1,900,256], boxes [1,900,4])
 and its outputs are a deterministic function of its inputs, so the C++ side can be checked
 exactly (tokenization, masks, position ids, thresholds, label mapping, image normalization):
   * query slot k < L "looks at" token k. Its logit for token t is level[input_ids[t]] when
     text_token_mask[k, t] and attention_mask[t], else -20. level[] is a per-token table (see
     LEVELS): a wrong mask, wrong ids or unmasked padding change which tokens light up.
-  * box of slot k: cx = 0.05 + 0.1 * position_ids[k]   (position ids must restart per phrase)
-                   cy = H / (H + W) + 0.3 * token_type_ids[k]   (image size; type ids zero)
+  * box of slot k: cx = 0.05 + 0.1 * position_ids[k] + 0.3 * token_type_ids[k]
+                        (position ids must restart per phrase; type ids zero)
+                   cy = vh / (vh + vw)   (vh x vw: the unpadded region of img_mask, i.e. the
+                        resized frame; the canvas is img's H x W)
                    w  = sigmoid(img[0, 2, 0, 0])   (blue of the top-left pixel, normalized)
                    h  = sigmoid(img[0, 0, 0, 0])   (red of the top-left pixel, normalized)
-  * it raises on wrong dtypes or ranks, like a traced model would fail on them.
+  * it raises on wrong dtypes or ranks, like a traced model would fail on them, and when a
+    padded pixel (img_mask true) of img is not zero, or the frame is not at the top-left.
 Also written: models with a wrong signature and a vocab without [CLS].
 """
 import argparse
@@ -70,10 +73,17 @@ def level_table(lines):
     return lv
 
 
-def check_inputs(img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
+def check_inputs(img: torch.Tensor, img_mask: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
                  position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
     if img.dtype != torch.float32 or img.dim() != 4 or img.size(0) != 1 or img.size(1) != 3:
         raise RuntimeError("img must be float32 [1,3,H,W]")
+    if img_mask.dtype != torch.bool or img_mask.dim() != 3 or img_mask.size(0) != 1 or \
+            img_mask.size(1) != img.size(2) or img_mask.size(2) != img.size(3):
+        raise RuntimeError("img_mask must be bool [1,H,W]")
+    if bool((img[0].abs().sum(0) * img_mask[0].to(torch.float32)).sum() > 0.0):
+        raise RuntimeError("padded pixels of img must be zero")
+    if bool(img_mask[0, 0, 0]):
+        raise RuntimeError("the frame must start at the canvas's top-left")
     if input_ids.dtype != torch.int64 or position_ids.dtype != torch.int64 or token_type_ids.dtype != torch.int64:
         raise RuntimeError("input_ids, position_ids, token_type_ids must be int64")
     if attention_mask.dtype != torch.bool or text_token_mask.dtype != torch.bool:
@@ -92,9 +102,10 @@ class TinyGdino(torch.nn.Module):
         super().__init__()
         self.register_buffer("level", level)
 
-    def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
-                position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
-        check_inputs(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+    def forward(self, img: torch.Tensor, img_mask: torch.Tensor, input_ids: torch.Tensor,
+                attention_mask: torch.Tensor, position_ids: torch.Tensor, token_type_ids: torch.Tensor,
+                text_token_mask: torch.Tensor):
+        check_inputs(img, img_mask, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
         L = input_ids.size(1)
         lev = self.level[input_ids[0]]                                    # [L]
         visible = text_token_mask[0] & attention_mask[0].unsqueeze(0)      # [k, t]
@@ -102,25 +113,29 @@ class TinyGdino(torch.nn.Module):
         raw = torch.where(attention_mask[0].unsqueeze(1), raw, torch.full([L, L], -20.0))  # padded slots
         logits = torch.full([1, 900, 256], -20.0)
         logits[0, :L, :L] = raw
-        H = float(img.size(2))
-        W = float(img.size(3))
+        valid = ~img_mask[0]
+        vh = valid.any(1).to(torch.float32).sum()
+        vw = valid.any(0).to(torch.float32).sum()
         boxes = torch.zeros([1, 900, 4])
-        boxes[0, :L, 0] = 0.05 + 0.1 * position_ids[0].to(torch.float32)
-        boxes[0, :L, 1] = H / (H + W) + 0.3 * token_type_ids[0].to(torch.float32)
+        boxes[0, :L, 0] = 0.05 + 0.1 * position_ids[0].to(torch.float32) + 0.3 * token_type_ids[0].to(torch.float32)
+        boxes[0, :L, 1] = vh / (vh + vw)
         boxes[0, :L, 2] = torch.sigmoid(img[0, 2, 0, 0])
         boxes[0, :L, 3] = torch.sigmoid(img[0, 0, 0, 0])
         return logits, boxes
 
 
 class MissingInput(torch.nn.Module):
+    """The export before the padded canvas: no img_mask."""
+
     def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
-                position_ids: torch.Tensor, token_type_ids: torch.Tensor):
+                position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
         return torch.zeros([1, 900, 256]), torch.zeros([1, 900, 4])
 
 
 class WrongOutputs(torch.nn.Module):
-    def forward(self, img: torch.Tensor, input_ids: torch.Tensor, attention_mask: torch.Tensor,
-                position_ids: torch.Tensor, token_type_ids: torch.Tensor, text_token_mask: torch.Tensor):
+    def forward(self, img: torch.Tensor, img_mask: torch.Tensor, input_ids: torch.Tensor,
+                attention_mask: torch.Tensor, position_ids: torch.Tensor, token_type_ids: torch.Tensor,
+                text_token_mask: torch.Tensor):
         return torch.zeros([1, 900, 256]), torch.zeros([1, 900, 3])
 
 

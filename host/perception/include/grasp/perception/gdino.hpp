@@ -3,8 +3,12 @@
 // so the rest of the host builds without Torch; this header has no Torch types.
 //
 // The model file is a TorchScript export (tools/export_groundingdino.py) whose forward is
-//   forward(img, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
-//     img             [1,3,H,W] float32, RGB, ImageNet mean/std, H x W from config
+//   forward(img, img_mask, input_ids, attention_mask, position_ids, token_type_ids, text_token_mask)
+//     img             [1,3,H,W] float32, RGB, ImageNet mean/std: the frame resized as upstream
+//                     (short side 800, long side <= 1333, aspect kept) at the top-left of the
+//                     fixed H x W canvas (input_height x input_width), zeros elsewhere
+//     img_mask        [1,H,W] bool, true on the canvas's padding (upstream's NestedTensor mask);
+//                     see gdino_image.hpp
 //     input_ids       [1,L] int64     attention_mask  [1,L] bool
 //     position_ids    [1,L] int64     token_type_ids  [1,L] int64 (zeros)
 //     text_token_mask [1,L,L] bool    (see gdino_text.hpp for how they are built)
@@ -20,24 +24,28 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "grasp/perception/detector.hpp"
+#include "grasp/perception/gdino_image.hpp"
 #include "grasp/perception/gdino_text.hpp"
 
 namespace grasp::perception {
 
 struct GdinoConfig {
-  std::filesystem::path model;  // TorchScript file
-  std::filesystem::path vocab;  // bert-base-uncased vocab.txt
-  std::string device = "cpu";   // "cpu" or "cuda" (or "cuda:N")
-  int input_width = 1200;       // img W (the C++ ports' fixed 1200x800)
-  int input_height = 800;       // img H
+  std::filesystem::path model;              // TorchScript file
+  std::filesystem::path vocab;              // bert-base-uncased vocab.txt
+  std::string device = "cpu";               // "cpu" or "cuda" (or "cuda:N")
+  int input_width = 1333;                   // canvas W: the export's fixed img width (holds any landscape frame)
+  int input_height = 800;                   // canvas H
+  int resize_short_side = kGdinoShortSide;  // upstream's RandomResize([800], max_size=1333)
+  int resize_max_side = kGdinoMaxSide;
   std::size_t text_length = 0;  // 0: L = caption tokens; else pad to this fixed L
   PostprocessOptions post;      // thresholds 0.35 / 0.25, NMS off
   bool dry_run_on_load = true;  // one forward at create() to check output shapes
 };
 
 // Parses the "gdino" object of the host config; errors name the key and the allowed range.
-// Keys: model, vocab (strings, required), device, input_width, input_height, text_length,
-// box_threshold, text_threshold, nms_iou, max_detections, dry_run_on_load.
+// Keys: model, vocab (strings, required), device, input_width, input_height, resize_short_side,
+// resize_max_side, text_length, box_threshold, text_threshold, nms_iou, max_detections,
+// dry_run_on_load.
 Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j);
 
 class GdinoDetector final : public Detector {
