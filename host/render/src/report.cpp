@@ -26,11 +26,67 @@ std::vector<LabeledBox> labeled(std::span<const Detection> dets, const GoalState
   return boxes;
 }
 
+constexpr int kCaptionFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr double kCaptionScale = 0.6;
+constexpr int kCaptionMargin = 8;  // px left and right of the text
+constexpr int kCaptionLineH = 24;  // px per line
+constexpr int kCaptionPad = 6;     // px above the first and below the last line
+
+int text_width(const std::string& t) {
+  int baseline = 0;
+  return cv::getTextSize(t, kCaptionFont, kCaptionScale, 1, &baseline).width;
+}
+
+// `text` broken at spaces into lines no wider than `width` px (a word wider than that on its own
+// is cut by characters).
+std::vector<std::string> wrap_caption(const std::string& text, int width) {
+  std::vector<std::string> lines;
+  std::string line;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const std::size_t sp = text.find(' ', i);
+    std::string word = text.substr(i, sp == std::string::npos ? std::string::npos : sp - i);
+    i = sp == std::string::npos ? text.size() : sp + 1;
+    while (!word.empty()) {
+      const std::string tried = line.empty() ? word : line + " " + word;
+      if (text_width(tried) <= width) {
+        line = tried;
+        word.clear();
+      } else if (!line.empty()) {
+        lines.push_back(std::move(line));
+        line.clear();
+      } else {
+        std::size_t n = word.size();
+        while (n > 1 && text_width(word.substr(0, n)) > width) --n;
+        lines.push_back(word.substr(0, n));
+        word.erase(0, n);
+      }
+    }
+  }
+  if (!line.empty()) lines.push_back(std::move(line));
+  return lines;
+}
+
+// The caption in white on a black bar, wrapped to the image's width: over the top of the image,
+// or (bottom) in a bar added below it, so a footer never covers the picture nor runs off its edge.
 void caption_bar(cv::Mat& img, const std::string& text, bool bottom) {
-  if (text.empty()) return;
-  const int y0 = bottom ? img.rows - 30 : 0;
-  cv::rectangle(img, {0, y0}, {img.cols, y0 + 30}, cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(img, text, {8, y0 + 21}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  if (text.empty() || img.empty()) return;
+  const auto lines = wrap_caption(text, std::max(1, img.cols - 2 * kCaptionMargin));
+  const int bar_h = 2 * kCaptionPad + kCaptionLineH * static_cast<int>(lines.size());
+  int y0 = 0;
+  if (bottom) {
+    cv::Mat grown(img.rows + bar_h, img.cols, img.type(), cv::Scalar::all(0));
+    img.copyTo(grown(cv::Rect(0, 0, img.cols, img.rows)));
+    y0 = img.rows;
+    img = grown;
+  } else {
+    cv::rectangle(img, {0, 0}, {img.cols, std::min(img.rows, bar_h)}, cv::Scalar(0, 0, 0), cv::FILLED);
+  }
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const int baseline_y = y0 + kCaptionPad + kCaptionLineH * static_cast<int>(k + 1) - 7;
+    cv::putText(img, lines[k], {kCaptionMargin, baseline_y}, kCaptionFont, kCaptionScale, cv::Scalar(255, 255, 255), 1,
+                cv::LINE_AA);
+  }
 }
 
 }  // namespace

@@ -49,7 +49,11 @@ void TaskRecorder::on_frame(const host_link::FrameRecord& r) noexcept {
     robot_ = r.robot;
     push_bounded(decode_ms_, static_cast<double>(r.reply.timings.decode_us) / 1000.0);
     push_bounded(inference_ms_, static_cast<double>(r.reply.timings.inference_us) / 1000.0);
-    const double t_s = static_cast<double>(now - start_us_) * 1e-6;
+    // Frame times on the robot's clock: in the simulator the host's wall clock runs 10x faster
+    // than the task (a 270 s task in 27 s), and over a real link it adds the link's delays.
+    const auto capture_us = static_cast<std::int64_t>(r.frame.capture_time_us);
+    if (first_capture_us_ < 0) first_capture_us_ = capture_us;
+    const double t_s = static_cast<double>(capture_us - first_capture_us_) * 1e-6;
     auto keep = [&](std::string label) {
       KeptFrame k;
       k.label = std::move(label);
@@ -138,6 +142,9 @@ nlohmann::json TaskRecorder::metrics() const {
   j["effector_frames"] = effector_frames_;
   j["shelf_frames"] = shelf_frames_;
   j["key_frames"] = key_frames_.size();
+  nlohmann::json key_t = nlohmann::json::array();  // the contact sheet's times: the robot's task time
+  for (const auto& k : key_frames_) key_t.push_back(k.t_s);
+  j["key_frames_t_s"] = std::move(key_t);
   j["similarity_final"] = last_similarity_;
   j["similarity_max"] = max_similarity_;
   const auto pr = perception::check_placement(goal_, last_shelf_.detections);

@@ -7,3 +7,4 @@ grasp_add_test(render_codec_test SOURCES mat_codec_test.cpp LIBS grasp::render g
 if(GRASP_OPENCV_HAVE_IMGCODECS)
   target_compile_definitions(render_codec_test PRIVATE GRASP_TEST_IMGCODECS=1)
 endif()
+grasp_add_test(render_report_test SOURCES report_test.cpp LIBS grasp::render)

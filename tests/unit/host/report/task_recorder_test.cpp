@@ -26,9 +26,12 @@ struct Rig {
   std::vector<std::uint8_t> bytes = jpeg();
   const std::string robot = "pi-1";
 
+  std::uint64_t capture_us = 0;  // the robot's clock, advanced by the test
+
   void frame(CameraId cam, std::vector<Detection> dets, double s = 0.0, std::uint32_t task = 3) {
     proto::FrameView v;
     v.camera = cam;
+    v.capture_time_us = capture_us;
     v.width = 64;
     v.height = 48;
     v.jpeg = bytes;
@@ -87,6 +90,22 @@ TEST(TaskRecorder, KeepsTheFirstDetectionAndTheFirstFrameOfEachStateBounded) {
   EXPECT_TRUE(std::filesystem::exists(dir / "goal.png"));
   EXPECT_FALSE(std::filesystem::exists(dir / "final_shelf.png"));  // no shelf frame came
   std::filesystem::remove_all(dir);
+}
+
+TEST(TaskRecorder, KeyFrameTimesAreTheRobotsTaskTimeNotTheHostsClock) {
+  Rig r;
+  r.capture_us = 40'000'000;  // the robot's clock when the task's first frame was captured
+  r.state("SEARCH");
+  r.frame(CameraId::kEffector, {});
+  // The simulator runs ten times faster than the host's clock: 27 s of task in 2.7 s wall.
+  r.now_us = 2'700'000;
+  r.capture_us = 67'000'000;
+  r.state("ALIGN");
+  r.frame(CameraId::kEffector, {kRedOnTop});
+  const auto t = r.rec.metrics()["key_frames_t_s"];
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_DOUBLE_EQ(t[0].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(t[1].get<double>(), 27.0);
 }
 
 TEST(TaskRecorder, MetricsCarryTheLastShelfViewsSimilarityAndPlacementCheck) {

@@ -19,10 +19,11 @@ struct FrameAnnotation {
   const GoalState* goal = nullptr;        // maps labels to group colours; may be null
   bool has_target = false;                // the controller's target: a red cross
   Box target{};
-  std::string caption;  // drawn in a bar at the top
+  std::string caption;  // drawn in a bar at the top, wrapped to the frame's width
 };
 
-// The caption of a report's key frame: "t=12.3s ALIGN (first detection)".
+// The caption of a report's key frame: "t=12.3s ALIGN (first detection)". t_s is the robot's
+// task time (from the frames' capture times), not the host's wall clock.
 std::string key_frame_caption(double t_s, const std::string& state, const std::string& why_kept);
 
 // A copy of `bgr` with the annotation drawn, plus a marker at the image centre (where the
@@ -30,7 +31,8 @@ std::string key_frame_caption(double t_s, const std::string& state, const std::s
 cv::Mat annotate_frame(const cv::Mat& bgr, const FrameAnnotation& annotation);
 
 // The shelf view with the goal regions filled over it, the detections outlined, and `caption`
-// in a bar at the bottom. Errors: an empty image.
+// in a bar added below it (the picture grows by the bar; the caption is wrapped to its width, so
+// it is never cut off). Errors: an empty image.
 Result<cv::Mat> shelf_view_with_goal(const cv::Mat& shelf_bgr, const GoalState& goal,
                                      std::span<const Detection> detections, const std::string& caption);
 

@@ -57,7 +57,7 @@ class TaskRecorder final : public host_link::ServerObserver {
  private:
   struct KeptFrame {
     std::string label;  // why it was kept
-    double t_s = 0.0;   // since the first frame
+    double t_s = 0.0;   // the robot's task time: capture time since the task's first frame
     std::string state;
     std::vector<std::uint8_t> jpeg;
     std::vector<Detection> detections;
@@ -74,6 +74,7 @@ class TaskRecorder final : public host_link::ServerObserver {
 
   std::string robot_;
   std::int64_t start_us_ = -1;
+  std::int64_t first_capture_us_ = -1;  // the robot's clock: capture time of the task's first frame
   std::string state_;
   bool worked_ = false;  // left IDLE at least once
   bool done_ = false;
