@@ -138,5 +138,16 @@ TEST_F(Detect, GdinoWithoutAModelOrWithoutLibtorchIsAUsageError) {
   EXPECT_NE(r.err.find("grasp-host detect: --detector gdino"), std::string::npos) << r.err;
 }
 
+#ifdef GRASP_HAVE_TORCH
+TEST_F(Detect, AMissingGdinoModelIsReportedNotTheVocabBesideIt) {
+  const auto img = write_scene(dir_.path() / "scene.png");
+  const auto r =
+      run_grasp_host({"detect", img.string(), "-q", "red block", "--detector", "gdino", "--model", "/missing.pt"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("GroundingDINO model /missing.pt: no such file"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("vocab"), std::string::npos) << r.err;
+}
+#endif
+
 }  // namespace
 }  // namespace grasp::host
