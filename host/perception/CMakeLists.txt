@@ -7,6 +7,7 @@
 add_library(grasp_perception
   src/detector.cpp
   src/embedded_detector.cpp
+  src/grey_background.cpp
   src/gdino_config.cpp
   src/gdino_image.cpp
   src/gdino_text.cpp
