@@ -11,7 +11,9 @@ configure_file(src/schema_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schema_text.cp
 add_library(grasp_planner
   src/workspace.cpp
   src/lexicon.cpp
+  src/lexicon_words.cpp
   src/rule_parser.cpp
+  src/rule_objects.cpp
   src/rule_places.cpp
   src/rule_lowering.cpp
   src/rule_compiler.cpp

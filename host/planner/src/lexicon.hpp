@@ -1,7 +1,12 @@
 #pragma once
 // The rule compiler's vocabulary: word -> kind (+ canonical form). Internal to planner/.
+// The vocabulary is for the instruction's structure (verbs, places, conjunctions) and for the
+// attributes the embedded detector grounds (colours, materials, shapes, sizes); it is not a
+// closed list of objects. A word it does not know is an open word (Kind::kOpen): part of an
+// object description, passed through to the detector query.
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,6 +30,8 @@ enum class Kind : std::uint8_t {
   kNon,
   kSized,
   kColoured,
+  kDescriptor,  // "shiny", "striped": describes an object but is no detector attribute
+  kOpen,        // not in the vocabulary: an object word the detector is asked about as said
   // structure
   kDet,
   kVerb,
@@ -54,6 +61,11 @@ enum class Kind : std::uint8_t {
   kThan,
   kAs,
   kFollows,
+  kWith,      // "cups with lids", "box of tissues" keep the rest of the description
+  kAdverb,    // "carefully", "away": says how, not what or where; skipped
+  kPronoun,   // "it", "them": names no objects
+  kQuestion,  // "what", "how": a question is not a placement request
+  kNever,     // "don't", "never": a placement the goal state cannot express
   // places
   kShelf,
   kUnit,
@@ -76,22 +88,38 @@ enum class Kind : std::uint8_t {
 };
 
 struct Token {
-  std::string text;  // lowercase surface form
+  std::string text;     // lowercase surface form
+  std::string surface;  // as the query shows it: lowercase, except all-capital words ("T", "USB")
   Kind kind = Kind::kFiller;
   std::string canon;  // canonical word for attributes ("metallic" -> "metal", "cups" -> "cup")
   int value = 0;      // ordinal / number value
   bool plural = false;
 };
 
-struct Tokens {
-  std::vector<Token> tokens;
-  std::vector<std::string> unknown;  // words not in the lexicon, in order, deduplicated
-};
+// Splits on whitespace, hyphens and slashes; ",;:.!?" become tokens, "&" is "and"; "'s" is
+// dropped. Unknown words become kOpen tokens whose canon is their singular ("wraps" -> "wrap"),
+// or kDescriptor when they end like an adjective ("-ed", "-ish", "-ful", ...).
+std::vector<Token> tokenize(std::string_view text, const std::vector<std::string>& extra_categories);
 
-// Splits on whitespace, hyphens and slashes; ",;:.!?" become tokens; "'s" is dropped.
-Tokens tokenize(std::string_view text, const std::vector<std::string>& extra_categories);
+// The singular of an English noun by its ending ("batteries" -> "battery", "boxes" -> "box",
+// "cups" -> "cup"); words that do not look plural are returned as they are.
+std::string singular(const std::string& word);
+// Whether a word looks plural by its ending ("cups", not "glass", "bus", "T").
+bool looks_plural(const std::string& word);
 
 // Canonical words of one kind, for documentation and prompts.
 std::vector<std::string> words_of(Kind kind);
+
+// The word table (lexicon_words.cpp).
+struct Entry {
+  Kind kind;
+  const char* canon;  // nullptr: the word itself
+  int value;
+};
+struct Word {
+  const char* word;
+  Entry entry;
+};
+std::span<const Word> word_table();
 
 }  // namespace grasp::planner::lex

@@ -1,7 +1,7 @@
 #pragma once
 // The rule parser's recursive descent over lexicon tokens (grammar in rule_parser.hpp).
-// Internal to planner/. The rules live in two files: rule_parser.cpp (instruction, clauses,
-// object phrases) and rule_places.cpp (destinations and shelf references).
+// Internal to planner/. The rules live in three files: rule_parser.cpp (instruction, clauses),
+// rule_objects.cpp (object phrases) and rule_places.cpp (destinations and shelf references).
 //
 // Backtracking: a rule that fails restores i_ and returns false / nullopt. far_ is the
 // furthest token any rule consumed, so "did not understand" can quote the word it stuck on.
@@ -43,7 +43,7 @@ class Grammar {
   // ---- token access ----
   bool at_end() const { return i_ >= t_.size(); }
   const Token& peek(std::size_t k = 0) const {
-    static const Token kEnd{"", Kind::kStop, "", 0, false};
+    static const Token kEnd{"", "", Kind::kStop, "", 0, false};
     return i_ + k < t_.size() ? t_[i_ + k] : kEnd;
   }
   bool is(Kind k, std::size_t ahead = 0) const { return i_ + ahead < t_.size() && t_[i_ + ahead].kind == k; }
@@ -78,18 +78,28 @@ class Grammar {
     if (!error_) error_ = make_error(ErrorCode::kInvalidArgument, std::move(message));
   }
 
-  // ---- instruction, clauses, objects (rule_parser.cpp) ----
+  // ---- instruction, clauses (rule_parser.cpp) ----
   void skip_separators();
   void skip_lead();
   bool clause(Clause& c, std::optional<ObjectPhrase>& header);
+  bool verb_clause(Clause& c, std::optional<ObjectPhrase>& header);
+  bool objects_without_place(const std::vector<ObjectPhrase>& objects);
+  bool no_object(std::size_t verb_end);
   bool header_tail();
   void fillers();
+  std::size_t clause_end() const;
+
+  // ---- object phrases (rule_objects.cpp) ----
   bool targets(std::vector<ObjectPhrase>& out);
   bool exclusions(std::vector<ObjectPhrase>& out);
   bool modifiers(std::vector<Modifier>& mods, std::vector<Modifier>& neg);
+  bool describing_words(ObjectPhrase& np);
+  void noun_tail(ObjectPhrase& np);
+  bool counted_objects();
   std::optional<ObjectPhrase> noun_phrase();
   std::optional<ObjectPhrase> noun_phrase_words();
   void post_modifiers(ObjectPhrase& np);
+  bool that_are_words(std::vector<Modifier>& mods, std::vector<Modifier>& neg);
 
   // ---- destinations (rule_places.cpp) ----
   bool place_list(std::vector<Destination>& out);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -142,6 +143,8 @@ struct Phrase {
 
 int modifier_rank(ModifierKind k) {
   switch (k) {
+    case ModifierKind::kDescriptor:
+      return -1;
     case ModifierKind::kSize:
       return 0;
     case ModifierKind::kShape:
@@ -158,27 +161,66 @@ void add_unique(std::vector<std::string>& v, const std::string& w) {
   if (std::find(v.begin(), v.end(), w) == v.end()) v.push_back(w);
 }
 
-std::vector<std::string>& attribute_list(Attributes& a, ModifierKind k) {
+// The attribute list a modifier's canonical word goes to; none for a descriptor.
+std::vector<std::string>* attribute_list(Attributes& a, ModifierKind k) {
   switch (k) {
     case ModifierKind::kSize:
-      return a.sizes;
+      return &a.sizes;
     case ModifierKind::kShape:
-      return a.shapes;
+      return &a.shapes;
     case ModifierKind::kColour:
-      return a.colours;
+      return &a.colours;
     case ModifierKind::kMaterial:
+      return &a.materials;
+    case ModifierKind::kDescriptor:
       break;
   }
-  return a.materials;
+  return nullptr;
+}
+
+// The words before the noun: those said before it in their order ("brown rectangular"), then
+// each modifier said after it or borrowed, put before the first said modifier of a later kind
+// ("red plastic cups that are small" -> "small red plastic").
+std::string describe(const std::vector<DescribingWord>& words, const std::vector<Modifier>& mods) {
+  struct Slot {
+    std::string surface;
+    int rank;  // INT_MAX: not a modifier
+  };
+  std::vector<Slot> slots;
+  std::size_t next = 0;
+  for (const auto& w : words) {
+    if (!w.modifier) {
+      slots.push_back(Slot{w.surface, std::numeric_limits<int>::max()});
+    } else if (next < mods.size()) {
+      slots.push_back(Slot{mods[next].surface, modifier_rank(mods[next].kind)});
+      ++next;
+    }
+  }
+  std::vector<Modifier> later(mods.begin() + static_cast<std::ptrdiff_t>(next), mods.end());
+  std::stable_sort(later.begin(), later.end(),
+                   [](const Modifier& a, const Modifier& b) { return modifier_rank(a.kind) < modifier_rank(b.kind); });
+  for (const auto& m : later) {
+    const int rank = modifier_rank(m.kind);
+    auto at = std::find_if(slots.begin(), slots.end(),
+                           [&](const Slot& s) { return s.rank != std::numeric_limits<int>::max() && s.rank > rank; });
+    slots.insert(at, Slot{m.surface, rank});
+  }
+  std::string out;
+  for (const auto& s : slots) out += s.surface + " ";
+  return out;
 }
 
 // A noun-less phrase borrows the donor's noun and its modifiers of kinds the phrase lacks.
+// The query keeps the words as said ("shiny metal spoon", "black and yellow screwdriver",
+// "brown rectangular prism").
 Phrase make_phrase(std::vector<Modifier> mods, const ObjectPhrase& np, const ObjectPhrase* donor) {
   std::string noun = np.noun;
   std::string category = np.category;
+  std::string tail = np.tail;
   if (noun.empty() && donor) {
     noun = donor->noun;
     category = donor->category;
+    if (tail.empty()) tail = donor->tail;
     for (const auto& m : donor->modifiers) {
       const bool kind_present =
           std::any_of(mods.begin(), mods.end(), [&](const Modifier& x) { return x.kind == m.kind; });
@@ -186,14 +228,13 @@ Phrase make_phrase(std::vector<Modifier> mods, const ObjectPhrase& np, const Obj
     }
   }
   if (noun.empty()) noun = "objects";
-  std::stable_sort(mods.begin(), mods.end(),
-                   [](const Modifier& a, const Modifier& b) { return modifier_rank(a.kind) < modifier_rank(b.kind); });
   Phrase p;
+  p.query = describe(np.words, mods);
   for (const auto& m : mods) {
-    p.query += m.surface + " ";
-    add_unique(attribute_list(p.attributes, m.kind), m.canon);
+    if (auto* list = attribute_list(p.attributes, m.kind)) add_unique(*list, m.canon);
   }
   p.query += noun;
+  if (!tail.empty()) p.query += " " + tail;
   if (!category.empty()) add_unique(p.attributes.categories, category);
   return p;
 }
@@ -234,9 +275,28 @@ Group make_group(const ObjectPhrase& np, const ObjectPhrase* donor, const Region
   ObjectPhrase head;
   head.noun = np.noun.empty() && donor ? donor->noun : np.noun;
   head.category = np.noun.empty() && donor ? donor->category : np.category;
+  head.tail = np.noun.empty() && donor ? donor->tail : np.tail;
   for (const auto& ex : np.excluded) add_unique(g.exclude, make_phrase(ex.modifiers, ex, &head).query);
   for (const auto& m : np.negated) add_unique(g.exclude, make_phrase({m}, head, nullptr).query);
   return g;
+}
+
+// What goal_state_from_json would refuse: an overlong description or attribute list.
+Status check_sizes(const Group& g) {
+  auto too_long = [](const std::string& text) { return text.size() > kMaxTextChars; };
+  if (too_long(g.query) || std::any_of(g.exclude.begin(), g.exclude.end(), too_long)) {
+    return invalid("the object description \"" + g.query.substr(0, 60) + "...\" is too long: at most " +
+                   std::to_string(kMaxTextChars) + " characters");
+  }
+  const Attributes& a = g.attributes;
+  for (const auto* list : {&a.colours, &a.materials, &a.shapes, &a.sizes, &a.categories}) {
+    if (list->size() > kMaxWordsPerList || std::any_of(list->begin(), list->end(), too_long)) {
+      return make_error(ErrorCode::kTooLarge, "\"" + g.query.substr(0, 60) +
+                                                  "\" has too many attribute words: at most " +
+                                                  std::to_string(kMaxWordsPerList) + " of each kind");
+    }
+  }
+  return {};
 }
 
 // Appends the groups of every clause; is_rest[i] says whether group i is "the rest".
@@ -247,6 +307,7 @@ Status add_groups(const ParsedInstruction& parsed, const WorkspaceLayout& layout
     const auto& objects = parsed.clauses[ci].objects;
     for (std::size_t k = 0; k < objects.size(); ++k) {
       Group g = make_group(objects[k], find_donor(parsed, ci, k), region);
+      if (auto st = check_sizes(g); !st.ok()) return st;
       // The same phrase twice: fine if it goes to the same place, an error otherwise.
       auto dup =
           std::find_if(goal.groups.begin(), goal.groups.end(), [&](const Group& o) { return o.query == g.query; });

@@ -1,42 +1,55 @@
-// The rule parser: instruction, clauses and object phrases. Destinations are in
+// The rule parser: instruction and clauses, and what is refused (not a placement request, no
+// object, no destination). Object phrases are in rule_objects.cpp, destinations in
 // rule_places.cpp; the grammar is in include/grasp/planner/rule_parser.hpp.
 #include "grasp/planner/rule_parser.hpp"
 
+#include <algorithm>
 #include <optional>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "rule_grammar.hpp"
 
 namespace grasp::planner::rules {
 namespace {
 
-std::optional<ModifierKind> modifier_kind(lex::Kind k) {
-  switch (k) {
-    case lex::Kind::kSize:
-      return ModifierKind::kSize;
-    case lex::Kind::kShape:
-      return ModifierKind::kShape;
-    case lex::Kind::kColour:
-      return ModifierKind::kColour;
-    case lex::Kind::kMaterial:
-      return ModifierKind::kMaterial;
-    default:
-      return std::nullopt;
-  }
-}
-
-template <typename T>
-void append(std::vector<T>& to, const std::vector<T>& from) {
-  to.insert(to.end(), from.begin(), from.end());
-}
-
-Error unknown_words(const std::vector<std::string>& unknown) {
-  std::string words;
-  for (std::size_t k = 0; k < unknown.size(); ++k) {
-    words += (k ? ", \"" : "\"") + unknown[k] + "\"";
-  }
+// Not a placement request at all: no placing verb and no place, or a question.
+std::optional<Error> not_a_placement(const std::vector<lex::Token>& tokens, std::string_view instruction) {
+  using lex::Kind;
+  const auto first = std::find_if(tokens.begin(), tokens.end(), [](const lex::Token& t) {
+    return t.kind != Kind::kLead && t.kind != Kind::kComma && t.kind != Kind::kStop;
+  });
+  if (first == tokens.end()) return std::nullopt;
+  const bool question = first->kind == Kind::kQuestion;
+  const bool placing = std::any_of(tokens.begin(), tokens.end(), [](const lex::Token& t) {
+    switch (t.kind) {
+      case Kind::kVerb:
+      case Kind::kSortVerb:
+      case Kind::kFiller:
+      case Kind::kShelf:
+      case Kind::kUnit:
+      case Kind::kTop:
+      case Kind::kBottom:
+      case Kind::kMiddle:
+      case Kind::kCentre:
+      case Kind::kUpper:
+      case Kind::kLower:
+      case Kind::kLeft:
+      case Kind::kRight:
+      case Kind::kHalf:
+      case Kind::kSide:
+      case Kind::kCorner:
+        return true;
+      default:
+        return false;
+    }
+  });
+  if (placing && !question) return std::nullopt;
   return make_error(ErrorCode::kInvalidArgument,
-                    "did not understand " + words + " (not in the vocabulary; see host/planner/README.md)");
+                    "not a placement request: \"" + std::string(instruction) + "\" " +
+                        (question ? "is a question" : "names no place and no placing verb") +
+                        " (say what goes where, e.g. \"put the blue objects on the top shelf\")");
 }
 
 }  // namespace
@@ -57,8 +70,8 @@ Status Grammar::not_understood(std::size_t clause_start) const {
   const std::size_t at = std::min(far_, t_.size());
   const std::string clause_text = span_text(clause_start, clause_end);
   if (at >= clause_end) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "no place given in \"" + clause_text + "\" (say where, e.g. \"on the top shelf\")");
+    return make_error(ErrorCode::kInvalidArgument, "no destination: say where the objects of \"" + clause_text +
+                                                       "\" go (e.g. \"on the top shelf\")");
   }
   std::size_t word_end = at + 1;
   // Quote the unparsed word with its neighbour so the user can find it.
@@ -104,7 +117,7 @@ void Grammar::skip_separators() {
 
 void Grammar::skip_lead() {
   while (true) {
-    if (accept(Kind::kLead)) continue;
+    if (accept(Kind::kLead) || accept(Kind::kAdverb)) continue;
     // "can you ..." ("can" is also a category noun)
     if (peek().text == "can" && peek(1).text == "you") {
       advance(2);
@@ -116,6 +129,11 @@ void Grammar::skip_lead() {
 
 bool Grammar::clause(Clause& c, std::optional<ObjectPhrase>& header) {
   skip_lead();
+  if (is(Kind::kNever) || (is(Kind::kNot) && is(Kind::kVerb, 1))) {
+    fail("cannot plan \"" + span_text(i_, clause_end()) +
+         "\": a goal state says where objects go, not where they must not (say where they go)");
+    return false;
+  }
   const std::size_t save = i_;
   // Place first: "on the top shelf, put the blue objects".
   {
@@ -125,6 +143,7 @@ bool Grammar::clause(Clause& c, std::optional<ObjectPhrase>& header) {
       skip_lead();
       accept(Kind::kVerb) || accept(Kind::kSortVerb);
       skip(Kind::kFiller);
+      skip(Kind::kAdverb);
       if (targets(c.objects)) {
         c.destinations = std::move(places);
         return true;
@@ -134,12 +153,23 @@ bool Grammar::clause(Clause& c, std::optional<ObjectPhrase>& header) {
     i_ = save;
     c.objects.clear();
   }
+  return verb_clause(c, header);
+}
+
+// [verb] targets [fillers] places, or a "sort ... by ..." header.
+bool Grammar::verb_clause(Clause& c, std::optional<ObjectPhrase>& header) {
   const bool sort_verb = accept(Kind::kSortVerb);
-  if (!sort_verb) accept(Kind::kVerb);
+  // An unknown verb before a determiner: "toss the cups onto the top shelf".
+  if (!sort_verb && !accept(Kind::kVerb) && is(Kind::kOpen) && is(Kind::kDet, 1)) advance();
   skip(Kind::kFiller);
-  if (!targets(c.objects)) return false;
+  skip(Kind::kAdverb);
+  const std::size_t verb_end = i_;
+  if (!targets(c.objects)) return no_object(verb_end);
   fillers();
-  if (place_list(c.destinations)) return true;
+  if (place_list(c.destinations)) {
+    skip(Kind::kAdverb);
+    return true;
+  }
   if (error_) return false;
   // Header: "sort the blocks by colour:" -- names the objects, the places follow.
   if (sort_verb && c.objects.size() == 1 && header_tail()) {
@@ -147,12 +177,64 @@ bool Grammar::clause(Clause& c, std::optional<ObjectPhrase>& header) {
     c.objects.clear();
     return true;
   }
+  return objects_without_place(c.objects);
+}
+
+// Objects read, then no place: say so when nothing else follows or a place word does not
+// make a place; anything else is a word the grammar did not understand.
+bool Grammar::objects_without_place(const std::vector<ObjectPhrase>& objects) {
+  std::string what;
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    what += (k == 0 ? "" : k + 1 == objects.size() ? " and " : ", ") + objects[k].text;
+  }
+  if (at_end() || is(Kind::kStop) || is(Kind::kColon)) {
+    fail("no destination: say where " + what + " go (e.g. \"on the top shelf\")");
+    return false;
+  }
+  if (is(Kind::kPrep)) {
+    const std::size_t end = clause_end();
+    if (i_ + 1 >= end) {
+      fail("no destination: say where " + what + " go (e.g. \"on the top shelf\")");
+    } else {
+      fail("no destination: \"" + span_text(i_, end) +
+           "\" is not a place on the shelves (say e.g. \"on the top shelf\", \"on the left\")");
+    }
+  }
   return false;
+}
+
+// No object read after the verb: a place there means the object is missing ("put it on the
+// top shelf", "put on the top shelf").
+bool Grammar::no_object(std::size_t verb_end) {
+  if (error_) return false;
+  const std::size_t save = i_;
+  const bool pronoun = accept(Kind::kPronoun) || accept(Kind::kDet);
+  skip(Kind::kAdverb);
+  fillers();
+  std::vector<Destination> places;
+  const std::size_t place_start = i_;
+  if (place_list(places)) {
+    const std::string where = span_text(place_start, i_);
+    fail(
+        "no object: " + (pronoun ? "\"" + span_text(verb_end, verb_end + 1) + "\" names no objects; " : std::string()) +
+        "say what goes " + where + " (e.g. \"the blue cups\")");
+    return false;
+  }
+  i_ = save;
+  return false;
+}
+
+std::size_t Grammar::clause_end() const {
+  std::size_t end = i_;
+  while (end < t_.size() && t_[end].kind != Kind::kStop && t_[end].kind != Kind::kComma) ++end;
+  return end;
 }
 
 // The rest of a header after its objects: [by colour [and size] | according to material]
 // [as follows], then the end or ":" / "," / ".".
 bool Grammar::header_tail() {
+  // "into three groups", "into 3 piles"
+  if (peek().text == "into" && is(Kind::kNumber, 1) && (is(Kind::kOpen, 2) || is(Kind::kGeneric, 2))) advance(3);
   const std::size_t hs = i_;
   if (accept(Kind::kBy) || (accept(Kind::kAccording) && accept(Kind::kPrep))) {
     if (!accept(Kind::kAttrKind)) {
@@ -168,201 +250,12 @@ bool Grammar::header_tail() {
 // "should go", "goes", "need to be placed", "are to go" between the objects and the place.
 void Grammar::fillers() {
   while (true) {
-    if (accept(Kind::kFiller) || accept(Kind::kBe)) continue;
+    if (accept(Kind::kFiller) || accept(Kind::kBe) || accept(Kind::kAdverb)) continue;
     if (peek().text == "to" && (is(Kind::kFiller, 1) || is(Kind::kBe, 1))) {
       advance();
       continue;
     }
     break;
-  }
-}
-
-bool Grammar::targets(std::vector<ObjectPhrase>& out) {
-  auto first = noun_phrase();
-  if (!first) return false;
-  out.push_back(std::move(*first));
-  while (true) {
-    const std::size_t save = i_;
-    bool sep = false;
-    if (accept(Kind::kComma)) sep = true;
-    if (accept(Kind::kAnd) || accept(Kind::kOr)) sep = true;
-    if (accept(Kind::kAs)) {  // "as well as"
-      if (!(accept_text("well") && accept(Kind::kAs))) {
-        i_ = save;
-        break;
-      }
-      sep = true;
-    }
-    if (!sep) break;
-    auto next = noun_phrase();
-    if (!next) {
-      i_ = save;
-      break;
-    }
-    out.push_back(std::move(*next));
-  }
-  return exclusions(out);
-}
-
-// Exclusions apply to every phrase of the list: "cups and bowls except the red ones".
-bool Grammar::exclusions(std::vector<ObjectPhrase>& out) {
-  const std::size_t save = i_;
-  accept(Kind::kComma);
-  bool except = false;
-  if (accept(Kind::kExcept))
-    except = true;
-  else if (accept(Kind::kBut))
-    except = accept(Kind::kNot) || accept(Kind::kExcept);
-  else if (accept(Kind::kOther))
-    except = accept(Kind::kThan);
-  else if (accept(Kind::kApart))
-    except = accept(Kind::kFrom);
-  if (!except) {
-    i_ = save;
-    return true;
-  }
-  std::vector<ObjectPhrase> excluded;
-  auto ex = noun_phrase();
-  if (!ex) return false;
-  excluded.push_back(std::move(*ex));
-  while (true) {
-    const std::size_t s2 = i_;
-    accept(Kind::kComma);
-    if (!(accept(Kind::kAnd) || accept(Kind::kOr) || i_ != s2)) break;
-    auto more = noun_phrase();
-    if (!more) {
-      i_ = s2;
-      break;
-    }
-    excluded.push_back(std::move(*more));
-  }
-  for (auto& np : out) append(np.excluded, excluded);
-  return true;
-}
-
-bool Grammar::modifiers(std::vector<Modifier>& mods, std::vector<Modifier>& neg) {
-  bool any = false;
-  while (true) {
-    bool negated = false;
-    const std::size_t save = i_;
-    if (accept(Kind::kNon)) negated = true;
-    if (is(Kind::kTone) && is(Kind::kColour, 1)) {
-      Modifier m{ModifierKind::kColour, peek().text + " " + peek(1).text, peek().canon + " " + peek(1).canon};
-      advance(2);
-      (negated ? neg : mods).push_back(std::move(m));
-    } else if (auto kind = modifier_kind(peek().kind)) {
-      const Token& tk = peek();
-      (negated ? neg : mods).push_back(Modifier{*kind, tk.text, tk.canon});
-      advance();
-      if (tk.kind == Kind::kSize) accept(Kind::kSized);
-      if (tk.kind == Kind::kColour) accept(Kind::kColoured);
-    } else {
-      i_ = save;
-      return any;
-    }
-    any = true;
-  }
-}
-
-std::optional<ObjectPhrase> Grammar::noun_phrase() {
-  const std::size_t start = i_;
-  auto np = noun_phrase_words();
-  if (np) np->text = span_text(start, i_);
-  return np;
-}
-
-std::optional<ObjectPhrase> Grammar::noun_phrase_words() {
-  const std::size_t save = i_;
-  ObjectPhrase np;
-  while (accept(Kind::kDet) || accept(Kind::kOf)) {
-  }
-  bool core_optional = false;
-  if (accept(Kind::kRest)) {
-    np.scope = Scope::kRest;
-    core_optional = true;
-    if (!accept(Kind::kOf)) return np;
-    skip(Kind::kDet);
-  } else if (is(Kind::kOther)) {
-    const bool plural = peek().plural;  // "the others"
-    advance();
-    np.scope = Scope::kRest;
-    core_optional = true;
-    if (plural) return np;
-  } else if (accept(Kind::kEverything)) {
-    np.scope = accept(Kind::kElse) ? Scope::kRest : Scope::kEverything;
-    return np;
-  }
-  const bool any_mod = modifiers(np.modifiers, np.negated);
-  bool noun = false;
-  if (is(Kind::kCategory)) {
-    np.noun = peek().text;
-    np.category = peek().canon;
-    advance();
-    noun = true;
-  } else if (is(Kind::kGeneric)) {
-    np.noun = peek().text;
-    advance();
-    noun = true;
-  } else if (accept(Kind::kOnes)) {
-    noun = true;  // "the red ones": the noun is borrowed later
-  }
-  if (np.scope == Scope::kRest) accept(Kind::kElse);
-  post_modifiers(np);
-  if (!any_mod && !noun && !core_optional) {
-    i_ = save;
-    return std::nullopt;
-  }
-  return np;
-}
-
-// "made of metal", "that are not red", "which are small".
-void Grammar::post_modifiers(ObjectPhrase& np) {
-  while (true) {
-    const std::size_t s2 = i_;
-    if (accept(Kind::kMade)) {
-      accept(Kind::kOut);
-      if (!accept(Kind::kOf)) {
-        i_ = s2;
-        return;
-      }
-      skip(Kind::kDet);
-      std::vector<Modifier> m;
-      std::vector<Modifier> n;
-      if (!modifiers(m, n)) {
-        i_ = s2;
-        return;
-      }
-      for (auto& x : m) {
-        if (x.surface == "wood") x.surface = "wooden";  // "things made of wood" -> "wooden things"
-      }
-      append(np.modifiers, m);
-      append(np.negated, n);
-      continue;
-    }
-    if (accept(Kind::kThat)) {
-      if (!accept(Kind::kBe)) {
-        i_ = s2;
-        return;
-      }
-      const bool negated = accept(Kind::kNot);
-      if (accept(Kind::kMade)) {
-        accept(Kind::kOut);
-        if (!accept(Kind::kOf)) {
-          i_ = s2;
-          return;
-        }
-      }
-      std::vector<Modifier> m;
-      std::vector<Modifier> n;
-      if (!modifiers(m, n)) {
-        i_ = s2;
-        return;
-      }
-      append(negated ? np.negated : np.modifiers, m);
-      append(np.negated, n);
-      continue;
-    }
-    return;
   }
 }
 
@@ -380,13 +273,12 @@ ParsedInstruction parse_instruction(std::string_view instruction, const ParseOpt
     out.error = st.error();
     return out;
   }
-  // Every word must be known; an open vocabulary would let unknown ones into object phrases.
-  auto lexed = lex::tokenize(instruction, options.extra_categories);
-  if (!lexed.unknown.empty()) {
-    out.error = unknown_words(lexed.unknown);
+  auto tokens = lex::tokenize(instruction, options.extra_categories);
+  if (auto e = not_a_placement(tokens, instruction)) {
+    out.error = std::move(e);
     return out;
   }
-  Grammar grammar(std::move(lexed.tokens));
+  Grammar grammar(std::move(tokens));
   if (auto st = grammar.parse(out.clauses, out.header); !st.ok()) out.error = st.error();
   out.destinations_read = grammar.take_destinations_read();
   return out;

@@ -3,6 +3,8 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -107,6 +109,50 @@ TEST_F(Plan, InstructionWithoutObjectsIsARuntimeError) {
   const auto r = run_grasp_host({"plan", "hello"});
   EXPECT_EQ(r.exit_code, kExitError);
   EXPECT_NE(r.err.find("grasp-host plan: "), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+// The paper's own objects (Table I) and the issue's examples: the rule compiler passes the
+// object words through as one detector query each.
+struct OpenVocabularyCase {
+  const char* instruction;
+  std::vector<std::string> queries;
+};
+
+class PlanRulesOpenVocabulary : public ::testing::TestWithParam<OpenVocabularyCase> {
+ protected:
+  void SetUp() override {
+    for (const char* v : {"OPENAI_API_KEY", "GRASP_LLM_URL", "GRASP_LLM_MODEL"}) ::unsetenv(v);
+  }
+};
+
+TEST_P(PlanRulesOpenVocabulary, PrintsOneQueryPerObjectAsSaid) {
+  const auto& c = GetParam();
+  const auto r = run_grasp_host({"plan", "--planner", "rules", c.instruction, "--json"});
+  ASSERT_EQ(r.exit_code, kExitOk) << c.instruction << "\n" << r.err;
+  auto goal = goal_state_from_json(nlohmann::json::parse(r.out));
+  ASSERT_TRUE(goal.ok()) << goal.error().message;
+  std::vector<std::string> queries;
+  for (const auto& g : goal->groups) queries.push_back(g.query);
+  EXPECT_EQ(queries, c.queries) << c.instruction;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    IssueExamples, PlanRulesOpenVocabulary,
+    ::testing::Values(OpenVocabularyCase{"The magenta markers belong on the top shelf", {"magenta markers"}},
+                      OpenVocabularyCase{"Put the lime green scissors on the bottom shelf", {"lime green scissors"}},
+                      OpenVocabularyCase{"Put the bubble wrap on the middle shelf", {"bubble wrap"}},
+                      OpenVocabularyCase{"Put the letter T on the left", {"letter T"}},
+                      OpenVocabularyCase{"Put the shiny metal spoon on the top shelf", {"shiny metal spoon"}},
+                      OpenVocabularyCase{"Put the black and yellow screwdriver on the top shelf and the pink bottle "
+                                         "on the bottom shelf",
+                                         {"black and yellow screwdriver", "pink bottle"}}));
+
+TEST_F(Plan, RulesWithoutADestinationIsARuntimeErrorNamingIt) {
+  const auto r = run_grasp_host({"plan", "--planner", "rules", "Put the magenta markers"});
+  EXPECT_EQ(r.exit_code, kExitError);
+  EXPECT_NE(r.err.find("grasp-host plan: no destination: say where the magenta markers go"), std::string::npos)
+      << r.err;
   EXPECT_EQ(r.out, "");
 }
 

@@ -3,3 +3,11 @@ grasp_add_test(planner_workspace_test SOURCES workspace_test.cpp LIBS grasp::pla
 grasp_add_test(planner_validate_test SOURCES validate_test.cpp LIBS grasp::planner)
 grasp_add_test(planner_llm_test SOURCES llm_test.cpp LIBS grasp::planner)
 grasp_add_test(planner_rule_parser_test SOURCES rule_parser_test.cpp LIBS grasp::planner)
+
+# The written test set, embedded so the binary runs without the source tree.
+set(_set_file ${CMAKE_CURRENT_SOURCE_DIR}/instructions.jsonl)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_set_file})
+file(READ ${_set_file} GRASP_INSTRUCTION_SET_TEXT)
+configure_file(instructions_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/instructions_text.cpp @ONLY)
+grasp_add_test(planner_testset_test SOURCES testset_test.cpp ${CMAKE_CURRENT_BINARY_DIR}/instructions_text.cpp
+               LIBS grasp::planner nlohmann_json::nlohmann_json)

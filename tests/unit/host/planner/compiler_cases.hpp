@@ -10,9 +10,7 @@ namespace grasp::planner::cases {
 
 struct ExpectGroup {
   const char* query;
-  // Shelves "T", "M", "B" (any combination, "*" = all), or "^" / "v" for the top / bottom
-  // half of the unit; then "|" and the column: A all, L left, R right, C centre,
-  // H left half, J right half.
+  // Where it goes, in the notation of expected_places.hpp ("T|A", "MB|L", "T|L+B|R").
   const char* where;
   std::vector<std::string> exclude = {};
 };
@@ -141,6 +139,15 @@ inline const std::vector<Case> kCases = {
    {{"objects", "M|A", {"metal things"}}}},
   {"spatial", "Put all the things made of wood on the first shelf", {{"wooden things", "T|A"}}},
   {"spatial", "Put the dark blue bottles on the top shelf", {{"dark blue bottles", "T|A"}}},
+  // ---- open vocabulary: object words the lexicon does not know pass through ----
+  {"open", "Put the widgets on the top shelf", {{"widgets", "T|A"}}},
+  {"open", "Put the blue objects quickly on the top shelf", {{"blue objects", "T|A"}}},
+  {"open", "The magenta markers belong on the top shelf", {{"magenta markers", "T|A"}}},
+  {"open", "Put the lime green scissors on the bottom shelf", {{"lime green scissors", "B|A"}}},
+  {"open", "Put the bubble wrap on the middle shelf", {{"bubble wrap", "M|A"}}},
+  {"open", "Put the letter T on the top shelf", {{"letter T", "T|A"}}},
+  {"open", "Put the shiny metal spoon on the left", {{"shiny metal spoon", "*|L"}}},
+  {"open", "Put the black and yellow screwdriver on the top shelf", {{"black and yellow screwdriver", "T|A"}}},
 };
 // clang-format on
 
@@ -151,10 +158,13 @@ struct Refusal {
 
 inline const std::vector<Refusal> kRefusals = {
     {"", "empty instruction"},
-    {"Make me a sandwich", "\"make\", \"me\", \"sandwich\""},
-    {"Put the widgets on the top shelf", "\"widgets\""},
-    {"Put the blue objects quickly on the top shelf", "\"quickly\""},
-    {"Put the blue objects", "no place given in \"put the blue objects\""},
+    {"Make me a sandwich", "not a placement request: \"Make me a sandwich\""},
+    {"What is on the top shelf?", "not a placement request"},
+    {"Put the blue objects", "no destination: say where the blue objects go"},
+    {"Put the cups on the table", "no destination: \"on the table\" is not a place on the shelves"},
+    {"Put it on the top shelf", "no object: \"it\" names no objects; say what goes on the top shelf"},
+    {"Put on the bottom two shelves", "no object: say what goes on the bottom two shelves"},
+    {"Don't put the cups on the top shelf", "a goal state says where objects go, not where they must not"},
     {"Put the red cups on the fourth shelf", "there is no fourth shelf: the workspace has 3 shelves"},
     {"Put the cups on the top five shelves", "the workspace has 3 shelves"},
     {"Put the blue things on the top shelf and the blue things on the bottom shelf",

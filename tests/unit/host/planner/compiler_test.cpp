@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "compiler_cases.hpp"
+#include "expected_places.hpp"
 #include "grasp/planner/rule_compiler.hpp"
 #include "grasp/planner/validate.hpp"
 #include "grasp/planner/workspace.hpp"
@@ -21,58 +22,6 @@ void PrintTo(const Refusal& r, std::ostream* os) { *os << '"' << r.instruction <
 namespace {
 
 using namespace cases;
-
-std::uint32_t shelves_of(const std::string& s) {
-  std::uint32_t m = 0;
-  for (char c : s) {
-    if (c == 'T') m |= 1u;
-    if (c == 'M') m |= 2u;
-    if (c == 'B') m |= 4u;
-    if (c == '*') m |= 7u;
-  }
-  return m;
-}
-
-Column column_of(char c) {
-  switch (c) {
-    case 'L':
-      return Column::kLeft;
-    case 'R':
-      return Column::kRight;
-    case 'C':
-      return Column::kCentre;
-    case 'H':
-      return Column::kLeftHalf;
-    case 'J':
-      return Column::kRightHalf;
-    default:
-      return Column::kAll;
-  }
-}
-
-// "T|L+B|R" -> the places it denotes.
-std::vector<Place> places_of(const std::string& where) {
-  std::vector<Place> out;
-  std::size_t start = 0;
-  while (start <= where.size()) {
-    const auto plus = where.find('+', start);
-    const std::string part = where.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
-    const auto bar = part.find('|');
-    Place p;
-    const std::string rows = part.substr(0, bar);
-    if (rows == "^")
-      p.half = VerticalHalf::kTop;
-    else if (rows == "v")
-      p.half = VerticalHalf::kBottom;
-    else
-      p.shelves = shelves_of(rows);
-    p.column = column_of(part[bar + 1]);
-    out.push_back(p);
-    if (plus == std::string::npos) break;
-    start = plus + 1;
-  }
-  return out;
-}
 
 class CompilerTable : public ::testing::TestWithParam<Case> {};
 

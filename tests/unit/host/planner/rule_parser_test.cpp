@@ -189,10 +189,13 @@ TEST(RuleParser, RecordsTheDestinationsReadBeforeAParseError) {
   EXPECT_NE(goal.error().message.find("there is no fifth shelf"), std::string::npos) << goal.error().message;
 }
 
-TEST(RuleParser, RefusesUnknownWordsAmbiguousShelvesAndMissingPlaces) {
+TEST(RuleParser, ReadsUnknownWordsAsObjectWordsAndRefusesAmbiguousShelvesAndMissingPlaces) {
   const auto unknown = parse_instruction("Put the widgets on the top shelf");
-  ASSERT_TRUE(unknown.error);
-  EXPECT_NE(unknown.error->message.find("\"widgets\""), std::string::npos);
+  ASSERT_FALSE(unknown.error) << unknown.error->message;
+  const ObjectPhrase& widgets_np = unknown.clauses.at(0).objects.at(0);
+  EXPECT_EQ(widgets_np.noun, "widgets");
+  EXPECT_EQ(widgets_np.category, "widget");
+  EXPECT_TRUE(widgets_np.plural);
 
   ParseOptions widgets;
   widgets.extra_categories = {"widget"};
@@ -204,7 +207,79 @@ TEST(RuleParser, RefusesUnknownWordsAmbiguousShelvesAndMissingPlaces) {
 
   const auto nowhere = parse_instruction("Put the blue objects");
   ASSERT_TRUE(nowhere.error);
-  EXPECT_NE(nowhere.error->message.find("no place given"), std::string::npos);
+  EXPECT_NE(nowhere.error->message.find("no destination: say where the blue objects go"), std::string::npos)
+      << nowhere.error->message;
+}
+
+TEST(RuleParser, KeepsUnknownWordsAsTheNounAndTheWordsBeforeItAsDescription) {
+  const auto p = parsed_ok("Put the shiny metal spoon and the bubble wrap on the top shelf");
+  const auto& objects = p.clauses.at(0).objects;
+  ASSERT_EQ(objects.size(), 2u);
+  EXPECT_EQ(objects[0].noun, "spoon");
+  EXPECT_EQ(objects[0].category, "spoon");
+  EXPECT_FALSE(objects[0].plural);
+  ASSERT_EQ(objects[0].words.size(), 2u);
+  EXPECT_EQ(objects[0].words[0], (DescribingWord{"shiny", false}));
+  EXPECT_TRUE(objects[0].words[1].modifier);
+  EXPECT_EQ(surfaces(objects[0].modifiers), std::vector<std::string>{"metal"});
+  EXPECT_EQ(objects[1].noun, "bubble wrap");
+  EXPECT_EQ(objects[1].category, "bubble wrap");
+  EXPECT_TRUE(objects[1].modifiers.empty());
+}
+
+TEST(RuleParser, ReadsColoursJoinedByAndBeforeASingularNounAsOneObject) {
+  const auto one = parsed_ok("Put the black and yellow screwdriver on the top shelf");
+  ASSERT_EQ(one.clauses.at(0).objects.size(), 1u);
+  const ObjectPhrase& screwdriver = one.clauses[0].objects[0];
+  EXPECT_EQ(screwdriver.text, "the black and yellow screwdriver");
+  EXPECT_EQ(surfaces(screwdriver.modifiers), (std::vector<std::string>{"black", "yellow"}));
+  EXPECT_EQ(screwdriver.noun, "screwdriver");
+  // The same words before a plural noun are two groups; a determiner also keeps them apart.
+  EXPECT_EQ(parsed_ok("Put the black and yellow screwdrivers on the top shelf").clauses.at(0).objects.size(), 2u);
+  EXPECT_EQ(parsed_ok("Put the black and the yellow screwdriver on the top shelf").clauses.at(0).objects.size(), 2u);
+}
+
+TEST(RuleParser, KeepsCapitalLettersAndHyphenatedCompoundsOfUnknownWords) {
+  const auto p = parsed_ok("Put the letter 'T' and the wind-up robots on the top shelf");
+  const auto& objects = p.clauses.at(0).objects;
+  ASSERT_EQ(objects.size(), 2u);
+  EXPECT_EQ(objects[0].noun, "letter T");
+  EXPECT_EQ(objects[1].noun, "wind up robots");
+  EXPECT_EQ(objects[1].category, "wind up robot");
+  // Hyphenated known words stay words: a corner, not an object.
+  const auto corner = parsed_ok("Put the cups in the bottom-left corner");
+  EXPECT_TRUE(corner.clauses.at(0).destinations.at(0).corner);
+}
+
+TEST(RuleParser, KeepsWithAndOfPhrasesAfterTheNoun) {
+  const auto p = parsed_ok("Put the glass jars with lids and the box of tissues on the top shelf");
+  const auto& objects = p.clauses.at(0).objects;
+  ASSERT_EQ(objects.size(), 2u);
+  EXPECT_EQ(objects[0].noun, "jars");
+  EXPECT_EQ(objects[0].tail, "with lids");
+  EXPECT_EQ(objects[1].noun, "box");
+  EXPECT_EQ(objects[1].tail, "of tissues");
+}
+
+TEST(RuleParser, RefusesWhatIsNotAPlacementRequestOrLacksAnObject) {
+  for (const char* text : {"hello", "Make me a sandwich", "How tall is the top shelf?"}) {
+    const auto p = parse_instruction(text);
+    ASSERT_TRUE(p.error) << text;
+    EXPECT_NE(p.error->message.find("not a placement request"), std::string::npos) << p.error->message;
+  }
+  const auto pronoun = parse_instruction("Put them on the left side of the top shelf");
+  ASSERT_TRUE(pronoun.error);
+  EXPECT_NE(pronoun.error->message.find("no object: \"them\" names no objects; say what goes on the left side of "
+                                        "the top shelf"),
+            std::string::npos)
+      << pronoun.error->message;
+}
+
+TEST(RuleParser, RefusesACountOfObjectsNamingIt) {
+  const auto p = parse_instruction("Put two red cups on the top shelf");
+  ASSERT_TRUE(p.error);
+  EXPECT_NE(p.error->message.find("did not understand \"two red cups\""), std::string::npos) << p.error->message;
+  EXPECT_NE(p.error->message.find("cannot count"), std::string::npos) << p.error->message;
 }
 
 TEST(RuleParser, RefusesAnOverlongInstructionBeforeReadingIt) {

@@ -11,8 +11,20 @@
 //   clause      := [verb] targets [go|should be|...] places
 //                | places [","] [verb] targets
 //   targets     := np { (and | or | ",") np } [ (except | but not | other than) np { ... } ]
-//   np          := [det] { [non] modifier } [noun] [made of material | that are [not] modifier...]
+//   np          := [det] { [non] modifier | descriptor | word } [with|of words]
+//                  [made of material | that are [not] modifier...]
 //                | the rest [of np] | everything [else] | the other/remaining np
+//
+// The object words are open: a word the lexicon does not know ("bubble", "wrap", "T") is part
+// of the object description and reaches the detector query as said. The lexicon knows the
+// structure (verbs, places, conjunctions, exclusions) and the attribute words. The trailing run
+// of nouns and unknown words is the noun ("bubble wrap", "letter T", "pepper shakers"); what
+// precedes it describes it ("shiny metal"). "A and B N" is one object when N is singular
+// ("the black and yellow screwdriver"), two groups when it is plural ("red and blue cups").
+//
+// Refused, with what is missing named: no object ("no object: say what goes on the top
+// shelf"), no destination ("no destination: say where the blue cups go"), and text that is not
+// a placement request at all (no verb and no place, or a question).
 //   places      := place { (and | ",") place }
 //   place       := [prep] [the] ( shelf-ref [[on the] side] | side [of the shelf-ref]
 //                                | corner | half [of the shelf-ref] )
@@ -34,8 +46,9 @@
 namespace grasp::planner::rules {
 
 // The attribute kind a modifier word names. The detector query orders modifiers by kind
-// (size, shape, colour, material: "small round red plastic cups").
-enum class ModifierKind : std::uint8_t { kSize, kShape, kColour, kMaterial };
+// (descriptor, size, shape, colour, material: "small round red plastic cups"). A descriptor
+// ("striped" in "cups that are striped") is no attribute of the goal state.
+enum class ModifierKind : std::uint8_t { kSize, kShape, kColour, kMaterial, kDescriptor };
 
 struct Modifier {
   ModifierKind kind = ModifierKind::kColour;
@@ -53,12 +66,24 @@ enum class Scope : std::uint8_t {
 // One object description: a span of the instruction's words, with the modifiers and noun
 // read from it. "red and blue cups" is two phrases ("red", "blue cups"); the noun-less one
 // borrows its noun in the lowering.
+// One word before the noun, in the order said. A modifier word stands for the next entry of
+// ObjectPhrase::modifiers (the query orders the modifiers by kind); any other word is kept.
+struct DescribingWord {
+  std::string surface;  // "shiny", "and"; empty for a modifier
+  bool modifier = false;
+  friend bool operator==(const DescribingWord&, const DescribingWord&) = default;
+};
+
 struct ObjectPhrase {
-  std::string text;                 // the words as tokenized ("all the blue objects")
-  std::vector<Modifier> modifiers;  // in the order said
-  std::vector<Modifier> negated;    // "non-metal", "that are not white"
-  std::string noun;                 // surface noun ("cups", "things"); empty: borrowed later
-  std::string category;             // canonical category noun ("cup"), if the noun is one
+  std::string text;                   // the words as tokenized ("all the blue objects")
+  std::vector<Modifier> modifiers;    // in the order said, those before the noun first
+  std::vector<Modifier> negated;      // "non-metal", "that are not white"
+  std::vector<DescribingWord> words;  // the words before the noun ("shiny", modifier slots)
+  std::string noun;                   // as said ("cups", "bubble wrap", "letter T"); empty: borrowed
+  std::string category;               // its canonical singular ("cup", "bubble wrap"), if any
+  std::string tail;                   // "with lids", "of tissues": after the noun, kept as said
+  bool plural = false;                // the noun is plural ("cups"; not "screwdriver", "scissors")
+  bool determiner = false;            // began with "the", "all", ...
   Scope scope = Scope::kDescribed;
   std::vector<ObjectPhrase> excluded;  // "except the red ones", "other than the lids"
 };
@@ -114,11 +139,13 @@ struct ParsedInstruction {
 };
 
 struct ParseOptions {
-  // Extra category nouns (singular, lowercase) accepted besides the built-in lexicon.
+  // Extra category nouns (singular, lowercase): like the built-in ones, their plurals are
+  // recognized and their canonical form lands in the attributes. Any other word is an open
+  // object word anyway.
   std::vector<std::string> extra_categories;
 };
 
-// instruction: must be at most kMaxInstructionChars; every word must be in the vocabulary.
+// instruction: must be at most kMaxInstructionChars. Unknown words are object words.
 ParsedInstruction parse_instruction(std::string_view instruction, const ParseOptions& options = {});
 
 // The error for an instruction over kMaxInstructionChars, checked before anything else.
