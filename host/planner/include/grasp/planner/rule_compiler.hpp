@@ -3,9 +3,11 @@
 // Two pure passes: rule_parser.hpp reads the words into clauses (object phrases,
 // destinations; the grammar is there), and the lowering maps them onto the workspace.
 //
-// Each noun phrase becomes one group whose query is a natural detector phrase
-// ("small red plastic cups"); "red and blue cups" becomes two groups. Anything the lexicon
-// or grammar does not cover is an error that quotes the words; nothing is dropped.
+// Each noun phrase becomes one group whose query is the object's words as said ("small red
+// plastic cups", "bubble wrap", "black and yellow screwdriver"); "red and blue cups" becomes
+// two groups. The object words are open: a word the lexicon does not know is part of the
+// query. Refused, naming what is missing: no object, no destination, not a placement request,
+// and structure the grammar does not cover (quoted); nothing is dropped.
 
 #include <string>
 #include <string_view>

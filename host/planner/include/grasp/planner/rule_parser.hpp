@@ -6,8 +6,8 @@
 // The grammar (recursive descent over the lexicon in src/lexicon.cpp):
 //
 //   instruction := [header] clause { separator clause }
-//   header      := sort-verb targets [by colour|material|...] (":" | ",")   -- supplies the
-//                  noun for noun-less groups later ("sort the cups by colour: red on top, ...")
+//   header      := sort-verb targets [into N groups] [by colour|material|...] (":" | ",") -- the
+//                  noun of noun-less groups later ("sort the cups by colour: red on top, ...")
 //   clause      := [verb] targets [go|should be|...] places
 //                | places [","] [verb] targets
 //   targets     := np { (and | or | ",") np } [ (except | but not | other than) np { ... } ]
