@@ -2,6 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <exception>
+#include <iostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +15,17 @@
 #endif
 
 namespace grasp::host {
+
+int run_verb(const std::string& name, const CommandRunner& run) {
+  try {
+    return run();
+  } catch (const std::exception& e) {
+    std::cerr << "grasp-host " << name << ": internal error: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "grasp-host " << name << ": internal error: unknown exception\n";
+  }
+  return kExitError;
+}
 
 int run_cli(int argc, const char* const* argv) {
   CLI::App app{"grasp-host: GroundingDINO perception, goal planning and the robot link server"};
@@ -38,7 +51,7 @@ int run_cli(int argc, const char* const* argv) {
     return rc == 0 ? kExitOk : kExitUsage;
   }
   for (auto& [sub, run] : verbs) {
-    if (sub->parsed()) return run();
+    if (sub->parsed()) return run_verb(sub->get_name(), run);
   }
   return kExitUsage;
 }

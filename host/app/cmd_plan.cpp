@@ -38,16 +38,29 @@ int run_plan(const PlanArgs& a) {
     config = std::move(*c);
   }
   apply_env(config.llm, [](const char* name) { return std::getenv(name); });
-  const PlannerKind kind = a.planner == "llm" ? PlannerKind::kLlm : PlannerKind::kRules;
+  PlannerKind kind = a.planner == "llm" ? PlannerKind::kLlm : PlannerKind::kRules;
+  const bool fallback = a.fallback == "rules";
   std::unique_ptr<LlmPlanner> llm;
   if (kind == PlannerKind::kLlm) {
+    std::string unusable;
     if (config.llm.api_key.empty() && config.llm.base_url.find("api.openai.com") != std::string::npos) {
-      std::cerr << "grasp-host plan: OPENAI_API_KEY is not set (or point GRASP_LLM_URL at a local server)\n";
+      unusable = "OPENAI_API_KEY is not set (or point GRASP_LLM_URL at a local server)";
+    } else if (auto st = check_key_transport(config.llm); !st.ok()) {
+      unusable = st.error().message;
+    }
+    if (!unusable.empty() && !fallback) {
+      std::cerr << "grasp-host plan: " << unusable << '\n';
       return kExitUsage;
     }
-    llm = std::make_unique<LlmPlanner>(config.llm, config.workspace, make_curl_client());
+    if (!unusable.empty()) {
+      // --fallback rules catches every planner failure, a misconfigured LLM included.
+      std::cerr << "grasp-host plan: LLM not usable (" << unusable << "); used the rule compiler\n";
+      kind = PlannerKind::kRules;
+    } else {
+      llm = std::make_unique<LlmPlanner>(config.llm, config.workspace, make_curl_client());
+    }
   }
-  auto outcome = plan(a.instruction, config, kind, a.fallback == "rules", llm.get());
+  auto outcome = plan(a.instruction, config, kind, fallback, llm.get());
   if (!outcome.ok()) {
     std::cerr << "grasp-host plan: " << outcome.error().message << '\n';
     return kExitError;

@@ -4,6 +4,7 @@
 // Exit codes (documented in README): 0 ok, 1 runtime error, 2 usage/config error.
 
 #include <functional>
+#include <string>
 
 namespace CLI {
 class App;
@@ -20,6 +21,10 @@ inline constexpr int kExitUsage = 2;
 CommandRunner add_detect_command(CLI::App& app);
 CommandRunner add_plan_command(CLI::App& app);
 CommandRunner add_serve_command(CLI::App& app);
-CommandRunner add_task_command(CLI::App& app); 
+CommandRunner add_task_command(CLI::App& app);
+
+// Runs a verb so that no exception leaves it: whatever a library throws is printed as
+// "grasp-host <name>: internal error: ..." on stderr and returns kExitError.
+int run_verb(const std::string& name, const CommandRunner& run);
 
 }  // namespace grasp::host

@@ -1,7 +1,9 @@
 #include "grasp/planner/llm_planner.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <string_view>
 #include <thread>
 
 #include "grasp/planner/validate.hpp"
@@ -19,7 +21,17 @@ std::string num(double v) {
   return buf;
 }
 
-std::string excerpt(const std::string& s, std::size_t n = 200) { return s.size() <= n ? s : s.substr(0, n) + "..."; }
+std::string excerpt(const std::string& s, std::size_t n = 200) { return s.size() <= n ? s : utf8_prefix(s, n) + "..."; }
+
+// The host of an http(s) URL: "http://user@[::1]:8080/v1" -> "::1".
+std::string url_host(std::string_view url) {
+  const auto scheme = url.find("://");
+  if (scheme != std::string_view::npos) url.remove_prefix(scheme + 3);
+  url = url.substr(0, url.find_first_of("/?#"));
+  if (const auto at = url.rfind('@'); at != std::string_view::npos) url.remove_prefix(at + 1);
+  if (url.starts_with('[')) return std::string(url.substr(1, url.find(']') - 1));
+  return std::string(url.substr(0, url.find(':')));
+}
 
 // Retry-After is either delta-seconds or an HTTP date; only the former is worth honouring here.
 std::optional<std::chrono::milliseconds> retry_after(const HttpResponse& r) {
@@ -63,6 +75,23 @@ void apply_env(LlmConfig& config, const GetEnv& getenv) {
   set("GRASP_LLM_URL", config.base_url);
   set("GRASP_LLM_MODEL", config.model);
   set("OPENAI_API_KEY", config.api_key);
+}
+
+bool is_loopback_host(std::string_view host) {
+  std::string h(host);
+  for (auto& ch : h) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (h == "localhost" || h.ends_with(".localhost") || h == "::1") return true;
+  // 127.0.0.0/8 as a dotted quad: "127.0.0.1", not "127.0.0.1.example.com".
+  if (!h.starts_with("127.") || std::count(h.begin(), h.end(), '.') != 3) return false;
+  return std::all_of(h.begin(), h.end(), [](char ch) { return ch == '.' || (ch >= '0' && ch <= '9'); });
+}
+
+Status check_key_transport(const LlmConfig& c) {
+  if (c.api_key.empty() || !c.base_url.starts_with("http://")) return {};
+  const std::string host = url_host(c.base_url);
+  if (is_loopback_host(host)) return {};
+  return make_error(ErrorCode::kInvalidArgument, "refusing to send the API key in clear text to " + host +
+                                                     " over http://: use https:// or a loopback server");
 }
 
 std::string chat_completions_url(const std::string& base_url) {
@@ -129,11 +158,13 @@ LlmPlanner::LlmPlanner(LlmConfig config, WorkspaceLayout layout, std::unique_ptr
 }
 
 Result<nlohmann::json> LlmPlanner::send(const nlohmann::json& messages) {
+  if (auto st = check_key_transport(config_); !st.ok()) return st.error();
   HttpRequest req;
   req.url = chat_completions_url(config_.base_url);
   req.headers = {{"Content-Type", "application/json"}, {"Accept", "application/json"}};
   if (!config_.api_key.empty()) req.headers.emplace_back("Authorization", "Bearer " + config_.api_key);
-  req.body = build_request(config_, messages).dump();
+  // Replace, not throw on, invalid UTF-8: a model's text is echoed back in the repair round.
+  req.body = build_request(config_, messages).dump(-1, ' ', false, json::error_handler_t::replace);
   req.timeout = std::chrono::milliseconds(config_.timeout_ms);
   req.connect_timeout = std::chrono::milliseconds(config_.connect_timeout_ms);
   std::chrono::milliseconds backoff(config_.backoff_initial_ms);
@@ -160,6 +191,10 @@ Result<nlohmann::json> LlmPlanner::send(const nlohmann::json& messages) {
     if (status < 200 || status >= 300) {
       return make_error(ErrorCode::kIo, "LLM server " + req.url + " returned HTTP " + std::to_string(status) + ": " +
                                             excerpt(resp->body));
+    }
+    if (const auto depth = json_nesting_depth(resp->body); depth > kMaxReplyDepth) {
+      return make_error(ErrorCode::kTooLarge, "LLM server reply nests " + std::to_string(depth) + " deep: at most " +
+                                                  std::to_string(kMaxReplyDepth));
     }
     json body = json::parse(resp->body, nullptr, /*allow_exceptions=*/false);
     if (body.is_discarded() || !body.is_object()) {

@@ -1,6 +1,7 @@
 #include "grasp/planner/planner.hpp"
 
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <sstream>
 
@@ -61,12 +62,27 @@ Result<PlannerConfig> load_planner_config(const std::string& path) {
   return c;
 }
 
+namespace {
+
+// Whatever goes wrong in the LLM planner is its error, so --fallback rules can catch it.
+Result<GoalState> plan_with_llm(LlmPlanner& llm, std::string_view instruction) {
+  try {
+    return llm.plan(instruction);
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::kInternal, std::string("LLM planner: unexpected exception: ") + e.what());
+  } catch (...) {
+    return make_error(ErrorCode::kInternal, "LLM planner: unexpected exception");
+  }
+}
+
+}  // namespace
+
 Result<PlanOutcome> plan(std::string_view instruction, const PlannerConfig& config, PlannerKind kind,
                          bool fallback_to_rules, LlmPlanner* llm) {
   PlanOutcome out;
   if (kind == PlannerKind::kLlm) {
-    if (!llm) return make_error(ErrorCode::kInternal, "plan: LLM planner requested but none given");
-    auto g = llm->plan(instruction);
+    Result<GoalState> g = make_error(ErrorCode::kInternal, "plan: LLM planner requested but none given");
+    if (llm) g = plan_with_llm(*llm, instruction);
     if (g.ok()) {
       out.goal = std::move(*g);
       out.used = PlannerKind::kLlm;

@@ -163,12 +163,55 @@ Status validate_goal(const GoalState& goal, const WorkspaceLayout& layout) {
   return {};
 }
 
+std::string utf8_prefix(std::string_view s, std::size_t max_bytes) {
+  if (s.size() <= max_bytes) return std::string(s);
+  std::size_t n = max_bytes;
+  // Back up over continuation bytes (10xxxxxx) to the lead byte of the cut sequence.
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0u) == 0x80u) --n;
+  return std::string(s.substr(0, n));
+}
+
+std::size_t json_nesting_depth(std::string_view text) {
+  std::size_t depth = 0;
+  std::size_t deepest = 0;
+  bool in_string = false;
+  bool escaped = false;
+  for (char ch : text) {
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (ch == '\\')
+        escaped = true;
+      else if (ch == '"')
+        in_string = false;
+      continue;
+    }
+    if (ch == '"') {
+      in_string = true;
+    } else if (ch == '[' || ch == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((ch == ']' || ch == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 Result<GoalState> goal_from_reply(std::string_view content, std::string_view instruction,
                                   const WorkspaceLayout& layout) {
+  if (content.size() > kMaxReplyContentBytes) {
+    return make_error(ErrorCode::kTooLarge, "reply is " + std::to_string(content.size()) + " bytes: at most " +
+                                                std::to_string(kMaxReplyContentBytes));
+  }
+  if (const auto depth = json_nesting_depth(content); depth > kMaxReplyDepth) {
+    return make_error(ErrorCode::kTooLarge,
+                      "reply nests " + std::to_string(depth) + " deep: at most " + std::to_string(kMaxReplyDepth));
+  }
   json j = json::parse(content.begin(), content.end(), nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) {
-    std::string head(content.substr(0, 80));
-    return make_error(ErrorCode::kBadJson, "reply is not JSON: \"" + head + (content.size() > 80 ? "...\"" : "\""));
+    const std::string head = utf8_prefix(content, 80);
+    return make_error(ErrorCode::kBadJson,
+                      "reply is not JSON: \"" + head + (head.size() < content.size() ? "...\"" : "\""));
   }
   if (auto st = check_schema(goal_schema(), j); !st.ok()) return st.error();
   normalize_reply(j);

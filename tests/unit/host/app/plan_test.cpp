@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -154,6 +155,33 @@ TEST_F(Plan, RulesWithoutADestinationIsARuntimeErrorNamingIt) {
   EXPECT_NE(r.err.find("grasp-host plan: no destination: say where the magenta markers go"), std::string::npos)
       << r.err;
   EXPECT_EQ(r.out, "");
+}
+
+TEST_F(Plan, LlmWithoutAKeyFallsBackToRulesWhenAskedTo) {
+  const auto r = run_grasp_host({"plan", kInstruction, "--planner", "llm", "--fallback", "rules"});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_NE(r.err.find("LLM not usable (OPENAI_API_KEY is not set"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("planner: rules"), std::string::npos) << r.out;
+}
+
+TEST_F(Plan, LlmWithAKeyOverPlainHttpToAnotherHostIsAUsageError) {
+  ::setenv("GRASP_LLM_URL", "http://192.0.2.7:8080", 1);
+  ::setenv("OPENAI_API_KEY", "sk-not-to-leak", 1);
+  const auto r = run_grasp_host({"plan", kInstruction, "--planner", "llm"});
+  ::unsetenv("GRASP_LLM_URL");
+  ::unsetenv("OPENAI_API_KEY");
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("refusing to send the API key in clear text to 192.0.2.7"), std::string::npos) << r.err;
+}
+
+TEST(RunVerb, TurnsAnExceptionIntoANamedRuntimeError) {
+  ::testing::internal::CaptureStderr();
+  const int rc = run_verb("plan", []() -> int { throw std::runtime_error("[json.exception.type_error.316] boom"); });
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, kExitError);
+  EXPECT_NE(err.find("grasp-host plan: internal error: [json.exception.type_error.316] boom"), std::string::npos)
+      << err;
+  EXPECT_EQ(run_verb("plan", [] { return kExitOk; }), kExitOk);
 }
 
 }  // namespace

@@ -91,5 +91,39 @@ TEST(GoalFromReply, QuotesTheStartOfNonJson) {
   EXPECT_NE(g.error().message.find("I think the blue ones"), std::string::npos);
 }
 
+TEST(Utf8Prefix, NeverCutsAMultiByteSequence) {
+  EXPECT_EQ(utf8_prefix("abc", 10), "abc");
+  EXPECT_EQ(utf8_prefix("abcdef", 3), "abc");
+  EXPECT_EQ(utf8_prefix("ab\xC3\xA9", 3), "ab");    // 2-byte é cut after its lead byte
+  EXPECT_EQ(utf8_prefix("a\xE2\x82\xAC", 3), "a");  // 3-byte euro sign
+  EXPECT_EQ(utf8_prefix("a\xF0\x9F\x98\x80"
+                        "b",
+                        4),
+            "a");  // 4-byte emoji
+  EXPECT_EQ(utf8_prefix("a\xF0\x9F\x98\x80"
+                        "b",
+                        5),
+            "a\xF0\x9F\x98\x80");
+}
+
+TEST(JsonNestingDepth, CountsArraysAndObjectsButNotBracketsInStrings) {
+  EXPECT_EQ(json_nesting_depth("{}"), 1u);
+  EXPECT_EQ(json_nesting_depth(R"({"a": [[1], {"b": []}]})"), 4u);
+  EXPECT_EQ(json_nesting_depth(R"({"a": "[[[[\"]]]"})"), 1u);
+  EXPECT_EQ(json_nesting_depth("prose, no JSON"), 0u);
+}
+
+TEST(GoalFromReply, RefusesADeeplyNestedOrOversizedReplyWithoutParsingIt) {
+  const std::string deep = std::string(kMaxReplyDepth + 1, '[') + std::string(kMaxReplyDepth + 1, ']');
+  auto d = goal_from_reply(deep, "put the cups on the top shelf", default_workspace());
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.error().code, ErrorCode::kTooLarge);
+  EXPECT_NE(d.error().message.find("nests 33 deep: at most 32"), std::string::npos) << d.error().message;
+  const std::string big(kMaxReplyContentBytes + 1, ' ');
+  auto b = goal_from_reply(big, "put the cups on the top shelf", default_workspace());
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.error().code, ErrorCode::kTooLarge);
+}
+
 }  // namespace
 }  // namespace grasp::planner

@@ -46,6 +46,13 @@ void apply_env(LlmConfig& config, const GetEnv& getenv);
 
 std::string chat_completions_url(const std::string& base_url);
 
+// "localhost", "*.localhost", 127.0.0.0/8 and ::1.
+bool is_loopback_host(std::string_view host);
+
+// An API key goes over https://, or over http:// only to a loopback server (llama.cpp,
+// Ollama on this machine); anything else is refused, naming the host. plan() checks it too.
+Status check_key_transport(const LlmConfig& config);
+
 // The system prompt: the workspace (shelf bands, columns, margins), the output format and
 // the rules for turning spatial words into boxes.
 std::string system_prompt(const WorkspaceLayout& layout);
@@ -68,7 +75,9 @@ class LlmPlanner {
   LlmPlanner(LlmConfig config, WorkspaceLayout layout, std::unique_ptr<HttpClient> http, Sleeper sleeper = {});
 
   // Errors: kTimeout / kIo (transport), kUnsupported (the model refused),
-  // kInvalidArgument (reply still invalid after the repair round), kIo (HTTP errors).
+  // kInvalidArgument (reply still invalid after the repair round, or an API key that would
+  // go over plain http:// to another host), kIo (HTTP errors), kTooLarge (a reply nested
+  // deeper than kMaxReplyDepth or longer than kMaxReplyContentBytes).
   Result<GoalState> plan(std::string_view instruction);
 
   [[nodiscard]] const LlmStats& stats() const noexcept { return stats_; }
