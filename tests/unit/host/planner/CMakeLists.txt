@@ -1,7 +1,7 @@
 grasp_add_test(planner_compiler_test SOURCES compiler_test.cpp LIBS grasp::planner)
 grasp_add_test(planner_workspace_test SOURCES workspace_test.cpp LIBS grasp::planner)
 grasp_add_test(planner_validate_test SOURCES validate_test.cpp LIBS grasp::planner)
-grasp_add_test(planner_llm_test SOURCES llm_test.cpp LIBS grasp::planner)
+grasp_add_test(planner_llm_test SOURCES llm_test.cpp llm_robustness_test.cpp LIBS grasp::planner)
 grasp_add_test(planner_rule_parser_test SOURCES rule_parser_test.cpp LIBS grasp::planner)
 
 # The written test set, embedded so the binary runs without the source tree.

@@ -2,72 +2,19 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <memory>
 #include <nlohmann/json.hpp>
-#include <stdexcept>
-#include <string>
 
 #include "grasp/planner/llm_planner.hpp"
 #include "grasp/planner/planner.hpp"
 #include "grasp/planner/rule_compiler.hpp"
 #include "grasp/planner/validate.hpp"
-#include "test_http_server.hpp"
+#include "llm_harness.hpp"
 
 namespace grasp::planner {
 namespace {
 
 using nlohmann::json;
-using testing::ScriptedReply;
-using testing::TestHttpServer;
-
-// A valid model answer: the embedded compiler's goal for the paper's example, as JSON text.
-std::string valid_goal_text() {
-  auto g =
-      compile_instruction("Place all the blue objects on the top shelf and the metal things on the bottom two shelves",
-                          default_workspace());
-  EXPECT_TRUE(g.ok());
-  return to_json(*g).dump();
-}
-
-std::string completion(const json& message) {
-  return json{{"id", "chatcmpl-test"},
-              {"object", "chat.completion"},
-              {"choices", json::array({json{{"index", 0}, {"message", message}, {"finish_reason", "stop"}}})}}
-      .dump();
-}
-
-ScriptedReply ok_content(const std::string& content) {
-  ScriptedReply r;
-  r.body = completion(json{{"role", "assistant"}, {"content", content}, {"refusal", nullptr}});
-  return r;
-}
-
-ScriptedReply status(int code, std::vector<std::pair<std::string, std::string>> headers = {}) {
-  ScriptedReply r;
-  r.status = code;
-  r.headers = std::move(headers);
-  r.body = R"({"error":{"message":"scripted failure"}})";
-  return r;
-}
-
-struct Harness {
-  TestHttpServer server;
-  std::vector<std::chrono::milliseconds> slept;
-  LlmConfig config;
-  Harness() {
-    config.base_url = server.base_url();
-    config.model = "test-model";
-    config.api_key = "sk-test-123";
-    config.timeout_ms = 2000;
-    config.max_retries = 2;
-  }
-  LlmPlanner planner() {
-    return LlmPlanner(config, default_workspace(), make_curl_client(),
-                      [this](std::chrono::milliseconds d) { slept.push_back(d); });
-  }
-};
-
-const char* kInstruction = "Place all the blue objects on the top shelf and the metal things on the bottom two shelves";
+using namespace llm_testing;
 
 TEST(LlmPlanner, SendsModelMessagesStrictSchemaAndAuthHeader) {
   Harness h;
@@ -349,85 +296,6 @@ TEST(Plan, ReportsLlmErrorWithoutFallback) {
   auto out = plan(kInstruction, PlannerConfig{}, PlannerKind::kLlm, /*fallback_to_rules=*/false, &p);
   ASSERT_FALSE(out.ok());
   EXPECT_NE(out.error().message.find("HTTP 400"), std::string::npos);
-}
-
-TEST(LlmPlanner, RepairsAProseReplyWithAMultiByteCharacterAtTheExcerptCut) {
-  Harness h;
-  // "é" takes bytes 79 and 80: an excerpt cut at byte 80 would split it, and the repair
-  // prompt (JSON) would then not be valid UTF-8.
-  const std::string prose = std::string(79, 'a') + "\xC3\xA9 is what I would put on the top shelf, of course.";
-  h.server.script(ok_content(prose));
-  h.server.script(ok_content(valid_goal_text()));
-  auto p = h.planner();
-  auto g = p.plan(kInstruction);
-  ASSERT_TRUE(g.ok()) << g.error().describe();
-  const auto reqs = h.server.requests();
-  ASSERT_EQ(reqs.size(), 2u);
-  const json repair = json::parse(reqs[1].body);
-  const std::string shown = repair["messages"].back()["content"];
-  EXPECT_NE(shown.find("reply is not JSON: \"" + std::string(79, 'a') + "..."), std::string::npos) << shown;
-}
-
-// Counts requests and answers each with what it was given (or throws).
-class FakeHttp : public HttpClient {
- public:
-  explicit FakeHttp(int* calls, bool throws = false) : calls_(calls), throws_(throws) {}
-  Result<HttpResponse> post(const HttpRequest&) override {
-    ++*calls_;
-    if (throws_) throw std::runtime_error("fake transport blew up");
-    return make_error(ErrorCode::kIo, "fake: no server");
-  }
-
- private:
-  int* calls_;
-  bool throws_;
-};
-
-TEST(LlmPlanner, RefusesToSendAnApiKeyOverPlainHttpToAnotherHost) {
-  LlmConfig c;
-  c.base_url = "http://10.1.2.3:8080";
-  c.api_key = "sk-secret";
-  int calls = 0;
-  LlmPlanner p(c, default_workspace(), std::make_unique<FakeHttp>(&calls), [](std::chrono::milliseconds) {});
-  auto g = p.plan(kInstruction);
-  ASSERT_FALSE(g.ok());
-  EXPECT_EQ(g.error().code, ErrorCode::kInvalidArgument);
-  EXPECT_NE(g.error().message.find("refusing to send the API key in clear text to 10.1.2.3"), std::string::npos)
-      << g.error().message;
-  EXPECT_EQ(calls, 0);
-}
-
-TEST(LlmConfig, AllowsAnApiKeyOverHttpsOrToALoopbackServerOnly) {
-  LlmConfig c;
-  c.api_key = "sk-secret";
-  for (const char* ok : {"https://api.openai.com", "http://127.0.0.1:8080", "http://localhost:11434/v1",
-                         "http://[::1]:8000", "http://user@127.0.0.5"}) {
-    c.base_url = ok;
-    EXPECT_TRUE(check_key_transport(c).ok()) << ok;
-  }
-  for (const char* bad : {"http://192.168.1.20:8080", "http://llm.example.com", "http://127.0.0.1.example.com"}) {
-    c.base_url = bad;
-    EXPECT_FALSE(check_key_transport(c).ok()) << bad;
-  }
-  c.api_key.clear();
-  c.base_url = "http://192.168.1.20:8080";
-  EXPECT_TRUE(check_key_transport(c).ok()) << "no key, nothing to leak";
-}
-
-TEST(Plan, FallbackCatchesAnExceptionFromTheLlmPlanner) {
-  int calls = 0;
-  LlmConfig c;
-  c.base_url = "http://127.0.0.1:9";
-  LlmPlanner p(c, default_workspace(), std::make_unique<FakeHttp>(&calls, /*throws=*/true),
-               [](std::chrono::milliseconds) {});
-  auto out = plan(kInstruction, PlannerConfig{}, PlannerKind::kLlm, /*fallback_to_rules=*/true, &p);
-  ASSERT_TRUE(out.ok()) << out.error().describe();
-  EXPECT_EQ(out->used, PlannerKind::kRules);
-  ASSERT_TRUE(out->llm_error);
-  EXPECT_NE(out->llm_error->message.find("unexpected exception: fake transport blew up"), std::string::npos);
-  auto without = plan(kInstruction, PlannerConfig{}, PlannerKind::kLlm, /*fallback_to_rules=*/false, &p);
-  ASSERT_FALSE(without.ok());
-  EXPECT_EQ(without.error().code, ErrorCode::kInternal);
 }
 
 TEST(LlmConfig, EnvironmentOverridesConfig) {
