@@ -162,9 +162,14 @@ void join_hyphenated(std::vector<Token>& tokens, const std::vector<bool>& after_
     joined.kind = Kind::kOpen;
     for (std::size_t k = a; k < b; ++k) {
       const bool last = k + 1 == b;
-      joined.text += (k > a ? " " : "") + tokens[k].text;
-      joined.surface += (k > a ? " " : "") + tokens[k].surface;
-      joined.canon += (k > a ? " " : "") + (last ? singular(tokens[k].text) : tokens[k].text);
+      if (k > a) {
+        joined.text += ' ';
+        joined.surface += ' ';
+        joined.canon += ' ';
+      }
+      joined.text += tokens[k].text;
+      joined.surface += tokens[k].surface;
+      joined.canon += last ? singular(tokens[k].text) : tokens[k].text;
       if (last) joined.plural = looks_plural(tokens[k].text);
     }
     out.push_back(std::move(joined));

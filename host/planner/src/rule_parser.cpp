@@ -214,10 +214,14 @@ bool Grammar::no_object(std::size_t verb_end) {
   std::vector<Destination> places;
   const std::size_t place_start = i_;
   if (place_list(places)) {
-    const std::string where = span_text(place_start, i_);
-    fail(
-        "no object: " + (pronoun ? "\"" + span_text(verb_end, verb_end + 1) + "\" names no objects; " : std::string()) +
-        "say what goes " + where + " (e.g. \"the blue cups\")");
+    std::string message = "no object: ";
+    if (pronoun) {
+      message += '"';
+      message += span_text(verb_end, verb_end + 1);
+      message += "\" names no objects; ";
+    }
+    message += "say what goes " + span_text(place_start, i_) + " (e.g. \"the blue cups\")";
+    fail(std::move(message));
     return false;
   }
   i_ = save;
