@@ -3,6 +3,9 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -108,6 +111,77 @@ TEST_F(Plan, InstructionWithoutObjectsIsARuntimeError) {
   EXPECT_EQ(r.exit_code, kExitError);
   EXPECT_NE(r.err.find("grasp-host plan: "), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "");
+}
+
+// The paper's own objects (Table I) and the issue's examples: the rule compiler passes the
+// object words through as one detector query each.
+struct OpenVocabularyCase {
+  const char* instruction;
+  std::vector<std::string> queries;
+};
+
+class PlanRulesOpenVocabulary : public ::testing::TestWithParam<OpenVocabularyCase> {
+ protected:
+  void SetUp() override {
+    for (const char* v : {"OPENAI_API_KEY", "GRASP_LLM_URL", "GRASP_LLM_MODEL"}) ::unsetenv(v);
+  }
+};
+
+TEST_P(PlanRulesOpenVocabulary, PrintsOneQueryPerObjectAsSaid) {
+  const auto& c = GetParam();
+  const auto r = run_grasp_host({"plan", "--planner", "rules", c.instruction, "--json"});
+  ASSERT_EQ(r.exit_code, kExitOk) << c.instruction << "\n" << r.err;
+  auto goal = goal_state_from_json(nlohmann::json::parse(r.out));
+  ASSERT_TRUE(goal.ok()) << goal.error().message;
+  std::vector<std::string> queries;
+  for (const auto& g : goal->groups) queries.push_back(g.query);
+  EXPECT_EQ(queries, c.queries) << c.instruction;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    IssueExamples, PlanRulesOpenVocabulary,
+    ::testing::Values(OpenVocabularyCase{"The magenta markers belong on the top shelf", {"magenta markers"}},
+                      OpenVocabularyCase{"Put the lime green scissors on the bottom shelf", {"lime green scissors"}},
+                      OpenVocabularyCase{"Put the bubble wrap on the middle shelf", {"bubble wrap"}},
+                      OpenVocabularyCase{"Put the letter T on the left", {"letter T"}},
+                      OpenVocabularyCase{"Put the shiny metal spoon on the top shelf", {"shiny metal spoon"}},
+                      OpenVocabularyCase{"Put the black and yellow screwdriver on the top shelf and the pink bottle "
+                                         "on the bottom shelf",
+                                         {"black and yellow screwdriver", "pink bottle"}}));
+
+TEST_F(Plan, RulesWithoutADestinationIsARuntimeErrorNamingIt) {
+  const auto r = run_grasp_host({"plan", "--planner", "rules", "Put the magenta markers"});
+  EXPECT_EQ(r.exit_code, kExitError);
+  EXPECT_NE(r.err.find("grasp-host plan: no destination: say where the magenta markers go"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+TEST_F(Plan, LlmWithoutAKeyFallsBackToRulesWhenAskedTo) {
+  const auto r = run_grasp_host({"plan", kInstruction, "--planner", "llm", "--fallback", "rules"});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_NE(r.err.find("LLM not usable (OPENAI_API_KEY is not set"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("planner: rules"), std::string::npos) << r.out;
+}
+
+TEST_F(Plan, LlmWithAKeyOverPlainHttpToAnotherHostIsAUsageError) {
+  ::setenv("GRASP_LLM_URL", "http://192.0.2.7:8080", 1);
+  ::setenv("OPENAI_API_KEY", "sk-not-to-leak", 1);
+  const auto r = run_grasp_host({"plan", kInstruction, "--planner", "llm"});
+  ::unsetenv("GRASP_LLM_URL");
+  ::unsetenv("OPENAI_API_KEY");
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("refusing to send the API key in clear text to 192.0.2.7"), std::string::npos) << r.err;
+}
+
+TEST(RunVerb, TurnsAnExceptionIntoANamedRuntimeError) {
+  ::testing::internal::CaptureStderr();
+  const int rc = run_verb("plan", []() -> int { throw std::runtime_error("[json.exception.type_error.316] boom"); });
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, kExitError);
+  EXPECT_NE(err.find("grasp-host plan: internal error: [json.exception.type_error.316] boom"), std::string::npos)
+      << err;
+  EXPECT_EQ(run_verb("plan", [] { return kExitOk; }), kExitOk);
 }
 
 }  // namespace
