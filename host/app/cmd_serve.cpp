@@ -112,21 +112,14 @@ std::optional<int> load_effective_config(const ServeArgs& a, hl::ServeConfig& cf
   if (!a.bind.empty()) cfg.server.bind_address = a.bind;
   if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
   if (a.allow_unsigned) cfg.server.allow_unsigned = true;
-  if (!a.psk_file.empty()) {
-    auto psk = session::psk_from_file("--psk-file", a.psk_file);
-    if (!psk) {
-      std::cerr << "grasp-host serve: " << psk.error().message << '\n';
-      return kExitUsage;
-    }
-    cfg.server.psk = std::move(*psk);
-  } else if (const char* env = std::getenv("GRASP_LINK_PSK"); env != nullptr && *env != '\0') {
-    auto psk = session::psk_from_hex("GRASP_LINK_PSK", env);
-    if (!psk) {
-      std::cerr << "grasp-host serve: " << psk.error().message << '\n';
-      return kExitUsage;
-    }
-    cfg.server.psk = std::move(*psk);
+  // The key is read last, after every flag: the unit passes its credential with --psk-file, and
+  // the config's psk_file may be a file only root can read.
+  auto psk = hl::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
+  if (!psk) {
+    std::cerr << "grasp-host serve: " << psk.error().message << '\n';
+    return kExitUsage;
   }
+  cfg.server.psk = std::move(*psk);
   if (!a.detector.empty()) cfg.detector = a.detector;
   if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
   if (!a.task.empty()) cfg.task_instruction = a.task;

@@ -45,18 +45,13 @@ int run_task(const TaskArgs& a) {
   o.host = a.host;
   o.port = a.port >= 0 ? static_cast<std::uint16_t>(a.port) : cfg.server.port;
   o.robot = a.robot;
-  o.psk = cfg.server.psk;
   o.timeout_ms = a.timeout_ms;
-  const char* env = std::getenv("GRASP_LINK_PSK");
-  if (!a.psk_file.empty() || (env != nullptr && *env != '\0')) {
-    auto psk = a.psk_file.empty() ? session::psk_from_hex("GRASP_LINK_PSK", env)
-                                  : session::psk_from_file("--psk-file", a.psk_file);
-    if (!psk) {
-      std::cerr << "grasp-host task: " << psk.error().message << '\n';
-      return kExitUsage;
-    }
-    o.psk = std::move(*psk);
+  auto psk = host_link::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
+  if (!psk) {
+    std::cerr << "grasp-host task: " << psk.error().message << '\n';
+    return kExitUsage;
   }
+  o.psk = std::move(*psk);
   if (o.psk.empty() && !cfg.server.allow_unsigned) {
     std::cerr << "grasp-host task: no pre-shared key (--psk-file, GRASP_LINK_PSK or link.psk_hex in --config)\n";
     return kExitUsage;

@@ -13,8 +13,7 @@ namespace {
 
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 
-Status parse_link(const session::JsonSection& root, ServerConfig& c) {
-  std::string psk_hex, psk_file;
+Status parse_link(const session::JsonSection& root, ServerConfig& c, PskSource& psk) {
   session::JsonSection s = root.section(
       "link", {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions", "heartbeat_period_ms",
                "heartbeat_miss_limit", "handshake_timeout_ms", "frame_timeout_ms", "max_payload",
@@ -22,8 +21,8 @@ Status parse_link(const session::JsonSection& root, ServerConfig& c) {
   s.string("bind", 64, c.bind_address)
       .integer("port", 0, 65535, c.port)
       .string("name", 64, c.name)
-      .string("psk_hex", 256, psk_hex)
-      .string("psk_file", 4096, psk_file)
+      .string("psk_hex", 256, psk.hex)
+      .string("psk_file", 4096, psk.file)
       .boolean("allow_unsigned", c.allow_unsigned)
       .integer("max_sessions", 1, 1024, c.max_sessions)
       .integer("heartbeat_period_ms", 10, 60'000, c.heartbeat.period_ms)
@@ -38,9 +37,9 @@ Status parse_link(const session::JsonSection& root, ServerConfig& c) {
   if (!s.ok() || !root.has("link")) return s.status();
   c.jpeg_limits.max_pixels = static_cast<std::int64_t>(c.jpeg_limits.max_width) * c.jpeg_limits.max_height;
   c.jpeg_limits.max_bytes = c.max_payload;
-  auto psk = session::resolve_psk("link", psk_hex, psk_file);
-  if (!psk) return psk.error();
-  c.psk = std::move(*psk);
+  if (!psk.hex.empty() && !psk.file.empty()) {
+    return make_error(ErrorCode::kInvalidArgument, "link.psk_hex: set either psk_hex or psk_file, not both");
+  }
   return {};
 }
 
@@ -55,7 +54,7 @@ Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
   session::JsonSection s(
       j, "", {"log_level", "stats_interval_s", "link", "detector", "gdino", "similarity", "task", "planner"});
   s.choice("log_level", c.log_level, kLogLevels).integer("stats_interval_s", 0, 86'400, c.stats_interval_s);
-  if (auto st = parse_link(s, c.server); !st) return st.error();
+  if (auto st = parse_link(s, c.server, c.psk_source); !st) return st.error();
   s.choice("detector", c.detector, {"embedded", "gdino"});
   if (const auto* g = s.get("gdino")) c.gdino = *g;
   s.section("similarity", {"tau", "normalization"})
@@ -79,6 +78,12 @@ Result<ServeConfig> load_serve_config(const std::string& path) {
   auto c = parse_serve_config(j);
   if (!c) return make_error(c.error().code, path + ": " + c.error().message);
   return c;
+}
+
+Result<session::Psk> resolve_link_psk(const std::string& psk_file_flag, const char* env_hex, const PskSource& config) {
+  if (!psk_file_flag.empty()) return session::psk_from_file("--psk-file", psk_file_flag);
+  if (env_hex != nullptr && *env_hex != '\0') return session::psk_from_hex("GRASP_LINK_PSK", env_hex);
+  return session::resolve_psk("link", config.hex, config.file);
 }
 
 }  // namespace grasp::host_link

@@ -5,6 +5,7 @@
 #include "grasp/host_link/operator_client.hpp"
 #include "grasp/testing/blocking_peer.hpp"
 #include "grasp/testing/fake_detector.hpp"
+#include "grasp/testing/temp_dir.hpp"
 #include "grasp/testing/test_task.hpp"
 #include "grasp/testing/wait.hpp"
 
@@ -32,11 +33,46 @@ TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
   EXPECT_EQ(r->server.frame_timeout_ms, 500);
   EXPECT_EQ(r->server.io_threads, 3u);
   EXPECT_EQ(r->server.heartbeat.period_ms, 200);
-  EXPECT_EQ(r->server.psk.size(), 32u);
+  EXPECT_TRUE(r->server.psk.empty()) << "parsing reads no key; resolve_link_psk does";
+  EXPECT_EQ(r->psk_source.hex, kHex);
+  auto psk = resolve_link_psk("", nullptr, r->psk_source);
+  ASSERT_TRUE(psk) << psk.error().message;
+  EXPECT_EQ(psk->size(), 32u);
   EXPECT_DOUBLE_EQ(r->server.similarity.tau, 0.3);
   EXPECT_EQ(r->server.similarity.normalization, perception::Normalization::kMaxOverMatchedPairs);
   EXPECT_EQ(r->task_instruction, "put the red cups on the top shelf");
   EXPECT_EQ(r->detector, "embedded");
+}
+
+// The installed unit: the config names a key file the service's dynamic user cannot read, and
+// the unit passes the credential with --psk-file. Parsing must not touch the named file, and
+// the flag must win over it.
+TEST(ServeConfig, PskFlagOverridesAConfigFileThatCannotBeRead) {
+  testing::TempDir dir;
+  const std::string credential = (dir.path() / "psk").string();
+  testing::touch(credential, kHex + "\n");
+  auto r = parse_serve_config({{"link", {{"psk_file", "/nonexistent/grasp/psk"}}}});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->psk_source.file, "/nonexistent/grasp/psk");
+
+  auto from_flag = resolve_link_psk(credential, nullptr, r->psk_source);
+  ASSERT_TRUE(from_flag) << from_flag.error().message;
+  EXPECT_EQ(from_flag->size(), 32u);
+  auto from_env = resolve_link_psk("", kHex.c_str(), r->psk_source);
+  ASSERT_TRUE(from_env) << from_env.error().message;
+  EXPECT_EQ(*from_env, *from_flag);
+
+  auto from_config = resolve_link_psk("", "", r->psk_source);
+  ASSERT_FALSE(from_config);
+  EXPECT_EQ(from_config.error().message, "link.psk_file: cannot read \"/nonexistent/grasp/psk\"");
+}
+
+TEST(ServeConfig, PskFlagErrorsNameTheFlag) {
+  auto r = resolve_link_psk("/nonexistent/credential", nullptr, {});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().message, "--psk-file: cannot read \"/nonexistent/credential\"");
+  EXPECT_EQ(error_of({{"link", {{"psk_hex", kHex}, {"psk_file", "/etc/grasp/psk"}}}}),
+            "link.psk_hex: set either psk_hex or psk_file, not both");
 }
 
 TEST(ServeConfig, ErrorsNameTheKey) {

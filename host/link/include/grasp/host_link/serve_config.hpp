@@ -22,11 +22,21 @@
 #include <nlohmann/json.hpp>
 
 #include "grasp/host_link/server.hpp"
+#include "grasp/session/psk.hpp"
 
 namespace grasp::host_link {
 
+// The config's link.psk_hex / link.psk_file as written. Parsing never reads the file: a service
+// hands its key over with a flag (systemd's LoadCredential + --psk-file), and the file the
+// config names may be one the service's user cannot read.
+struct PskSource {
+  std::string hex;
+  std::string file;
+};
+
 struct ServeConfig {
-  ServerConfig server;
+  ServerConfig server;  // server.psk stays empty until resolve_link_psk
+  PskSource psk_source;
   std::string log_level = "info";
   std::int64_t stats_interval_s = 30;
   std::string detector = "embedded";
@@ -38,6 +48,11 @@ struct ServeConfig {
 
 Result<ServeConfig> parse_serve_config(const nlohmann::json& j);
 Result<ServeConfig> load_serve_config(const std::string& path);
+
+// The link key, first found of: the --psk-file flag, the GRASP_LINK_PSK variable (hex; pass
+// std::getenv's result), the config's psk_hex / psk_file. Only the winner is read, so a flag
+// overrides a config naming an unreadable file. Both empty everywhere -> an empty key.
+Result<session::Psk> resolve_link_psk(const std::string& psk_file_flag, const char* env_hex, const PskSource& config);
 
 // spdlog level names as accepted by --log-level and "log_level".
 bool is_log_level(const std::string& name) noexcept;
