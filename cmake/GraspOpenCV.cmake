@@ -3,9 +3,10 @@
 # Debian splits OpenCV per module and ships OpenCVConfig.cmake only in the libopencv-dev
 # meta package, which drags in VTK, MPI and Qt. The per-module -dev packages we install
 # carry the headers and .so links, so fall back to finding those directly.
-# imgcodecs is required natively but optional when cross-compiling: Debian's
-# libopencv-imgcodecs-dev:arm64 depends on libgdal32, which is not Multi-Arch: same, so it cannot
-# be co-installed with the amd64 one (render/ then encodes PNG with libpng, see mat_codec.hpp).
+# imgcodecs is optional: Debian's libopencv-imgcodecs-dev:arm64 depends on libgdal32, which is
+# not Multi-Arch: same, so it cannot be co-installed with the amd64 one, and natively it pulls
+# GDAL's ~100 packages, which `./grasp demo` leaves out (render/ then encodes PNG with libpng,
+# see mat_codec.hpp). `./grasp test` installs it, so the native test build has it.
 if(TARGET grasp::opencv)
   return()
 endif()
@@ -21,11 +22,7 @@ else()
     find_library(GRASP_OPENCV_${m} opencv_${m} REQUIRED)
     target_link_libraries(grasp::opencv INTERFACE ${GRASP_OPENCV_${m}})
   endforeach()
-  if(CMAKE_CROSSCOMPILING)
-    find_library(GRASP_OPENCV_imgcodecs opencv_imgcodecs)
-  else()
-    find_library(GRASP_OPENCV_imgcodecs opencv_imgcodecs REQUIRED)
-  endif()
+  find_library(GRASP_OPENCV_imgcodecs opencv_imgcodecs)
   if(GRASP_OPENCV_imgcodecs)
     target_link_libraries(grasp::opencv INTERFACE ${GRASP_OPENCV_imgcodecs})
     set(GRASP_OPENCV_HAVE_IMGCODECS TRUE)

@@ -1,11 +1,12 @@
 # Installation layout + CPack DEB packages:
-#   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- built by the aarch64 preset
+#   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- arm64 by the aarch64 preset,
+#                   amd64 by the host preset (an x86 mini-PC with UVC cameras; the installed-system test)
 #   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- amd64 by the host preset,
 #                   arm64 by the aarch64 preset (embedded detector only: no libtorch for arm64 here)
 include(GNUInstallDirs)
 
 set(_components "")
-if(TARGET grasp-fw AND CMAKE_CROSSCOMPILING)
+if(TARGET grasp-fw)
   install(TARGETS grasp-fw RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT firmware)
   install(FILES systemd/grasp-fw.service DESTINATION lib/systemd/system COMPONENT firmware)
   install(FILES config/firmware.json DESTINATION /etc/grasp COMPONENT firmware)

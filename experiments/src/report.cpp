@@ -7,11 +7,11 @@
 #include <map>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "grasp/experiments/stats.hpp"
 #include "grasp/experiments/suites.hpp"
+#include "grasp/render/render.hpp"
 
 namespace grasp::experiments {
 namespace {
@@ -276,8 +276,7 @@ Status write_chart_png(const std::filesystem::path& path, const std::vector<Epis
   cv::putText(img, "paper", {width - 250, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, paper_c, 2);
   cv::putText(img, "ours (simulated)", {width - 170, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ours_c, 2);
   for (std::size_t p = 0; p < panels.size(); ++p) draw_chart_panel(img, p, panels[p].first, panels[p].second);
-  if (!cv::imwrite(path.string(), img)) return make_error(ErrorCode::kIo, "cannot write " + path.string());
-  return {};
+  return render::write_png(img, path.string());
 }
 
 std::string progress_bar(std::size_t done, std::size_t total, const std::string& note, int width) {

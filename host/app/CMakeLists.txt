@@ -2,10 +2,12 @@
 # the host/app tests link; main.cpp only calls run_cli() (cli.hpp).
 add_library(grasp_host_cli STATIC
   cli.cpp
+  cmd_check_config.cpp
   cmd_detect.cpp
   cmd_plan.cpp
   cmd_serve.cpp
-  cmd_task.cpp)
+  cmd_task.cpp
+  serve_args.cpp)
 add_library(grasp::host_cli ALIAS grasp_host_cli)
 target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")

@@ -26,6 +26,7 @@ int run_cli(int argc, const char* const* argv) {
     auto subs = app.get_subcommands({});
     if (subs.size() > before) verbs.emplace_back(subs.back(), std::move(run));
   };
+  add(&add_check_config_command);
   add(&add_detect_command);
   add(&add_plan_command);
   add(&add_serve_command);

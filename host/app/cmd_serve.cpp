@@ -23,28 +23,12 @@
 #include "grasp/perception/gdino.hpp"
 #include "grasp/planner/planner.hpp"
 #include "grasp/session/psk.hpp"
+#include "serve_args.hpp"
 
 namespace grasp::host {
 namespace {
 
 namespace hl = grasp::host_link;
-
-struct ServeArgs {
-  std::string config_path;
-  std::string bind;
-  int port = -1;
-  std::string psk_file;
-  std::string task;
-  std::string planner;
-  std::string detector;
-  std::string model;
-  std::string log_level;
-  std::string port_file;  // write the bound port here (useful with --port 0)
-  bool allow_unsigned = false;
-  std::string report_dir;  // write the --task report here when the task ends (or at shutdown)
-  bool exit_after_task = false;
-  double progress_period_s = 0.0;  // > 0: log the task's progress this often
-};
 
 hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& model_override) {
   if (cfg.detector == "embedded") {
@@ -76,11 +60,13 @@ hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& 
 #endif
 }
 
+// The "planner" section comes from the serve config already read (wrapped, so its errors are
+// named "planner.<key>"); a config without one plans on the default workspace.
 Result<proto::TaskMsg> plan_task(const std::string& instruction, const std::string& planner_kind, bool fallback,
-                                 const std::string& config_path, std::uint32_t task_id) {
+                                 const nlohmann::json& planner_section, std::uint32_t task_id) {
   planner::PlannerConfig pc;
-  if (!config_path.empty()) {
-    auto c = planner::load_planner_config(config_path);
+  if (!planner_section.is_null()) {
+    auto c = planner::planner_config_from_json({{"planner", planner_section}});
     if (!c) return c.error();
     pc = std::move(*c);
   }
@@ -96,43 +82,6 @@ Result<proto::TaskMsg> plan_task(const std::string& instruction, const std::stri
   t.task_id = task_id;
   t.goal = std::move(outcome->goal);
   return t;
-}
-
-// The config file with the flags applied over it, validated; an exit code when it is unusable.
-std::optional<int> load_effective_config(const ServeArgs& a, hl::ServeConfig& cfg) {
-  if (!a.config_path.empty()) {
-    auto c = hl::load_serve_config(a.config_path);
-    if (!c) {
-      std::cerr << "grasp-host serve: " << c.error().message << '\n';
-      return kExitUsage;
-    }
-    cfg = std::move(*c);
-  }
-  // Flags override the file.
-  if (!a.bind.empty()) cfg.server.bind_address = a.bind;
-  if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
-  if (a.allow_unsigned) cfg.server.allow_unsigned = true;
-  // The key is read last, after every flag: the unit passes its credential with --psk-file, and
-  // the config's psk_file may be a file only root can read.
-  auto psk = hl::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
-  if (!psk) {
-    std::cerr << "grasp-host serve: " << psk.error().message << '\n';
-    return kExitUsage;
-  }
-  cfg.server.psk = std::move(*psk);
-  if (!a.detector.empty()) cfg.detector = a.detector;
-  if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
-  if (!a.task.empty()) cfg.task_instruction = a.task;
-  if (!a.planner.empty()) cfg.task_planner = a.planner;
-  if (!a.log_level.empty()) cfg.log_level = a.log_level;
-  spdlog::set_level(spdlog::level::from_str(cfg.log_level));
-
-  if (auto s = hl::validate(cfg.server); !s) {
-    std::cerr << "grasp-host serve: " << s.error().message
-              << (cfg.server.psk.empty() ? " (generate one with: openssl rand -hex 32)" : "") << '\n';
-    return kExitUsage;
-  }
-  return std::nullopt;
 }
 
 // Logs the server's counters every interval_s seconds (never when interval_s <= 0).
@@ -200,7 +149,7 @@ struct TaskWatch {
 
 int run_serve(const ServeArgs& a) {
   hl::ServeConfig cfg;
-  if (auto rc = load_effective_config(a, cfg)) return *rc;
+  if (auto rc = load_effective_config(a, "serve", cfg)) return *rc;
   auto factory = make_factory(cfg, a.model);
   // Load one detector now so a broken model is a start-up error, not a per-robot surprise.
   if (auto probe = factory(); !probe) {
@@ -209,7 +158,7 @@ int run_serve(const ServeArgs& a) {
   }
   std::optional<proto::TaskMsg> task;
   if (!cfg.task_instruction.empty()) {
-    auto t = plan_task(cfg.task_instruction, cfg.task_planner, cfg.task_fallback_rules, a.config_path, 1);
+    auto t = plan_task(cfg.task_instruction, cfg.task_planner, cfg.task_fallback_rules, cfg.planner, 1);
     if (!t) {
       std::cerr << "grasp-host serve: --task: " << t.error().message << '\n';
       return kExitError;
@@ -275,7 +224,7 @@ int run_serve(const ServeArgs& a) {
 CommandRunner add_serve_command(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
   CLI::App* sub = app.add_subcommand("serve", "Serve robots: frames in, detections + similarity out; send tasks");
-  sub->add_option("--config", args->config_path, "host JSON config (e.g. /etc/grasp/host.json)");
+  sub->add_option("--config", args->config_path, "host JSON config (default: /etc/grasp/host.json when it exists)");
   sub->add_option("--bind", args->bind, "listen address (default 0.0.0.0)");
   sub->add_option("--port", args->port, "listen port (default 7700; 0 picks a free one)")->check(CLI::Range(0, 65535));
   sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");

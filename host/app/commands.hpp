@@ -17,9 +17,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;
 inline constexpr int kExitUsage = 2;
 
+CommandRunner add_check_config_command(CLI::App& app);
 CommandRunner add_detect_command(CLI::App& app);
 CommandRunner add_plan_command(CLI::App& app);
 CommandRunner add_serve_command(CLI::App& app);
-CommandRunner add_task_command(CLI::App& app); 
+CommandRunner add_task_command(CLI::App& app);
 
 }  // namespace grasp::host

@@ -57,9 +57,9 @@ deploy fw pi@robot.local --packages "$T/pkgs"
 [ "$RC" -eq 0 ] || fail "deploy --packages exited $RC: $(cat "$T/fw.log")"
 [ "$(wc -l < "$T/fw.calls")" -eq 5 ] || fail "fw: want 5 calls, got: $(calls fw | tr '\n' '|')"
 expect_line fw 1 "scp $FW_DEB pi@robot.local:/tmp/"
-expect_line fw 2 "ssh pi@robot.local sudo apt-get install -y /tmp/grasp-firmware_0.2.0_arm64.deb *"
-expect_line fw 3 "ssh pi@robot.local sudo -u grasp grasp-fw check-config /etc/grasp/firmware.json*"
-expect_line fw 4 "ssh pi@robot.local sudo systemctl daemon-reload && sudo systemctl restart grasp-fw.service"
+expect_line fw 2 "ssh pi@robot.local *as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y /tmp/grasp-firmware_0.2.0_arm64.deb *"
+expect_line fw 3 "ssh pi@robot.local *as_grasp grasp-fw check-config /etc/grasp/firmware.json*"
+expect_line fw 4 "ssh pi@robot.local *as_root systemctl daemon-reload && as_root systemctl restart grasp-fw.service"
 expect_line fw 5 "ssh pi@robot.local systemctl --no-pager --lines=5 status grasp-fw.service"
 calls fw | grep -q "grasp-host" && fail "fw: the host package or unit was touched without --with-host"
 calls fw | grep -q "0.1.0" && fail "fw: an older package was deployed"
@@ -69,7 +69,8 @@ grep -q "deploy: done" "$T/fw.log" || fail "fw: no 'deploy: done'"
 deploy both pi@robot.local --with-host --packages "$T/pkgs"
 [ "$RC" -eq 0 ] || fail "deploy --with-host exited $RC: $(cat "$T/both.log")"
 expect_line both 1 "scp $FW_DEB $HOST_DEB pi@robot.local:/tmp/"
-expect_line both 2 "ssh pi@robot.local sudo apt-get install -y /tmp/grasp-firmware_0.2.0_arm64.deb /tmp/grasp-host_0.2.0_arm64.deb *"
+expect_line both 2 "ssh pi@robot.local *apt-get install -y /tmp/grasp-firmware_0.2.0_arm64.deb /tmp/grasp-host_0.2.0_arm64.deb *"
+expect_line both 3 "*grasp-fw check-config /etc/grasp/firmware.json* && grasp-host check-config /etc/grasp/host.json*"
 expect_line both 4 "*systemctl restart grasp-fw.service grasp-host.service"
 
 # 3. A failing scp stops the deploy, names the step and touches nothing on the Pi.
@@ -90,7 +91,9 @@ FAKE_SSH_FAIL_ON="apt-get" FAKE_SSH_RC=100 deploy aptfail pi@robot.local --packa
 grep -q "step 'install' failed (exit 100)" "$T/aptfail.log" || fail "aptfail: step not named: $(cat "$T/aptfail.log")"
 
 # 6. Usage: no USER@HOST, an option where USER@HOST belongs, an unknown option -> exit 2, no calls.
-for args in "" "--with-host" "pi@robot.local --frobnicate" "pi@robot.local --packages"; do
+for args in "" "--with-host" "pi@robot.local --frobnicate" "pi@robot.local --packages" \
+            "pi@robot.local --port 0" "pi@robot.local --port x" "pi@robot.local --identity $T/nokey" \
+            "pi@robot.local --arch riscv64"; do
   # shellcheck disable=SC2086
   deploy usage $args
   [ "$RC" -eq 2 ] || fail "deploy '$args' exited $RC, want 2 (usage)"
@@ -103,4 +106,12 @@ deploy nopkg pi@robot.local --packages "$T/empty"
 [ "$RC" -eq 1 ] || fail "deploy from an empty dir exited $RC, want 1"
 grep -q "no grasp-firmware_\*_arm64.deb under $T/empty" "$T/nopkg.log" || fail "nopkg: $(cat "$T/nopkg.log")"
 [ -s "$T/nopkg.calls" ] && fail "nopkg: ran $(calls nopkg)"
+# 8. --port and --identity reach both ssh and scp; --arch amd64 deploys the amd64 packages.
+touch "$T/key" "$T/pkgs/grasp-firmware_0.2.0_amd64.deb"
+deploy opts root@10.0.0.5 --port 2222 --identity "$T/key" --arch amd64 --packages "$T/pkgs"
+[ "$RC" -eq 0 ] || fail "deploy --port --identity --arch exited $RC: $(cat "$T/opts.log")"
+expect_line opts 1 "scp -P 2222 -i $T/key $T/pkgs/grasp-firmware_0.2.0_amd64.deb root@10.0.0.5:/tmp/"
+expect_line opts 2 "ssh -p 2222 -i $T/key root@10.0.0.5 *apt-get install -y /tmp/grasp-firmware_0.2.0_amd64.deb *"
+[ "$(grep -c "^ssh -p 2222 -i $T/key root@10.0.0.5 " "$T/opts.calls")" -eq 4 ] ||
+  fail "opts: not every ssh call carries -p and -i: $(calls opts | tr '\n' '|')"
 echo "deploy: all checks passed"

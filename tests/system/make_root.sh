@@ -56,9 +56,13 @@ debootstrap --variant=minbase --include="$INCLUDE" bookworm "$TMP" "$MIRROR" >"$
   echo "make_root.sh: debootstrap failed (log: $CACHE/debootstrap.log)" >&2
   exit 1
 }
-# The test's apt inside the root uses the same mirror, the security suite too when this machine has one.
-cp /etc/apt/sources.list.d/*.sources "$TMP/etc/apt/sources.list.d/" 2>/dev/null || true
-[ ! -f /etc/apt/sources.list ] || cp /etc/apt/sources.list "$TMP/etc/apt/sources.list"
+# The root's apt uses this machine's sources (the security suite too, when it has one), in place
+# of the one line debootstrap wrote; both at once would name every suite twice.
+if ls /etc/apt/sources.list.d/*.sources >/dev/null 2>&1 || [ -f /etc/apt/sources.list ]; then
+  rm -f "$TMP/etc/apt/sources.list"
+  cp /etc/apt/sources.list.d/*.sources "$TMP/etc/apt/sources.list.d/" 2>/dev/null || true
+  [ ! -f /etc/apt/sources.list ] || cp /etc/apt/sources.list "$TMP/etc/apt/sources.list"
+fi
 # Keep the image small and the boot quiet: no docs, no manuals, no getty on the pipe console.
 rm -rf "$TMP/var/cache/apt/archives/"*.deb "$TMP/usr/share/doc/"* "$TMP/usr/share/man/"*
 ln -sf /dev/null "$TMP/etc/systemd/system/console-getty.service"

@@ -57,6 +57,7 @@ Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
   if (auto st = parse_link(s, c.server, c.psk_source); !st) return st.error();
   s.choice("detector", c.detector, {"embedded", "gdino"});
   if (const auto* g = s.get("gdino")) c.gdino = *g;
+  if (const auto* p = s.get("planner")) c.planner = *p;
   s.section("similarity", {"tau", "normalization"})
       .number("tau", 0.0, 1.0, c.server.similarity.tau)
       .choice<perception::Normalization>("normalization", c.server.similarity.normalization,
@@ -77,7 +78,42 @@ Result<ServeConfig> load_serve_config(const std::string& path) {
   if (j.is_discarded()) return make_error(ErrorCode::kBadJson, "config: \"" + path + "\" is not valid JSON");
   auto c = parse_serve_config(j);
   if (!c) return make_error(c.error().code, path + ": " + c.error().message);
+  c->path = path;
   return c;
+}
+
+nlohmann::json to_json(const ServeConfig& c) {
+  const ServerConfig& s = c.server;
+  nlohmann::json link = {{"bind", s.bind_address},
+                         {"port", s.port},
+                         {"name", s.name},
+                         {"psk", std::to_string(s.psk.size()) + " bytes"},
+                         {"allow_unsigned", s.allow_unsigned},
+                         {"max_sessions", s.max_sessions},
+                         {"heartbeat_period_ms", s.heartbeat.period_ms},
+                         {"heartbeat_miss_limit", s.heartbeat.miss_limit},
+                         {"handshake_timeout_ms", s.handshake_timeout_ms},
+                         {"frame_timeout_ms", s.frame_timeout_ms},
+                         {"max_payload", s.max_payload},
+                         {"max_errors_per_session", s.max_errors_per_session},
+                         {"max_image_width", s.jpeg_limits.max_width},
+                         {"max_image_height", s.jpeg_limits.max_height},
+                         {"io_threads", s.io_threads}};
+  nlohmann::json j = {
+      {"log_level", c.log_level},
+      {"stats_interval_s", c.stats_interval_s},
+      {"link", link},
+      {"detector", c.detector},
+      {"similarity",
+       {{"tau", s.similarity.tau},
+        {"normalization", s.similarity.normalization == perception::Normalization::kDivideByTwo
+                              ? "divide_by_two"
+                              : "max_over_matched_pairs"}}},
+      {"task",
+       {{"instruction", c.task_instruction}, {"planner", c.task_planner}, {"fallback_rules", c.task_fallback_rules}}}};
+  if (!c.gdino.is_null()) j["gdino"] = c.gdino;
+  if (!c.planner.is_null()) j["planner"] = c.planner;
+  return j;
 }
 
 Result<session::Psk> resolve_link_psk(const std::string& psk_file_flag, const char* env_hex, const PskSource& config) {

@@ -2,7 +2,7 @@
 # stderr), and `serve`, which runs until a signal, as a child process on 127.0.0.1 (native
 # only: the test starts the built binary directly).
 grasp_add_test(host_app_test
-  SOURCES cli_test.cpp plan_test.cpp detect_test.cpp serve_task_test.cpp
+  SOURCES cli_test.cpp check_config_test.cpp plan_test.cpp detect_test.cpp serve_task_test.cpp
   LIBS grasp::host_cli grasp::test_support)
 if(NOT CMAKE_CROSSCOMPILING)
   target_compile_definitions(host_app_test PRIVATE GRASP_HOST_BIN="$<TARGET_FILE:grasp-host>")

@@ -35,12 +35,14 @@ struct PskSource {
 };
 
 struct ServeConfig {
+  std::string path;     // the file it was read from; empty: the defaults
   ServerConfig server;  // server.psk stays empty until resolve_link_psk
   PskSource psk_source;
   std::string log_level = "info";
   std::int64_t stats_interval_s = 30;
   std::string detector = "embedded";
-  nlohmann::json gdino;  // null unless present; parsed by the perception library
+  nlohmann::json gdino;    // null unless present; parsed by the perception library
+  nlohmann::json planner;  // null unless present; planner::planner_config_from_json
   std::string task_instruction;
   std::string task_planner = "rules";
   bool task_fallback_rules = true;
@@ -53,6 +55,10 @@ Result<ServeConfig> load_serve_config(const std::string& path);
 // std::getenv's result), the config's psk_hex / psk_file. Only the winner is read, so a flag
 // overrides a config naming an unreadable file. Both empty everywhere -> an empty key.
 Result<session::Psk> resolve_link_psk(const std::string& psk_file_flag, const char* env_hex, const PskSource& config);
+
+// The effective config as JSON, in the file's own shape (check-config prints it). The key is
+// never printed: "psk" shows its length and where it came from is the caller's to say.
+nlohmann::json to_json(const ServeConfig& c);
 
 // spdlog level names as accepted by --log-level and "log_level".
 bool is_log_level(const std::string& name) noexcept;

@@ -1,0 +1,56 @@
+#include "serve_args.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+
+#include "commands.hpp"
+
+namespace grasp::host {
+
+namespace hl = grasp::host_link;
+
+std::optional<int> load_effective_config(const ServeArgs& a, const std::string& verb, hl::ServeConfig& cfg) {
+  const std::string who = "grasp-host " + verb + ": ";
+  std::string path = a.config_path;
+  std::error_code ec;
+  if (path.empty() && std::filesystem::exists(kDefaultHostConfig, ec)) path = kDefaultHostConfig;
+  if (!path.empty()) {
+    auto c = hl::load_serve_config(path);
+    if (!c) {
+      std::cerr << who << c.error().message << '\n';
+      return kExitUsage;
+    }
+    cfg = std::move(*c);
+  }
+  cfg.path = path;
+  // Flags override the file.
+  if (!a.bind.empty()) cfg.server.bind_address = a.bind;
+  if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
+  if (a.allow_unsigned) cfg.server.allow_unsigned = true;
+  // The key is read last, after every flag: the unit passes its credential with --psk-file, and
+  // the config's psk_file may be a file only root can read.
+  auto psk = hl::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
+  if (!psk) {
+    std::cerr << who << psk.error().message << '\n';
+    return kExitUsage;
+  }
+  cfg.server.psk = std::move(*psk);
+  if (!a.detector.empty()) cfg.detector = a.detector;
+  if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
+  if (!a.task.empty()) cfg.task_instruction = a.task;
+  if (!a.planner.empty()) cfg.task_planner = a.planner;
+  if (!a.log_level.empty()) cfg.log_level = a.log_level;
+  spdlog::set_level(spdlog::level::from_str(cfg.log_level));
+
+  if (auto s = hl::validate(cfg.server); !s) {
+    std::cerr << who << s.error().message
+              << (cfg.server.psk.empty() ? " (generate one with: openssl rand -hex 32)" : "") << '\n';
+    return kExitUsage;
+  }
+  return std::nullopt;
+}
+
+}  // namespace grasp::host
