@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -12,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "serve_args.hpp"
 #include "grasp/host_link/operator_client.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/planner/planner.hpp"
@@ -33,8 +35,11 @@ struct TaskArgs {
 
 int run_task(const TaskArgs& a) {
   host_link::ServeConfig cfg;
-  if (!a.config_path.empty()) {
-    auto c = host_link::load_serve_config(a.config_path);
+  std::string path = a.config_path;
+  std::error_code ec;
+  if (path.empty() && std::filesystem::exists(kDefaultHostConfig, ec)) path = kDefaultHostConfig;
+  if (!path.empty()) {
+    auto c = host_link::load_serve_config(path);
     if (!c) {
       std::cerr << "grasp-host task: " << c.error().message << '\n';
       return kExitUsage;
@@ -58,8 +63,8 @@ int run_task(const TaskArgs& a) {
   }
 
   planner::PlannerConfig pc;
-  if (!a.config_path.empty()) {
-    auto c = planner::load_planner_config(a.config_path);
+  if (!cfg.planner.is_null()) {
+    auto c = planner::planner_config_from_json({{"planner", cfg.planner}});
     if (!c) {
       std::cerr << "grasp-host task: " << c.error().message << '\n';
       return kExitUsage;
@@ -100,7 +105,8 @@ CommandRunner add_task_command(CLI::App& app) {
   sub->add_option("--host", args->host, "the server's address (default 127.0.0.1)");
   sub->add_option("--port", args->port, "the server's port (default: link.port of --config, else 7700)")
       ->check(CLI::Range(1, 65535));
-  sub->add_option("--config", args->config_path, "host JSON config (key, port, planner)");
+  sub->add_option("--config", args->config_path,
+                  "host JSON config (key, port, planner; default: /etc/grasp/host.json when it exists)");
   sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
   sub->add_option("--planner", args->planner, "rules (default) or llm")->check(CLI::IsMember({"rules", "llm"}));
   sub->add_option("--timeout-ms", args->timeout_ms, "give up after this long (default 5000)")

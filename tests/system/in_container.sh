@@ -60,4 +60,79 @@ else
   fail "grasp-host.service is not enabled after install"
 fi
 
+# 3. grasp-fw on the shipped config (hardware backend, no calibration): check-config refuses it
+#    by name, and the service, started, stops with exit 2 and is not restarted in a loop.
+rc=0; err=$(runuser -u grasp -- grasp-fw check-config /etc/grasp/firmware.json 2>&1 >/dev/null) || rc=$?
+if [ "$rc" -eq 2 ] && echo "$err" | grep -qi "calibrat"; then
+  ok "grasp-fw check-config refuses the shipped, uncalibrated config: $(echo "$err" | head -n 1)"
+else
+  fail "grasp-fw check-config on the shipped config: exit $rc, want 2 naming the missing calibration: $err"
+fi
+systemctl start grasp-fw.service >/dev/null 2>&1 || true
+sleep 6
+restarts=$(systemctl show -p NRestarts --value grasp-fw.service)
+status=$(systemctl show -p ExecMainStatus --value grasp-fw.service)
+if [ "$restarts" = 0 ] && [ "$status" = 2 ] && ! systemctl is-active --quiet grasp-fw.service; then
+  ok "grasp-fw.service on the shipped config exits 2 and is not restarted (NRestarts=0)"
+else
+  fail "grasp-fw.service on the shipped config: NRestarts=$restarts, exit status $status, $(systemctl is-active grasp-fw.service)"
+fi
+
+# 4. Deploy over real OpenSSH: sshd on 127.0.0.1:2222 with a key made for the test, the repo's
+#    ./grasp deploy run from /src against it.
+P=2222
+mkdir -p /root/.ssh && chmod 700 /root/.ssh
+ssh-keygen -q -t ed25519 -N "" -f "$D/id_test" >/dev/null
+cat "$D/id_test.pub" >/root/.ssh/authorized_keys && chmod 600 /root/.ssh/authorized_keys
+printf 'Host 127.0.0.1\n  StrictHostKeyChecking accept-new\n  UserKnownHostsFile %s/known_hosts\n  BatchMode yes\n' "$D" >/root/.ssh/config
+printf 'Port %s\nListenAddress 127.0.0.1\nPasswordAuthentication no\n' "$P" >/etc/ssh/sshd_config.d/grasp-test.conf
+systemctl restart ssh.service
+if ! wait_for 10 listening "$P"; then fail "sshd does not listen on $P"; finish; fi
+
+# A config the daemon runs with (sim backend, so no devices), edited in place: a conffile edit.
+cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
+systemctl restart grasp-fw.service
+if wait_for 15 systemctl is-active --quiet grasp-fw.service; then
+  ok "grasp-fw.service runs on an edited config (sim backend)"
+else
+  fail "grasp-fw.service on the sim config: $(journalctl -u grasp-fw --no-pager -n 8 -o cat | tr '\n' ' ')"
+fi
+old_pid=$(systemctl show -p MainPID --value grasp-fw.service)
+new_version=$(dpkg-deb -f "$D"/newer/grasp-firmware_*.deb Version)
+
+deploy() { (cd /src && ./grasp deploy root@127.0.0.1 --port "$P" --identity "$D/id_test" --arch amd64 \
+             --packages "$D/newer") >"$D/deploy-$1.log" 2>&1; }
+if deploy upgrade; then
+  ok "./grasp deploy over OpenSSH installed the newer package and restarted the service"
+else
+  fail "./grasp deploy (upgrade): $(tail -n 4 "$D/deploy-upgrade.log" | tr '\n' ' ')"
+fi
+installed=$(dpkg-query -W -f='${Version}' grasp-firmware)
+[ "$installed" = "$new_version" ] && ok "grasp-firmware $installed installed by deploy" ||
+  fail "after deploy grasp-firmware is $installed, want $new_version"
+if cmp -s "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json; then
+  ok "the upgrade kept the edited conffile /etc/grasp/firmware.json"
+else
+  fail "the upgrade replaced the edited /etc/grasp/firmware.json"
+fi
+grep -q "deploy: check-config" "$D/deploy-upgrade.log" && ok "deploy ran check-config" ||
+  fail "deploy did not run check-config"
+pid=$(systemctl show -p MainPID --value grasp-fw.service)
+[ "$pid" != "$old_pid" ] && systemctl is-active --quiet grasp-fw.service &&
+  ok "the daemon was restarted into the new binary" || fail "the daemon was not restarted (MainPID $old_pid -> $pid)"
+
+# A config the new binary rejects: deploy stops at check-config and the old daemon keeps running.
+running_pid=$(systemctl show -p MainPID --value grasp-fw.service)
+sed -i 's/"robot_name": "systest-pi"/"robot_name": "systest-pi", "no_such_key": 1/' /etc/grasp/firmware.json
+if deploy rejected; then
+  fail "deploy succeeded with a config the binary rejects"
+elif grep -q "step 'check-config' failed" "$D/deploy-rejected.log" &&
+     [ "$(systemctl show -p MainPID --value grasp-fw.service)" = "$running_pid" ] &&
+     systemctl is-active --quiet grasp-fw.service; then
+  ok "a rejected config stops deploy at check-config; the running daemon (pid $running_pid) is untouched"
+else
+  fail "rejected config: $(tail -n 3 "$D/deploy-rejected.log" | tr '\n' ' '); MainPID $(systemctl show -p MainPID --value grasp-fw.service), was $running_pid"
+fi
+cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
+
 finish

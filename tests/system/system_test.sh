@@ -37,7 +37,7 @@ step "base root $BASE"
 
 # The dependency layer: install the packages once (which pulls their Depends from the mirror),
 # then purge them again, leaving the dependencies. The test proper installs into a copy of it.
-DEPS_KEY=$( { sha256sum "$HERE/system_test.sh" | cut -c1-12; basename "$BASE";
+DEPS_KEY=$( { echo layer-v1; basename "$BASE";
               for d in "${DEBS[@]}"; do dpkg-deb -f "$d" Depends; done; } | sha256sum | cut -c1-12)
 DEPS="$CACHE/deps-$DEPS_KEY"
 nspawn_cmd() {  # nspawn_cmd ROOT COMMAND...: one command in the root, not booted, machine's network
@@ -70,8 +70,21 @@ if ! mount -t overlay overlay -o "lowerdir=$DEPS,upperdir=$RUN/upper,workdir=$RU
   rmdir "$RUN/merged" && cp -a "$DEPS" "$RUN/merged"
 fi
 R="$RUN/merged"
-mkdir -p "$R/var/tmp/grasp-system/debs"
-cp "${DEBS[@]}" "$R/var/tmp/grasp-system/debs/"
+IN="$R/var/tmp/grasp-system"
+mkdir -p "$IN/debs" "$IN/newer" "$R/src/deploy"
+cp "${DEBS[@]}" "$IN/debs/"
+cp -r "$HERE/fixtures" "$IN/fixtures"
+# The upgrade deploy installs: the same packages repacked as a newer version.
+for d in "${DEBS[@]}"; do
+  x="$RUN/repack"; rm -rf "$x"; dpkg-deb -R "$d" "$x"
+  v="$(dpkg-deb -f "$d" Version)+systest1"
+  sed -i "s/^Version: .*/Version: $v/" "$x/DEBIAN/control"
+  dpkg-deb -b "$x" "$IN/newer/$(dpkg-deb -f "$d" Package)_${v}_$ARCH.deb" >/dev/null
+done
+rm -rf "$RUN/repack"
+# What ./grasp deploy runs from: the repo's entry script and deploy.sh.
+cp "$HERE/../../grasp" "$R/src/grasp"
+cp "$HERE/../../deploy/deploy.sh" "$R/src/deploy/deploy.sh"
 install -m 0755 "$HERE/in_container.sh" "$R/usr/local/sbin/grasp-system-check"
 cat >"$R/etc/systemd/system/grasp-system-check.service" <<'EOF'
 [Unit]
@@ -92,7 +105,7 @@ timeout 300 systemd-nspawn -q -D "$R" -M grasp-systest --register=no --keep-unit
   --console=pipe -b >"$CACHE/boot.log" 2>&1 || rc=$?
 RESULT="$R/var/tmp/grasp-system/result"
 [ -f "$RESULT" ] || fail "the container produced no result (nspawn exit $rc; log: $CACHE/boot.log)"
-cp -r "$R/var/tmp/grasp-system" "$CACHE/last-run" 2>/dev/null || true
+rm -rf "$CACHE/last-run" && cp -r "$IN" "$CACHE/last-run" 2>/dev/null || true
 cat "$RESULT"
 grep -q '^done$' "$RESULT" || fail "the checks did not finish (nspawn exit $rc; journal: $CACHE/last-run/journal.txt)"
 if grep -q '^FAIL' "$RESULT"; then fail "$(grep -c '^FAIL' "$RESULT") check(s) failed (journal: $CACHE/last-run/journal.txt)"; fi
