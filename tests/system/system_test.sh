@@ -54,6 +54,8 @@ if [ ! -x "$DEPS/lib/systemd/systemd" ]; then
      apt-get clean' >"$CACHE/deps.log" 2>&1 ||
     { tail -n 20 "$CACHE/deps.log" >&2; rm -rf "$DEPS.tmp"; fail "making the dependency layer (log: $CACHE/deps.log)"; }
   mv "$DEPS.tmp" "$DEPS"
+  # Only the newest layer is kept (each is about a gigabyte).
+  for old in "$CACHE"/deps-*; do [ "$old" = "$DEPS" ] || rm -rf "$old"; done
 fi
 
 # This run's root: an overlay over the dependency layer, or a copy where overlayfs is refused.
