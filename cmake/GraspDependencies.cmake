@@ -3,7 +3,8 @@
 # cross-compiling quirk is written in exactly one place.
 #
 #   always:         Threads, PkgConfig, nlohmann_json, OpenSSL::Crypto, Eigen3::Eigen, spdlog, fmt,
-#                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32)
+#                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32),
+#                   grasp::systemd (libsystemd: the journal sink of both daemons, grasp-fw's sd_notify)
 #   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found)
 #   host:           CURL::libcurl, CLI11::CLI11, grasp::opencv (cmake/GraspOpenCV.cmake), Torch (per
 #                   GRASP_WITH_TORCH)
@@ -25,6 +26,8 @@ pkg_check_modules(GRASP_TURBOJPEG REQUIRED IMPORTED_TARGET GLOBAL libturbojpeg)
 pkg_check_modules(GRASP_PNG REQUIRED IMPORTED_TARGET GLOBAL libpng)
 add_library(grasp::turbojpeg ALIAS PkgConfig::GRASP_TURBOJPEG)
 add_library(grasp::png ALIAS PkgConfig::GRASP_PNG)
+pkg_check_modules(GRASP_SYSTEMD REQUIRED IMPORTED_TARGET GLOBAL libsystemd)
+add_library(grasp::systemd ALIAS PkgConfig::GRASP_SYSTEMD)
 
 if(GRASP_BUILD_FIRMWARE)
   pkg_check_modules(GRASP_GPIOD IMPORTED_TARGET GLOBAL libgpiod)

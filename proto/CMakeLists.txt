@@ -22,3 +22,4 @@ endif()
 
 add_subdirectory(session)
 add_subdirectory(image)
+add_subdirectory(log)

@@ -19,7 +19,7 @@ if(TARGET grasp_gdino)
   target_link_libraries(grasp_host_cli PUBLIC grasp::gdino)
 endif()
 # serve and task: the link server and the operator client.
-target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report spdlog::spdlog)
+target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report grasp::log spdlog::spdlog)
 
 add_executable(grasp-host main.cpp)
 target_link_libraries(grasp-host PRIVATE grasp::host_cli)

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "grasp/log/daemon_log.hpp"
 
 namespace grasp::host {
 
@@ -43,7 +44,7 @@ std::optional<int> load_effective_config(const ServeArgs& a, const std::string& 
   if (!a.task.empty()) cfg.task_instruction = a.task;
   if (!a.planner.empty()) cfg.task_planner = a.planner;
   if (!a.log_level.empty()) cfg.log_level = a.log_level;
-  spdlog::set_level(spdlog::level::from_str(cfg.log_level));
+  grasp::log::apply_level(cfg.log_level);
 
   if (auto s = hl::validate(cfg.server); !s) {
     std::cerr << who << s.error().message

@@ -60,6 +60,16 @@ else
   fail "grasp-host.service is not enabled after install"
 fi
 
+# The journal sink: lines under the program's identifier, with a priority, and no timestamp of
+# their own (the journal stamps each entry).
+msgs=$(journalctl -t grasp-host -o cat --no-pager 2>/dev/null)
+if [ -n "$msgs" ] && ! echo "$msgs" | grep -q '^\[20' &&
+   journalctl -t grasp-host -o export --no-pager | grep -q '^PRIORITY=6$'; then
+  ok "grasp-host logs to the journal as grasp-host, info at priority 6, no duplicate timestamps"
+else
+  fail "grasp-host's journal lines: $(echo "$msgs" | head -n 2 | tr '\n' ' ')"
+fi
+
 # 3. grasp-fw on the shipped config (hardware backend, no calibration): check-config refuses it
 #    by name, and the service, started, stops with exit 2 and is not restarted in a loop.
 rc=0; err=$(runuser -u grasp -- grasp-fw check-config /etc/grasp/firmware.json 2>&1 >/dev/null) || rc=$?

@@ -11,3 +11,4 @@ target_include_directories(proto_corpus_replay_test PRIVATE ${CMAKE_SOURCE_DIR}/
 target_compile_definitions(proto_corpus_replay_test PRIVATE GRASP_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz/corpus")
 add_subdirectory(session)
 add_subdirectory(image)
+add_subdirectory(log)
