@@ -43,6 +43,8 @@ endif()
 # dpkg-shlibdeps resolves the shared-library dependencies from the installed (multiarch) packages.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME grasp-firmware)
+# postinst/postrm create and remove the grasp system user (adduser/deluser); shlibdeps adds the rest.
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_DEPENDS "adduser")
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME grasp-host)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
@@ -56,9 +58,11 @@ endif()
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/conffiles)
 set(CPACK_DEBIAN_HOST_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/conffiles)
 include(CPack)

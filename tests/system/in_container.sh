@@ -145,4 +145,18 @@ else
 fi
 cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
 
+
+# 5. Purge removes the users, the state and the key.
+if DEBIAN_FRONTEND=noninteractive apt-get purge -y grasp-firmware grasp-host >"$D/purge.log" 2>&1; then
+  left=""
+  getent passwd grasp >/dev/null && left="$left user grasp,"
+  getent group grasp >/dev/null && left="$left group grasp,"
+  for p in /var/lib/grasp /var/lib/private/grasp-host /etc/grasp /usr/bin/grasp-fw /usr/bin/grasp-host; do
+    [ ! -e "$p" ] || left="$left $p,"
+  done
+  [ -z "$left" ] && ok "purge removed the grasp user, the state and /etc/grasp" || fail "purge left:$left"
+else
+  fail "apt-get purge: $(tail -n 3 "$D/purge.log" | tr '\n' ' ')"
+fi
+
 finish
