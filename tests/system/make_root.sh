@@ -51,7 +51,9 @@ TMP="$CACHE/tmp-root-$KEY.$$"
 rm -rf "$TMP"
 trap 'rm -rf "$TMP"' EXIT
 echo "make_root.sh: debootstrap --variant=minbase bookworm (this runs once; cached as $ROOT)" >&2
-debootstrap --variant=minbase --include="$INCLUDE" bookworm "$TMP" "$MIRROR" >"$CACHE/debootstrap.log" 2>&1 || {
+# This machine's apt cache doubles as debootstrap's: packages already downloaded are not fetched again.
+debootstrap --variant=minbase --include="$INCLUDE" --cache-dir=/var/cache/apt/archives bookworm "$TMP" "$MIRROR" \
+  >"$CACHE/debootstrap.log" 2>&1 || {
   tail -n 20 "$CACHE/debootstrap.log" >&2
   echo "make_root.sh: debootstrap failed (log: $CACHE/debootstrap.log)" >&2
   exit 1

@@ -48,10 +48,12 @@ if [ ! -x "$DEPS/lib/systemd/systemd" ]; then
   rm -rf "$DEPS.tmp" && cp -a "$BASE" "$DEPS.tmp"
   mkdir -p "$DEPS.tmp/var/tmp/deps"
   cp "${DEBS[@]}" "$DEPS.tmp/var/tmp/deps/"
-  nspawn_cmd "$DEPS.tmp" env DEBIAN_FRONTEND=noninteractive sh -c \
+  # This machine's apt cache is bound in: `./grasp setup` has just downloaded most of these .debs
+  # into it, so apt inside reuses them instead of fetching them again (and the layer keeps none).
+  nspawn_cmd "$DEPS.tmp" --bind=/var/cache/apt/archives env DEBIAN_FRONTEND=noninteractive sh -c \
     'apt-get update -qq && apt-get install -y -qq --no-install-recommends /var/tmp/deps/*.deb &&
-     apt-get purge -y -qq grasp-host grasp-firmware && rm -rf /var/tmp/deps /etc/grasp /var/lib/apt/lists/* &&
-     apt-get clean' >"$CACHE/deps.log" 2>&1 ||
+     apt-get purge -y -qq grasp-host grasp-firmware && rm -rf /var/tmp/deps /etc/grasp /var/lib/apt/lists/*' \
+    >"$CACHE/deps.log" 2>&1 ||
     { tail -n 20 "$CACHE/deps.log" >&2; rm -rf "$DEPS.tmp"; fail "making the dependency layer (log: $CACHE/deps.log)"; }
   mv "$DEPS.tmp" "$DEPS"
   # Only the newest layer is kept (each is about a gigabyte).
