@@ -1,11 +1,12 @@
 # Installation layout + CPack DEB packages:
-#   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- built by the aarch64 preset
+#   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- arm64 by the aarch64 preset,
+#                   amd64 by the host preset (an x86 mini-PC with UVC cameras; the installed-system test)
 #   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- amd64 by the host preset,
 #                   arm64 by the aarch64 preset (embedded detector only: no libtorch for arm64 here)
 include(GNUInstallDirs)
 
 set(_components "")
-if(TARGET grasp-fw AND CMAKE_CROSSCOMPILING)
+if(TARGET grasp-fw)
   install(TARGETS grasp-fw RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT firmware)
   install(FILES systemd/grasp-fw.service DESTINATION lib/systemd/system COMPONENT firmware)
   install(FILES config/firmware.json DESTINATION /etc/grasp COMPONENT firmware)
@@ -42,6 +43,8 @@ endif()
 # dpkg-shlibdeps resolves the shared-library dependencies from the installed (multiarch) packages.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME grasp-firmware)
+# postinst/postrm create and remove the grasp system user (adduser/deluser); shlibdeps adds the rest.
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_DEPENDS "adduser")
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME grasp-host)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
@@ -55,9 +58,11 @@ endif()
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/firmware/conffiles)
 set(CPACK_DEBIAN_HOST_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/host/conffiles)
 include(CPack)

@@ -2,10 +2,12 @@
 # the host/app tests link; main.cpp only calls run_cli() (cli.hpp).
 add_library(grasp_host_cli STATIC
   cli.cpp
+  cmd_check_config.cpp
   cmd_detect.cpp
   cmd_plan.cpp
   cmd_serve.cpp
-  cmd_task.cpp)
+  cmd_task.cpp
+  serve_args.cpp)
 add_library(grasp::host_cli ALIAS grasp_host_cli)
 target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
@@ -17,7 +19,7 @@ if(TARGET grasp_gdino)
   target_link_libraries(grasp_host_cli PUBLIC grasp::gdino)
 endif()
 # serve and task: the link server and the operator client.
-target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report spdlog::spdlog)
+target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report grasp::log spdlog::spdlog)
 
 add_executable(grasp-host main.cpp)
 target_link_libraries(grasp-host PRIVATE grasp::host_cli)
