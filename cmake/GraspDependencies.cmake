@@ -4,7 +4,8 @@
 #
 #   always:         Threads, PkgConfig, nlohmann_json, OpenSSL::Crypto, Eigen3::Eigen, spdlog, fmt,
 #                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32)
-#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found)
+#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found),
+#                   grasp::systemd (libsystemd's sd_notify: READY=1 and the watchdog pings)
 #   host:           CURL::libcurl, CLI11::CLI11, grasp::opencv (cmake/GraspOpenCV.cmake), Torch (per
 #                   GRASP_WITH_TORCH)
 #   tests:          GTest, benchmark (optional)
@@ -39,6 +40,9 @@ if(GRASP_BUILD_FIRMWARE)
   else()
     message(STATUS "libcamera not found: no libcamera camera backend")
   endif()
+  # Required: a daemon under Type=notify that never says READY=1 is killed at start.
+  pkg_check_modules(GRASP_SYSTEMD REQUIRED IMPORTED_TARGET GLOBAL libsystemd)
+  add_library(grasp::systemd ALIAS PkgConfig::GRASP_SYSTEMD)
 endif()
 
 if(GRASP_BUILD_HOST)

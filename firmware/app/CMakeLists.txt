@@ -8,11 +8,15 @@ add_library(grasp_fw_app
   src/config.cpp
   src/backends.cpp
   src/bench_loop.cpp
+  src/safety.cpp
+  src/pose_store.cpp
+  src/output_gate.cpp
+  src/watchdog.cpp
 )
 add_library(grasp::fw_app ALIAS grasp_fw_app)
 target_include_directories(grasp_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_app PUBLIC grasp::hal grasp::control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-                      Threads::Threads)
+                      Threads::Threads PRIVATE grasp::systemd)
 if(TARGET grasp_hal_gpiod)
   target_link_libraries(grasp_fw_app PRIVATE grasp::hal_gpiod)
   target_compile_definitions(grasp_fw_app PRIVATE GRASP_HAVE_GPIOD=1)
@@ -24,7 +28,8 @@ endif()
 
 # grasp_fw_daemon: `grasp-fw run`'s wiring (cameras -> JPEG -> link; link -> TaskBridge ->
 # mailboxes -> RT loop -> servo), the sim lockstep driver and its reply gate.
-add_library(grasp_fw_daemon src/daemon.cpp src/daemon_config.cpp src/daemon_backends.cpp src/bridge.cpp src/sim_lockstep.cpp)
+add_library(grasp_fw_daemon src/daemon.cpp src/daemon_stop.cpp src/daemon_safety.cpp src/daemon_config.cpp
+                             src/daemon_backends.cpp src/bridge.cpp src/sim_lockstep.cpp)
 add_library(grasp::fw_daemon ALIAS grasp_fw_daemon)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_fw_daemon PUBLIC grasp::fw_app grasp::fw_link grasp::calib grasp::control

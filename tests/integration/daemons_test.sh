@@ -31,7 +31,7 @@ cat > "$T/fw.json" <<JSON
 {
   "link": { "host": "127.0.0.1", "port": $PORT, "robot_name": "sim-pi", "psk_file": "$T/psk",
             "heartbeat_period_ms": 200, "backoff": { "initial_ms": 50, "max_ms": 500 } },
-  "run": { "backend": "sim", "shutdown_timeout_ms": 5000, "stats_interval_s": 2 },
+  "run": { "backend": "sim", "shutdown_margin_ms": 1000, "stats_interval_s": 2 },
   "loop": { "rate_hz": 50, "lock_memory": false },
   "servo": { "backend": "sim" },
   "cameras": { "effector": { "backend": "sim", "width": 320, "height": 240, "fps": 10, "format": "rgb24" },

@@ -11,15 +11,37 @@ std::uint16_t to_pulse_us(double pulse_us) noexcept {
   return static_cast<std::uint16_t>(std::lround(c));
 }
 
+namespace {
+
+control::ArmConfig scaled_slew(control::ArmConfig cfg, double fraction) {
+  for (auto& j : cfg.joints) j.slew_per_tick *= fraction;
+  return cfg;
+}
+
+}  // namespace
+
+ControlTick::ControlTick(control::TaskController& controller, hal::ServoOutput& servo, ControlIo& io,
+                         const StartRamp& ramp)
+    : controller_(controller),
+      servo_(servo),
+      io_(io),
+      ramp_arm_(scaled_slew(controller.arm().config(), ramp.rate_fraction)),
+      ramp_pose_(controller.arm().clamp_to_limits(ramp.from, controller.arm().home_pose())) {
+  ramping_.store(ramp.enabled, std::memory_order_relaxed);
+}
+
 Result<std::unique_ptr<ControlTick>> ControlTick::create(control::TaskController& controller, hal::ServoOutput& servo,
-                                                         ControlIo& io) {
+                                                         ControlIo& io, const StartRamp& ramp) {
+  if (ramp.enabled && !(ramp.rate_fraction > 0.0 && ramp.rate_fraction <= 1.0)) {
+    return make_error(ErrorCode::kInvalidArgument, "control tick: the start ramp's rate fraction must be in (0, 1]");
+  }
   const auto actuators = controller.arm().actuator_count();
   if (servo.channel_count() != actuators) {
     return make_error(ErrorCode::kInvalidArgument, "control tick: the arm has " + std::to_string(actuators) +
                                                        " actuators but the servo backend has " +
                                                        std::to_string(servo.channel_count()) + " channels");
   }
-  return std::unique_ptr<ControlTick>(new ControlTick(controller, servo, io));
+  return std::unique_ptr<ControlTick>(new ControlTick(controller, servo, io, ramp));
 }
 
 void ControlTick::read(const TickInfo& info) noexcept {
@@ -36,6 +58,17 @@ void ControlTick::read(const TickInfo& info) noexcept {
   in_.fault =
       ext != control::FaultCode::kNone ? ext : (servo_fault_ ? control::FaultCode::kServo : control::FaultCode::kNone);
 
+  if (ramping_.load(std::memory_order_relaxed)) {
+    if (in_.fault == control::FaultCode::kNone) return;  // task commands wait for the end of the ramp
+    ramping_.store(false, std::memory_order_relaxed);
+    handover_ = true;
+    in_.has_feedback = true;
+    in_.feedback = ramp_pose_;
+  }
+  read_command(info, ext);
+}
+
+void ControlTick::read_command(const TickInfo& info, control::FaultCode ext) noexcept {
   if (io_.commands.refresh()) {
     const TaskCommand& cmd = io_.commands.latest();
     if (cmd.seq != applied_command_seq_) {
@@ -59,7 +92,33 @@ void ControlTick::read(const TickInfo& info) noexcept {
   }
 }
 
-void ControlTick::update(const TickInfo&) noexcept { out_ = controller_.step(in_); }
+void ControlTick::ramp_step() noexcept {
+  const control::ArmModel& arm = controller_.arm();
+  const std::uint64_t n = ramp_ticks_.load(std::memory_order_relaxed);
+  // The first tick commands the start pose itself: that is where the arm is taken to be.
+  if (n > 0) ramp_pose_ = ramp_arm_.slew_toward(ramp_pose_, arm.home_pose());
+  ramp_ticks_.store(n + 1, std::memory_order_relaxed);
+  out_ = control::TickOutput{};
+  out_.joints = ramp_pose_;
+  out_.pulses_us = arm.joints_to_pulses_us(ramp_pose_);
+  out_.actuator_count = arm.actuator_count();
+  if (ramp_pose_ == arm.home_pose()) {
+    // At home: the controller starts there on the next tick, as it would without a ramp.
+    ramping_.store(false, std::memory_order_relaxed);
+    handover_ = true;
+    in_.has_feedback = true;
+    in_.feedback = ramp_pose_;
+  }
+}
+
+void ControlTick::update(const TickInfo&) noexcept {
+  if (ramping_.load(std::memory_order_relaxed)) return ramp_step();
+  out_ = controller_.step(in_);
+  if (handover_) {
+    handover_ = false;
+    in_.has_feedback = false;
+  }
+}
 
 void ControlTick::write(const TickInfo&) noexcept {
   const std::size_t n = std::min<std::size_t>(out_.actuator_count, pulses_.size());

@@ -1,94 +1,28 @@
 // run_daemon: load the config (daemon_config.cpp), build the backends (daemon_backends.cpp), wire
-// the control loop and the link over them, run, and shut down safe pose first (daemon.hpp).
+// the control loop and the link over them (daemon_impl.hpp), run, and shut down safe pose first
+// (daemon_stop.cpp).
 #include "grasp/app/daemon.hpp"
 
-#include <atomic>
 #include <chrono>
-#include <functional>
-#include <memory>
-#include <optional>
 #include <thread>
-#include <utility>  // before asio: boost 1.74's awaitable.hpp needs std::exchange
-#include <vector>
 
 #include <spdlog/spdlog.h>
-#include <boost/asio.hpp>
 
-#include "daemon_parts.hpp"
-#include "grasp/app/bridge.hpp"
+#include "daemon_impl.hpp"
 #include "grasp/app/config.hpp"
-#include "grasp/app/control_tick.hpp"
-#include "grasp/app/rt_loop.hpp"
-#include "grasp/app/sim_lockstep.hpp"
-#include "grasp/link/client.hpp"
 
 namespace grasp::app {
-namespace {
-
-using detail::DaemonBackends;
-
-// The loop and the link over the backends, from wiring to the end of the shutdown.
-class Daemon {
- public:
-  Daemon(const RunOptions& o, const DaemonConfig& cfg, DaemonBackends& b)
-      : o_(o), run_(cfg.run), fw_(cfg.fw), b_(b), controller_(cfg.fw.control), bridge_(cfg.calibration) {}
-
-  // ControlTick over the started servo, the link's hooks into the loop's mailboxes, the client,
-  // the lockstep driver. Errors are logged; returns kExitOk or the exit code.
-  int wire(const link::ClientConfig& link_cfg);
-  // Threads, the main thread's loop until a signal, --duration or the task's end, then shutdown.
-  int run();
-
- private:
-  link::ClientHooks make_hooks();
-  void on_task(const link::TaskUpdate& u);
-  void start_threads();
-  int start_captures();
-  void run_main_thread(int rc);
-  void arm_telemetry();
-  void on_telemetry_timer();
-  bool on_telemetry(const control::TickOutput& out);
-  void log_stats();
-  void wait_for_safe_pose();
-  int finish(int rc);
-
-  const RunOptions& o_;
-  const RunSection& run_;
-  const FwConfig& fw_;
-  DaemonBackends& b_;
-  ControlIo io_;
-  control::TaskController controller_;
-  std::unique_ptr<ControlTick> tick_;
-  std::unique_ptr<SimLockstep> stepper_driver_;  // lockstep only; created with the client
-  TaskBridge bridge_;                            // used on the link thread only
-  std::uint64_t command_seq_ = 0;
-  std::atomic<bool> task_started_{false};
-  std::atomic<std::int64_t> task_start_loop_us_{-1};  // loop clock, first task
-  link::ClientConfig cc_;
-  std::unique_ptr<link::Client> client_;
-  std::atomic<bool> loop_stop_{false};
-  std::atomic<bool> world_stop_{false};
-  std::thread stepper_;
-  std::unique_ptr<RtLoop> loop_;
-  std::thread rt_;
-  std::vector<std::unique_ptr<detail::CaptureThread>> captures_;
-  boost::asio::io_context main_io_;
-  boost::asio::steady_timer telemetry_timer_{main_io_};
-  control::TickOutput last_{};
-  std::int64_t last_stats_us_ = 0;
-  // --exit-when-done: the DONE telemetry goes out with the link's next heartbeat, so stop only
-  // once the link has taken it, one period later (the write to finish), or after 2 s at most.
-  bool stopping_ = false;
-  int stop_quiet_periods_ = 0;
-  std::int64_t stop_deadline_us_ = 0;
-};
+namespace detail {
 
 int Daemon::wire(const link::ClientConfig& link_cfg) {
   if (auto s = b_.servo->start(); !s) {
     spdlog::error("servo: {}", s.error().describe());
     return kExitRuntime;
   }
-  auto tick = ControlTick::create(controller_, *b_.servo, io_);
+  const StartPlan plan = plan_start(cfg_, b_, controller_.arm());
+  pose_saver_.emplace(plan.pose_file, run_.pose_save_interval_ms * 1000);
+  gate_ = std::make_unique<OutputGate>(*b_.servo);
+  auto tick = ControlTick::create(controller_, *gate_, io_, plan.ramp);
   if (!tick) {
     spdlog::error("control: {}", tick.error().describe());
     b_.servo->stop();
@@ -174,6 +108,7 @@ void Daemon::start_threads() {
     spdlog::info("rt loop: {} Hz, {}", fw_.loop.rate_hz, report.summary());
     loop_->run(*tick_, loop_stop_);
   });
+  start_watchdog();
   client_->start();
 }
 
@@ -181,7 +116,7 @@ int Daemon::start_captures() {
   int rc = kExitOk;
   for (auto& c : b_.cams) {
     if (stepper_driver_) break;  // the stepper captures on simulated time
-    auto t = std::make_unique<detail::CaptureThread>(*c.camera, c.id, *client_, fw_.jpeg_quality, c.offset_us);
+    auto t = std::make_unique<CaptureThread>(*c.camera, c.id, *client_, fw_.jpeg_quality, c.offset_us);
     if (auto s = t->start(); !s) {
       spdlog::error("camera {}: {}", to_string(c.id), s.error().describe());
       rc = kExitRuntime;
@@ -234,7 +169,10 @@ void Daemon::on_telemetry_timer() {
     }
     return;
   }
-  if (io_.telemetry.refresh() && !on_telemetry(io_.telemetry.latest())) return;
+  if (io_.telemetry.refresh()) {
+    pose_saver_->maybe_save(io_.telemetry.latest().joints, b_.clock.now_us());
+    if (!on_telemetry(io_.telemetry.latest())) return;
+  }
   log_stats();
   arm_telemetry();
 }
@@ -242,6 +180,12 @@ void Daemon::on_telemetry_timer() {
 // The loop's newest output: logged state changes, telemetry to the host, the task's end. False
 // when the timer must not be re-armed here.
 bool Daemon::on_telemetry(const control::TickOutput& out) {
+  if (!ramp_logged_ && !tick_->ramping()) {
+    ramp_logged_ = true;
+    spdlog::info("start: ramp {} after {} ticks ({:.1f} s); the controller has the arm",
+                 out.state == control::TaskState::kFault ? "interrupted by a fault" : "at home", tick_->ramp_ticks(),
+                 static_cast<double>(tick_->ramp_ticks()) / fw_.loop.rate_hz);
+  }
   if (out.state != last_.state)
     spdlog::info("fsm: {} -> {}", control::to_string(last_.state), control::to_string(out.state));
   if (out.station != last_.station) spdlog::info("fsm: search station {}", out.station);
@@ -291,66 +235,6 @@ void Daemon::log_stats() {
                loop_->live_ticks(), loop_->live_overruns());
 }
 
-// Reached = the FSM commands the safe pose and the slew-limited command has stopped moving
-// (the claw may legitimately stay closed on a carried object: safe_pose_keeps_claw).
-void Daemon::wait_for_safe_pose() {
-  const std::int64_t deadline = b_.clock.now_us() + run_.shutdown_timeout_ms * 1000;
-  bool safe_reached = false;
-  std::optional<control::JointVector> previous;
-  while (b_.clock.now_us() < deadline && !safe_reached) {
-    if (io_.telemetry.refresh()) {
-      const auto& out = io_.telemetry.latest();
-      if (out.has(control::kFlagSafePose)) {
-        safe_reached = previous && (out.joints - *previous).cwiseAbs().maxCoeff() < 1e-9;
-        previous = out.joints;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  spdlog::info("{}", safe_reached ? "safe pose reached" : "safe pose not confirmed within run.shutdown_timeout_ms");
-}
-
-// Shutdown, safe pose first: the loop is told kShutdown and keeps running until the safe pose is
-// reached (or run.shutdown_timeout_ms); only then stop the loop, the cameras, the link, the servo.
-int Daemon::finish(int rc) {
-  io_.external_fault.store(static_cast<std::uint8_t>(control::FaultCode::kShutdown), std::memory_order_relaxed);
-  if (stepper_driver_) stepper_driver_->release();  // simulated time must go on without the host
-  wait_for_safe_pose();
-  loop_stop_.store(true);
-  if (stepper_driver_) {
-    // The loop sleeps on simulated time: closing the clock wakes it (and the stepper) for good.
-    world_stop_.store(true);
-    b_.sim_clock->close();
-    if (stepper_.joinable()) stepper_.join();
-  }
-  rt_.join();
-  captures_.clear();
-  client_->stop();
-  b_.servo->stop();
-  world_stop_.store(true);
-  if (b_.world) b_.world->close();
-  if (stepper_.joinable()) stepper_.join();
-  const auto& st = loop_->stats();
-  if (stepper_driver_) {
-    const auto ls = stepper_driver_->stats();
-    spdlog::info("sim lockstep: {:.1f} s simulated, {} frames sent, {} replies, {} abandoned, trajectory hash {}",
-                 static_cast<double>(ls.sim_time_us) * 1e-6, ls.frames_sent, ls.replies_delivered, ls.frames_abandoned,
-                 stepper_driver_->trajectory_hash());
-  }
-  if (!o_.sim_result.empty() && b_.world) {
-    const std::uint64_t h = stepper_driver_ ? stepper_driver_->trajectory_hash() : 0;
-    const auto cps = stepper_driver_ ? stepper_driver_->checkpoints() : std::vector<std::uint64_t>{};
-    if (auto s = detail::write_sim_result(*b_.world, o_.sim_result, h, cps, b_.world->now_us()); !s) {
-      spdlog::error("{}", s.error().describe());
-      if (rc == kExitOk) rc = kExitRuntime;
-    } else {
-      spdlog::info("sim ground truth written to {}", o_.sim_result);
-    }
-  }
-  spdlog::info("grasp-fw stopped: {} ticks, {} overruns", st.ticks, st.overruns);
-  return rc;
-}
-
 int Daemon::run() {
   start_threads();
   const int rc = start_captures();
@@ -358,7 +242,7 @@ int Daemon::run() {
   return finish(rc);
 }
 
-}  // namespace
+}  // namespace detail
 
 int run_daemon(const RunOptions& o) {
   // ---- configuration (all errors: exit 2) ----
@@ -371,11 +255,11 @@ int run_daemon(const RunOptions& o) {
   spdlog::set_level(spdlog::level::from_str(cfg.run.log_level));
 
   // ---- backends (errors: exit 1) ----
-  DaemonBackends backends;
+  detail::DaemonBackends backends;
   if (const int rc = detail::build_backends(cfg, backends); rc != kExitOk) return rc;
 
   // ---- control + link, then run ----
-  Daemon daemon(o, cfg, backends);
+  detail::Daemon daemon(o, cfg, backends);
   if (const int rc = daemon.wire(cfg.link); rc != kExitOk) return rc;
   return daemon.run();
 }

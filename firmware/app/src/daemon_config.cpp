@@ -4,10 +4,12 @@
 #include <cstdlib>
 #include <fstream>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "grasp/app/config.hpp"
 #include "grasp/app/daemon.hpp"
+#include "grasp/app/safety.hpp"
 #include "grasp/calib/homography.hpp"
 #include "grasp/link/client_config.hpp"
 #include "grasp/session/json_reader.hpp"
@@ -16,21 +18,53 @@ namespace grasp::app {
 namespace {
 
 Status parse_run_section(const nlohmann::json& j, RunSection& r) {
+  if (j.is_object() && j.contains("shutdown_timeout_ms")) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "run.shutdown_timeout_ms: no longer used: the shutdown budget is derived from the distance to "
+                      "the safe pose and the slew limits, plus run.shutdown_margin_ms; remove the key");
+  }
   session::JsonSection s(
       j, "run",
-      {"backend", "sim_seed", "shutdown_timeout_ms", "telemetry_period_ms", "stats_interval_s", "log_level",
-       "sim_realtime", "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done"});
+      {"backend", "sim_seed", "telemetry_period_ms", "stats_interval_s", "log_level", "sim_realtime",
+       "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done", "state_dir", "pose_save_interval_ms",
+       "start_unknown_slew_fraction", "shutdown_margin_ms", "stop_timeout_ms", "loop_stall_ms"});
   s.string("backend", 16, r.backend)
       .integer("sim_seed", 0, INT64_MAX, r.sim_seed)
-      .integer("shutdown_timeout_ms", 0, 60'000, r.shutdown_timeout_ms)
       .integer("telemetry_period_ms", 20, 60'000, r.telemetry_period_ms)
       .integer("stats_interval_s", 0, 86'400, r.stats_interval_s)
       .string("log_level", 16, r.log_level)
       .boolean("sim_realtime", r.sim_realtime)
       .integer("sim_reply_latency_ms", 0, 60'000, r.sim_reply_latency_ms)
       .integer("sim_reply_timeout_ms", 10, 600'000, r.sim_reply_timeout_ms)
-      .boolean("exit_when_done", r.exit_when_done);
+      .boolean("exit_when_done", r.exit_when_done)
+      .string("state_dir", 4096, r.state_dir)
+      .integer("pose_save_interval_ms", 100, 3'600'000, r.pose_save_interval_ms)
+      .number("start_unknown_slew_fraction", 0.01, 1.0, r.start_unknown_slew_fraction)
+      .integer("shutdown_margin_ms", 0, 60'000, r.shutdown_margin_ms)
+      .integer("stop_timeout_ms", 1'000, 3'600'000, r.stop_timeout_ms)
+      .integer("loop_stall_ms", 0, 60'000, r.loop_stall_ms);
   return s.status();
+}
+
+// Rules across run and the arm: the worst shutdown must fit in the unit's stop timeout, and a
+// stall must be longer than a tick.
+void check_safety(const DaemonConfig& cfg, std::vector<std::string>& errors) {
+  const control::ArmModel arm(cfg.fw.control.arm);
+  const std::int64_t period = period_us(cfg.fw.loop);
+  const std::int64_t move_ticks = worst_shutdown_move_ticks(arm, cfg.fw.control.fsm);
+  const std::int64_t move_ms = move_ticks * period / 1000;
+  const std::int64_t need_ms = move_ms + cfg.run.shutdown_margin_ms + kShutdownExitAllowanceMs;
+  if (need_ms > cfg.run.stop_timeout_ms) {
+    errors.push_back(fmt::format(
+        "run.stop_timeout_ms: the worst shutdown needs {} ms ({} ms to the safe pose from the farthest joint position "
+        "at the slew limits, + run.shutdown_margin_ms {} ms, + {} ms to stop), more than run.stop_timeout_ms {} ms; "
+        "raise it together with TimeoutStopSec in grasp-fw.service, or raise the slew limits",
+        need_ms, move_ms, cfg.run.shutdown_margin_ms, kShutdownExitAllowanceMs, cfg.run.stop_timeout_ms));
+  }
+  if (cfg.run.loop_stall_ms > 0 && cfg.run.loop_stall_ms * 1000 < 2 * period) {
+    errors.push_back(fmt::format("run.loop_stall_ms: must be 0 (off) or at least two loop periods ({} ms), got {}",
+                                 (2 * period + 999) / 1000, cfg.run.loop_stall_ms));
+  }
 }
 
 bool valid_backend(const std::string& b) { return b == "config" || b == "sim" || b == "replay" || b == "hardware"; }
@@ -167,6 +201,7 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   parse_calibration(file, cfg, errors);
   parse_fw(fw_j, cfg, errors);
   apply_backend(cfg, errors);
+  if (errors.empty()) check_safety(cfg, errors);
   if (!o.sim_result.empty() && cfg.run.backend != "sim") errors.push_back("--sim-result needs --backend sim");
   if (errors.empty()) out.config = std::move(cfg);
   return out;
@@ -188,14 +223,19 @@ nlohmann::json to_json(const DaemonConfig& c) {
   j["calibration"] = calib::to_json(c.calibration);
   j["run"] = {{"backend", c.run.backend},
               {"sim_seed", c.run.sim_seed},
-              {"shutdown_timeout_ms", c.run.shutdown_timeout_ms},
               {"telemetry_period_ms", c.run.telemetry_period_ms},
               {"stats_interval_s", c.run.stats_interval_s},
               {"log_level", c.run.log_level},
               {"sim_realtime", c.run.sim_realtime},
               {"sim_reply_latency_ms", c.run.sim_reply_latency_ms},
               {"sim_reply_timeout_ms", c.run.sim_reply_timeout_ms},
-              {"exit_when_done", c.run.exit_when_done}};
+              {"exit_when_done", c.run.exit_when_done},
+              {"state_dir", c.run.state_dir},
+              {"pose_save_interval_ms", c.run.pose_save_interval_ms},
+              {"start_unknown_slew_fraction", c.run.start_unknown_slew_fraction},
+              {"shutdown_margin_ms", c.run.shutdown_margin_ms},
+              {"stop_timeout_ms", c.run.stop_timeout_ms},
+              {"loop_stall_ms", c.run.loop_stall_ms}};
   return j;
 }
 

@@ -1,20 +1,24 @@
 #pragma once
 // run_daemon's pieces (private to firmware/app/src): the backends it builds from the config
-// (daemon_backends.cpp), the per-camera capture thread and the sim's ground truth at exit.
-// daemon.cpp wires the loop and the link over them and runs them.
+// (daemon_backends.cpp), the per-camera capture thread and the sim's ground truth at exit, the
+// start pose and the pose file (daemon_safety.cpp). daemon.cpp wires the loop and the link over
+// them and runs them.
 
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "grasp/app/control_tick.hpp"
 #include "grasp/app/daemon.hpp"
+#include "grasp/control/arm.hpp"
 #include "grasp/hal/camera.hpp"
 #include "grasp/hal/clock.hpp"
-#include "grasp/image/jpeg.hpp"
 #include "grasp/hal/servo.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/sim/sim_hal.hpp"
 
@@ -73,5 +77,32 @@ class CaptureThread {
 // against what really happened: where every object ended up, and its centre in the shelf image.
 Status write_sim_result(sim::SimWorld& world, const std::string& path, std::uint64_t trajectory_hash,
                         const std::vector<std::uint64_t>& checkpoints, std::int64_t sim_time_us);
+
+// Where the arm starts (the start ramp's origin, logged) and the pose file to keep (empty: none).
+// Sim backend without run.state_dir: the simulated arm's own pose, no file. Otherwise the saved
+// pose from <state dir>/pose.json (the simulated arm, if any, is put there too, as a real arm would
+// be), or neutral at run.start_unknown_slew_fraction when there is none or it is unusable.
+struct StartPlan {
+  StartRamp ramp;
+  std::filesystem::path pose_file;
+};
+StartPlan plan_start(const DaemonConfig& config, DaemonBackends& b, const control::ArmModel& arm);
+
+// Saves the commanded pose from the main thread: every interval while it changes, and once at the
+// end. A failure is logged once (the next start will not know the arm's pose), not every time.
+class PoseSaver {
+ public:
+  PoseSaver(std::filesystem::path file, std::int64_t interval_us) : file_(std::move(file)), interval_us_(interval_us) {}
+  void maybe_save(const control::JointVector& q, std::int64_t now_us);
+  void save_now(const control::JointVector& q, bool log = false);
+
+ private:
+  std::filesystem::path file_;
+  std::int64_t interval_us_;
+  std::int64_t last_us_ = 0;
+  bool has_saved_ = false;
+  control::JointVector saved_ = control::JointVector::Zero();
+  bool warned_ = false;
+};
 
 }  // namespace grasp::app::detail

@@ -4,6 +4,8 @@
 
 #include <time.h>
 
+#include <stdexcept>
+
 #include <spdlog/spdlog.h>
 
 #include "client_impl.hpp"
@@ -36,6 +38,11 @@ Status validate(const ClientConfig& cfg) {
   if (cfg.handshake_timeout_ms < 1)
     return make_error(ErrorCode::kInvalidArgument, "link.handshake_timeout_ms: must be >= 1");
   if (cfg.max_payload < 1024) return make_error(ErrorCode::kInvalidArgument, "link.max_payload: must be >= 1024");
+  if (cfg.max_thread_restarts < 0) return make_error(ErrorCode::kInvalidArgument, "max_thread_restarts: must be >= 0");
+  if (cfg.thread_restart_delay_ms < 1 || cfg.thread_restart_max_delay_ms < cfg.thread_restart_delay_ms) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "thread_restart_delay_ms: must be >= 1 and at most thread_restart_max_delay_ms");
+  }
   if (cfg.max_errors_per_connection < 1) {
     return make_error(ErrorCode::kInvalidArgument, "link.max_errors_per_connection: must be >= 1");
   }
@@ -58,16 +65,7 @@ void Client::start() {
   d.started_us = d.now();
   d.guard.emplace(d.io.get_executor());
   asio::post(d.io, [&d] { d.connect(); });
-  d.thread = std::thread([&d] {
-    try {
-      d.io.run();
-    } catch (const std::exception& e) {
-      // Nothing in the handlers throws by design; if something does, the link goes down
-      // (the loop sees it as a lost link and holds) rather than the process dying.
-      spdlog::error("link: thread stopped: {}", e.what());
-      d.up.store(false);
-    }
-  });
+  d.thread = std::thread([&d] { d.run_thread(); });
 }
 
 void Client::stop() noexcept {
@@ -102,11 +100,16 @@ hal::LatestBox<TaskUpdate>& Client::tasks() noexcept { return impl_->task_box; }
 
 LinkStatus Client::status() const noexcept {
   return LinkStatus{impl_->up.load(std::memory_order_acquire), impl_->last_rx_us.load(std::memory_order_relaxed),
-                    impl_->sessions.load(std::memory_order_relaxed), impl_->tag.load(std::memory_order_relaxed)};
+                    impl_->sessions.load(std::memory_order_relaxed), impl_->tag.load(std::memory_order_relaxed),
+                    impl_->failed.load(std::memory_order_relaxed)};
 }
 
 ClientStats Client::stats() const { return impl_->st.snapshot(); }
 
 const ClientConfig& Client::config() const noexcept { return impl_->cfg; }
+
+void Client::inject_thread_fault_for_test(const std::string& what) {
+  asio::post(impl_->io, [what] { throw std::runtime_error(what); });
+}
 
 }  // namespace grasp::link

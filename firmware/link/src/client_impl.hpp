@@ -52,6 +52,10 @@ struct Client::Impl {
   void on_tick();
   void send_heartbeat();
   void stop_on_thread();
+  // The link thread's body: runs `io`, and after an exception from a handler takes the link down
+  // and runs it again (bounded, with backoff). Returns when stopped or given up.
+  void run_thread();
+  bool recover_thread(const std::string& what);  // false: give up
 
   // ---- receive.cpp (link thread) ----
   void read();
@@ -80,6 +84,7 @@ struct Client::Impl {
   std::atomic<std::int64_t> last_rx_us{-1};
   std::atomic<proto::TagAlgorithm> tag{proto::TagAlgorithm::kHmacSha256};  // of the last session
   std::atomic<std::uint64_t> sessions{0};
+  std::atomic<bool> failed{false};  // the link thread gave up
   std::array<hal::LatestBox<DetectionUpdate>, 2> det_boxes;
   hal::LatestBox<TaskUpdate> task_box;
   std::mutex telemetry_mu;
@@ -100,6 +105,7 @@ struct Client::Impl {
   int errors_this_connection = 0;
   std::uint64_t task_generation = 0;
   std::int64_t started_us = 0;
+  int thread_restarts_in_row = 0;  // reset when a session comes up
 };
 
 }  // namespace grasp::link

@@ -131,6 +131,7 @@ void Client::Impl::session_up(const session::Established& est) {
   deadline.cancel();
   state = State::kUp;
   backoff.reset();
+  thread_restarts_in_row = 0;
   const std::int64_t t = now();
   watchdog.start(t);
   last_rx_us.store(t, std::memory_order_relaxed);
@@ -178,6 +179,52 @@ void Client::Impl::on_tick() {
 void Client::Impl::send_heartbeat() {
   tx.enqueue(proto::HeartbeatMsg{static_cast<std::uint64_t>(std::max<std::int64_t>(0, now() - started_us))});
   st.add(&ClientStats::heartbeats_sent);
+}
+
+void Client::Impl::run_thread() {
+  for (;;) {
+    try {
+      io.run();
+      return;  // stop_on_thread released the work guard
+    } catch (const std::exception& e) {
+      if (!recover_thread(e.what())) return;
+    } catch (...) {
+      if (!recover_thread("unknown exception")) return;
+    }
+  }
+}
+
+bool Client::Impl::recover_thread(const std::string& what) {
+  spdlog::error("link: thread stopped: {}", what);
+  if (state == State::kStopped) return false;
+  if (state == State::kHandshake) initiator.fail();
+  boost::system::error_code ignore;
+  resolver.cancel();
+  retry.cancel();
+  close_socket();  // the link is down for the loop (it holds) until a new session is up
+  socket.close(ignore);
+  ++gen;  // handlers still queued for the dropped connection see a stale generation
+  state = State::kWaiting;
+  if (++thread_restarts_in_row > cfg.max_thread_restarts) {
+    spdlog::error("link: the link thread failed {} times in a row without a session: the link stays down",
+                  thread_restarts_in_row);
+    state = State::kStopped;
+    failed.store(true, std::memory_order_relaxed);
+    return false;
+  }
+  st.add(&ClientStats::thread_restarts);
+  const int shift = std::min(thread_restarts_in_row - 1, 20);
+  const std::int64_t delay_ms = std::min(cfg.thread_restart_max_delay_ms, cfg.thread_restart_delay_ms << shift);
+  spdlog::warn("link: restarting the link thread in {} ms ({} of at most {} in a row)", delay_ms,
+               thread_restarts_in_row, cfg.max_thread_restarts);
+  const std::uint64_t g = gen;
+  retry.expires_after(std::chrono::milliseconds(delay_ms));
+  retry.async_wait([this, g](boost::system::error_code ec) {
+    if (ec || g != gen || state != State::kWaiting) return;
+    connect();
+  });
+  if (io.stopped()) io.restart();
+  return true;
 }
 
 void Client::Impl::stop_on_thread() {

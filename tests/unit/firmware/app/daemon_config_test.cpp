@@ -138,8 +138,10 @@ TEST_F(DaemonConfigTest, UnknownKeysAreNamedInEverySection) {
   EXPECT_EQ(joined(parse(json{{"link", {{"backoff", {{"max", 1}}}}}}).errors),
             "link.backoff.max: unknown key (allowed: initial_ms, max_ms, multiplier, jitter)\n");
   EXPECT_EQ(joined(parse(json{{"run", {{"backnd", "sim"}}}}).errors),
-            "run.backnd: unknown key (allowed: backend, sim_seed, shutdown_timeout_ms, telemetry_period_ms, "
-            "stats_interval_s, log_level, sim_realtime, sim_reply_latency_ms, sim_reply_timeout_ms, exit_when_done)\n");
+            "run.backnd: unknown key (allowed: backend, sim_seed, telemetry_period_ms, stats_interval_s, log_level, "
+            "sim_realtime, sim_reply_latency_ms, sim_reply_timeout_ms, exit_when_done, state_dir, "
+            "pose_save_interval_ms, start_unknown_slew_fraction, shutdown_margin_ms, stop_timeout_ms, "
+            "loop_stall_ms)\n");
   json calib = kCalibration;
   calib["scale"] = 2;
   EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors),

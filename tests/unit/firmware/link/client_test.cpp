@@ -203,6 +203,48 @@ TEST(LinkClient, SilentHostIsDeclaredLostAndTheClientReconnects) {
   EXPECT_EQ(client->status().sessions, 2u);
 }
 
+TEST(LinkClient, ALinkThreadThatThrowsTakesTheLinkDownAndComesBackUp) {
+  BlockingPeer host(kPsk, Listen{});
+  std::atomic<int> ups{0};
+  std::atomic<int> downs{0};
+  ClientHooks hooks;
+  hooks.on_link_change = [&](bool up) { (up ? ups : downs).fetch_add(1); };
+  auto cfg = test_config(host.port());
+  cfg.thread_restart_delay_ms = 5;
+  auto client = Client::create(cfg, hooks).value();
+  client->start();
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.respond_handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  client->inject_thread_fault_for_test("injected fault");
+  // The daemon is told the link is down (its loop holds)...
+  ASSERT_TRUE(wait_until([&] { return downs.load() == 1; }));
+  EXPECT_FALSE(client->status().up);
+  // ...and the thread runs again and reconnects by itself.
+  ASSERT_TRUE(host.accept());
+  ASSERT_TRUE(host.respond_handshake());
+  ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+  EXPECT_EQ(ups.load(), 2);
+  EXPECT_EQ(client->status().sessions, 2u);
+  EXPECT_EQ(client->stats().thread_restarts, 1u);
+  EXPECT_FALSE(client->status().failed);
+}
+
+TEST(LinkClient, ALinkThreadThatKeepsThrowingGivesUpAfterTheLimit) {
+  BlockingPeer host(kPsk, Listen{});
+  auto cfg = test_config(host.port());
+  cfg.max_thread_restarts = 2;
+  cfg.thread_restart_delay_ms = 1;
+  auto client = Client::create(cfg).value();
+  client->start();
+  // No session in between: the third exception in a row is one too many.
+  for (int i = 0; i < 3; ++i) client->inject_thread_fault_for_test("injected fault");
+  ASSERT_TRUE(wait_until([&] { return client->status().failed; }));
+  EXPECT_EQ(client->stats().thread_restarts, 2u);
+  EXPECT_FALSE(client->status().up);
+  client->stop();  // prompt: the thread has already ended
+}
+
 TEST(LinkClient, HeartbeatsKeepTheLinkUp) {
   BlockingPeer host(kPsk, Listen{});
   auto client = Client::create(test_config(host.port(), kPsk, 100)).value();

@@ -11,6 +11,15 @@
 // update(): TaskController::step (pure, RT-safe).
 // write():  pulses rounded to µs and written to the servo; a servo error raises
 //           FaultCode::kServo on the next tick (FAULT -> safe pose). Publishes telemetry.
+//
+// Start ramp (StartRamp, optional): the servos report no position, so the first pulses decide
+// where the arm goes at full servo speed. With a ramp the first tick commands `from` (the saved
+// pose, or neutral_pose() when unknown) and every tick moves toward home by at most
+// rate_fraction x each joint's slew limit. The controller is not stepped and task commands wait
+// until home is reached; then the controller takes over exactly as without a ramp (commanded =
+// home, IDLE). A fault input during the ramp (shutdown, e-stop) hands over at once, seeded with
+// the ramp's pose, so the move to the safe pose starts from where the arm is.
+// Without a ramp (the default: the experiments) the controller starts at home on the first tick.
 
 #include <array>
 #include <atomic>
@@ -47,10 +56,16 @@ struct ControlIo {
   std::atomic<std::uint8_t> external_fault{0};  // a control::FaultCode (e-stop, shutdown)
 };
 
+struct StartRamp {
+  bool enabled = false;
+  control::JointVector from = control::JointVector::Zero();  // clamped to the joint limits
+  double rate_fraction = 1.0;                                // (0, 1] of each joint's slew_per_tick
+};
+
 class ControlTick final : public TickTask {
  public:
   static Result<std::unique_ptr<ControlTick>> create(control::TaskController& controller, hal::ServoOutput& servo,
-                                                     ControlIo& io);
+                                                     ControlIo& io, const StartRamp& ramp = {});
 
   void read(const TickInfo& info) noexcept override;
   void update(const TickInfo& info) noexcept override;
@@ -58,10 +73,14 @@ class ControlTick final : public TickTask {
 
   [[nodiscard]] const control::TickOutput& last_output() const noexcept { return out_; }
   [[nodiscard]] std::uint64_t servo_errors() const noexcept { return servo_errors_; }
+  // Any thread: true while the start ramp runs; ramp_ticks() is how many ticks it took so far.
+  [[nodiscard]] bool ramping() const noexcept { return ramping_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t ramp_ticks() const noexcept { return ramp_ticks_.load(std::memory_order_relaxed); }
 
  private:
-  ControlTick(control::TaskController& controller, hal::ServoOutput& servo, ControlIo& io)
-      : controller_(controller), servo_(servo), io_(io) {}
+  ControlTick(control::TaskController& controller, hal::ServoOutput& servo, ControlIo& io, const StartRamp& ramp);
+  void read_command(const TickInfo& info, control::FaultCode ext) noexcept;
+  void ramp_step() noexcept;
 
   control::TaskController& controller_;
   hal::ServoOutput& servo_;
@@ -72,6 +91,11 @@ class ControlTick final : public TickTask {
   std::uint64_t applied_command_seq_ = 0;
   bool servo_fault_ = false;
   std::uint64_t servo_errors_ = 0;
+  control::ArmModel ramp_arm_;  // the arm with the ramp's slew limits
+  control::JointVector ramp_pose_ = control::JointVector::Zero();
+  bool handover_ = false;  // the next update() steps the controller for the first time
+  std::atomic<bool> ramping_{false};
+  std::atomic<std::uint64_t> ramp_ticks_{0};
 };
 
 // Rounds and clamps one pulse to the servo range (NaN -> 0, i.e. no pulse).

@@ -6,19 +6,32 @@
 //   RT loop thread: ControlTick = ControlIo -> TaskController::step -> arm mixing -> ServoOutput
 //   main thread: signals (asio signal_set), telemetry to the host at 5 Hz, counters in the log.
 //
+// Start (safety.hpp, pose_store.hpp): the loop ramps from the pose saved by the last run (or,
+// with none, from neutral at run.start_unknown_slew_fraction of the slew limits) to home before
+// the controller takes over; READY=1 goes to systemd after the first tick, WATCHDOG=1 only while
+// the loop ticks (watchdog.hpp); a loop stalled for run.loop_stall_ms gets its outputs switched
+// off (output_gate.hpp). The commanded pose is saved every run.pose_save_interval_ms while it
+// changes, and after the shutdown move.
+//
 // On SIGINT/SIGTERM the loop is told FaultCode::kShutdown (the FSM commands the safe pose), keeps
-// running until the safe pose is reached (or shutdown_timeout_ms), and only then stops the servo,
-// the cameras and the link. On link loss the FSM holds, then goes to the safe pose after
-// hold_timeout; it never moves on stale detections.
+// running until the safe pose is reached or the budget (the slew-limited move from the current
+// pose, plus run.shutdown_margin_ms) runs out, and only then stops the servo, the cameras and the
+// link. The worst-case budget must fit in run.stop_timeout_ms (the unit's TimeoutStopSec). On link
+// loss the FSM holds, then goes to the safe pose after hold_timeout; it never moves on stale
+// detections.
 //
 // The config file is grasp-fw's JSON config (firmware/app/config.hpp) plus these sections, which
 // this daemon reads itself:
 //   "link":        grasp::link::parse_client_config (host, port, robot_name, psk, heartbeats, backoff)
 //   "calibration": calib::shelf_calibration_from_json (shelf image -> gantry); identity if absent
-//   "run":         {"backend": "config"|"sim"|"replay"|"hardware", "sim_seed": 1, "shutdown_timeout_ms": 3000,
+//   "run":         {"backend": "config"|"sim"|"replay"|"hardware", "sim_seed": 1,
 //                   "telemetry_period_ms": 200, "stats_interval_s": 30, "log_level": "info",
 //                   "sim_realtime": false, "sim_reply_latency_ms": 100, "sim_reply_timeout_ms": 2000,
-//                   "exit_when_done": false}
+//                   "exit_when_done": false, "state_dir": "", "pose_save_interval_ms": 2000,
+//                   "start_unknown_slew_fraction": 0.25, "shutdown_margin_ms": 1000,
+//                   "stop_timeout_ms": 20000, "loop_stall_ms": 500}
+//   run.state_dir "" = $STATE_DIRECTORY, else /var/lib/grasp; with --backend sim no pose file is
+//   used unless run.state_dir is set (a simulated world starts fresh every run).
 //
 // Sim backend: by default the world, the RT loop and the cameras run in lockstep on simulated
 // time, faster than real time, with frames and replies over the real link (sim_lockstep.hpp);
@@ -67,15 +80,24 @@ struct RunOptions {
 struct RunSection {
   std::string backend = "config";
   std::int64_t sim_seed = 1;
-  std::int64_t shutdown_timeout_ms = 3'000;
   std::int64_t telemetry_period_ms = 200;
   std::int64_t stats_interval_s = 30;
   std::string log_level = "info";
-  bool sim_realtime = false;                  // sim backend: pace the world in real time (for watching)
-  std::int64_t sim_reply_latency_ms = 100;    // lockstep: capture -> reply, simulated
-  std::int64_t sim_reply_timeout_ms = 2'000;  // lockstep: real time to wait for a reply
-  bool exit_when_done = false;                // shut down (safe pose first) when a task ends DONE
+  bool sim_realtime = false;                   // sim backend: pace the world in real time (for watching)
+  std::int64_t sim_reply_latency_ms = 100;     // lockstep: capture -> reply, simulated
+  std::int64_t sim_reply_timeout_ms = 2'000;   // lockstep: real time to wait for a reply
+  bool exit_when_done = false;                 // shut down (safe pose first) when a task ends DONE
+  std::string state_dir;                       // "" = $STATE_DIRECTORY, else /var/lib/grasp (pose_store.hpp)
+  std::int64_t pose_save_interval_ms = 2'000;  // save the commanded pose this often while it changes
+  double start_unknown_slew_fraction = 0.25;   // start ramp from neutral: this fraction of the slew limits
+  std::int64_t shutdown_margin_ms = 1'000;     // added to the slew-limited move to the safe pose
+  std::int64_t stop_timeout_ms = 20'000;       // the unit's TimeoutStopSec: the budget must fit in it
+  std::int64_t loop_stall_ms = 500;            // a loop without a tick for this long: outputs off; 0 = off
 };
+
+// What the shutdown needs besides the move and the margin (joining the threads, stopping the
+// link, saving the pose): check-config keeps worst move + margin + this within stop_timeout_ms.
+inline constexpr std::int64_t kShutdownExitAllowanceMs = 2'000;
 
 // The whole config file, validated, with RunOptions' overrides applied (backend, host, port,
 // robot name, key; GRASP_LINK_PSK from the environment as documented).

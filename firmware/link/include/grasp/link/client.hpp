@@ -5,6 +5,12 @@
 // connects, handshakes, streams, heartbeats and reconnects by itself) -> stop() (closes the
 // socket and joins the thread; also done by the destructor). Not restartable after stop().
 //
+// Nothing on the link thread throws by design. If something does, the exception ends that run of
+// the io_context, not the process: the link goes down (on_link_change(false): the loop holds),
+// the connection is dropped, and the thread runs again after a delay that doubles from
+// thread_restart_delay_ms up to thread_restart_max_delay_ms, then reconnects. After
+// max_thread_restarts exceptions with no session in between, the link stays down for good (logged).
+//
 // Threads and what each may call:
 //   - the capture/encode thread (ONE producer): submit_frame(). When the link thread is idle
 //     (a try_lock, never a wait) and no older frame is pending, it frames the JPEG and writes it
@@ -56,6 +62,9 @@ struct ClientConfig {
   int max_errors_per_connection = 16;    // decode/auth errors before the client drops the connection
   std::function<std::int64_t()> now_us;  // default: CLOCK_MONOTONIC in µs
   std::function<double()> uniform01;     // jitter source in [0,1); default: a seeded mt19937
+  int max_thread_restarts = 10;          // in a row, without a session in between
+  std::int64_t thread_restart_delay_ms = 100;
+  std::int64_t thread_restart_max_delay_ms = 5'000;
 };
 
 struct DetectionUpdate;
@@ -89,6 +98,7 @@ struct LinkStatus {
   std::int64_t last_rx_us = -1;  // last authenticated message; -1: never
   std::uint64_t sessions = 0;    // completed handshakes so far (reconnects = sessions - 1)
   proto::TagAlgorithm tag = proto::TagAlgorithm::kHmacSha256;  // negotiated by the last handshake
+  bool failed = false;  // the link thread gave up (max_thread_restarts): down until the process restarts
 };
 
 struct ClientStats {
@@ -109,6 +119,7 @@ struct ClientStats {
   std::uint64_t decode_errors = 0;    // framing/auth/replay/parse errors on received bytes
   std::uint64_t bytes_sent = 0;
   std::uint64_t bytes_received = 0;
+  std::uint64_t thread_restarts = 0;  // the link thread ran again after an exception
 };
 
 class Client {
@@ -138,6 +149,9 @@ class Client {
 
   [[nodiscard]] ClientStats stats() const;
   [[nodiscard]] const ClientConfig& config() const noexcept;
+
+  // Test hook: makes a handler on the link thread throw std::runtime_error(what), as a bug would.
+  void inject_thread_fault_for_test(const std::string& what);
 
  private:
   struct Impl;
