@@ -8,7 +8,8 @@ grasp_add_test(app_config_test SOURCES config_test.cpp LIBS grasp::fw_app)
 grasp_add_test(app_daemon_config_test SOURCES daemon_config_test.cpp LIBS grasp::fw_daemon grasp::fw_app grasp::test_support)
 target_compile_definitions(app_daemon_config_test PRIVATE
   GRASP_FW_EXAMPLE_CONFIG="${CMAKE_SOURCE_DIR}/firmware/app/example_config.json"
-  GRASP_DEPLOY_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/deploy/config/firmware.json")
+  GRASP_DEPLOY_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/deploy/config/firmware.json"
+  GRASP_DEPLOY_FIRMWARE_UNIT="${CMAKE_SOURCE_DIR}/deploy/systemd/grasp-fw.service")
 # `grasp-fw check-config` as a user runs it: exit codes, messages on stderr (native: runs the binary).
 if(TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME app_check_config_cli_test
@@ -18,3 +19,8 @@ endif()
 grasp_add_test(app_bench_loop_test SOURCES bench_loop_test.cpp LIBS grasp::fw_app grasp::test_support)
 grasp_add_test(app_bridge_test SOURCES bridge_test.cpp LIBS grasp::fw_daemon)
 grasp_add_test(app_reply_gate_test SOURCES reply_gate_test.cpp LIBS grasp::fw_daemon)
+# Safe start and stop through the servo twin on a ManualClock; the pose file; the systemd watchdog
+# against a fake NOTIFY_SOCKET.
+grasp_add_test(app_safe_start_stop_test SOURCES safe_start_stop_test.cpp LIBS grasp::fw_daemon grasp::fw_app grasp::sim_hal)
+grasp_add_test(app_pose_store_test SOURCES pose_store_test.cpp LIBS grasp::fw_app grasp::test_support)
+grasp_add_test(app_watchdog_test SOURCES watchdog_test.cpp LIBS grasp::fw_app grasp::test_support)

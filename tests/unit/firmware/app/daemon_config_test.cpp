@@ -207,3 +207,46 @@ TEST_F(DaemonConfigTest, EffectiveConfigParsesBackToTheSameConfig) {
   ASSERT_TRUE(b.config) << joined(b.errors);
   EXPECT_EQ(grasp::app::to_json(*b.config), effective);
 }
+
+TEST_F(DaemonConfigTest, TheOldFixedShutdownTimeoutIsRefusedByName) {
+  EXPECT_EQ(joined(parse(json{{"run", {{"shutdown_timeout_ms", 3000}}}}).errors),
+            "run.shutdown_timeout_ms: no longer used: the shutdown budget is derived from the distance to the safe "
+            "pose and the slew limits, plus run.shutdown_margin_ms; remove the key\n");
+}
+
+TEST_F(DaemonConfigTest, AWorstShutdownLongerThanTheStopTimeoutIsRefused) {
+  // Default arm: 300 ticks (gantry z from the table to the safe height) = 6000 ms at 50 Hz.
+  EXPECT_EQ(joined(parse(json{{"run", {{"stop_timeout_ms", 8000}}}}).errors),
+            "run.stop_timeout_ms: the worst shutdown needs 9000 ms (6000 ms to the safe pose from the farthest joint "
+            "position at the slew limits, + run.shutdown_margin_ms 1000 ms, + 2000 ms to stop), more than "
+            "run.stop_timeout_ms 8000 ms; raise it together with TimeoutStopSec in grasp-fw.service, or raise the "
+            "slew limits\n");
+  EXPECT_TRUE(parse(json{{"run", {{"stop_timeout_ms", 9000}}}}).config);
+  // A slower gantry makes the same timeout too short.
+  json slow = {{"control", {{"arm", {{"joints", {{"gantry_z_m", {{"slew_per_tick", 0.0005}}}}}}}}}};
+  const auto r = parse(slow);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].rfind("run.stop_timeout_ms: the worst shutdown needs 27000 ms (24000 ms", 0), 0u)
+      << r.errors[0];
+}
+
+TEST_F(DaemonConfigTest, ALoopStallLimitShorterThanTwoTicksIsRefused) {
+  EXPECT_EQ(joined(parse(json{{"run", {{"loop_stall_ms", 30}}}}).errors),
+            "run.loop_stall_ms: must be 0 (off) or at least two loop periods (40 ms), got 30\n");
+  EXPECT_TRUE(parse(json{{"run", {{"loop_stall_ms", 0}}}}).config);
+}
+
+TEST_F(DaemonConfigTest, TheShippedUnitsStopTimeoutIsTheDefaultAndItHasTheWatchdog) {
+  std::ifstream in(GRASP_DEPLOY_FIRMWARE_UNIT);
+  ASSERT_TRUE(in) << GRASP_DEPLOY_FIRMWARE_UNIT;
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  const auto has = [&](const std::string& l) { return std::find(lines.begin(), lines.end(), l) != lines.end(); };
+  EXPECT_TRUE(has("TimeoutStopSec=" + std::to_string(grasp::app::RunSection{}.stop_timeout_ms / 1000)));
+  EXPECT_TRUE(has("Type=notify"));
+  EXPECT_TRUE(has("StateDirectory=grasp"));
+  // The stall reaction (outputs off) must come before systemd kills the process.
+  EXPECT_TRUE(has("WatchdogSec=2"));
+  EXPECT_LT(grasp::app::RunSection{}.loop_stall_ms, 2'000);
+}
