@@ -96,7 +96,15 @@ void ControlTick::ramp_step() noexcept {
   const control::ArmModel& arm = controller_.arm();
   const std::uint64_t n = ramp_ticks_.load(std::memory_order_relaxed);
   // The first tick commands the start pose itself: that is where the arm is taken to be.
-  if (n > 0) ramp_pose_ = ramp_arm_.slew_toward(ramp_pose_, arm.home_pose());
+  if (n > 0) {
+    // The claw moves last: an object held when the pose was saved is not dropped on the way.
+    control::JointVector target = arm.home_pose();
+    constexpr int kClaw = control::idx(control::Joint::kClaw);
+    control::JointVector rest = ramp_pose_ - target;
+    rest[kClaw] = 0.0;
+    if (rest.cwiseAbs().maxCoeff() > 0.0) target[kClaw] = ramp_pose_[kClaw];
+    ramp_pose_ = ramp_arm_.slew_toward(ramp_pose_, target);
+  }
   ramp_ticks_.store(n + 1, std::memory_order_relaxed);
   out_ = control::TickOutput{};
   out_.joints = ramp_pose_;

@@ -94,12 +94,16 @@ void publish_start(ControlIo& io) {
 // `from`, the last at home. Returns the number of ticks.
 int run_ramp(SimRig& r, const JointVector& from, double fraction) {
   const control::ArmModel& arm = r.ctl.arm();
+  constexpr int kClaw = control::idx(Joint::kClaw);
   JointVector prev = r.step();
   EXPECT_LT((prev - from).cwiseAbs().maxCoeff(), kEps) << "the first tick commands the start pose itself";
   int ticks = 1;
   while (r.tick->ramping() && ticks < 100'000) {
     const JointVector q = r.step();
     EXPECT_LE(slew_ratio(arm, prev, q), fraction + kEps) << "tick " << ticks;
+    JointVector rest = prev - arm.home_pose();
+    rest[kClaw] = 0.0;
+    if (rest.cwiseAbs().maxCoeff() > 0.0) EXPECT_EQ(q[kClaw], from[kClaw]) << "the claw moves last, tick " << ticks;
     prev = q;
     ++ticks;
   }
@@ -119,8 +123,9 @@ TEST(SafeStart, FromASavedPoseNoJointOutrunsItsSlewLimitAndTheControllerTakesOve
   publish_start(r.io);  // a task sent during the ramp waits for its end
   const int ticks = run_ramp(r, ramp.from, 1.0);
   // y from its far end to home is the longest joint move: 0.5 m at 2 mm per tick, after the
-  // first tick at the start pose (the last step may be a rounding remainder).
-  EXPECT_NEAR(ticks, 1 + 250, 1);
+  // first tick at the start pose (each last step may be a rounding remainder); then the claw,
+  // closed in the saved pose, opens: 20 ticks.
+  EXPECT_NEAR(ticks, 1 + 250 + 20, 2);
   EXPECT_EQ(r.ctl.state(), control::TaskState::kIdle);
   JointVector prev = r.tick->last_output().joints;
   for (int i = 0; i < 200; ++i) {  // then the task runs, still within the slew limits

@@ -15,7 +15,8 @@
 // Start ramp (StartRamp, optional): the servos report no position, so the first pulses decide
 // where the arm goes at full servo speed. With a ramp the first tick commands `from` (the saved
 // pose, or neutral_pose() when unknown) and every tick moves toward home by at most
-// rate_fraction x each joint's slew limit. The controller is not stepped and task commands wait
+// rate_fraction x each joint's slew limit, the claw last (it keeps what it held until the rest
+// of the arm is home). The controller is not stepped and task commands wait
 // until home is reached; then the controller takes over exactly as without a ramp (commanded =
 // home, IDLE). A fault input during the ramp (shutdown, e-stop) hands over at once, seeded with
 // the ramp's pose, so the move to the safe pose starts from where the arm is.
