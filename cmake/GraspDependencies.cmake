@@ -26,6 +26,7 @@ pkg_check_modules(GRASP_TURBOJPEG REQUIRED IMPORTED_TARGET GLOBAL libturbojpeg)
 pkg_check_modules(GRASP_PNG REQUIRED IMPORTED_TARGET GLOBAL libpng)
 add_library(grasp::turbojpeg ALIAS PkgConfig::GRASP_TURBOJPEG)
 add_library(grasp::png ALIAS PkgConfig::GRASP_PNG)
+# Required: grasp-fw runs under Type=notify, and a daemon that never says READY=1 is killed at start.
 pkg_check_modules(GRASP_SYSTEMD REQUIRED IMPORTED_TARGET GLOBAL libsystemd)
 add_library(grasp::systemd ALIAS PkgConfig::GRASP_SYSTEMD)
 
