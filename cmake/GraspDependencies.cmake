@@ -4,7 +4,8 @@
 #
 #   always:         Threads, PkgConfig, nlohmann_json, OpenSSL::Crypto, Eigen3::Eigen, spdlog, fmt,
 #                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32)
-#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found)
+#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found),
+#                   grasp::opencv_calib (optional: OpenCV calib3d + aruco for the shelf calibration)
 #   host:           CURL::libcurl, CLI11::CLI11, grasp::opencv (cmake/GraspOpenCV.cmake), Torch (per
 #                   GRASP_WITH_TORCH)
 #   tests:          GTest, benchmark (optional)
@@ -38,6 +39,24 @@ if(GRASP_BUILD_FIRMWARE)
     add_library(grasp::libcamera ALIAS PkgConfig::GRASP_LIBCAMERA)
   else()
     message(STATUS "libcamera not found: no libcamera camera backend")
+  endif()
+  # grasp::opencv_calib: OpenCV's calib3d (cv::findHomography with RANSAC) and contrib's aruco
+  # (marker boards), for the shelf calibration (firmware/calib/cv). Optional: their arm64 -dev
+  # packages cannot be co-installed with the amd64 ones here, so the aarch64 cross build has
+  # neither (a native build on the Pi has both: libopencv-calib3d-dev libopencv-contrib-dev).
+  find_path(GRASP_OPENCV_CALIB_INCLUDE opencv2/aruco.hpp PATH_SUFFIXES opencv4)
+  foreach(m core imgproc calib3d aruco)
+    find_library(GRASP_OPENCV_CALIB_${m} opencv_${m})
+  endforeach()
+  if(GRASP_OPENCV_CALIB_INCLUDE AND GRASP_OPENCV_CALIB_core AND GRASP_OPENCV_CALIB_imgproc AND
+     GRASP_OPENCV_CALIB_calib3d AND GRASP_OPENCV_CALIB_aruco)
+    add_library(grasp::opencv_calib INTERFACE IMPORTED GLOBAL)
+    target_include_directories(grasp::opencv_calib INTERFACE ${GRASP_OPENCV_CALIB_INCLUDE})
+    target_link_libraries(grasp::opencv_calib INTERFACE ${GRASP_OPENCV_CALIB_aruco} ${GRASP_OPENCV_CALIB_calib3d}
+                          ${GRASP_OPENCV_CALIB_imgproc} ${GRASP_OPENCV_CALIB_core})
+  else()
+    message(STATUS "OpenCV calib3d/aruco not found: shelf calibration without RANSAC or marker boards "
+                   "(libopencv-calib3d-dev libopencv-contrib-dev)")
   endif()
 endif()
 

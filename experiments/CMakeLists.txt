@@ -25,7 +25,7 @@ add_library(grasp::experiments ALIAS grasp_experiments)
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
   PUBLIC grasp::sim grasp::sim_hal grasp::control grasp::calib grasp::perception grasp::planner grasp::render grasp::proto
-         grasp::fw_app grasp::fw_daemon Eigen3::Eigen
+         grasp::fw_app grasp::fw_daemon grasp::fw_calibrate Eigen3::Eigen
   PRIVATE grasp::opencv Threads::Threads)
 
 add_executable(grasp-bench app/main.cpp)

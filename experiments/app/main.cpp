@@ -1,7 +1,7 @@
 // grasp-bench: the paper's experiments, sim calibration and the demo report, in-process.
 //   grasp-bench experiment table1|table2|sorting|all [--trials N] [--seed S] [--out DIR] [--jobs 2]
 //   grasp-bench episode --target "pink bottle" --level easy [--config full] [--json]
-//   grasp-bench calibrate [--out FILE]
+//   grasp-bench calibrate [--out FILE] [--points-out FILE] [--method auto|ransac|dlt] [--ransac-threshold-mm 20]
 //   grasp-bench demo ["instruction"] [--out DIR] [--seed S]
 // Exit codes: 0 ok, 1 run error, 2 usage error.
 
@@ -11,6 +11,7 @@
 #include <iostream>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -227,13 +228,29 @@ int run_episode_command(const EpisodeArgs& a, const Common& common) {
   return 0;
 }
 
-int run_calibrate_command(const std::string& cal_out) {
-  auto r = calibrate_in_sim(experiment_world_config());
+// The shelf fit through app::fit_shelf, as grasp-fw calibrate-shelf runs it (RANSAC where OpenCV's
+// calib3d is built), with the same report; --points-out writes the detected markers as a
+// calibrate-shelf points file, so the firmware verb can be checked against these figures.
+int run_calibrate_command(const std::string& cal_out, const std::string& points_out, const std::string& method,
+                          double threshold_mm) {
+  SimCalibrationOptions options;
+  options.ransac_threshold_mm = threshold_mm;
+  options.fit_method = method == "dlt"      ? app::ShelfFitMethod::kDlt
+                       : method == "ransac" ? app::ShelfFitMethod::kRansac
+                                            : app::ShelfFitMethod::kAuto;
+  auto r = calibrate_in_sim(experiment_world_config(), options);
   if (!r) return fail(r.error().describe());
   std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
-  std::printf("  reprojection error over the fitted points: rms %.2f mm, max %.2f mm\n", 1000.0 * r->rms_error_m,
-              1000.0 * r->max_error_m);
+  std::vector<std::string> labels;  // as in the --points-out file
+  for (std::size_t i = 0; i < r->points.size(); ++i) labels.push_back("m" + std::to_string(i + 1));
+  std::fputs(app::describe(r->fit, labels).c_str(), stdout);
   std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
+  if (!points_out.empty()) {
+    std::ofstream p(points_out);
+    p << jogged_points_text(*r);
+    if (!p) return fail("cannot write " + points_out);
+    std::printf("  wrote the points to %s\n", points_out.c_str());
+  }
   const nlohmann::json section = {{"calibration", calib::to_json(r->calibration.shelf)}};
   if (!cal_out.empty()) {
     std::ofstream f(cal_out);
@@ -359,8 +376,15 @@ int main(int argc, char** argv) {
   ep->add_flag("-v,--verbose", ea.verbose, "print state changes on stderr");
   add_common(ep);
   auto* cal = app.add_subcommand("calibrate", "fit the shelf-image -> gantry homography from rendered markers");
-  std::string cal_out;
+  std::string cal_out, cal_points, cal_method = "auto";
+  double cal_threshold_mm = SimCalibrationOptions{}.ransac_threshold_mm;
   cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
+  cal->add_option("--points-out", cal_points, "write the detected markers as a grasp-fw calibrate-shelf points file");
+  cal->add_option("--method", cal_method, "auto (RANSAC when built with OpenCV calib3d), ransac or dlt")
+      ->check(CLI::IsMember({"auto", "ransac", "dlt"}));
+  cal->add_option("--ransac-threshold-mm", cal_threshold_mm, "RANSAC inlier distance on the shelf, mm")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
 
   auto* sc = app.add_subcommand("sim-config", "write the grasp-fw config for `grasp-fw run --backend sim`");
   FwSimConfigOptions sc_opts;
@@ -391,7 +415,7 @@ int main(int argc, char** argv) {
 
   if (*exp) return run_experiments(which, common, out);
   if (*ep) return run_episode_command(ea, common);
-  if (*cal) return run_calibrate_command(cal_out);
+  if (*cal) return run_calibrate_command(cal_out, cal_points, cal_method, cal_threshold_mm);
   if (*sc) return run_sim_config_command(sc_opts, sc_out, sc_host_out);
   if (*score) return run_score_command(score_metrics, score_sim);
   if (*demo) return run_demo_command(demo_instruction, demo_out, common);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "grasp/perception/embedded_detector.hpp"
 #include "grasp/sim/arm.hpp"
 
@@ -42,20 +44,6 @@ sim::DrawItem marker_at(const Eigen::Vector3d& position) {
   marker.size_m = Eigen::Vector3d::Constant(kMarkerSize_m);
   marker.colour = kMarkerColour;
   return marker;
-}
-
-// Copies the fit into the result and its shelf calibration (the plane at gantry y = gantry_y).
-void record_fit(const calib::FitReport& fit, double gantry_y, const SimCalibrationOptions& options,
-                SimCalibrationResult& r) {
-  r.rms_error_m = fit.rms_error_m;
-  r.max_error_m = fit.max_error_m;
-  r.calibration.place_pitch_deg = options.place_pitch_deg;
-  r.calibration.shelf.shelf_to_gantry = fit.homography;
-  r.calibration.shelf.plane_axes = {"gantry_x_m", "gantry_z_m"};
-  r.calibration.shelf.fixed_axis = "gantry_y_m";
-  r.calibration.shelf.fixed_m = gantry_y;
-  r.calibration.shelf.rms_error_m = fit.rms_error_m;
-  r.calibration.shelf.points = r.points.size();
 }
 
 }  // namespace
@@ -106,12 +94,24 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
       if (s->found) r.points.push_back({s->image, Eigen::Vector2d(gx, gz)});
     }
   }
-  auto fit = calib::fit_homography(r.points);
+  app::ShelfFitOptions fo;
+  fo.method = options.fit_method;
+  fo.ransac_threshold_mm = options.ransac_threshold_mm;
+  fo.plane_axes = {"gantry_x_m", "gantry_z_m"};
+  fo.fixed_axis = "gantry_y_m";
+  fo.fixed_m = gantry_y;
+  auto fit = app::fit_shelf(r.points, fo);
   if (!fit) {
     return make_error(fit.error().code, "sim calibration (" + std::to_string(r.points.size()) + " of " +
                                             std::to_string(r.markers) + " markers detected): " + fit.error().message);
   }
-  record_fit(*fit, gantry_y, options, r);
+  r.fit = *fit;
+  r.gantry_y_m = gantry_y;
+  r.place_pitch_deg = options.place_pitch_deg;
+  r.rms_error_m = fit->calibration.rms_error_m;
+  r.max_error_m = fit->max_mm / 1000.0;
+  r.calibration.place_pitch_deg = options.place_pitch_deg;
+  r.calibration.shelf = fit->calibration;
 
   // Held-out check: points between the grid points, detected the same way.
   std::vector<calib::Correspondence> check;
@@ -124,8 +124,25 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
       if (s->found) check.push_back({s->image, Eigen::Vector2d(gx, gz)});
     }
   }
-  r.holdout_rms_m = calib::reprojection_error(fit->homography, check).rms_m;
+  r.holdout_rms_m = calib::reprojection_error(fit->calibration.shelf_to_gantry, check).rms_m;
   return r;
+}
+
+std::string jogged_points_text(const SimCalibrationResult& r) {
+  std::string out =
+      "# grasp-bench calibrate: the markers the shelf camera detected, as grasp-fw calibrate-shelf reads them\n";
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    const auto& c = r.points[i];
+    const nlohmann::json line = {{"label", "m" + std::to_string(i + 1)},
+                                 {"pose",
+                                  {{"gantry_x_m", c.plane_m.x()},
+                                   {"gantry_y_m", r.gantry_y_m},
+                                   {"gantry_z_m", c.plane_m.y()},
+                                   {"pitch_deg", r.place_pitch_deg}}},
+                                 {"uv", {c.image.x(), c.image.y()}}};
+    out += line.dump() + "\n";
+  }
+  return out;
 }
 
 }  // namespace grasp::experiments

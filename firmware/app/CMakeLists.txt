@@ -31,9 +31,21 @@ target_link_libraries(grasp_fw_daemon PUBLIC grasp::fw_app grasp::fw_link grasp:
                       PRIVATE grasp::sim_hal spdlog::spdlog)
 target_compile_definitions(grasp_fw_daemon PRIVATE BOOST_ASIO_NO_DEPRECATED)
 
-add_executable(grasp-fw src/main.cpp)
+# grasp_fw_calibrate: the bring-up tools' logic -- jogging (jog.hpp), the servo calibration
+# (servo_calibration.hpp) and the shelf fit (shelf_fit.hpp, shared with grasp-bench calibrate).
+# The OpenCV half (RANSAC, marker boards) only where firmware/calib/cv is built.
+add_library(grasp_fw_calibrate src/jog.cpp src/servo_calibration.cpp src/shelf_fit.cpp)
+add_library(grasp::fw_calibrate ALIAS grasp_fw_calibrate)
+target_include_directories(grasp_fw_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp_fw_calibrate PUBLIC grasp::fw_app grasp::calib grasp::control grasp::image
+                      PRIVATE grasp::proto_session fmt::fmt)
+if(TARGET grasp_calib_cv)
+  target_link_libraries(grasp_fw_calibrate PRIVATE grasp::calib_cv)
+endif()
+
+add_executable(grasp-fw src/main.cpp src/cmd_common.cpp src/cmd_jog.cpp src/cmd_calibrate_shelf.cpp)
 target_link_libraries(grasp-fw PRIVATE grasp::fw_app)
-target_link_libraries(grasp-fw PRIVATE grasp::fw_daemon)
+target_link_libraries(grasp-fw PRIVATE grasp::fw_daemon grasp::fw_calibrate grasp::sim_hal grasp::image)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-fw PRIVATE CLI11::CLI11)
 endif()

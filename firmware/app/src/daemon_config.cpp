@@ -151,6 +151,29 @@ void apply_backend(DaemonConfig& cfg, std::vector<std::string>& errors) {
   }
 }
 
+// A config that drives real servos must carry both calibrations: without "actuators" the pulses
+// are the defaults' guesses for someone else's servos, without "calibration" every place target
+// comes from an identity homography. The sim and replay backends need neither.
+void require_calibrations(const nlohmann::json& file, const RunOptions& o, const DaemonConfig& cfg,
+                          std::vector<std::string>& errors) {
+  const bool hardware =
+      cfg.run.backend == "hardware" || (cfg.run.backend == "config" && cfg.fw.servo.backend != app::ServoBackend::kSim);
+  if (!errors.empty() || !hardware) return;
+  const std::string path = o.config_path.empty() ? std::string("CONFIG") : o.config_path;
+  const std::string servos = app::to_json(cfg.fw)["servo"]["backend"].get<std::string>() + " servos";
+  const auto* control = file.contains("control") ? &file.at("control") : nullptr;
+  const auto* arm =
+      control != nullptr && control->is_object() && control->contains("arm") ? &control->at("arm") : nullptr;
+  if (arm == nullptr || !arm->is_object() || !arm->contains("actuators")) {
+    errors.push_back("control.arm.actuators: missing: the servo calibration is required to drive the " + servos +
+                     " (make it with: grasp-fw calibrate-servos " + path + " --merge)");
+  }
+  if (!file.contains("calibration")) {
+    errors.push_back("calibration: missing: the shelf calibration is required to drive the " + servos +
+                     " (make it with: grasp-fw calibrate-shelf " + path + " --points POINTS --merge)");
+  }
+}
+
 }  // namespace
 
 DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOptions& o) {
@@ -167,6 +190,7 @@ DaemonConfigLoad parse_daemon_config(const nlohmann::json& file, const RunOption
   parse_calibration(file, cfg, errors);
   parse_fw(fw_j, cfg, errors);
   apply_backend(cfg, errors);
+  require_calibrations(file, o, cfg, errors);
   if (!o.sim_result.empty() && cfg.run.backend != "sim") errors.push_back("--sim-result needs --backend sim");
   if (errors.empty()) out.config = std::move(cfg);
   return out;

@@ -1,4 +1,5 @@
-// grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config, probe.
+// grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config, probe; the
+// bring-up verbs jog, calibrate-servos and calibrate-shelf are in calibration_verbs.hpp.
 #include <cstdio>
 #include <iostream>
 
@@ -7,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "calibration_verbs.hpp"
 #include "grasp/app/backends.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
@@ -144,6 +146,9 @@ int main(int argc, char** argv) {
   rn->add_option("--sim-result", run_opts.sim_result,
                  "sim backend: write the world's ground truth (JSON) here at exit");
 
+  grasp::app::verbs::CalibrationVerbs calibration_verbs;
+  grasp::app::verbs::add_calibration_verbs(app, calibration_verbs);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -158,5 +163,6 @@ int main(int argc, char** argv) {
   if (*bl) return run_bench_loop_command(bench, png, no_cyclic);
   if (*cc) return run_check_config(check_opts);
   if (*pr) return run_probe(probe_opts);
+  if (const int rc = grasp::app::verbs::run_calibration_verb(calibration_verbs); rc >= 0) return rc;
   return 0;
 }

@@ -18,3 +18,13 @@ endif()
 grasp_add_test(app_bench_loop_test SOURCES bench_loop_test.cpp LIBS grasp::fw_app grasp::test_support)
 grasp_add_test(app_bridge_test SOURCES bridge_test.cpp LIBS grasp::fw_daemon)
 grasp_add_test(app_reply_gate_test SOURCES reply_gate_test.cpp LIBS grasp::fw_daemon)
+# The bring-up tools' logic: jogging, the servo calibration, the shelf fit (sim-free: fake servo,
+# ManualClock).
+grasp_add_test(app_calibrate_test SOURCES jog_test.cpp servo_calibration_test.cpp shelf_fit_test.cpp
+               LIBS grasp::fw_calibrate)
+# The bring-up verbs as a user runs them (jog, calibrate-servos, calibrate-shelf, check-config), sim servo.
+if(TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME app_calibrate_cli_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli_test.sh $<TARGET_FILE:grasp-fw> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(app_calibrate_cli_test PROPERTIES TIMEOUT 120 LABELS unit)
+endif()

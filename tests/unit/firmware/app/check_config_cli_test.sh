@@ -18,14 +18,21 @@ check() {  # check NAME EXPECTED_RC ARGS... -> $T/NAME.out, $T/NAME.err
   [ "$rc" -eq "$want" ] || fail "$name: exit $rc, want $want"
 }
 
-for f in "$SRC/deploy/config/firmware.json" "$SRC/firmware/app/example_config.json"; do
-  check shipped 0 "$f" --psk-file "$T/psk"
-  grep -q '"robot_name": "grasp-pi"' "$T/shipped.out" || fail "$f: effective config lacks link.robot_name"
-  grep -q '"backend": "pca9685"' "$T/shipped.out" || fail "$f: effective config lacks servo.backend"
-  grep -qi 'psk_hex\|00112233' "$T/shipped.out" && fail "$f: effective config shows the key"
+# The example is a calibrated robot's file; the deploy file (installed as /etc/grasp/firmware.json)
+# has no calibration yet, so it passes for the sim and is refused for its pca9685 servos
+# (calibrate_cli_test.sh checks those messages and the way out).
+check shipped 0 "$SRC/firmware/app/example_config.json" --psk-file "$T/psk"
+grep -q '"backend": "pca9685"' "$T/shipped.out" || fail "example: effective config lacks servo.backend"
+for args in "$SRC/firmware/app/example_config.json" "$SRC/deploy/config/firmware.json --backend sim"; do
+  # shellcheck disable=SC2086
+  check shipped 0 $args --psk-file "$T/psk"
+  grep -q '"robot_name": "grasp-pi"' "$T/shipped.out" || fail "$args: effective config lacks link.robot_name"
+  grep -qi 'psk_hex\|00112233' "$T/shipped.out" && fail "$args: effective config shows the key"
 done
+check uncalibrated 2 "$SRC/deploy/config/firmware.json" --psk-file "$T/psk"
+grep -q "firmware.json: 2 error(s)" "$T/uncalibrated.err" || fail "deploy config: not refused for want of calibration"
 # The environment's key works as it does for `run`.
-GRASP_LINK_PSK=$(cat "$T/psk") check env 0 "$SRC/deploy/config/firmware.json"
+GRASP_LINK_PSK=$(cat "$T/psk") check env 0 "$SRC/firmware/app/example_config.json"
 
 # A bad value in each daemon section and in a grasp-fw section, all reported at once.
 cat > "$T/bad.json" <<'JSON'

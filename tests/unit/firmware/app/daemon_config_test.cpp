@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grasp/app/daemon.hpp"
+#include "grasp/control/config.hpp"
 #include "grasp/testing/temp_dir.hpp"
 
 using grasp::app::DaemonConfigLoad;
@@ -59,15 +60,30 @@ const json kCalibration = json::parse(R"({"shelf_to_gantry": [[1, 0, 0], [0, 1, 
 
 }  // namespace
 
-TEST_F(DaemonConfigTest, ShippedDeployConfigPasses) {
+// The shipped /etc/grasp/firmware.json has neither calibration (they are made on the arm), so it
+// runs the simulator but not the servos.
+TEST_F(DaemonConfigTest, ShippedDeployConfigPassesForTheSimAndWaitsForCalibrationOnTheServos) {
   opts_.config_path = GRASP_DEPLOY_FIRMWARE_CONFIG;
+  opts_.backend = "sim";
   const auto r = load_daemon_config(opts_);
   ASSERT_TRUE(r.config) << joined(r.errors);
   EXPECT_EQ(r.config->link.host, "192.168.1.10");
   EXPECT_EQ(r.config->link.psk.size(), 32u);
   EXPECT_EQ(r.config->run.stats_interval_s, 60);
-  EXPECT_EQ(r.config->fw.servo.backend, grasp::app::ServoBackend::kPca9685);
   EXPECT_EQ(r.config->fw.servo.pca9685_channels, r.config->fw.control.arm.actuator_count);
+
+  opts_.backend.clear();
+  const auto hw = load_daemon_config(opts_);
+  EXPECT_FALSE(hw.config);
+  const std::string path = GRASP_DEPLOY_FIRMWARE_CONFIG;
+  EXPECT_EQ(joined(hw.errors),
+            "control.arm.actuators: missing: the servo calibration is required to drive the pca9685 servos (make it "
+            "with: grasp-fw calibrate-servos " +
+                path +
+                " --merge)\n"
+                "calibration: missing: the shelf calibration is required to drive the pca9685 servos (make it with: "
+                "grasp-fw calibrate-shelf " +
+                path + " --points POINTS --merge)\n");
 }
 
 TEST_F(DaemonConfigTest, ShippedExampleConfigPasses) {
@@ -182,6 +198,34 @@ TEST_F(DaemonConfigTest, HardwareBackendRefusesSimServos) {
   const auto r = parse(json{{"servo", {{"backend", "sim"}}}});
   ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
   EXPECT_EQ(r.errors[0].rfind("servo.backend:", 0), 0u) << r.errors[0];
+}
+
+TEST_F(DaemonConfigTest, RealServosNeedBothCalibrationsAndTheMessageNamesTheCommand) {
+  opts_.config_path = "/etc/grasp/firmware.json";
+  const json actuators = {
+      {"arm", {{"actuators", grasp::control::to_json(grasp::control::ControlConfig{})["arm"]["actuators"]}}}};
+  const json servos = {{"backend", "gpiod"}};
+  const auto none = parse(json{{"servo", servos}});
+  ASSERT_EQ(none.errors.size(), 2u) << joined(none.errors);
+  EXPECT_EQ(none.errors[0],
+            "control.arm.actuators: missing: the servo calibration is required to drive the gpiod servos (make it "
+            "with: grasp-fw calibrate-servos /etc/grasp/firmware.json --merge)");
+  EXPECT_EQ(none.errors[1],
+            "calibration: missing: the shelf calibration is required to drive the gpiod servos (make it with: "
+            "grasp-fw calibrate-shelf /etc/grasp/firmware.json --points POINTS --merge)");
+  const auto no_shelf = parse(json{{"servo", servos}, {"control", actuators}});
+  ASSERT_EQ(no_shelf.errors.size(), 1u) << joined(no_shelf.errors);
+  EXPECT_EQ(no_shelf.errors[0].rfind("calibration: missing: ", 0), 0u);
+  const auto no_servo = parse(json{{"servo", servos}, {"calibration", kCalibration}});
+  ASSERT_EQ(no_servo.errors.size(), 1u) << joined(no_servo.errors);
+  EXPECT_EQ(no_servo.errors[0].rfind("control.arm.actuators: missing: ", 0), 0u);
+  EXPECT_TRUE(parse(json{{"servo", servos}, {"control", actuators}, {"calibration", kCalibration}}).config);
+  // run.backend "hardware" is the same check; the sim and replay backends run without calibrations.
+  EXPECT_EQ(parse(json{{"run", {{"backend", "hardware"}}}, {"servo", servos}}).errors.size(), 2u);
+  for (const char* backend : {"sim", "replay"}) {
+    opts_.backend = backend;
+    EXPECT_TRUE(parse(json{{"servo", servos}}).config) << backend;
+  }
 }
 
 TEST_F(DaemonConfigTest, FileProblemsAreErrors) {

@@ -15,6 +15,11 @@
 // this daemon reads itself:
 //   "link":        grasp::link::parse_client_config (host, port, robot_name, psk, heartbeats, backoff)
 //   "calibration": calib::shelf_calibration_from_json (shelf image -> gantry); identity if absent
+//
+// A config that drives real servos (run.backend "hardware", or "config" with a servo backend other
+// than "sim") must have both calibrations: "control.arm.actuators" (grasp-fw calibrate-servos) and
+// "calibration" (grasp-fw calibrate-shelf); without them it is refused with a message naming the
+// section and the command that makes it. The sim and replay backends run without them.
 //   "run":         {"backend": "config"|"sim"|"replay"|"hardware", "sim_seed": 1, "shutdown_timeout_ms": 3000,
 //                   "telemetry_period_ms": 200, "stats_interval_s": 30, "log_level": "info",
 //                   "sim_realtime": false, "sim_reply_latency_ms": 100, "sim_reply_timeout_ms": 2000,
