@@ -228,6 +228,12 @@ int run_episode_command(const EpisodeArgs& a, const Common& common) {
   return 0;
 }
 
+std::string fmt_label(std::size_t i) {
+  std::string label = "m";  // the --points-out file's labels
+  label += std::to_string(i + 1);
+  return label;
+}
+
 // The shelf fit through app::fit_shelf, as grasp-fw calibrate-shelf runs it (RANSAC where OpenCV's
 // calib3d is built), with the same report; --points-out writes the detected markers as a
 // calibrate-shelf points file, so the firmware verb can be checked against these figures.
@@ -242,7 +248,7 @@ int run_calibrate_command(const std::string& cal_out, const std::string& points_
   if (!r) return fail(r.error().describe());
   std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
   std::vector<std::string> labels;  // as in the --points-out file
-  for (std::size_t i = 0; i < r->points.size(); ++i) labels.push_back("m" + std::to_string(i + 1));
+  for (std::size_t i = 0; i < r->points.size(); ++i) labels.push_back(fmt_label(i));
   std::fputs(app::describe(r->fit, labels).c_str(), stdout);
   std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
   if (!points_out.empty()) {

@@ -133,7 +133,9 @@ std::string jogged_points_text(const SimCalibrationResult& r) {
       "# grasp-bench calibrate: the markers the shelf camera detected, as grasp-fw calibrate-shelf reads them\n";
   for (std::size_t i = 0; i < r.points.size(); ++i) {
     const auto& c = r.points[i];
-    const nlohmann::json line = {{"label", "m" + std::to_string(i + 1)},
+    std::string label = "m";  // (operator+ on a literal trips GCC 12's -Wrestrict false positive)
+    label += std::to_string(i + 1);
+    const nlohmann::json line = {{"label", label},
                                  {"pose",
                                   {{"gantry_x_m", c.plane_m.x()},
                                    {"gantry_y_m", r.gantry_y_m},
