@@ -10,6 +10,7 @@ add_library(grasp_experiments
   src/sim_config.cpp
   src/scene_detector.cpp
   src/calibrate.cpp
+  src/calibrate_board.cpp
   src/episode.cpp
   src/episode_build.cpp
   src/episode_run.cpp
@@ -22,6 +23,9 @@ add_library(grasp_experiments
   src/sort_score.cpp
 )
 add_library(grasp::experiments ALIAS grasp_experiments)
+if(TARGET grasp_calib_cv)
+  target_link_libraries(grasp_experiments PRIVATE grasp::calib_cv grasp::opencv_calib)
+endif()
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
   PUBLIC grasp::sim grasp::sim_hal grasp::control grasp::calib grasp::perception grasp::planner grasp::render grasp::proto

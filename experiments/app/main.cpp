@@ -2,7 +2,7 @@
 //   grasp-bench experiment table1|table2|sorting|all [--trials N] [--seed S] [--out DIR] [--jobs 2]
 //   grasp-bench episode --target "pink bottle" --level easy [--config full] [--json]
 //   grasp-bench calibrate [--out FILE] [--points-out FILE] [--method auto|ransac|dlt] [--ransac-threshold-mm 20]
-//   grasp-bench demo ["instruction"] [--out DIR] [--seed S]
+//   [--board VIEW.png] grasp-bench demo ["instruction"] [--out DIR] [--seed S]
 // Exit codes: 0 ok, 1 run error, 2 usage error.
 
 #include <chrono>
@@ -24,6 +24,7 @@
 #include "grasp/experiments/sim_config.hpp"
 #include "grasp/experiments/sort_score.hpp"
 #include "grasp/experiments/suites.hpp"
+#include "grasp/image/file.hpp"
 
 using namespace grasp;
 using namespace grasp::experiments;
@@ -238,20 +239,30 @@ std::string fmt_label(std::size_t i) {
 // calib3d is built), with the same report; --points-out writes the detected markers as a
 // calibrate-shelf points file, so the firmware verb can be checked against these figures.
 int run_calibrate_command(const std::string& cal_out, const std::string& points_out, const std::string& method,
-                          double threshold_mm) {
+                          double threshold_mm, const std::string& board_png) {
   SimCalibrationOptions options;
   options.ransac_threshold_mm = threshold_mm;
+  const bool board = !board_png.empty();
   options.fit_method = method == "dlt"      ? app::ShelfFitMethod::kDlt
                        : method == "ransac" ? app::ShelfFitMethod::kRansac
                                             : app::ShelfFitMethod::kAuto;
-  auto r = calibrate_in_sim(experiment_world_config(), options);
+  auto r = board ? calibrate_board_in_sim(experiment_world_config(), options)
+                 : calibrate_in_sim(experiment_world_config(), options);
   if (!r) return fail(r.error().describe());
-  std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
+  if (board) {
+    std::printf("sim calibration: an ArUco board of %zu markers in the shelf image, %zu points detected\n", r->markers,
+                r->points.size());
+    if (auto s = image::write_png_file(board_png, image::ImageView::of(r->board_image)); !s)
+      return fail(s.error().describe());
+    std::printf("  wrote the shelf view to %s\n", board_png.c_str());
+  } else {
+    std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
+  }
   std::vector<std::string> labels;  // as in the --points-out file
   for (std::size_t i = 0; i < r->points.size(); ++i) labels.push_back(fmt_label(i));
   std::fputs(app::describe(r->fit, labels).c_str(), stdout);
-  std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
-  if (!points_out.empty()) {
+  if (!board) std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
+  if (!points_out.empty() && !board) {
     std::ofstream p(points_out);
     p << jogged_points_text(*r);
     if (!p) return fail("cannot write " + points_out);
@@ -384,6 +395,7 @@ int main(int argc, char** argv) {
   auto* cal = app.add_subcommand("calibrate", "fit the shelf-image -> gantry homography from rendered markers");
   std::string cal_out, cal_points, cal_method = "auto";
   double cal_threshold_mm = SimCalibrationOptions{}.ransac_threshold_mm;
+  std::string cal_board_png;
   cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
   cal->add_option("--points-out", cal_points, "write the detected markers as a grasp-fw calibrate-shelf points file");
   cal->add_option("--method", cal_method, "auto (RANSAC when built with OpenCV calib3d), ransac or dlt")
@@ -391,6 +403,8 @@ int main(int argc, char** argv) {
   cal->add_option("--ransac-threshold-mm", cal_threshold_mm, "RANSAC inlier distance on the shelf, mm")
       ->check(CLI::Range(0.1, 1000.0))
       ->capture_default_str();
+  cal->add_option("--board", cal_board_png,
+                  "calibrate from an ArUco board drawn into the shelf view instead, and write that view (PNG) here");
 
   auto* sc = app.add_subcommand("sim-config", "write the grasp-fw config for `grasp-fw run --backend sim`");
   FwSimConfigOptions sc_opts;
@@ -421,7 +435,7 @@ int main(int argc, char** argv) {
 
   if (*exp) return run_experiments(which, common, out);
   if (*ep) return run_episode_command(ea, common);
-  if (*cal) return run_calibrate_command(cal_out, cal_points, cal_method, cal_threshold_mm);
+  if (*cal) return run_calibrate_command(cal_out, cal_points, cal_method, cal_threshold_mm, cal_board_png);
   if (*sc) return run_sim_config_command(sc_opts, sc_out, sc_host_out);
   if (*score) return run_score_command(score_metrics, score_sim);
   if (*demo) return run_demo_command(demo_instruction, demo_out, common);

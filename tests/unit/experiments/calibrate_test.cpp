@@ -41,5 +41,23 @@ TEST(SimCalibration, ThePointsFileGivesTheFirmwareVerbTheSameFitAndFigures) {
   EXPECT_LT(fw->rms_mm, 20.0);
 }
 
+TEST(SimCalibration, AnArucoBoardInTheShelfViewGoesThroughTheBoardPath) {
+  SimCalibrationOptions o;
+  o.fit_method = app::ShelfFitMethod::kAuto;
+  auto r = calibrate_board_in_sim(experiment_world_config(), o);
+  if (!app::have_opencv_calibration()) {
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().message, std::string("marker-board calibration unavailable: ") + app::kNoOpenCvCalib);
+    return;
+  }
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_EQ(r->markers, 16u);
+  EXPECT_EQ(r->points.size(), 16u);  // every marker found, one centre each
+  EXPECT_EQ(r->fit.method, "RANSAC (cv::findHomography)");
+  // Marker centres are exact in perspective, unlike detected box centres: millimetres, not centimetres.
+  EXPECT_LT(r->fit.rms_mm, 3.0);
+  EXPECT_EQ(r->calibration.shelf.points, 16u);
+}
+
 }  // namespace
 }  // namespace grasp::experiments

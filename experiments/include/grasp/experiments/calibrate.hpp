@@ -48,7 +48,15 @@ struct SimCalibrationResult {
   app::ShelfFit fit;           // the fit as grasp-fw calibrate-shelf reports it (app::describe)
   double gantry_y_m = 0.0;     // the depth the points were taken at (the calibration's fixed_m)
   double place_pitch_deg = 0.0;
+  image::RgbImage board_image;  // calibrate_board_in_sim: the shelf view with the board
 };
+
+// The same calibration from an ArUco board (dictionary 4x4_50, one 8 cm marker centred on the jaw
+// midpoint of each calibration pose) drawn into the simulated shelf view, detected by calib_cv and
+// fitted by app::fit_shelf: the path of `grasp-fw calibrate-shelf --image --board`. Errors in a
+// build without OpenCV's aruco. The rendered view is in board_image.
+Result<SimCalibrationResult> calibrate_board_in_sim(const sim::WorldConfig& cfg,
+                                                    const SimCalibrationOptions& options = {});
 
 // The detected points as a `grasp-fw calibrate-shelf --points` file: one JSON line per point with
 // its gantry pose and normalized "uv", so the firmware verb can be run on the simulator's data.
