@@ -255,6 +255,17 @@ int run_calibrate_command(const std::string& cal_out, const std::string& points_
     if (auto s = image::write_png_file(board_png, image::ImageView::of(r->board_image)); !s)
       return fail(s.error().describe());
     std::printf("  wrote the shelf view to %s\n", board_png.c_str());
+    // The board as grasp-fw calibrate-shelf --board reads it, next to the view.
+    nlohmann::json markers = nlohmann::json::array();
+    for (const auto& m : r->board.markers)
+      markers.push_back({{"id", m.id}, {"center_m", {m.center_m.x(), m.center_m.y()}}});
+    const nlohmann::json layout = {
+        {"dictionary", r->board.dictionary}, {"fixed_m", r->board.fixed_m}, {"markers", markers}};
+    const std::string layout_path = board_png + ".board.json";
+    std::ofstream lf(layout_path);
+    lf << layout.dump(2) << '\n';
+    if (!lf) return fail("cannot write " + layout_path);
+    std::printf("  wrote the board layout to %s\n", layout_path.c_str());
   } else {
     std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
   }
@@ -404,7 +415,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 1000.0))
       ->capture_default_str();
   cal->add_option("--board", cal_board_png,
-                  "calibrate from an ArUco board drawn into the shelf view instead, and write that view (PNG) here");
+                  "calibrate from an ArUco board drawn into the shelf view instead; write the view (PNG) here "
+                  "and the board layout next to it (FILE.board.json)");
 
   auto* sc = app.add_subcommand("sim-config", "write the grasp-fw config for `grasp-fw run --backend sim`");
   FwSimConfigOptions sc_opts;

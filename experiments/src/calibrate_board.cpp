@@ -114,6 +114,7 @@ Result<SimCalibrationResult> calibrate_board_in_sim(const sim::WorldConfig& cfg,
   r.calibration.place_pitch_deg = options.place_pitch_deg;
   r.calibration.shelf = fit->calibration;
   r.board_image = std::move(img);
+  r.board = layout;
   return r;
 }
 #else

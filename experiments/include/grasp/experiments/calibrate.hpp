@@ -49,6 +49,7 @@ struct SimCalibrationResult {
   double gantry_y_m = 0.0;     // the depth the points were taken at (the calibration's fixed_m)
   double place_pitch_deg = 0.0;
   image::RgbImage board_image;  // calibrate_board_in_sim: the shelf view with the board
+  calib::BoardLayout board;     // calibrate_board_in_sim: the board's layout
 };
 
 // The same calibration from an ArUco board (dictionary 4x4_50, one 8 cm marker centred on the jaw
