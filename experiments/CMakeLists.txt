@@ -32,7 +32,7 @@ target_link_libraries(grasp_experiments
          grasp::fw_app grasp::fw_daemon grasp::fw_calibrate Eigen3::Eigen
   PRIVATE grasp::opencv Threads::Threads)
 
-add_executable(grasp-bench app/main.cpp)
+add_executable(grasp-bench app/main.cpp app/calibrate_command.cpp)
 target_link_libraries(grasp-bench PRIVATE grasp::experiments grasp::opencv Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-bench PRIVATE CLI11::CLI11)
