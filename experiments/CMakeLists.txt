@@ -10,6 +10,7 @@ add_library(grasp_experiments
   src/sim_config.cpp
   src/scene_detector.cpp
   src/calibrate.cpp
+  src/calibrate_board.cpp
   src/episode.cpp
   src/episode_build.cpp
   src/episode_run.cpp
@@ -22,13 +23,16 @@ add_library(grasp_experiments
   src/sort_score.cpp
 )
 add_library(grasp::experiments ALIAS grasp_experiments)
+if(TARGET grasp_calib_cv)
+  target_link_libraries(grasp_experiments PRIVATE grasp::calib_cv grasp::opencv_calib)
+endif()
 target_include_directories(grasp_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_experiments
   PUBLIC grasp::sim grasp::sim_hal grasp::control grasp::calib grasp::perception grasp::planner grasp::render grasp::proto
-         grasp::fw_app grasp::fw_daemon Eigen3::Eigen
+         grasp::fw_app grasp::fw_daemon grasp::fw_calibrate Eigen3::Eigen
   PRIVATE grasp::opencv Threads::Threads)
 
-add_executable(grasp-bench app/main.cpp)
+add_executable(grasp-bench app/main.cpp app/calibrate_command.cpp)
 target_link_libraries(grasp-bench PRIVATE grasp::experiments grasp::opencv Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(grasp-bench PRIVATE CLI11::CLI11)

@@ -1,8 +1,8 @@
 // grasp-bench: the paper's experiments, sim calibration and the demo report, in-process.
 //   grasp-bench experiment table1|table2|sorting|all [--trials N] [--seed S] [--out DIR] [--jobs 2]
 //   grasp-bench episode --target "pink bottle" --level easy [--config full] [--json]
-//   grasp-bench calibrate [--out FILE]
-//   grasp-bench demo ["instruction"] [--out DIR] [--seed S]
+//   grasp-bench calibrate [--out FILE] [--points-out FILE] [--method auto|ransac|dlt] [--ransac-threshold-mm 20]
+//   [--board VIEW.png] grasp-bench demo ["instruction"] [--out DIR] [--seed S]
 // Exit codes: 0 ok, 1 run error, 2 usage error.
 
 #include <chrono>
@@ -11,10 +11,12 @@
 #include <iostream>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "calibrate_command.hpp"
 #include "grasp/experiments/calibrate.hpp"
 #include "grasp/experiments/demo.hpp"
 #include "grasp/experiments/episode.hpp"
@@ -228,25 +230,6 @@ int run_episode_command(const EpisodeArgs& a, const Common& common) {
   return 0;
 }
 
-int run_calibrate_command(const std::string& cal_out) {
-  auto r = calibrate_in_sim(experiment_world_config());
-  if (!r) return fail(r.error().describe());
-  std::printf("sim calibration: %zu of %zu markers detected in the shelf image\n", r->points.size(), r->markers);
-  std::printf("  reprojection error over the fitted points: rms %.2f mm, max %.2f mm\n", 1000.0 * r->rms_error_m,
-              1000.0 * r->max_error_m);
-  std::printf("  error at held-out points between them:    rms %.2f mm\n", 1000.0 * r->holdout_rms_m);
-  const nlohmann::json section = {{"calibration", calib::to_json(r->calibration.shelf)}};
-  if (!cal_out.empty()) {
-    std::ofstream f(cal_out);
-    f << section.dump(2) << '\n';
-    if (!f) return fail("cannot write " + cal_out);
-    std::printf("  wrote %s\n", cal_out.c_str());
-  } else {
-    std::printf("%s\n", section.dump(2).c_str());
-  }
-  return 0;
-}
-
 int run_sim_config_command(const FwSimConfigOptions& sc_opts, const std::string& sc_out,
                            const std::string& sc_host_out) {
   auto j = firmware_sim_config(sc_opts);
@@ -361,8 +344,19 @@ int main(int argc, char** argv) {
   ep->add_flag("-v,--verbose", ea.verbose, "print state changes on stderr");
   add_common(ep);
   auto* cal = app.add_subcommand("calibrate", "fit the shelf-image -> gantry homography from rendered markers");
-  std::string cal_out;
+  std::string cal_out, cal_points, cal_method = "auto";
+  double cal_threshold_mm = SimCalibrationOptions{}.ransac_threshold_mm;
+  std::string cal_board_png;
   cal->add_option("--out", cal_out, "write {\"calibration\": ...} (the firmware config section) to this file");
+  cal->add_option("--points-out", cal_points, "write the detected markers as a grasp-fw calibrate-shelf points file");
+  cal->add_option("--method", cal_method, "auto (RANSAC when built with OpenCV calib3d), ransac or dlt")
+      ->check(CLI::IsMember({"auto", "ransac", "dlt"}));
+  cal->add_option("--ransac-threshold-mm", cal_threshold_mm, "RANSAC inlier distance on the shelf, mm")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  cal->add_option("--board", cal_board_png,
+                  "calibrate from an ArUco board drawn into the shelf view instead; write the view (PNG) here "
+                  "and the board layout next to it (FILE.board.json)");
 
   auto* sc = app.add_subcommand("sim-config", "write the grasp-fw config for `grasp-fw run --backend sim`");
   FwSimConfigOptions sc_opts;
@@ -393,7 +387,7 @@ int main(int argc, char** argv) {
 
   if (*exp) return run_experiments(which, common, out);
   if (*ep) return run_episode_command(ea, common);
-  if (*cal) return run_calibrate_command(cal_out);
+  if (*cal) return run_calibrate_command(cal_out, cal_points, cal_method, cal_threshold_mm, cal_board_png);
   if (*sc) return run_sim_config_command(sc_opts, sc_out, sc_host_out);
   if (*score) return run_score_command(score_metrics, score_sim);
   if (*demo) return run_demo_command(demo_instruction, demo_out, common);

@@ -1,5 +1,6 @@
 // grasp-fw: the Pi daemon's command line. Verbs here: run, bench-loop, check-config; list-cameras and
-// probe are in cmd_cameras.cpp.
+// probe are in cmd_cameras.cpp, the bring-up verbs jog, calibrate-servos and calibrate-shelf in
+// calibration_verbs.hpp.
 #include <cstdio>
 #include <iostream>
 
@@ -8,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "calibration_verbs.hpp"
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
 #include "grasp/app/daemon.hpp"  // run
@@ -112,6 +114,9 @@ int main(int argc, char** argv) {
   rn->add_option("--sim-result", run_opts.sim_result,
                  "sim backend: write the world's ground truth (JSON) here at exit");
 
+  grasp::app::verbs::CalibrationVerbs calibration_verbs;
+  grasp::app::verbs::add_calibration_verbs(app, calibration_verbs);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -127,5 +132,6 @@ int main(int argc, char** argv) {
   if (*cc) return run_check_config(check_opts);
   if (*pr) return grasp::app::run_probe(probe_opts, snapshot_dir);
   if (*lc) return grasp::app::run_list_cameras();
+  if (const int rc = grasp::app::verbs::run_calibration_verb(calibration_verbs); rc >= 0) return rc;
   return 0;
 }

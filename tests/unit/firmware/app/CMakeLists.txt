@@ -35,3 +35,13 @@ grasp_add_test(app_camera_report_test SOURCES camera_report_test.cpp LIBS grasp:
 grasp_add_test(app_safe_start_stop_test SOURCES safe_start_stop_test.cpp LIBS grasp::fw_daemon grasp::fw_app grasp::sim_hal)
 grasp_add_test(app_pose_store_test SOURCES pose_store_test.cpp LIBS grasp::fw_app grasp::test_support)
 grasp_add_test(app_watchdog_test SOURCES watchdog_test.cpp LIBS grasp::fw_app grasp::test_support)
+# The bring-up tools' logic: jogging, the servo calibration, the shelf fit (sim-free: fake servo,
+# ManualClock).
+grasp_add_test(app_calibrate_test SOURCES jog_test.cpp servo_calibration_test.cpp shelf_fit_test.cpp
+               LIBS grasp::fw_calibrate)
+# The bring-up verbs as a user runs them (jog, calibrate-servos, calibrate-shelf, check-config), sim servo.
+if(TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME app_calibrate_cli_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli_test.sh $<TARGET_FILE:grasp-fw> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(app_calibrate_cli_test PROPERTIES TIMEOUT 120 LABELS unit)
+endif()
