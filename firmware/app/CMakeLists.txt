@@ -33,7 +33,7 @@ add_library(grasp_fw_daemon src/daemon.cpp src/daemon_stop.cpp src/daemon_safety
                              src/daemon_backends.cpp src/bridge.cpp src/sim_lockstep.cpp)
 add_library(grasp::fw_daemon ALIAS grasp_fw_daemon)
 target_include_directories(grasp_fw_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_fw_daemon PUBLIC grasp::fw_app grasp::fw_link grasp::calib grasp::control
+target_link_libraries(grasp_fw_daemon PUBLIC grasp::fw_app grasp::fw_link grasp::calib grasp::control grasp::log
                       PRIVATE grasp::sim_hal spdlog::spdlog)
 target_compile_definitions(grasp_fw_daemon PRIVATE BOOST_ASIO_NO_DEPRECATED)
 

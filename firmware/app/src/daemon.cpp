@@ -2,6 +2,7 @@
 // the control loop and the link over them (daemon_impl.hpp), run, and shut down safe pose first
 // (daemon_stop.cpp).
 #include "grasp/app/daemon.hpp"
+#include "grasp/log/daemon_log.hpp"
 
 #include <chrono>
 #include <thread>
@@ -252,7 +253,7 @@ int run_daemon(const RunOptions& o) {
     return kExitConfig;
   }
   const DaemonConfig& cfg = *loaded.config;
-  spdlog::set_level(spdlog::level::from_str(cfg.run.log_level));
+  grasp::log::apply_level(cfg.run.log_level);  // SPDLOG_LEVEL, when set, wins
 
   // ---- backends (errors: exit 1) ----
   detail::DaemonBackends backends;

@@ -13,6 +13,7 @@
 #include "grasp/app/bench_loop.hpp"
 #include "grasp/app/config.hpp"
 #include "grasp/app/daemon.hpp"  // run
+#include "grasp/log/daemon_log.hpp"
 
 #include "cmd_cameras.hpp"  // list-cameras, probe
 
@@ -54,6 +55,8 @@ int run_check_config(const grasp::app::RunOptions& check_opts) {
 // where terminating with its message is the right outcome; parse errors are caught below.
 // NOLINTNEXTLINE(bugprone-exception-escape)
 int main(int argc, char** argv) {
+  // Under systemd the lines go to the journal with their priorities (grasp/log/daemon_log.hpp).
+  grasp::log::init("grasp-fw");
   CLI::App app{"grasp-fw: GRASP Raspberry Pi firmware daemon"};
   app.set_version_flag("--version", std::string("grasp-fw ") + GRASP_VERSION);
   app.require_subcommand(1);
