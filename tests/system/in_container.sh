@@ -78,6 +78,11 @@ if [ "$rc" -eq 2 ] && echo "$err" | grep -qi "calibrat"; then
 else
   fail "grasp-fw check-config on the shipped config: exit $rc, want 2 naming the missing calibration: $err"
 fi
+if systemctl is-enabled --quiet grasp-fw.service; then
+  fail "grasp-fw.service was enabled on an uncalibrated config"
+else
+  ok "grasp-fw.service is left disabled while check-config fails"
+fi
 systemctl start grasp-fw.service >/dev/null 2>&1 || true
 sleep 6
 restarts=$(systemctl show -p NRestarts --value grasp-fw.service)
@@ -103,7 +108,7 @@ if ! wait_for 10 listening "$P"; then fail "sshd does not listen on $P"; finish;
 cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
 systemctl restart grasp-fw.service
 if wait_for 15 systemctl is-active --quiet grasp-fw.service; then
-  ok "grasp-fw.service runs on an edited config (sim backend)"
+  ok "grasp-fw.service runs on an edited config (sim backend; Type=notify, so systemd got READY=1)"
 else
   fail "grasp-fw.service on the sim config: $(journalctl -u grasp-fw --no-pager -n 8 -o cat | tr '\n' ' ')"
 fi
@@ -144,6 +149,26 @@ else
   fail "rejected config: $(tail -n 3 "$D/deploy-rejected.log" | tr '\n' ' '); MainPID $(systemctl show -p MainPID --value grasp-fw.service), was $running_pid"
 fi
 cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
+
+# A stop under systemd goes to the safe pose before the outputs go off, within TimeoutStopSec.
+since=$(date '+%Y-%m-%d %H:%M:%S')
+systemctl stop grasp-fw.service
+stop_log=$(journalctl -t grasp-fw --since "$since" -o cat --no-pager)
+if echo "$stop_log" | grep -q "shutdown: safe pose reached" &&
+   [ "$(systemctl show -p Result --value grasp-fw.service)" = success ]; then
+  ok "systemctl stop grasp-fw: $(echo "$stop_log" | grep -m1 'shutdown: safe pose reached')"
+else
+  fail "systemctl stop grasp-fw: Result=$(systemctl show -p Result --value grasp-fw.service); $(echo "$stop_log" | tail -n 4 | tr '\n' ' ')"
+fi
+# A restart starts from the pose saved at the stop and ramps from it: no snap to home.
+since=$(date '+%Y-%m-%d %H:%M:%S')
+systemctl start grasp-fw.service
+if wait_for 10 sh -c "journalctl -t grasp-fw --since '$since' -o cat --no-pager | grep -q 'start: saved pose from /var/lib/grasp/pose.json'"; then
+  ok "a restart ramps from the pose saved at the stop (/var/lib/grasp/pose.json)"
+else
+  fail "after a restart: $(journalctl -t grasp-fw --since "$since" -o cat --no-pager | grep -m2 'start' | tr '\n' ' ')"
+fi
+systemctl stop grasp-fw.service
 
 
 # 5. Purge removes the users, the state and the key.
