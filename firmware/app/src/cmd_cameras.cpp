@@ -159,7 +159,9 @@ int run_list_cameras() {
 }
 
 int run_probe(const RunOptions& options, const std::string& snapshot_dir) {
-  const auto loaded = load_daemon_config(options);
+  RunOptions probe_options = options;
+  probe_options.require_calibrations = false;  // probe comes before calibrating in the bring-up
+  const auto loaded = load_daemon_config(probe_options);
   if (!loaded.config) {
     for (const auto& e : loaded.errors) fmt::print(stderr, "{}: {}\n", options.config_path, e);
     return kExitConfig;

@@ -192,7 +192,7 @@ void require_calibrations(const nlohmann::json& file, const RunOptions& o, const
                           std::vector<std::string>& errors) {
   const bool hardware =
       cfg.run.backend == "hardware" || (cfg.run.backend == "config" && cfg.fw.servo.backend != app::ServoBackend::kSim);
-  if (!errors.empty() || !hardware) return;
+  if (!errors.empty() || !hardware || !o.require_calibrations) return;
   const std::string path = o.config_path.empty() ? std::string("CONFIG") : o.config_path;
   const std::string servos = app::to_json(cfg.fw)["servo"]["backend"].get<std::string>() + " servos";
   const auto* control = file.contains("control") ? &file.at("control") : nullptr;

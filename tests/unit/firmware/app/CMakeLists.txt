@@ -26,7 +26,8 @@ if(TARGET grasp-fw AND TARGET grasp_hal_libcamera AND NOT CMAKE_CROSSCOMPILING)
   add_dependencies(app_cameras_cli_test grasp-fw)
   target_compile_definitions(app_cameras_cli_test PRIVATE
     GRASP_FW_BINARY="$<TARGET_FILE:grasp-fw>"
-    GRASP_DEPLOY_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/deploy/config/firmware.json")
+    GRASP_DEPLOY_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/deploy/config/firmware.json"
+    GRASP_EXAMPLE_FIRMWARE_CONFIG="${CMAKE_SOURCE_DIR}/firmware/app/example_config.json")
 endif()
 # list-cameras' format over described cameras (no libcamera needed).
 grasp_add_test(app_camera_report_test SOURCES camera_report_test.cpp LIBS grasp::fw_app)

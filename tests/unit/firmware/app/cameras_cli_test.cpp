@@ -104,6 +104,11 @@ TEST_F(CamerasCli, RunWithTheShippedTwoLibcameraCamerasFailsByNameNotByAbort) {
   json cfg = json::parse(shipped);
   cfg["link"] = {{"allow_unsigned", true}, {"host", "127.0.0.1"}};
   cfg["servo"] = fake_sysfs_servo();
+  // run drives real servos only once calibrated: take both sections from the calibrated example.
+  std::ifstream example(GRASP_EXAMPLE_FIRMWARE_CONFIG);
+  const json calibrated = json::parse(example);
+  cfg["control"] = calibrated.at("control");
+  cfg["calibration"] = calibrated.at("calibration");
   const auto r = grasp_fw({"run", "--config", write_json("run.json", cfg).string()});
   ASSERT_TRUE(r.exit_code.has_value()) << r.output;
   EXPECT_NE(*r.exit_code, 128 + SIGABRT) << shown(r);

@@ -79,6 +79,9 @@ struct RunOptions {
   double task_time_limit_s = 0;  // > 0: shut down (safe pose first) if the task is not DONE after
                                  // this long on the loop clock (simulated time in lockstep)
   std::string sim_result;        // sim backend: write the world's ground truth here at exit (JSON)
+  // false for `probe`: it opens the devices before they are calibrated (the bring-up order is
+  // probe -> jog -> calibrate), so it must read a file that `run` would still refuse.
+  bool require_calibrations = true;
 };
 
 // The "run" section (see above).
