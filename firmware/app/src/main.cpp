@@ -103,7 +103,8 @@ int main(int argc, char** argv) {
   // run: the daemon (firmware/link/daemon.hpp; exit codes 0 ok, 1 runtime, 2 config).
   grasp::app::RunOptions run_opts;
   auto* rn = app.add_subcommand("run", "run the daemon: cameras -> host link -> RT control loop -> servos");
-  rn->add_option("--config", run_opts.config_path, "JSON config (e.g. /etc/grasp/firmware.json)")->required();
+  run_opts.config_path = "/etc/grasp/firmware.json";  // what the package installs and the unit runs
+  rn->add_option("--config", run_opts.config_path, "JSON config (default: /etc/grasp/firmware.json)");
   add_overrides(rn, run_opts);
   rn->add_option("--log-level", run_opts.log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
