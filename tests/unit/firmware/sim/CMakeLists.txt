@@ -3,6 +3,7 @@
 # Images are small (<= 160x120) so the suite stays quick under qemu.
 grasp_add_test(sim_servo_test SOURCES servo_test.cpp LIBS grasp::sim)
 grasp_add_test(sim_render_test SOURCES render_test.cpp LIBS grasp::sim)
+grasp_add_test(sim_render_golden_test SOURCES render_golden_test.cpp LIBS grasp::sim)
 grasp_add_test(sim_grasp_test SOURCES grasp_test.cpp LIBS grasp::sim)
 grasp_add_test(sim_scenario_test SOURCES scenario_test.cpp LIBS grasp::sim)
 grasp_add_test(sim_determinism_test SOURCES determinism_test.cpp LIBS grasp::sim)
