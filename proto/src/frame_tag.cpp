@@ -92,8 +92,8 @@ class ChaCha20Poly1305Tag final : public FrameTag {
 }  // namespace
 
 void poly1305_nonce(const FrameHeader& h, std::span<std::uint8_t, 12> out) noexcept {
-  for (int i = 0; i < 8; ++i) out[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(h.timestamp_us >> (8 * i));
-  for (int i = 0; i < 4; ++i) out[static_cast<std::size_t>(8 + i)] = static_cast<std::uint8_t>(h.sequence >> (8 * i));
+  for (std::size_t i = 0; i < 8; ++i) out[i] = static_cast<std::uint8_t>(h.timestamp_us >> (8 * i));
+  for (std::size_t i = 0; i < 4; ++i) out[8 + i] = static_cast<std::uint8_t>(h.sequence >> (8 * i));
 }
 
 std::unique_ptr<FrameTag> make_frame_tag(TagAlgorithm algorithm, std::span<const std::uint8_t> key) {

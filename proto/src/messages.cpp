@@ -469,6 +469,39 @@ Result<DetectionsMsg> parse_detections(std::span<const std::uint8_t> payload) {
   return detail::parse_detections_dom(payload);  // declined: the DOM parser decides and explains
 }
 
+namespace {
+
+// `path`.box: an array of 4 numbers in [0, 1], [cx, cy, w, h].
+Status get_box(const json& obj, std::string_view path, Box& out) {
+  const std::string bp = join(path, "box");
+  const json* box = find(obj, "box");
+  if (box == nullptr) return invalid(bp, "missing");
+  if (!box->is_array() || box->size() != 4) return invalid(bp, "must be an array of 4 numbers [cx,cy,w,h]");
+  double* fields[4] = {&out.cx, &out.cy, &out.w, &out.h};
+  for (std::size_t k = 0; k < 4; ++k) GRASP_TRY(check_number((*box)[k], index(bp, k), 0.0, 1.0, *fields[k]));
+  return {};
+}
+
+Status get_detection(const json& dj, const std::string& p, Detection& d) {
+  if (!dj.is_object()) return invalid(p, "must be an object");
+  GRASP_TRY(get_string(dj, p, "label", 1, kMaxLabelLength, d.label));
+  GRASP_TRY(get_box(dj, p, d.box));
+  GRASP_TRY(get_number(dj, p, "logit", 0.0, 1.0, d.logit));
+  return {};
+}
+
+Status get_host_timings(const json& j, HostTimings& out) {
+  const json* t = nullptr;
+  GRASP_TRY(get_object(j, "", "timings_us", t));
+  GRASP_TRY(get_unsigned(*t, "timings_us", "receive", out.receive_us));
+  GRASP_TRY(get_unsigned(*t, "timings_us", "decode", out.decode_us));
+  GRASP_TRY(get_unsigned(*t, "timings_us", "inference", out.inference_us));
+  GRASP_TRY(get_unsigned(*t, "timings_us", "send", out.send_us));
+  return {};
+}
+
+}  // namespace
+
 // The reference parser (nlohmann DOM): every rule and error message of the Detections payload.
 Result<DetectionsMsg> detail::parse_detections_dom(std::span<const std::uint8_t> payload) {
   return guarded<DetectionsMsg>("detections", [&]() -> Result<DetectionsMsg> {
@@ -482,27 +515,12 @@ Result<DetectionsMsg> detail::parse_detections_dom(std::span<const std::uint8_t>
     GRASP_TRY(get_array(j, "", "detections", kMaxDetections, dets));
     m.detections.reserve(dets->size());
     for (std::size_t i = 0; i < dets->size(); ++i) {
-      const std::string p = index("detections", i);
-      const json& dj = (*dets)[i];
-      if (!dj.is_object()) return invalid(p, "must be an object");
       Detection d;
-      GRASP_TRY(get_string(dj, p, "label", 1, kMaxLabelLength, d.label));
-      const json* box = find(dj, "box");
-      const std::string bp = join(p, "box");
-      if (box == nullptr) return invalid(bp, "missing");
-      if (!box->is_array() || box->size() != 4) return invalid(bp, "must be an array of 4 numbers [cx,cy,w,h]");
-      double* fields[4] = {&d.box.cx, &d.box.cy, &d.box.w, &d.box.h};
-      for (std::size_t k = 0; k < 4; ++k) GRASP_TRY(check_number((*box)[k], index(bp, k), 0.0, 1.0, *fields[k]));
-      GRASP_TRY(get_number(dj, p, "logit", 0.0, 1.0, d.logit));
+      GRASP_TRY(get_detection((*dets)[i], index("detections", i), d));
       m.detections.push_back(std::move(d));
     }
     GRASP_TRY(get_number(j, "", "goal_similarity", 0.0, 1.0, m.goal_similarity));
-    const json* t = nullptr;
-    GRASP_TRY(get_object(j, "", "timings_us", t));
-    GRASP_TRY(get_unsigned(*t, "timings_us", "receive", m.timings.receive_us));
-    GRASP_TRY(get_unsigned(*t, "timings_us", "decode", m.timings.decode_us));
-    GRASP_TRY(get_unsigned(*t, "timings_us", "inference", m.timings.inference_us));
-    GRASP_TRY(get_unsigned(*t, "timings_us", "send", m.timings.send_us));
+    GRASP_TRY(get_host_timings(j, m.timings));
     return m;
   });
 }
@@ -523,6 +541,34 @@ Result<TaskMsg> parse_task(std::span<const std::uint8_t> payload) {
   });
 }
 
+namespace {
+
+Status get_loop_stats(const json& j, LoopStats& out) {
+  const json* loop = nullptr;
+  GRASP_TRY(get_object(j, "", "loop", loop));
+  GRASP_TRY(get_unsigned(*loop, "loop", "ticks", out.ticks));
+  GRASP_TRY(get_unsigned(*loop, "loop", "overruns", out.overruns));
+  GRASP_TRY(get_number(*loop, "loop", "p99_wake_latency_us", 0.0, std::numeric_limits<double>::max(),
+                       out.p99_wake_latency_us));
+  return {};
+}
+
+// The optional "target" object: its group and box.
+Status get_target(const json& j, TelemetryMsg& m) {
+  const json* t = nullptr;
+  GRASP_TRY(get_object(j, "", "target", t));
+  GRASP_TRY(get_unsigned(*t, "target", "group", m.target_group));
+  if (m.target_group >= kMaxGroups) {
+    return invalid("target.group",
+                   "must be < " + std::to_string(kMaxGroups) + ", got " + std::to_string(m.target_group));
+  }
+  GRASP_TRY(get_box(*t, "target", m.target_box));
+  m.has_target = true;
+  return {};
+}
+
+}  // namespace
+
 Result<TelemetryMsg> parse_telemetry(std::span<const std::uint8_t> payload) {
   return guarded<TelemetryMsg>("telemetry", [&]() -> Result<TelemetryMsg> {
     auto parsed = parse_object(payload, "telemetry");
@@ -537,29 +583,9 @@ Result<TelemetryMsg> parse_telemetry(std::span<const std::uint8_t> payload) {
     for (std::size_t i = 0; i < jt->size(); ++i) {
       GRASP_TRY(check_number((*jt)[i], index("joint_targets", i), -kBig, kBig, m.joint_targets[i]));
     }
-    const json* loop = nullptr;
-    GRASP_TRY(get_object(j, "", "loop", loop));
-    GRASP_TRY(get_unsigned(*loop, "loop", "ticks", m.loop.ticks));
-    GRASP_TRY(get_unsigned(*loop, "loop", "overruns", m.loop.overruns));
-    GRASP_TRY(get_number(*loop, "loop", "p99_wake_latency_us", 0.0, kBig, m.loop.p99_wake_latency_us));
+    GRASP_TRY(get_loop_stats(j, m.loop));
     if (find(j, "placed") != nullptr) GRASP_TRY(get_unsigned(j, "", "placed", m.placed));
-    if (find(j, "target") != nullptr) {
-      const json* t = nullptr;
-      GRASP_TRY(get_object(j, "", "target", t));
-      GRASP_TRY(get_unsigned(*t, "target", "group", m.target_group));
-      if (m.target_group >= kMaxGroups) {
-        return invalid("target.group",
-                       "must be < " + std::to_string(kMaxGroups) + ", got " + std::to_string(m.target_group));
-      }
-      const json* box = find(*t, "box");
-      if (box == nullptr) return invalid("target.box", "missing");
-      if (!box->is_array() || box->size() != 4)
-        return invalid("target.box", "must be an array of 4 numbers [cx,cy,w,h]");
-      double* fields[4] = {&m.target_box.cx, &m.target_box.cy, &m.target_box.w, &m.target_box.h};
-      for (std::size_t k = 0; k < 4; ++k)
-        GRASP_TRY(check_number((*box)[k], index("target.box", k), 0.0, 1.0, *fields[k]));
-      m.has_target = true;
-    }
+    if (find(j, "target") != nullptr) GRASP_TRY(get_target(j, m));
     return m;
   });
 }

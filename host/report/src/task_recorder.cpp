@@ -1,6 +1,7 @@
 #include "grasp/host_report/task_recorder.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -13,7 +14,8 @@ namespace {
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  // Nearest rank, ties up (the index is never negative, so floor(x + 0.5) rounds it).
+  const auto k = static_cast<std::size_t>(std::floor(p * static_cast<double>(v.size() - 1) + 0.5));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
 }
