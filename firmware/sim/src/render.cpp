@@ -233,6 +233,304 @@ int clip_near(const std::array<ClipVert, 3>& in, float near, std::array<ClipVert
   return n;
 }
 
+// Sensor noise: a fixed table of uniform values, read from a seeded random offset per row.
+constexpr std::size_t kNoiseTable = 65536;
+
+// One object's silhouette or visible pixels: their count and bounding box.
+struct PixelAcc {
+  std::uint32_t px = 0;
+  int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+  void add(int u, int v) {
+    ++px;
+    u0 = std::min(u0, u);
+    v0 = std::min(v0, v);
+    u1 = std::max(u1, u);
+    v1 = std::max(v1, v);
+  }
+};
+
+// The frame's constants, in the float arithmetic the rasterizer works in.
+struct FrameSetup {
+  Eigen::Matrix3f Rwc;  // world -> camera
+  V3 twc;
+  V3 cam_pos;   // camera centre, world
+  V3 to_light;  // world, unit
+  float fx, fy, cx, cy;
+  float near, inv_far;
+  std::array<float, 3> tint;
+  float ambient, diffuse;
+  int W, H;
+};
+
+FrameSetup make_frame_setup(const CameraModel& camera, const Lighting& light) {
+  FrameSetup f;
+  const Pose world_to_cam = camera.pose.inverse();
+  f.Rwc = world_to_cam.R.cast<float>();
+  f.twc = world_to_cam.t.cast<float>();
+  f.cam_pos = camera.pose.t.cast<float>();
+  // Normalized in double ((x² + y²) + z², Eigen's order for a double 3-vector on x86-64), then
+  // rounded to float.
+  const Eigen::Vector3d& tl = light.to_light;
+  const double tl_n = std::sqrt(tl.x() * tl.x() + tl.y() * tl.y() + tl.z() * tl.z());
+  f.to_light =
+      V3(static_cast<float>(tl.x() / tl_n), static_cast<float>(tl.y() / tl_n), static_cast<float>(tl.z() / tl_n));
+  f.fx = static_cast<float>(camera.fx);
+  f.fy = static_cast<float>(camera.fy);
+  f.cx = static_cast<float>(camera.cx);
+  f.cy = static_cast<float>(camera.cy);
+  f.near = static_cast<float>(camera.near_m);
+  f.inv_far = static_cast<float>(1.0 / camera.far_m);
+  f.tint = {static_cast<float>(light.tint.x()), static_cast<float>(light.tint.y()), static_cast<float>(light.tint.z())};
+  f.ambient = static_cast<float>(light.ambient);
+  f.diffuse = static_cast<float>(light.diffuse);
+  f.W = static_cast<int>(camera.width);
+  f.H = static_cast<int>(camera.height);
+  return f;
+}
+
+// The frame's buffers, W x H each (rgb three bytes a pixel).
+struct FrameBuffers {
+  std::uint8_t* rgb;
+  float* inv_depth;
+  std::uint16_t* ids;
+  std::uint32_t* stamp;
+  std::size_t W;
+};
+
+// What a triangle of one item draws: its shaded colour, texture and id, and where its silhouette
+// goes (acc is null for scenery or without ground truth).
+struct Surface {
+  std::uint16_t id;
+  Texture texture;
+  std::array<float, 3> col;
+  std::array<std::uint8_t, 3> col8;
+  std::uint32_t stamp;
+  PixelAcc* acc;
+};
+
+// A screen-space triangle ready to scan: edge functions e_k(x, y) = A_k x + B_k y + C_k (for the
+// edge opposite vertex k, positive inside), 1/z and the perspective-weighted texture coordinates
+// at the vertices, and the clipped pixel bounds.
+struct ScanTriangle {
+  std::array<float, 3> A, B, C;
+  std::array<float, 3> iz;
+  std::array<V3, 3> lz;
+  float inv_area, dz_dx;
+  V3 dl_dx;
+  int u_lo, u_hi, v_lo, v_hi;
+  bool textured;
+};
+
+// Shade row pv of a triangle: only the exact span where all three edge functions are >= 0, so
+// large triangles (table, floor) cost only the pixels they cover, not their bounding box.
+void scan_row(const ScanTriangle& t, int pv, const Surface& sf, FrameBuffers& fb, RenderStats& stats) {
+  const float py = static_cast<float>(pv) + 0.5f;
+  float x_lo = static_cast<float>(t.u_lo) + 0.5f, x_hi = static_cast<float>(t.u_hi) + 0.5f;
+  bool empty = false;
+  const float Rs[3] = {t.B[0] * py + t.C[0], t.B[1] * py + t.C[1], t.B[2] * py + t.C[2]};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (t.A[k] > 0.0f)
+      x_lo = std::max(x_lo, -Rs[k] / t.A[k]);
+    else if (t.A[k] < 0.0f)
+      x_hi = std::min(x_hi, -Rs[k] / t.A[k]);
+    else if (Rs[k] < 0.0f)
+      empty = true;
+  }
+  if (empty || x_lo > x_hi) return;
+  const int s_lo = std::max(t.u_lo, to_int_clamped(std::ceil(x_lo - 0.5f)));
+  const int s_hi = std::min(t.u_hi, to_int_clamped(std::floor(x_hi - 0.5f)));
+  if (s_lo > s_hi) return;
+  const float px0 = static_cast<float>(s_lo) + 0.5f;
+  const auto& A = t.A;
+  const auto& iz = t.iz;
+  const auto& lz = t.lz;
+  // 1/z and the perspective-weighted texture coordinates are affine in screen x,
+  // so step them instead of recomputing barycentrics per pixel.
+  float z_inv = (A[0] * iz[0] + A[1] * iz[1] + A[2] * iz[2]) * t.inv_area * px0 +
+                (Rs[0] * iz[0] + Rs[1] * iz[1] + Rs[2] * iz[2]) * t.inv_area;
+  const std::size_t row = static_cast<std::size_t>(pv) * fb.W;
+  V3 lnum = V3::Zero();
+  if (t.textured)
+    lnum = ((A[0] * px0 + Rs[0]) * lz[0] + (A[1] * px0 + Rs[1]) * lz[1] + (A[2] * px0 + Rs[2]) * lz[2]) * t.inv_area;
+  for (int pu = s_lo; pu <= s_hi; ++pu, z_inv += t.dz_dx, lnum += t.dl_dx) {
+    const std::size_t p = row + static_cast<std::size_t>(pu);
+    if (sf.acc != nullptr && fb.stamp[p] != sf.stamp) {
+      fb.stamp[p] = sf.stamp;
+      sf.acc->add(pu, pv);
+    }
+    if (z_inv <= fb.inv_depth[p]) continue;
+    fb.inv_depth[p] = z_inv;
+    fb.ids[p] = sf.id;
+    std::uint8_t* o = fb.rgb + 3 * p;
+    if (t.textured) {
+      const float g = texture_gain(sf.texture, lnum / z_inv);
+      for (std::size_t k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, sf.col[k] * g));
+    } else {
+      o[0] = sf.col8[0];
+      o[1] = sf.col8[1];
+      o[2] = sf.col8[2];
+    }
+    ++stats.pixels_shaded;
+  }
+}
+
+// Project a camera-space triangle (in front of the near plane) and scan-convert it.
+void rasterize(std::array<const ClipVert*, 3> v, const FrameSetup& fs, const Surface& sf, FrameBuffers& fb,
+               RenderStats& stats) {
+  float sx[3], sy[3];
+  ScanTriangle t;
+  auto& iz = t.iz;
+  bool all_far = true;
+  for (std::size_t k = 0; k < 3; ++k) {
+    iz[k] = 1.0f / v[k]->cam.z();
+    sx[k] = fs.fx * v[k]->cam.x() * iz[k] + fs.cx;
+    sy[k] = fs.fy * v[k]->cam.y() * iz[k] + fs.cy;
+    all_far = all_far && iz[k] < fs.inv_far;
+  }
+  if (all_far) return;
+  float area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]);
+  if (std::abs(area) < 1e-8f) return;
+  if (area < 0.0f) {  // make the edge functions positive inside
+    std::swap(sx[1], sx[2]);
+    std::swap(sy[1], sy[2]);
+    std::swap(iz[1], iz[2]);
+    std::swap(v[1], v[2]);
+    area = -area;
+  }
+  t.u_lo = std::max(0, to_int_clamped(std::floor(std::min({sx[0], sx[1], sx[2]}))));
+  t.u_hi = std::min(fs.W - 1, to_int_clamped(std::ceil(std::max({sx[0], sx[1], sx[2]}))));
+  t.v_lo = std::max(0, to_int_clamped(std::floor(std::min({sy[0], sy[1], sy[2]}))));
+  t.v_hi = std::min(fs.H - 1, to_int_clamped(std::ceil(std::max({sy[0], sy[1], sy[2]}))));
+  if (t.u_lo > t.u_hi || t.v_lo > t.v_hi) return;
+  ++stats.triangles_drawn;
+  t.inv_area = 1.0f / area;
+  t.A = {sy[1] - sy[2], sy[2] - sy[0], sy[0] - sy[1]};
+  t.B = {sx[2] - sx[1], sx[0] - sx[2], sx[1] - sx[0]};
+  t.C = {sx[1] * sy[2] - sx[2] * sy[1], sx[2] * sy[0] - sx[0] * sy[2], sx[0] * sy[1] - sx[1] * sy[0]};
+  t.textured = sf.texture != Texture::kPlain;
+  t.lz = {V3::Zero(), V3::Zero(), V3::Zero()};
+  if (t.textured)
+    for (std::size_t k = 0; k < 3; ++k) t.lz[k] = v[k]->local * iz[k];
+  const auto& A = t.A;
+  const auto& lz = t.lz;
+  t.dz_dx = (A[0] * iz[0] + A[1] * iz[1] + A[2] * iz[2]) * t.inv_area;
+  t.dl_dx = t.textured ? V3((A[0] * lz[0] + A[1] * lz[1] + A[2] * lz[2]) * t.inv_area) : V3::Zero();
+  for (int pv = t.v_lo; pv <= t.v_hi; ++pv) scan_row(t, pv, sf, fb, stats);
+}
+
+// One item placed for this frame: its transform and albedo in float, and its vertices in camera
+// and in scaled part-local coordinates.
+struct PlacedItem {
+  Eigen::Matrix3f Rw;  // part -> world
+  V3 tw;
+  V3 scale;
+  std::array<float, 3> albedo;
+  std::span<const V3> cam_vertices;
+  std::span<const V3> local_vertices;
+};
+
+// Shade one face of an item, clip it at the near plane and rasterize what is left.
+void draw_face(const PlacedItem& pi, const std::array<std::uint16_t, 3>& tri, const V3& normal, const FrameSetup& fs,
+               Surface sf, FrameBuffers& fb, RenderStats& stats) {
+  // World normal of a scaled part: R · (n / s).
+  const V3 nw = normalized(mul(pi.Rw, normal.cwiseQuotient(pi.scale)));
+  const V3 p0w = mul(pi.Rw, pi.local_vertices[tri[0]]) + pi.tw;
+  if (dot(nw, p0w - fs.cam_pos) >= 0.0f) return;  // back face
+  const float lambert = std::max(0.0f, dot(nw, fs.to_light));
+  const float shade = fs.ambient + fs.diffuse * lambert;
+  for (std::size_t k = 0; k < 3; ++k) {
+    sf.col[k] = pi.albedo[k] * shade * fs.tint[k];
+    sf.col8[k] = static_cast<std::uint8_t>(std::min(255.0f, sf.col[k]));
+  }
+
+  std::array<ClipVert, 3> in;
+  for (std::size_t k = 0; k < 3; ++k) in[k] = {pi.cam_vertices[tri[k]], pi.local_vertices[tri[k]]};
+  std::array<ClipVert, 4> poly;
+  int n = 3;
+  if (in[0].cam.z() < fs.near || in[1].cam.z() < fs.near || in[2].cam.z() < fs.near) {
+    n = clip_near(in, fs.near, poly);
+    if (n < 3) return;
+  } else {
+    poly[0] = in[0];
+    poly[1] = in[1];
+    poly[2] = in[2];
+  }
+  // Fan-triangulate the clipped polygon.
+  for (int f = 1; f + 1 < n; ++f) {
+    rasterize({&poly[0], &poly[static_cast<std::size_t>(f)], &poly[static_cast<std::size_t>(f) + 1]}, fs, sf, fb,
+              stats);
+  }
+}
+
+// Sensor noise: uniform, zero-mean, standard deviation sigma (a uniform byte has sd 73.9). A
+// 64 KiB table of uniform bytes (fixed) is read from a seeded random offset per row, so the
+// per-byte work is one saturating add the compiler vectorizes. `table` and `table_sigma` cache the
+// table across frames: it is rebuilt when the sigma or the row length changes.
+void add_sensor_noise(double sigma, std::uint64_t seed, std::vector<std::int16_t>& table, double& table_sigma,
+                      image::RgbImage& out) {
+  const std::size_t row_bytes = static_cast<std::size_t>(out.width) * 3;
+  if (table.size() != kNoiseTable + row_bytes || table_sigma != sigma) {
+    std::array<std::int16_t, 256> nl{};
+    const double k = sigma / 73.9;
+    for (int b = 0; b < 256; ++b)
+      nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
+    table.resize(kNoiseTable + row_bytes);
+    std::uint64_t s = 0x5EED5EED5EEDULL;
+    for (std::size_t i = 0; i < table.size(); ++i) {
+      std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+      table[i] = nl[static_cast<std::size_t>((z ^ (z >> 31)) & 255u)];
+    }
+    table_sigma = sigma;
+  }
+  std::uint64_t s = seed;
+  for (std::uint32_t pv = 0; pv < out.height; ++pv) {
+    std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    const std::int16_t* n = table.data() + (z % kNoiseTable);
+    std::uint8_t* px = out.pixels.data() + static_cast<std::size_t>(pv) * row_bytes;
+    for (std::size_t i = 0; i < row_bytes; ++i) {
+      const int v = px[i] + n[i];
+      px[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+    }
+  }
+}
+
+// Ground truth from the silhouettes (`full`, accumulated while drawing) and the visible pixels
+// (counted from the id buffer): one entry per object with any silhouette pixel, sorted by id.
+void collect_ground_truth(std::span<const PixelAcc> full, std::span<const std::uint16_t> ids, std::uint32_t W,
+                          std::uint32_t H, std::vector<GroundTruthBox>& gt) {
+  gt.clear();
+  std::vector<PixelAcc> vis(full.size());
+  for (std::uint32_t pv = 0; pv < H; ++pv) {
+    const std::uint16_t* row = ids.data() + static_cast<std::size_t>(pv) * W;
+    for (std::uint32_t pu = 0; pu < W; ++pu)
+      if (row[pu] != DrawItem::kStaticId) vis[row[pu]].add(static_cast<int>(pu), static_cast<int>(pv));
+  }
+  auto to_box = [W, H](const PixelAcc& a) {
+    Box b;
+    if (a.px == 0) return b;
+    b.w = static_cast<double>(a.u1 + 1 - a.u0) / W;
+    b.h = static_cast<double>(a.v1 + 1 - a.v0) / H;
+    b.cx = (a.u0 + 0.5 * (a.u1 + 1 - a.u0)) / W;
+    b.cy = (a.v0 + 0.5 * (a.v1 + 1 - a.v0)) / H;
+    return b;
+  };
+  for (std::size_t id = 0; id < full.size(); ++id) {
+    if (full[id].px == 0) continue;
+    GroundTruthBox g;
+    g.id = static_cast<std::uint16_t>(id);
+    g.full_px = full[id].px;
+    g.full_box = to_box(full[id]);
+    g.visible_px = vis[id].px;
+    g.visible_box = to_box(vis[id]);
+    gt.push_back(g);
+  }
+}
+
 }  // namespace
 
 Renderer::Renderer() {
@@ -270,245 +568,41 @@ RenderStats Renderer::render(std::span<const DrawItem> items, const CameraModel&
   std::uint16_t max_id = 0;
   for (const DrawItem& it : items)
     if (it.id != DrawItem::kStaticId) max_id = std::max(max_id, static_cast<std::uint16_t>(it.id + 1));
-  struct Acc {
-    std::uint32_t px = 0;
-    int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
-    void add(int u, int v) {
-      ++px;
-      u0 = std::min(u0, u);
-      v0 = std::min(v0, v);
-      u1 = std::max(u1, u);
-      v1 = std::max(v1, v);
-    }
-  };
-  std::vector<Acc> full(gt ? max_id : 0);
+  std::vector<PixelAcc> full(gt ? max_id : 0);
 
-  const Pose world_to_cam = camera.pose.inverse();
-  const Eigen::Matrix3f Rwc = world_to_cam.R.cast<float>();
-  const V3 twc = world_to_cam.t.cast<float>();
-  const V3 cam_pos = camera.pose.t.cast<float>();
-  // Normalized in double ((x² + y²) + z², Eigen's order for a double 3-vector on x86-64), then
-  // rounded to float.
-  const Eigen::Vector3d& tl = light.to_light;
-  const double tl_n = std::sqrt(tl.x() * tl.x() + tl.y() * tl.y() + tl.z() * tl.z());
-  const V3 to_light(static_cast<float>(tl.x() / tl_n), static_cast<float>(tl.y() / tl_n),
-                    static_cast<float>(tl.z() / tl_n));
-  const auto fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
-  const auto cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
-  const auto near = static_cast<float>(camera.near_m);
-  const auto inv_far = static_cast<float>(1.0 / camera.far_m);
-  const float tint[3] = {static_cast<float>(light.tint.x()), static_cast<float>(light.tint.y()),
-                         static_cast<float>(light.tint.z())};
-
+  const FrameSetup fs = make_frame_setup(camera, light);
+  FrameBuffers fb{out.pixels.data(), inv_depth_.data(), ids_.data(), stamp_.data(), W};
   for (const DrawItem& it : items) {
     const Mesh& mesh = it.primitive == Primitive::kBox        ? box_
                        : it.primitive == Primitive::kCylinder ? cylinder_
                                                               : sphere_;
-    const V3 scale = it.size_m.cast<float>();
-    const Eigen::Matrix3f Rw = it.pose.R.cast<float>();
-    const V3 tw = it.pose.t.cast<float>();
+    PlacedItem pi;
+    pi.scale = it.size_m.cast<float>();
+    pi.Rw = it.pose.R.cast<float>();
+    pi.tw = it.pose.t.cast<float>();
     // Cheap whole-item cull: bounding sphere entirely behind the near plane.
     {
-      const V3 c = mul(Rwc, tw) + twc;
-      if (c.z() + 0.5f * std::sqrt(dot(scale, scale)) < near) continue;
+      const V3 c = mul(fs.Rwc, pi.tw) + fs.twc;
+      if (c.z() + 0.5f * std::sqrt(dot(pi.scale, pi.scale)) < fs.near) continue;
     }
     cam_vertices_.resize(mesh.vertices.size());
     local_vertices_.resize(mesh.vertices.size());
     for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-      const V3 l = mesh.vertices[i].cwiseProduct(scale);
+      const V3 l = mesh.vertices[i].cwiseProduct(pi.scale);
       local_vertices_[i] = l;
-      cam_vertices_[i] = mul(Rwc, mul(Rw, l) + tw) + twc;
+      cam_vertices_[i] = mul(fs.Rwc, mul(pi.Rw, l) + pi.tw) + fs.twc;
     }
-    const float albedo[3] = {static_cast<float>(it.colour.r), static_cast<float>(it.colour.g),
-                             static_cast<float>(it.colour.b)};
+    pi.albedo = {static_cast<float>(it.colour.r), static_cast<float>(it.colour.g), static_cast<float>(it.colour.b)};
+    pi.cam_vertices = cam_vertices_;
+    pi.local_vertices = local_vertices_;
     const bool is_object = it.id != DrawItem::kStaticId && gt != nullptr;
-    const std::uint32_t stamp = (stamp_counter_ << 16) | it.id;
-    Acc* acc = is_object ? &full[it.id] : nullptr;
-
-    for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
-      const auto& tri = mesh.triangles[ti];
-      // World normal of a scaled part: R · (n / s).
-      const V3 nw = normalized(mul(Rw, mesh.normals[ti].cwiseQuotient(scale)));
-      const V3 p0w = mul(Rw, local_vertices_[tri[0]]) + tw;
-      if (dot(nw, p0w - cam_pos) >= 0.0f) continue;  // back face
-      const float lambert = std::max(0.0f, dot(nw, to_light));
-      const float shade = static_cast<float>(light.ambient) + static_cast<float>(light.diffuse) * lambert;
-      float col[3];
-      std::uint8_t col8[3];
-      for (int k = 0; k < 3; ++k) {
-        col[k] = albedo[k] * shade * tint[k];
-        col8[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k]));
-      }
-
-      std::array<ClipVert, 3> in;
-      for (int k = 0; k < 3; ++k)
-        in[static_cast<std::size_t>(k)] = {cam_vertices_[tri[static_cast<std::size_t>(k)]],
-                                           local_vertices_[tri[static_cast<std::size_t>(k)]]};
-      std::array<ClipVert, 4> poly;
-      int n = 3;
-      if (in[0].cam.z() < near || in[1].cam.z() < near || in[2].cam.z() < near) {
-        n = clip_near(in, near, poly);
-        if (n < 3) continue;
-      } else {
-        poly[0] = in[0];
-        poly[1] = in[1];
-        poly[2] = in[2];
-      }
-      // Fan-triangulate the clipped polygon.
-      for (int f = 1; f + 1 < n; ++f) {
-        std::array<const ClipVert*, 3> v = {&poly[0], &poly[static_cast<std::size_t>(f)],
-                                            &poly[static_cast<std::size_t>(f) + 1]};
-        float sx[3], sy[3], iz[3];
-        bool all_far = true;
-        for (int k = 0; k < 3; ++k) {
-          iz[k] = 1.0f / v[static_cast<std::size_t>(k)]->cam.z();
-          sx[k] = fx * v[static_cast<std::size_t>(k)]->cam.x() * iz[k] + cx;
-          sy[k] = fy * v[static_cast<std::size_t>(k)]->cam.y() * iz[k] + cy;
-          all_far = all_far && iz[k] < inv_far;
-        }
-        if (all_far) continue;
-        float area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]);
-        if (std::abs(area) < 1e-8f) continue;
-        if (area < 0.0f) {  // make the edge functions positive inside
-          std::swap(sx[1], sx[2]);
-          std::swap(sy[1], sy[2]);
-          std::swap(iz[1], iz[2]);
-          std::swap(v[1], v[2]);
-          area = -area;
-        }
-        const int u_lo = std::max(0, to_int_clamped(std::floor(std::min({sx[0], sx[1], sx[2]}))));
-        const int u_hi = std::min(static_cast<int>(W) - 1, to_int_clamped(std::ceil(std::max({sx[0], sx[1], sx[2]}))));
-        const int v_lo = std::max(0, to_int_clamped(std::floor(std::min({sy[0], sy[1], sy[2]}))));
-        const int v_hi = std::min(static_cast<int>(H) - 1, to_int_clamped(std::ceil(std::max({sy[0], sy[1], sy[2]}))));
-        if (u_lo > u_hi || v_lo > v_hi) continue;
-        ++stats.triangles_drawn;
-        const float inv_area = 1.0f / area;
-        // Edge function e_k(x, y) = A_k x + B_k y + C_k, for the edge opposite vertex k.
-        const float A0 = sy[1] - sy[2], B0 = sx[2] - sx[1], C0 = sx[1] * sy[2] - sx[2] * sy[1];
-        const float A1 = sy[2] - sy[0], B1 = sx[0] - sx[2], C1 = sx[2] * sy[0] - sx[0] * sy[2];
-        const float A2 = sy[0] - sy[1], B2 = sx[1] - sx[0], C2 = sx[0] * sy[1] - sx[1] * sy[0];
-        const bool textured = it.texture != Texture::kPlain;
-        V3 lz[3] = {V3::Zero(), V3::Zero(), V3::Zero()};
-        if (textured)
-          for (int k = 0; k < 3; ++k) lz[k] = v[static_cast<std::size_t>(k)]->local * iz[k];
-        const float dz_dx = (A0 * iz[0] + A1 * iz[1] + A2 * iz[2]) * inv_area;
-        const V3 dl_dx = textured ? V3((A0 * lz[0] + A1 * lz[1] + A2 * lz[2]) * inv_area) : V3::Zero();
-        for (int pv = v_lo; pv <= v_hi; ++pv) {
-          const float py = static_cast<float>(pv) + 0.5f;
-          // The row's exact span where all three edge functions are >= 0, so large
-          // triangles (table, floor) cost only the pixels they cover, not their bounding box.
-          float x_lo = static_cast<float>(u_lo) + 0.5f, x_hi = static_cast<float>(u_hi) + 0.5f;
-          bool empty = false;
-          const float As[3] = {A0, A1, A2}, Rs[3] = {B0 * py + C0, B1 * py + C1, B2 * py + C2};
-          for (int k = 0; k < 3; ++k) {
-            if (As[k] > 0.0f)
-              x_lo = std::max(x_lo, -Rs[k] / As[k]);
-            else if (As[k] < 0.0f)
-              x_hi = std::min(x_hi, -Rs[k] / As[k]);
-            else if (Rs[k] < 0.0f)
-              empty = true;
-          }
-          if (empty || x_lo > x_hi) continue;
-          const int s_lo = std::max(u_lo, to_int_clamped(std::ceil(x_lo - 0.5f)));
-          const int s_hi = std::min(u_hi, to_int_clamped(std::floor(x_hi - 0.5f)));
-          if (s_lo > s_hi) continue;
-          const float px0 = static_cast<float>(s_lo) + 0.5f;
-          // 1/z and the perspective-weighted texture coordinates are affine in screen x,
-          // so step them instead of recomputing barycentrics per pixel.
-          float z_inv = (A0 * iz[0] + A1 * iz[1] + A2 * iz[2]) * inv_area * px0 +
-                        (Rs[0] * iz[0] + Rs[1] * iz[1] + Rs[2] * iz[2]) * inv_area;
-          const std::size_t row = static_cast<std::size_t>(pv) * W;
-          V3 lnum = V3::Zero();
-          if (textured)
-            lnum = ((A0 * px0 + Rs[0]) * lz[0] + (A1 * px0 + Rs[1]) * lz[1] + (A2 * px0 + Rs[2]) * lz[2]) * inv_area;
-          for (int pu = s_lo; pu <= s_hi; ++pu, z_inv += dz_dx, lnum += dl_dx) {
-            const std::size_t p = row + static_cast<std::size_t>(pu);
-            if (acc != nullptr && stamp_[p] != stamp) {
-              stamp_[p] = stamp;
-              acc->add(pu, pv);
-            }
-            if (z_inv <= inv_depth_[p]) continue;
-            inv_depth_[p] = z_inv;
-            ids_[p] = it.id;
-            std::uint8_t* o = out.pixels.data() + 3 * p;
-            if (textured) {
-              const float g = texture_gain(it.texture, lnum / z_inv);
-              for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>(std::min(255.0f, col[k] * g));
-            } else {
-              o[0] = col8[0];
-              o[1] = col8[1];
-              o[2] = col8[2];
-            }
-            ++stats.pixels_shaded;
-          }
-        }
-      }
-    }
+    const Surface sf{it.id, it.texture, {}, {}, (stamp_counter_ << 16) | it.id, is_object ? &full[it.id] : nullptr};
+    for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti)
+      draw_face(pi, mesh.triangles[ti], mesh.normals[ti], fs, sf, fb, stats);
   }
 
-  // Sensor noise: uniform, zero-mean, standard deviation noise_sigma (a uniform byte has
-  // sd 73.9). A 64 KiB table of uniform bytes (fixed) is read from a seeded random offset
-  // per row, so the per-byte work is one saturating add the compiler vectorizes.
-  if (light.noise_sigma > 0.0) {
-    std::array<std::int16_t, 256> nl{};
-    const double k = light.noise_sigma / 73.9;
-    for (int b = 0; b < 256; ++b)
-      nl[static_cast<std::size_t>(b)] = static_cast<std::int16_t>(std::lround((b - 127.5) * k));
-    const std::size_t row_bytes = static_cast<std::size_t>(W) * 3;
-    if (noise_.size() != kNoiseTable + row_bytes || noise_sigma_ != light.noise_sigma) {
-      noise_.resize(kNoiseTable + row_bytes);
-      std::uint64_t s = 0x5EED5EED5EEDULL;
-      for (std::size_t i = 0; i < noise_.size(); ++i) {
-        std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-        noise_[i] = nl[static_cast<std::size_t>((z ^ (z >> 31)) & 255u)];
-      }
-      noise_sigma_ = light.noise_sigma;
-    }
-    std::uint64_t s = noise_seed;
-    for (std::uint32_t pv = 0; pv < H; ++pv) {
-      std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
-      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-      z ^= z >> 31;
-      const std::int16_t* n = noise_.data() + (z % kNoiseTable);
-      std::uint8_t* px = out.pixels.data() + static_cast<std::size_t>(pv) * row_bytes;
-      for (std::size_t i = 0; i < row_bytes; ++i) {
-        const int v = px[i] + n[i];
-        px[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
-      }
-    }
-  }
-
-  if (gt != nullptr) {
-    gt->clear();
-    std::vector<Acc> vis(max_id);
-    for (std::uint32_t pv = 0; pv < H; ++pv) {
-      const std::uint16_t* row = ids_.data() + static_cast<std::size_t>(pv) * W;
-      for (std::uint32_t pu = 0; pu < W; ++pu)
-        if (row[pu] != DrawItem::kStaticId) vis[row[pu]].add(static_cast<int>(pu), static_cast<int>(pv));
-    }
-    auto to_box = [W, H](const Acc& a) {
-      Box b;
-      if (a.px == 0) return b;
-      b.w = static_cast<double>(a.u1 + 1 - a.u0) / W;
-      b.h = static_cast<double>(a.v1 + 1 - a.v0) / H;
-      b.cx = (a.u0 + 0.5 * (a.u1 + 1 - a.u0)) / W;
-      b.cy = (a.v0 + 0.5 * (a.v1 + 1 - a.v0)) / H;
-      return b;
-    };
-    for (std::uint16_t id = 0; id < max_id; ++id) {
-      if (full[id].px == 0) continue;
-      GroundTruthBox g;
-      g.id = id;
-      g.full_px = full[id].px;
-      g.full_box = to_box(full[id]);
-      g.visible_px = vis[id].px;
-      g.visible_box = to_box(vis[id]);
-      gt->push_back(g);
-    }
-  }
+  if (light.noise_sigma > 0.0) add_sensor_noise(light.noise_sigma, noise_seed, noise_, noise_sigma_, out);
+  if (gt != nullptr) collect_ground_truth(full, ids_, W, H, *gt);
   return stats;
 }
 

@@ -113,8 +113,7 @@ class Renderer {
   std::uint32_t stamp_counter_ = 0;
   std::vector<Eigen::Vector3f> cam_vertices_;    // scratch, reused
   std::vector<Eigen::Vector3f> local_vertices_;  // scratch (scaled part-local, for textures)
-  static constexpr std::size_t kNoiseTable = 65536;
-  std::vector<std::int16_t> noise_;  // uniform noise values, built once per sigma
+  std::vector<std::int16_t> noise_;              // uniform noise values, built once per sigma
   double noise_sigma_ = -1.0;
 };
 
