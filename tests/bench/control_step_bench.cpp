@@ -4,7 +4,6 @@
 // loop has to do anyway to take the latest detections out of the single-slot box.
 // Summary: ns per tick, ratio to the baseline, and the share of a 1 kHz tick (1000 µs).
 #include <cstdio>
-#include <cstring>
 #include <map>
 #include <string>
 
@@ -51,7 +50,7 @@ void BM_CopyInput(benchmark::State& state) {
   const TickInput src = make_input(32);
   TickInput dst;
   for (auto _ : state) {
-    std::memcpy(static_cast<void*>(&dst), &src, sizeof(TickInput));
+    dst = src;
     benchmark::DoNotOptimize(dst);
     benchmark::ClobberMemory();
   }

@@ -35,11 +35,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -65,7 +67,8 @@ double us_since(Clock::time_point t0) { return std::chrono::duration<double, std
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+  // Nearest rank, ties up (the index is never negative, so floor(x + 0.5) rounds it).
+  const auto i = static_cast<std::size_t>(std::floor(q * static_cast<double>(v.size() - 1) + 0.5));
   return v[std::min(i, v.size() - 1)];
 }
 
@@ -118,12 +121,13 @@ grasp::image::DecodeLimits bench_jpeg_limits() {
   grasp::image::DecodeLimits l;
   l.max_width = 4096;
   l.max_height = 4096;
-  l.max_pixels = 4096 * 4096;
+  l.max_pixels = 4096ULL * 4096ULL;
   return l;
 }
 
-void BM_FrameRoundTrip(benchmark::State& state) {
-  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+// A host server on an ephemeral loopback port with the bench detector; null (and the benchmark
+// skipped) when it does not start.
+std::unique_ptr<grasp::host_link::Server> start_bench_server(benchmark::State& state) {
   grasp::host_link::ServerConfig sc;
   sc.bind_address = "127.0.0.1";
   sc.port = 0;
@@ -136,16 +140,72 @@ void BM_FrameRoundTrip(benchmark::State& state) {
       }).value();
   if (!server->start()) {
     state.SkipWithError("server start failed");
-    return;
+    return nullptr;
   }
   server->set_default_task(grasp::testing::red_objects_top_shelf_task(1));
+  return server;
+}
+
+grasp::link::ClientConfig bench_client_config(std::uint16_t port) {
   grasp::link::ClientConfig cc;
-  cc.port = server->port();
+  cc.port = port;
   cc.psk = kPsk;
   cc.robot_name = "bench";
   if (const char* e = std::getenv("GRASP_BENCH_TAG"); e != nullptr && std::string_view(e) == "hmac") {
     std::erase(cc.capabilities, std::string(grasp::session::kCapabilityTagPoly1305));
   }
+  return cc;
+}
+
+// Waits (10 s at most) until the link is up and the client has the task; false (and the
+// benchmark skipped) when it is not.
+bool wait_link_up(grasp::link::Client& client, benchmark::State& state) {
+  const auto t_up = Clock::now();
+  while (!client.status().up || !client.tasks().refresh()) {
+    if (us_since(t_up) > 10e6) {
+      state.SkipWithError("link did not come up");
+      return false;
+    }
+    std::this_thread::yield();
+  }
+  return true;
+}
+
+// Per-frame samples of a round-trip run, µs.
+struct TripSamples {
+  std::vector<double> trip, woken, link, enc, recv, dec, inf;
+  std::size_t jpeg_bytes = 0, detections = 0;
+};
+
+void report_round_trip(benchmark::State& state, const TripSamples& s, const grasp::host_link::ServerStats& ss,
+                       bool poly1305, int w, int h) {
+  const double p50 = percentile(s.trip, 0.5), p99 = percentile(s.trip, 0.99), lp50 = percentile(s.link, 0.5);
+  state.counters["p50_us"] = p50;
+  state.counters["p99_us"] = p99;
+  state.counters["link_p50_us"] = lp50;
+  state.counters["link_p99_us"] = percentile(s.link, 0.99);
+  state.counters["woken_p50_us"] = percentile(s.woken, 0.5);
+  state.counters["jpeg_bytes"] = static_cast<double>(s.jpeg_bytes);
+  state.counters["encode_p50_us"] = percentile(s.enc, 0.5);
+  state.counters["host_receive_p50_us"] = percentile(s.recv, 0.5);
+  state.counters["host_decode_p50_us"] = percentile(s.dec, 0.5);
+  state.counters["host_inference_p50_us"] = percentile(s.inf, 0.5);
+  state.counters["detections"] = static_cast<double>(s.detections);
+  // Share of frames whose inference ran on the I/O thread that read them (no worker hand-off).
+  state.counters["inline_frac"] =
+      ss.frames_processed ? static_cast<double>(ss.frames_inline) / ss.frames_processed : 0.0;
+  state.counters["poly1305"] = poly1305 ? 1 : 0;
+  const std::string key = std::to_string(w) + "x" + std::to_string(h);
+  results()["trip_p50_" + key] = p50;
+  results()["link_p50_" + key] = lp50;
+  results()["bytes_" + key] =
+      static_cast<double>(grasp::proto::frame_size(s.jpeg_bytes + grasp::proto::kFrameSubHeaderSize, true));
+}
+
+void BM_FrameRoundTrip(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  auto server = start_bench_server(state);
+  if (!server) return;
   // The reply wakes this thread through the client's hook (a spinning reader would steal one of
   // the two cores from the link's own threads).
   std::mutex mu;
@@ -162,30 +222,22 @@ void BM_FrameRoundTrip(benchmark::State& state) {
     }
     cv.notify_one();
   };
-  auto client = grasp::link::Client::create(cc, hooks).value();
+  auto client = grasp::link::Client::create(bench_client_config(server->port()), hooks).value();
   client->start();
-  const auto t_up = Clock::now();
-  while (!client->status().up || !client->tasks().refresh()) {
-    if (us_since(t_up) > 10e6) {
-      state.SkipWithError("link did not come up");
-      return;
-    }
-    std::this_thread::yield();
-  }
+  if (!wait_link_up(*client, state)) return;
   auto encoder = grasp::image::JpegEncoder::create(80).value();
   const auto rgb = make_rgb(w, h);
   const auto frame = view_of(rgb, w, h);
 
   auto& box = client->detections(grasp::CameraId::kEffector);
-  std::vector<double> trip, woken, link, enc_v, recv_v, dec_v, inf_v;
+  TripSamples s;
   std::int64_t capture = 0;
-  std::size_t jpeg_bytes = 0, detections = 0;
   for (auto _ : state) {
     const auto t0 = Clock::now();
     ++capture;
     auto jpeg = encoder->encode(frame).value();
     const double encode_us = us_since(t0);
-    jpeg_bytes = jpeg.size();
+    s.jpeg_bytes = jpeg.size();
     client->submit_frame(grasp::CameraId::kEffector, capture, static_cast<std::uint16_t>(w),
                          static_cast<std::uint16_t>(h), jpeg);
     double total = 0.0;
@@ -195,43 +247,23 @@ void BM_FrameRoundTrip(benchmark::State& state) {
         state.SkipWithError("no reply within 5 s");
         return;
       }
-      woken.push_back(us_since(t0));
+      s.woken.push_back(us_since(t0));
       total = std::chrono::duration<double, std::micro>(published_at - t0).count();
     }
     while (!box.refresh() || box.latest().capture_us != capture) {
     }  // published right after the hook returned
     const auto& tm = box.latest().msg.timings;
-    detections = box.latest().msg.detections.size();
+    s.detections = box.latest().msg.detections.size();
     state.SetIterationTime(total / 1e6);
-    trip.push_back(total);
-    link.push_back(total - encode_us - static_cast<double>(tm.decode_us) - static_cast<double>(tm.inference_us));
-    enc_v.push_back(encode_us);
-    recv_v.push_back(static_cast<double>(tm.receive_us));
-    dec_v.push_back(static_cast<double>(tm.decode_us));
-    inf_v.push_back(static_cast<double>(tm.inference_us));
+    s.trip.push_back(total);
+    s.link.push_back(total - encode_us - static_cast<double>(tm.decode_us) - static_cast<double>(tm.inference_us));
+    s.enc.push_back(encode_us);
+    s.recv.push_back(static_cast<double>(tm.receive_us));
+    s.dec.push_back(static_cast<double>(tm.decode_us));
+    s.inf.push_back(static_cast<double>(tm.inference_us));
   }
-  const double p50 = percentile(trip, 0.5), p99 = percentile(trip, 0.99), lp50 = percentile(link, 0.5);
-  state.counters["p50_us"] = p50;
-  state.counters["p99_us"] = p99;
-  state.counters["link_p50_us"] = lp50;
-  state.counters["link_p99_us"] = percentile(link, 0.99);
-  state.counters["woken_p50_us"] = percentile(woken, 0.5);
-  state.counters["jpeg_bytes"] = static_cast<double>(jpeg_bytes);
-  state.counters["encode_p50_us"] = percentile(enc_v, 0.5);
-  state.counters["host_receive_p50_us"] = percentile(recv_v, 0.5);
-  state.counters["host_decode_p50_us"] = percentile(dec_v, 0.5);
-  state.counters["host_inference_p50_us"] = percentile(inf_v, 0.5);
-  state.counters["detections"] = static_cast<double>(detections);
-  const auto ss = server->stats();
-  // Share of frames whose inference ran on the I/O thread that read them (no worker hand-off).
-  state.counters["inline_frac"] =
-      ss.frames_processed ? static_cast<double>(ss.frames_inline) / ss.frames_processed : 0.0;
-  state.counters["poly1305"] = client->status().tag == grasp::proto::TagAlgorithm::kChaCha20Poly1305 ? 1 : 0;
-  const std::string key = std::to_string(w) + "x" + std::to_string(h);
-  results()["trip_p50_" + key] = p50;
-  results()["link_p50_" + key] = lp50;
-  results()["bytes_" + key] =
-      static_cast<double>(grasp::proto::frame_size(jpeg_bytes + grasp::proto::kFrameSubHeaderSize, true));
+  report_round_trip(state, s, server->stats(), client->status().tag == grasp::proto::TagAlgorithm::kChaCha20Poly1305, w,
+                    h);
   client->stop();
   server->stop();
 }

@@ -309,7 +309,8 @@ TEST_F(LinkFaults, ThousandConnectDisconnectCyclesKeepMemoryBounded) {
   const std::size_t rss_after = rss_bytes();
   EXPECT_GE(server_->stats().connections_accepted, 1101u);
   // 1000 sessions each hold a 64 KiB read buffer and a worker: leaking them would be > 60 MB.
-  EXPECT_LT(rss_after, rss_before + 8u * 1024 * 1024) << "RSS grew from " << rss_before << " to " << rss_after;
+  EXPECT_LT(rss_after, rss_before + std::size_t{8} * 1024 * 1024)
+      << "RSS grew from " << rss_before << " to " << rss_after;
   EXPECT_TRUE(good_served());
 }
 

@@ -93,7 +93,7 @@ TEST(TaskBridge, EmptyGoalIsRefused) {
   EXPECT_FALSE(bridge.set_task(task_with({})));
 }
 
-link::DetectionUpdate reply(CameraId camera, std::int64_t capture_us, std::vector<std::string> labels) {
+link::DetectionUpdate reply(CameraId camera, std::int64_t capture_us, const std::vector<std::string>& labels) {
   link::DetectionUpdate u;
   u.capture_us = capture_us;
   u.msg.camera = camera;

@@ -34,7 +34,7 @@ class DaemonConfigTest : public ::testing::Test {
   // The file `j` plus a key, so only what a test breaks can fail.
   DaemonConfigLoad parse(const json& j) const { return parse_daemon_config(j, opts_); }
   std::filesystem::path write(const std::string& name, const std::string& text) const {
-    const auto p = dir_.path() / name;
+    auto p = dir_.path() / name;
     std::ofstream(p) << text;
     return p;
   }

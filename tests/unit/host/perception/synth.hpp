@@ -22,7 +22,7 @@ inline image::RgbImage to_rgb_image(const cv::Mat& rgb) {
 }
 
 // Neutral grey table lit from the left (gradient 0.75..1.15).
-inline cv::Mat table(int w, int h, cv::Scalar rgb = {150, 148, 144}) {
+inline cv::Mat table(int w, int h, const cv::Scalar& rgb = {150, 148, 144}) {
   cv::Mat m(h, w, CV_8UC3, rgb);
   return m;
 }
@@ -42,7 +42,7 @@ inline void lighting_and_noise(cv::Mat& m, double noise_sigma, std::uint32_t see
 }
 
 // Filled circle with radial shading and a white specular spot: a glossy ball in a photo.
-inline void shaded_ball(cv::Mat& m, cv::Point c, int r, cv::Scalar rgb) {
+inline void shaded_ball(cv::Mat& m, cv::Point c, int r, const cv::Scalar& rgb) {
   for (int k = r; k > 0; --k) {
     const double s = 0.7 + 0.3 * (1.0 - static_cast<double>(k) / r);
     cv::circle(m, c + cv::Point(-(r - k) / 3, -(r - k) / 3), k, rgb * s, cv::FILLED, cv::LINE_AA);
