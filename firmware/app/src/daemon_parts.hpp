@@ -13,8 +13,8 @@
 #include "grasp/app/daemon.hpp"
 #include "grasp/hal/camera.hpp"
 #include "grasp/hal/clock.hpp"
-#include "grasp/image/jpeg.hpp"
 #include "grasp/hal/servo.hpp"
+#include "grasp/image/jpeg.hpp"
 #include "grasp/link/client.hpp"
 #include "grasp/sim/sim_hal.hpp"
 

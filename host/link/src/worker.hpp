@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "grasp/host_link/server.hpp"
-#include "grasp/perception/detector.hpp"
 #include "grasp/image/jpeg.hpp"
+#include "grasp/perception/detector.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "server_counters.hpp"

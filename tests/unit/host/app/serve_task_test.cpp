@@ -93,7 +93,6 @@ TEST_F(ServeTask, ServeWithAnUnplannableTaskIsARuntimeError) {
   EXPECT_NE(r.err.find("grasp-host serve: --task: "), std::string::npos) << r.err;
 }
 
-
 TEST_F(ServeTask, TaskWithoutAKeyIsAUsageError) {
   const auto r = run_grasp_host({"task", "put the blue objects on the top shelf", "--robot", "arm", "--port", "1"});
   EXPECT_EQ(r.exit_code, kExitUsage);

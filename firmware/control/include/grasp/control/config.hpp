@@ -5,7 +5,8 @@
 // key and the allowed range, e.g.
 //   "controller.alpha: must be in [0, 0.99], got 1.2"
 // and unknown keys are errors ("controller.alpah: unknown key (allowed: deadband, ...)"), so
-// typos cannot pass silently (the wording: grasp/session/json_reader.hpp). Parsing allocates: call it at start-up, not in the loop.
+// typos cannot pass silently (the wording: grasp/session/json_reader.hpp). Parsing
+// allocates: call it at start-up, not in the loop.
 
 #include <nlohmann/json_fwd.hpp>
 

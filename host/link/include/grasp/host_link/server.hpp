@@ -41,8 +41,8 @@
 #include <string>
 #include <vector>
 
-#include "grasp/perception/detector.hpp"
 #include "grasp/image/jpeg.hpp"
+#include "grasp/perception/detector.hpp"
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
