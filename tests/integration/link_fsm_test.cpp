@@ -31,7 +31,7 @@ constexpr std::int64_t kTickUs = 20'000;  // 50 Hz loop
 proto::TaskMsg test_task() { return grasp::testing::red_objects_top_shelf_task(11); }
 
 std::unique_ptr<host_link::Server> start_host(std::uint16_t port,
-                                              std::shared_ptr<grasp::testing::Gate> gate = nullptr) {
+                                              const std::shared_ptr<grasp::testing::Gate>& gate = nullptr) {
   host_link::ServerConfig cfg;
   cfg.bind_address = "127.0.0.1";
   cfg.port = port;

@@ -162,7 +162,8 @@ TEST(Realtime, KernelDetectionReadsTheSysfsFlag) {
 TEST(Realtime, MakeThreadRealtimeContinuesWhenNotPermitted) {
   // In a container or under qemu SCHED_FIFO/mlockall may be refused; either way it returns.
   RealtimeReport r;
-  std::thread t([&] { r = make_thread_realtime(LoopConfig{.rt_priority = 10, .lock_memory = false}, 64 * 1024); });
+  std::thread t(
+      [&] { r = make_thread_realtime(LoopConfig{.rt_priority = 10, .lock_memory = false}, std::size_t{64} * 1024); });
   t.join();
   EXPECT_FALSE(r.memory_locked);  // not requested
   EXPECT_FALSE(r.summary().empty());

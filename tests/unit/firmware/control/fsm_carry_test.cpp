@@ -105,7 +105,7 @@ ControlConfig verify_config() {
 // Tick with `obs` in every frame until the state leaves LIFT.
 TickOutput lift_seeing(Rig& r, std::initializer_list<Observation> obs) {
   for (int i = 0; i < 2000; ++i) {
-    const TickOutput o = r.tick(obs);
+    TickOutput o = r.tick(obs);
     if (o.state != TaskState::kLift) return o;
   }
   return r.last;

@@ -85,7 +85,7 @@ class Rig {
     return last = ctl.step(in);
   }
   // Tick with fresh empty frames until `s` (true) or `max` ticks (false).
-  bool run_until(TaskState s, int max = 2000, std::function<TickOutput(Rig&)> f = nullptr) {
+  bool run_until(TaskState s, int max = 2000, const std::function<TickOutput(Rig&)>& f = nullptr) {
     for (int i = 0; i < max; ++i) {
       const TickOutput o = f ? f(*this) : tick();
       if (o.state == s) return true;

@@ -180,7 +180,7 @@ TEST(TaskFsm, ApproachNeverStepsTheJawsBelowTheWorkSurface) {
   r.drive_to(TaskState::kApproach);
   double lowest = 1.0;
   const bool grasped = r.run_until(TaskState::kGrasp, 5000, [&lowest](Rig& rig) {
-    const TickOutput o = rig.tick({small()});
+    TickOutput o = rig.tick({small()});
     lowest = std::min(lowest, o.joints[idx(Joint::kGantryZ)]);
     return o;
   });

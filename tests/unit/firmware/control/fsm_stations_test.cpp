@@ -23,7 +23,7 @@ void expect_at(const TickOutput& o, const GantryTarget& g) {
 // From a settled station with one empty frame seen, feed empty frames until the station changes.
 TickOutput empty_until_station_change(Rig& r) {
   for (int i = 0; i < 1000; ++i) {
-    const TickOutput o = r.tick();
+    TickOutput o = r.tick();
     if (o.has(kFlagStationChanged) || o.state != TaskState::kSearch) return o;
   }
   return r.last;

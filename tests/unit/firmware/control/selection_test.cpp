@@ -67,6 +67,7 @@ TEST(Selection, RandomIsSeededAndCoversAllCandidates) {
     c.seed = seed;
     TargetSelector sel(c);
     std::vector<std::uint32_t> picks;
+    picks.reserve(60);
     for (int i = 0; i < 60; ++i) picks.push_back(sel.select(f, kAll)->index);
     return picks;
   };

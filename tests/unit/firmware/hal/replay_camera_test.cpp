@@ -17,7 +17,7 @@ namespace {
 constexpr std::uint32_t kW = 64, kH = 48;
 
 std::vector<std::uint8_t> solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
-  std::vector<std::uint8_t> px(kW * kH * 3);
+  std::vector<std::uint8_t> px(std::size_t{kW} * kH * 3);
   for (std::size_t i = 0; i < px.size(); i += 3) {
     px[i] = r;
     px[i + 1] = g;
@@ -66,7 +66,7 @@ TEST(ReplayCamera, PlaysFramesInNameOrderAndLoops) {
     ASSERT_TRUE(fr.ok()) << fr.error().message;
     EXPECT_EQ(fr->sequence, static_cast<std::uint64_t>(i));
     EXPECT_EQ(fr->capture_time_us, i * 100'000);  // paced by the clock at 10 fps
-    const std::uint8_t* px = fr->planes[0] + (kH / 2) * fr->strides_bytes[0] + (kW / 2) * 3;
+    const std::uint8_t* px = fr->planes[0] + std::size_t{kH / 2} * fr->strides_bytes[0] + std::size_t{kW / 2} * 3;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(px[c], expect[i][c], 3) << "frame " << i << " channel " << c;
     (*cam)->release(*fr);
   }

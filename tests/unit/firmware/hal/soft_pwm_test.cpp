@@ -62,7 +62,7 @@ TEST(SoftPwmScheduler, FramesRepeatAtTheServoPeriod) {
   p[0] = 1200;
   for (int f = 0; f < 5; ++f) s.run_frame(f * s.frame_period_us(), p);
   ASSERT_EQ(rig.logs[0].size(), 10u);
-  for (int f = 1; f < 5; ++f) {
+  for (std::size_t f = 1; f < 5; ++f) {
     EXPECT_EQ(rig.logs[0][2 * f].t_us - rig.logs[0][2 * (f - 1)].t_us, kServoFramePeriodUs);
     EXPECT_TRUE(rig.logs[0][2 * f].high);
   }
