@@ -145,7 +145,7 @@ TEST(Rendering, SensorNoiseIsSeededAndZeroMean) {
     sum += d;
     sq += d * d;
   }
-  const double n = static_cast<double>(a.pixels.size() / 3);
+  const double n = static_cast<double>(a.pixels.size()) / 3.0;  // pixels
   EXPECT_NEAR(sum / n, 0.0, 0.3);
   EXPECT_NEAR(std::sqrt(sq / n), 4.0, 0.5);
 }

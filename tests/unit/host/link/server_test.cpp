@@ -43,7 +43,7 @@ proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {
 }
 
 struct Fixture {
-  explicit Fixture(std::shared_ptr<Gate> gate = nullptr, ServerConfig cfg = {},
+  explicit Fixture(const std::shared_ptr<Gate>& gate = nullptr, ServerConfig cfg = {},
                    std::shared_ptr<ServerObserver> observer = nullptr) {
     cfg.bind_address = "127.0.0.1";
     cfg.port = 0;
@@ -224,7 +224,7 @@ TEST(LinkServer, AShelfFrameNeverDropsTheEffectorFrameWaitingForInference) {
 // A server whose first `gated` sessions get a detector held by their own gate (in connection
 // order) and the rest an ungated one, so one robot can be "in slow inference" while others run.
 struct GatedFixture {
-  GatedFixture(std::vector<std::shared_ptr<Gate>> gates, std::size_t io_threads) {
+  GatedFixture(const std::vector<std::shared_ptr<Gate>>& gates, std::size_t io_threads) {
     ServerConfig cfg;
     cfg.bind_address = "127.0.0.1";
     cfg.port = 0;
