@@ -12,17 +12,9 @@
 namespace grasp::proto {
 namespace {
 
-const std::vector<std::string> kLabels = {"red objects",
-                                          "blue cup",
-                                          "a\"quoted\" one",
-                                          "back\\slash",
-                                          "tab\there",
-                                          "\x01"
-                                          "ctrl",
-                                          "ünïcödé grüße",
-                                          "\xff\xfe invalid utf-8",
-                                          std::string(128, 'x'),
-                                          "metal things"};
+const std::vector<std::string> kLabels = {
+    "red objects", "blue cup",      "a\"quoted\" one",        "back\\slash",         "tab\there",
+    "\001ctrl",    "ünïcödé grüße", "\xff\xfe invalid utf-8", std::string(128, 'x'), "metal things"};
 
 double random_value(std::mt19937& rng, bool finite_unit) {
   std::uniform_int_distribution<int> kind(0, finite_unit ? 5 : 11);

@@ -205,23 +205,32 @@ const json& resolve(const json& root, const json& node) {
   return node;
 }
 
-// Walks value against schema: every object must list exactly its properties in
+void expect_conforms(const json& root, const json& schema_node, const json& value, const std::string& path);
+
+// An object against its (resolved) schema `s`: it must list exactly its properties in
 // `required` (strict mode), and the serializer's keys must be exactly those.
+void expect_object_conforms(const json& root, const json& s, const json& value, const std::string& path) {
+  ASSERT_TRUE(value.is_object()) << path;
+  EXPECT_EQ(s["additionalProperties"], false) << path;
+  std::set<std::string> props, required, keys;
+  for (const auto& [k, v] : s["properties"].items()) props.insert(k);
+  for (const auto& k : s["required"]) required.insert(k.get<std::string>());
+  for (const auto& [k, v] : value.items()) keys.insert(k);
+  EXPECT_EQ(props, required) << path << ": strict mode needs every property required";
+  EXPECT_EQ(keys, props) << path;
+  for (const auto& [k, v] : value.items()) {
+    std::string child = path;
+    child.append(".").append(k);
+    if (s["properties"].contains(k)) expect_conforms(root, s["properties"][k], v, child);
+  }
+}
+
+// Walks value against schema (objects: expect_object_conforms).
 void expect_conforms(const json& root, const json& schema_node, const json& value, const std::string& path) {
   const json& s = resolve(root, schema_node);
   const std::string type = s["type"];
   if (type == "object") {
-    ASSERT_TRUE(value.is_object()) << path;
-    EXPECT_EQ(s["additionalProperties"], false) << path;
-    std::set<std::string> props, required, keys;
-    for (const auto& [k, v] : s["properties"].items()) props.insert(k);
-    for (const auto& k : s["required"]) required.insert(k.get<std::string>());
-    for (const auto& [k, v] : value.items()) keys.insert(k);
-    EXPECT_EQ(props, required) << path << ": strict mode needs every property required";
-    EXPECT_EQ(keys, props) << path;
-    for (const auto& [k, v] : value.items()) {
-      if (s["properties"].contains(k)) expect_conforms(root, s["properties"][k], v, path + "." + k);
-    }
+    expect_object_conforms(root, s, value, path);
   } else if (type == "array") {
     ASSERT_TRUE(value.is_array()) << path;
     for (std::size_t i = 0; i < value.size(); ++i) {

@@ -219,7 +219,7 @@ TEST(EmbeddedDetector, NeutralSceneYieldsNoColourDetections) {
 
 // A flat mid-grey table, as the experiments use, with sensor noise but no gradient (the sim's
 // flat shading): the table is one tone.
-cv::Mat flat_grey_table(cv::Scalar rgb = {150, 152, 150}) { return table(640, 480, rgb); }
+cv::Mat flat_grey_table(const cv::Scalar& rgb = {150, 152, 150}) { return table(640, 480, rgb); }
 
 TEST(EmbeddedDetector, MetalOnAGreyTableIsFoundAndTheTableIsNot) {
   cv::Mat m = flat_grey_table();

@@ -105,8 +105,8 @@ class GdinoPost : public ::testing::Test {
     caption = encode_caption(tok, kQueries).value();
     stride = 12;  // wider than L, as the real model's 256
     logits.assign(4 * stride, logit(0.01));
-    boxes.assign(4 * 4, 0.1F);
-    for (int q = 0; q < 4; ++q) boxes[q * 4] = 0.1F + 0.2F * q;  // distinct cx per slot
+    boxes.assign(std::size_t{4} * 4, 0.1F);  // 4 slots of [cx, cy, w, h]
+    for (std::size_t q = 0; q < 4; ++q) boxes[q * 4] = 0.1F + 0.2F * static_cast<float>(q);  // distinct cx per slot
   }
   void set(int q, std::size_t t, double p) { logits[q * stride + t] = logit(p); }
   std::vector<Detection> run(PostprocessOptions opt = {}) {

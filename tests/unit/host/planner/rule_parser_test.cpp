@@ -22,6 +22,7 @@ ParsedInstruction parsed_ok(const std::string& text) {
 
 std::vector<std::string> surfaces(const std::vector<Modifier>& mods) {
   std::vector<std::string> out;
+  out.reserve(mods.size());
   for (const auto& m : mods) out.push_back(m.surface);
   return out;
 }

@@ -137,7 +137,7 @@ class TestHttpServer {
     }
     std::string out = "HTTP/1.1 " + std::to_string(reply.status) + " Scripted\r\n";
     out += "Content-Type: application/json\r\nConnection: close\r\n";
-    for (const auto& [k, v] : reply.headers) out += k + ": " + v + "\r\n";
+    for (const auto& [k, v] : reply.headers) out.append(k).append(": ").append(v).append("\r\n");
     out += "Content-Length: " + std::to_string(reply.body.size()) + "\r\n\r\n" + reply.body;
     boost::asio::write(sock, boost::asio::buffer(out), ec);
     sock.shutdown(boost::asio::ip::tcp::socket::shutdown_both, ec);

@@ -30,10 +30,10 @@ namespace {
 constexpr std::uint32_t kW = 320, kH = 240;
 
 std::vector<std::uint8_t> test_rgb() {
-  std::vector<std::uint8_t> rgb(kW * kH * 3);
+  std::vector<std::uint8_t> rgb(std::size_t{kW} * kH * 3);
   for (std::uint32_t y = 0; y < kH; ++y) {
     for (std::uint32_t x = 0; x < kW; ++x) {
-      std::uint8_t* p = &rgb[(y * kW + x) * 3];
+      std::uint8_t* p = &rgb[(std::size_t{y} * kW + x) * 3];
       p[0] = static_cast<std::uint8_t>(x * 255 / kW);
       p[1] = static_cast<std::uint8_t>(y * 255 / kH);
       p[2] = static_cast<std::uint8_t>(128 + 100 * std::sin(x * 0.05) * std::cos(y * 0.05));
@@ -97,7 +97,7 @@ TEST(JpegEncoder, BgrInputIsSwizzledNotMisread) {
 
 TEST(JpegEncoder, Yuv420PlanesRoundTripTheLumaPlane) {
   auto enc = JpegEncoder::create(90);
-  std::vector<std::uint8_t> y(kW * kH), u(kW * kH / 4), v(kW * kH / 4);
+  std::vector<std::uint8_t> y(std::size_t{kW} * kH), u(std::size_t{kW} * kH / 4), v(std::size_t{kW} * kH / 4);
   for (std::uint32_t r = 0; r < kH; ++r)
     for (std::uint32_t c = 0; c < kW; ++c) y[r * kW + c] = static_cast<std::uint8_t>((r + c) & 0xFF);
   for (std::size_t i = 0; i < u.size(); ++i) {
@@ -113,7 +113,7 @@ TEST(JpegEncoder, Yuv420PlanesRoundTripTheLumaPlane) {
   auto jpeg = (*enc)->encode(f);
   ASSERT_TRUE(jpeg.ok()) << jpeg.error().message;
   tjhandle d = tjInitDecompress();
-  std::vector<std::uint8_t> y2(kW * kH), u2(kW * kH / 4), v2(kW * kH / 4);
+  std::vector<std::uint8_t> y2(std::size_t{kW} * kH), u2(std::size_t{kW} * kH / 4), v2(std::size_t{kW} * kH / 4);
   unsigned char* planes[3] = {y2.data(), u2.data(), v2.data()};
   int strides[3] = {static_cast<int>(kW), static_cast<int>(kW / 2), static_cast<int>(kW / 2)};
   ASSERT_EQ(tjDecompressToYUVPlanes(d, jpeg->data(), jpeg->size(), planes, kW, strides, kH, 0), 0);
@@ -161,7 +161,8 @@ TEST(JpegEncoder, PaddedRowsAreReadWithTheirStride) {
   const auto rgb = test_rgb();
   constexpr std::uint32_t kStride = kW * 3 + 17;
   std::vector<std::uint8_t> padded(static_cast<std::size_t>(kStride) * kH, 0xAB);
-  for (std::uint32_t y = 0; y < kH; ++y) std::copy_n(&rgb[y * kW * 3], kW * 3, &padded[y * kStride]);
+  for (std::uint32_t y = 0; y < kH; ++y)
+    std::copy_n(&rgb[std::size_t{y} * kW * 3], kW * 3, &padded[std::size_t{y} * kStride]);
   auto jpeg = (*enc)->encode(ImageView::packed(PixelLayout::kRgb8, padded.data(), kW, kH, kStride));
   ASSERT_TRUE(jpeg.ok()) << jpeg.error().message;
   int w = 0, h = 0;
@@ -174,7 +175,7 @@ TEST(JpegEncoder, EmptyViewsAndUnencodableLayoutsAreNamedErrors) {
   const auto empty = (*enc)->encode(ImageView{});
   ASSERT_FALSE(empty.ok());
   EXPECT_EQ(empty.error().code, ErrorCode::kInvalidArgument);
-  const std::vector<std::uint8_t> px(kW * kH * 4);
+  const std::vector<std::uint8_t> px(std::size_t{kW} * kH * 4);
   const auto bgra = (*enc)->encode(ImageView::packed(PixelLayout::kBgra8, px.data(), kW, kH));
   ASSERT_FALSE(bgra.ok());
   EXPECT_EQ(bgra.error().code, ErrorCode::kUnsupported);

@@ -68,8 +68,8 @@ TEST(Png, BgrInputIsStoredAsRgb) {
 TEST(Png, PaddedRowsAreReadWithTheirStride) {
   const RgbImage img = gradient(10, 4);
   constexpr std::uint32_t kStride = 10 * 3 + 6;
-  std::vector<std::uint8_t> padded(kStride * 4, 0xEE);
-  for (std::uint32_t y = 0; y < 4; ++y) std::copy_n(img.pixel(0, y), 30, &padded[y * kStride]);
+  std::vector<std::uint8_t> padded(std::size_t{kStride} * 4, 0xEE);
+  for (std::uint32_t y = 0; y < 4; ++y) std::copy_n(img.pixel(0, y), 30, &padded[std::size_t{y} * kStride]);
   auto png = encode_png(ImageView::packed(PixelLayout::kRgb8, padded.data(), 10, 4, kStride));
   ASSERT_TRUE(png.ok()) << png.error().describe();
   RgbImage back;
@@ -79,7 +79,7 @@ TEST(Png, PaddedRowsAreReadWithTheirStride) {
 }
 
 TEST(Png, GreyDecodesToEqualChannels) {
-  std::vector<std::uint8_t> grey(12 * 10);
+  std::vector<std::uint8_t> grey(std::size_t{12} * 10);
   for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = static_cast<std::uint8_t>(i * 3);
   auto png = encode_png(ImageView::packed(PixelLayout::kGray8, grey.data(), 12, 10));
   ASSERT_TRUE(png.ok()) << png.error().describe();
@@ -93,7 +93,7 @@ TEST(Png, GreyDecodesToEqualChannels) {
 }
 
 TEST(Png, AlphaIsComposedOverBlackEvenIntoAReusedBuffer) {
-  std::vector<std::uint8_t> bgra(4 * 4 * 4);
+  std::vector<std::uint8_t> bgra(std::size_t{4} * 4 * 4);
   for (std::size_t i = 0; i < bgra.size(); i += 4) {
     bgra[i] = 10;
     bgra[i + 1] = 200;
@@ -153,7 +153,7 @@ TEST(Png, TruncatedOrCorruptDataIsAnError) {
 
 TEST(Png, LayoutsPngCannotHoldAreRejected) {
   EXPECT_EQ(encode_png(ImageView{}).error().code, ErrorCode::kInvalidArgument);
-  const std::vector<std::uint8_t> y(16 * 16), uv(8 * 8);
+  const std::vector<std::uint8_t> y(std::size_t{16} * 16), uv(std::size_t{8} * 8);
   ImageView i420;
   i420.layout = PixelLayout::kI420;
   i420.width = 16;
