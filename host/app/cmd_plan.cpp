@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,56 @@ struct PlanArgs {
   bool json = false;
 };
 
+// The LLM planner for --planner llm, or the rule compiler instead when the LLM is not usable and
+// --fallback rules is given (it catches every planner failure, a misconfigured LLM included).
+// Returns an exit code when the verb must stop.
+std::optional<int> make_llm(const grasp::planner::PlannerConfig& config, bool fallback,
+                            grasp::planner::PlannerKind& kind, std::unique_ptr<grasp::planner::LlmPlanner>& llm) {
+  using namespace grasp::planner;
+  std::string unusable;
+  if (config.llm.api_key.empty() && config.llm.base_url.find("api.openai.com") != std::string::npos) {
+    unusable = "OPENAI_API_KEY is not set (or point GRASP_LLM_URL at a local server)";
+  } else if (auto st = check_key_transport(config.llm); !st.ok()) {
+    unusable = st.error().message;
+  }
+  if (!unusable.empty() && !fallback) {
+    std::cerr << "grasp-host plan: " << unusable << '\n';
+    return kExitUsage;
+  }
+  if (!unusable.empty()) {
+    std::cerr << "grasp-host plan: LLM not usable (" << unusable << "); used the rule compiler\n";
+    kind = PlannerKind::kRules;
+  } else {
+    llm = std::make_unique<LlmPlanner>(config.llm, config.workspace, make_curl_client());
+  }
+  return std::nullopt;
+}
+
+// --png: the goal state drawn (over --background when given). Returns an exit code on failure.
+std::optional<int> write_goal_picture(const GoalState& goal, const PlanArgs& a) {
+  render::GoalPictureOptions opts;
+  cv::Mat background;
+  if (!a.background_path.empty()) {
+    auto bg = render::read_image(a.background_path);
+    if (!bg.ok()) {
+      std::cerr << "grasp-host plan: --background " << bg.error().message << '\n';
+      return kExitUsage;
+    }
+    background = std::move(*bg);
+    opts.background = &background;
+  }
+  auto img = render::render_goal(goal, opts);
+  if (!img.ok()) {
+    std::cerr << "grasp-host plan: " << img.error().message << '\n';
+    return kExitError;
+  }
+  if (auto st = render::write_png(*img, a.png_path); !st.ok()) {
+    std::cerr << "grasp-host plan: " << st.error().message << '\n';
+    return kExitError;
+  }
+  return std::nullopt;
+}
+
 int run_plan(const PlanArgs& a) {
   using namespace grasp::planner;
   PlannerConfig config;
@@ -42,23 +93,7 @@ int run_plan(const PlanArgs& a) {
   const bool fallback = a.fallback == "rules";
   std::unique_ptr<LlmPlanner> llm;
   if (kind == PlannerKind::kLlm) {
-    std::string unusable;
-    if (config.llm.api_key.empty() && config.llm.base_url.find("api.openai.com") != std::string::npos) {
-      unusable = "OPENAI_API_KEY is not set (or point GRASP_LLM_URL at a local server)";
-    } else if (auto st = check_key_transport(config.llm); !st.ok()) {
-      unusable = st.error().message;
-    }
-    if (!unusable.empty() && !fallback) {
-      std::cerr << "grasp-host plan: " << unusable << '\n';
-      return kExitUsage;
-    }
-    if (!unusable.empty()) {
-      // --fallback rules catches every planner failure, a misconfigured LLM included.
-      std::cerr << "grasp-host plan: LLM not usable (" << unusable << "); used the rule compiler\n";
-      kind = PlannerKind::kRules;
-    } else {
-      llm = std::make_unique<LlmPlanner>(config.llm, config.workspace, make_curl_client());
-    }
+    if (auto rc = make_llm(config, fallback, kind, llm)) return *rc;
   }
   auto outcome = plan(a.instruction, config, kind, fallback, llm.get());
   if (!outcome.ok()) {
@@ -70,26 +105,7 @@ int run_plan(const PlanArgs& a) {
     std::cerr << "grasp-host plan: LLM failed (" << outcome->llm_error->message << "); used the rule compiler\n";
   }
   if (!a.png_path.empty()) {
-    render::GoalPictureOptions opts;
-    cv::Mat background;
-    if (!a.background_path.empty()) {
-      auto bg = render::read_image(a.background_path);
-      if (!bg.ok()) {
-        std::cerr << "grasp-host plan: --background " << bg.error().message << '\n';
-        return kExitUsage;
-      }
-      background = std::move(*bg);
-      opts.background = &background;
-    }
-    auto img = render::render_goal(goal, opts);
-    if (!img.ok()) {
-      std::cerr << "grasp-host plan: " << img.error().message << '\n';
-      return kExitError;
-    }
-    if (auto st = render::write_png(*img, a.png_path); !st.ok()) {
-      std::cerr << "grasp-host plan: " << st.error().message << '\n';
-      return kExitError;
-    }
+    if (auto rc = write_goal_picture(goal, a)) return *rc;
   }
   if (a.json) {
     std::cout << to_json(goal).dump(2) << '\n';

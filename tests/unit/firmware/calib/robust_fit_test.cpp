@@ -59,6 +59,7 @@ TEST(RansacFit, DegenerateAndShortSetsKeepThePlainFitsWording) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().message, "homography fit needs at least 4 correspondences, got 3");
   std::vector<Correspondence> line;
+  line.reserve(5);
   for (int i = 0; i < 5; ++i) line.push_back({Eigen::Vector2d(0.1 * i, 0.2 * i), Eigen::Vector2d(0.1 * i, 0.3)});
   auto d = fit_homography_ransac(line);
   ASSERT_FALSE(d.ok());
