@@ -37,6 +37,25 @@ void paste(const image::RgbImage& marker, const std::vector<cv::Point2f>& quad, 
   warped.copyTo(frame, mask);
 }
 
+// The image corners of one board marker centred at `c` (the claw's point at a calibration pose),
+// in reading order: seen from the other side the square is mirrored, so left and right swap.
+Result<std::vector<cv::Point2f>> marker_quad(const sim::CameraModel& cam, const Eigen::Vector3d& c) {
+  const double h = 0.5 * kBoardMarker_m;
+  std::vector<cv::Point2f> quad;
+  for (const Eigen::Vector3d& d :
+       {Eigen::Vector3d(-h, 0, h), Eigen::Vector3d(h, 0, h), Eigen::Vector3d(h, 0, -h), Eigen::Vector3d(-h, 0, -h)}) {
+    Eigen::Vector2d px;
+    if (!cam.project(c + d, px)) return make_error(ErrorCode::kInvalidArgument, "board marker behind the camera");
+    quad.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+  }
+  const cv::Point2f a = quad[1] - quad[0], b = quad[3] - quad[0];
+  if (a.x * b.y - a.y * b.x < 0) {
+    std::swap(quad[0], quad[1]);
+    std::swap(quad[2], quad[3]);
+  }
+  return quad;
+}
+
 }  // namespace
 
 Result<SimCalibrationResult> calibrate_board_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options) {
@@ -73,24 +92,11 @@ Result<SimCalibrationResult> calibrate_board_in_sim(const sim::WorldConfig& cfg,
       q.gantry_y_m = gantry_y;
       q.gantry_z_m = gz;
       q.pitch_deg = options.place_pitch_deg;
-      const Eigen::Vector3d c = sim::claw_pose(geo, q).t;
-      const double h = 0.5 * kBoardMarker_m;
-      std::vector<cv::Point2f> quad;
-      for (const Eigen::Vector3d& d : {Eigen::Vector3d(-h, 0, h), Eigen::Vector3d(h, 0, h), Eigen::Vector3d(h, 0, -h),
-                                       Eigen::Vector3d(-h, 0, -h)}) {
-        Eigen::Vector2d px;
-        if (!cam.project(c + d, px)) return make_error(ErrorCode::kInvalidArgument, "board marker behind the camera");
-        quad.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
-      }
-      // Seen from the other side the square is mirrored: swap left and right so it reads the right way.
-      const cv::Point2f a = quad[1] - quad[0], b = quad[3] - quad[0];
-      if (a.x * b.y - a.y * b.x < 0) {
-        std::swap(quad[0], quad[1]);
-        std::swap(quad[2], quad[3]);
-      }
+      auto quad = marker_quad(cam, sim::claw_pose(geo, q).t);
+      if (!quad) return quad.error();
       auto marker = calib::draw_aruco_marker(layout.dictionary, id, kMarkerPx * 2 / 3, kMarkerPx / 6);
       if (!marker) return marker.error();
-      paste(*marker, quad, frame);
+      paste(*marker, *quad, frame);
       layout.markers.push_back({id, Eigen::Vector2d(gx, gz)});
       ++id;
       ++r.markers;

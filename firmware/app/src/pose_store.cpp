@@ -18,7 +18,7 @@ namespace {
 
 constexpr std::string_view kFormat = "grasp-fw pose";
 constexpr int kVersion = 1;
-constexpr std::uintmax_t kMaxPoseFileBytes = 64 * 1024;
+constexpr std::uintmax_t kMaxPoseFileBytes = std::uintmax_t{64} * 1024;
 
 Error io_error(const std::filesystem::path& p, const char* step) {
   return make_error(ErrorCode::kIo, p.string() + ": " + step + ": " + std::strerror(errno));
