@@ -26,7 +26,7 @@ int lit_pixels(const cv::Mat& img, int y0, int y1, int x0, int x1) {
   int n = 0;
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+      const cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
       if (p[0] > 40 || p[1] > 40 || p[2] > 40) ++n;
     }
   return n;
