@@ -20,7 +20,7 @@ constexpr const char* kHex = "00112233445566778899aabbccddeeff001122334455667788
 class CheckConfig : public ::testing::Test {
  protected:
   std::string write(const std::string& name, const nlohmann::json& j) {
-    const std::string p = (dir_.path() / name).string();
+    std::string p = (dir_.path() / name).string();
     touch(p, j.dump());
     return p;
   }
