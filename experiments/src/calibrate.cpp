@@ -48,6 +48,34 @@ sim::DrawItem marker_at(const Eigen::Vector3d& position) {
 
 }  // namespace
 
+namespace {
+
+// The fit over the detected markers, through the same app::fit_shelf as grasp-fw calibrate-shelf,
+// and its figures into `r`.
+Status fit_markers(const SimCalibrationOptions& options, double gantry_y, SimCalibrationResult& r) {
+  app::ShelfFitOptions fo;
+  fo.method = options.fit_method;
+  fo.ransac_threshold_mm = options.ransac_threshold_mm;
+  fo.plane_axes = {"gantry_x_m", "gantry_z_m"};
+  fo.fixed_axis = "gantry_y_m";
+  fo.fixed_m = gantry_y;
+  auto fit = app::fit_shelf(r.points, fo);
+  if (!fit) {
+    return make_error(fit.error().code, "sim calibration (" + std::to_string(r.points.size()) + " of " +
+                                            std::to_string(r.markers) + " markers detected): " + fit.error().message);
+  }
+  r.fit = *fit;
+  r.gantry_y_m = gantry_y;
+  r.place_pitch_deg = options.place_pitch_deg;
+  r.rms_error_m = fit->calibration.rms_error_m;
+  r.max_error_m = fit->max_mm / 1000.0;
+  r.calibration.place_pitch_deg = options.place_pitch_deg;
+  r.calibration.shelf = fit->calibration;
+  return {};
+}
+
+}  // namespace
+
 Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const SimCalibrationOptions& options) {
   sim::Scenario empty;
   empty.seed = options.seed;
@@ -94,24 +122,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
       if (s->found) r.points.push_back({s->image, Eigen::Vector2d(gx, gz)});
     }
   }
-  app::ShelfFitOptions fo;
-  fo.method = options.fit_method;
-  fo.ransac_threshold_mm = options.ransac_threshold_mm;
-  fo.plane_axes = {"gantry_x_m", "gantry_z_m"};
-  fo.fixed_axis = "gantry_y_m";
-  fo.fixed_m = gantry_y;
-  auto fit = app::fit_shelf(r.points, fo);
-  if (!fit) {
-    return make_error(fit.error().code, "sim calibration (" + std::to_string(r.points.size()) + " of " +
-                                            std::to_string(r.markers) + " markers detected): " + fit.error().message);
-  }
-  r.fit = *fit;
-  r.gantry_y_m = gantry_y;
-  r.place_pitch_deg = options.place_pitch_deg;
-  r.rms_error_m = fit->calibration.rms_error_m;
-  r.max_error_m = fit->max_mm / 1000.0;
-  r.calibration.place_pitch_deg = options.place_pitch_deg;
-  r.calibration.shelf = fit->calibration;
+  if (auto st = fit_markers(options, gantry_y, r); !st) return st.error();
 
   // Held-out check: points between the grid points, detected the same way.
   std::vector<calib::Correspondence> check;
@@ -124,7 +135,7 @@ Result<SimCalibrationResult> calibrate_in_sim(const sim::WorldConfig& cfg, const
       if (s->found) check.push_back({s->image, Eigen::Vector2d(gx, gz)});
     }
   }
-  r.holdout_rms_m = calib::reprojection_error(fit->calibration.shelf_to_gantry, check).rms_m;
+  r.holdout_rms_m = calib::reprojection_error(r.calibration.shelf.shelf_to_gantry, check).rms_m;
   return r;
 }
 

@@ -48,7 +48,9 @@ std::vector<std::string> wrap_caption(const std::string& text, int width) {
     std::string word = text.substr(i, sp == std::string::npos ? std::string::npos : sp - i);
     i = sp == std::string::npos ? text.size() : sp + 1;
     while (!word.empty()) {
-      const std::string tried = line.empty() ? word : line + " " + word;
+      std::string tried = line;
+      if (!tried.empty()) tried += ' ';
+      tried += word;
       if (text_width(tried) <= width) {
         line = tried;
         word.clear();
