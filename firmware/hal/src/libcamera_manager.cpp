@@ -123,41 +123,41 @@ std::vector<Result<std::unique_ptr<Camera>>> create_libcamera_cameras(const std:
       out.emplace_back(make_error(ErrorCode::kInternal, o.name + ": not opened"));
     }
   }
-  std::vector<std::size_t> todo;  // the options still to open, and their requests
+  std::vector<std::size_t> pending;  // the options still to open, and their requests
   std::vector<CameraRequest> requests;
   for (std::size_t i = 0; i < options.size(); ++i) {
     if (out[i].error().code != ErrorCode::kInternal) continue;
-    todo.push_back(i);
+    pending.push_back(i);
     requests.push_back({options[i].name, options[i].select});
   }
-  if (todo.empty()) return out;
+  if (pending.empty()) return out;
   auto manager = acquire_libcamera_manager();
   if (!manager) {
-    for (const std::size_t i : todo)
+    for (const std::size_t i : pending)
       out[i] = make_error(manager.error().code, options[i].name + ": " + manager.error().message);
     return out;
   }
   const std::vector<std::shared_ptr<lc::Camera>> cameras = (*manager)->get().cameras();
   if (cameras.empty()) {
-    for (const std::size_t i : todo) out[i] = make_error(ErrorCode::kNotFound, options[i].name + kNoCamera);
+    for (const std::size_t i : pending) out[i] = make_error(ErrorCode::kNotFound, options[i].name + kNoCamera);
     return out;
   }
   std::vector<CameraDescriptor> present;
   present.reserve(cameras.size());
   for (const auto& cam : cameras) present.push_back(describe_camera(*cam, false));
   const auto resolved = resolve_cameras(present, requests);
-  for (std::size_t r = 0; r < todo.size(); ++r) {
-    const LibcameraOptions& o = options[todo[r]];
+  for (std::size_t r = 0; r < pending.size(); ++r) {
+    const LibcameraOptions& o = options[pending[r]];
     if (!resolved[r]) {
-      out[todo[r]] = resolved[r].error();
+      out[pending[r]] = resolved[r].error();
       continue;
     }
     const std::shared_ptr<lc::Camera>& cam = cameras[*resolved[r]];
     if (cam->acquire() < 0) {
-      out[todo[r]] = make_error(ErrorCode::kIo, o.name + ": " + cam->id() + " is in use by another process");
+      out[pending[r]] = make_error(ErrorCode::kIo, o.name + ": " + cam->id() + " is in use by another process");
       continue;
     }
-    out[todo[r]] = make_libcamera_camera(*manager, cam, o, describe(present[*resolved[r]]));
+    out[pending[r]] = make_libcamera_camera(*manager, cam, o, describe(present[*resolved[r]]));
   }
   return out;
 }
