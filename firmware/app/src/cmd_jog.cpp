@@ -76,19 +76,30 @@ std::string move_text(const Jogger& jog, const JogCommand& c, const JogMove& m) 
                      m.clamped ? ", " + m.clamp_note : std::string(), jog.pulses_text());
 }
 
+// The config and servo both verbs work on; an exit code (its message printed) when either fails.
+std::optional<int> open_tool(const std::string& path, const std::string& backend, std::optional<ToolConfig>& cfg,
+                             std::optional<ToolServo>& ts) {
+  auto c = load_tool_config(path, backend);
+  if (!c) {
+    fmt::print(stderr, "{}\n", c.error().message);
+    return kExitUsage;
+  }
+  auto t = make_tool_servo(*c);
+  if (!t) {
+    fmt::print(stderr, "servo: {}\n", t.error().message);
+    return kExitRuntime;
+  }
+  cfg = std::move(*c);
+  ts = std::move(*t);
+  return std::nullopt;
+}
+
 }  // namespace
 
 int run_jog(const JogOptions& o) {
-  auto cfg = load_tool_config(o.config_path, o.backend);
-  if (!cfg) {
-    fmt::print(stderr, "{}\n", cfg.error().message);
-    return kExitUsage;
-  }
-  auto ts = make_tool_servo(*cfg);
-  if (!ts) {
-    fmt::print(stderr, "servo: {}\n", ts.error().message);
-    return kExitRuntime;
-  }
+  std::optional<ToolConfig> cfg;
+  std::optional<ToolServo> ts;
+  if (auto rc = open_tool(o.config_path, o.backend, cfg, ts)) return *rc;
   Jogger jog(cfg->fw.control.arm, *ts->servo, *ts->clock, cfg->fw.loop.rate_hz);
   if (auto s = jog.start(); !s) {
     fmt::print(stderr, "{}\n", s.error().message);
@@ -143,16 +154,9 @@ int run_calibrate_servos(const JogOptions& o) {
     fmt::print(stderr, "calibrate-servos: --out and --merge exclude each other\n");
     return kExitUsage;
   }
-  auto cfg = load_tool_config(o.config_path, o.backend);
-  if (!cfg) {
-    fmt::print(stderr, "{}\n", cfg.error().message);
-    return kExitUsage;
-  }
-  auto ts = make_tool_servo(*cfg);
-  if (!ts) {
-    fmt::print(stderr, "servo: {}\n", ts.error().message);
-    return kExitRuntime;
-  }
+  std::optional<ToolConfig> cfg;
+  std::optional<ToolServo> ts;
+  if (auto rc = open_tool(o.config_path, o.backend, cfg, ts)) return *rc;
   ServoCalibrator cal(cfg->fw.control.arm, *ts->servo, *ts->clock, cfg->fw.loop.rate_hz);
   if (auto s = cal.start(); !s) {
     fmt::print(stderr, "{}\n", s.error().message);
