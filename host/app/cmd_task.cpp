@@ -13,11 +13,11 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
-#include "serve_args.hpp"
 #include "grasp/host_link/operator_client.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/planner/planner.hpp"
 #include "grasp/session/psk.hpp"
+#include "serve_args.hpp"
 
 namespace grasp::host {
 namespace {
@@ -35,9 +35,7 @@ struct TaskArgs {
 
 int run_task(const TaskArgs& a) {
   host_link::ServeConfig cfg;
-  std::string path = a.config_path;
-  std::error_code ec;
-  if (path.empty() && std::filesystem::exists(kDefaultHostConfig, ec)) path = kDefaultHostConfig;
+  const std::string path = effective_config_path(a.config_path);
   if (!path.empty()) {
     auto c = host_link::load_serve_config(path);
     if (!c) {

@@ -13,11 +13,15 @@ namespace grasp::host {
 
 namespace hl = grasp::host_link;
 
+std::string effective_config_path(const std::string& given) {
+  std::error_code ec;
+  if (given.empty() && std::filesystem::exists(kDefaultHostConfig, ec)) return kDefaultHostConfig;
+  return given;
+}
+
 std::optional<int> load_effective_config(const ServeArgs& a, const std::string& verb, hl::ServeConfig& cfg) {
   const std::string who = "grasp-host " + verb + ": ";
-  std::string path = a.config_path;
-  std::error_code ec;
-  if (path.empty() && std::filesystem::exists(kDefaultHostConfig, ec)) path = kDefaultHostConfig;
+  const std::string path = effective_config_path(a.config_path);
   if (!path.empty()) {
     auto c = hl::load_serve_config(path);
     if (!c) {

@@ -11,6 +11,9 @@ namespace grasp::host {
 // Read when --config is not given and the file exists (the packages install it).
 inline constexpr const char* kDefaultHostConfig = "/etc/grasp/host.json";
 
+// `given` when not empty, else kDefaultHostConfig when it exists, else "" (the defaults).
+std::string effective_config_path(const std::string& given);
+
 struct ServeArgs {
   std::string config_path;
   std::string bind;
