@@ -171,7 +171,109 @@ fi
 systemctl stop grasp-fw.service
 
 
-# 5. Purge removes the users, the state and the key.
+# 5. A full run on the hardware backends: servos on sysfs PWM (a tmpfs tree standing in for
+#    /sys/class/pwm, whose duty_cycle files the test reads back), both cameras replaying recorded
+#    frames, calibrated (the sim's actuators and homography), connected to the installed
+#    grasp-host with the installed key. A task sent with `grasp-host task` moves the outputs; a
+#    stop ramps to the safe pose and only then switches them off; a restart starts from there.
+PWM=/run/grasp-pwm
+# The daemon writes each value at offset 0 with a newline, as sysfs expects; a shorter value
+# leaves the stand-in regular file's old tail after that newline, so only the first line counts.
+duty() { head -n 1 "$PWM/pwmchip0/pwm$1/duty_cycle"; }
+duties() { for c in 0 1 2 3 4 5 6; do printf '%s ' "$(duty $c)"; done; }
+enables() { for c in 0 1 2 3 4 5 6; do printf '%s' "$(cat $PWM/pwmchip0/pwm$c/enable)"; done; }
+# max_diff_us "A" "B": the largest per-channel difference of two duties() lines, in microseconds.
+max_diff_us() { echo "$1|$2" | awk -F'|' '{ n = split($1, a, " "); split($2, b, " "); m = 0
+  for (i = 1; i <= n; i++) { d = a[i] - b[i]; if (d < 0) d = -d; if (d > m) m = d } print int(m / 1000) }'; }
+# The test config's safe pose is its home pose (where the start ramp ended) for the six arm
+# channels; the claw keeps what it holds (fsm.safe_pose_keeps_claw).
+arm_part() { echo "$1" | cut -d' ' -f1-6; }
+mkdir -p $PWM/pwmchip0
+: >$PWM/pwmchip0/export
+for c in 0 1 2 3 4 5 6; do
+  mkdir -p $PWM/pwmchip0/pwm$c
+  for f in period duty_cycle enable; do echo 0 >$PWM/pwmchip0/pwm$c/$f; done
+done
+chown -R grasp:grasp $PWM
+mkdir -p /srv/grasp-frames && cp -r "$D/fixtures/frames/." /srv/grasp-frames/
+# The unit's ProtectSystem=strict keeps /run read-only to the daemon: the stand-in tree needs a
+# drop-in, as a user's own customisation would (the real /sys/class/pwm is writable as is).
+mkdir -p /etc/systemd/system/grasp-fw.service.d
+printf '[Service]\nReadWritePaths=%s\n' "$PWM" >/etc/systemd/system/grasp-fw.service.d/systest-pwm.conf
+systemctl daemon-reload
+rm -f /var/lib/grasp/pose.json
+cp "$D/fixtures/firmware-hw.json" /etc/grasp/firmware.json
+if ! out=$(runuser -u grasp -- grasp-fw check-config /etc/grasp/firmware.json 2>&1 >/dev/null); then
+  fail "check-config on the hardware test config: $out"
+fi
+since=$(date '+%Y-%m-%d %H:%M:%S')
+systemctl start grasp-fw.service
+fwlog() { journalctl -t grasp-fw --since "$since" -o cat --no-pager; }
+if wait_for 40 sh -c "journalctl -t grasp-fw --since '$since' -o cat --no-pager | grep -q 'the controller has the arm'" &&
+   [ "$(enables)" = 1111111 ]; then
+  ok "grasp-fw on sysfs PWM + replay cameras: outputs enabled, start ramp done ($(fwlog | grep -m1 -o 'ramp at home after [^;]*'))"
+else
+  fail "grasp-fw on the hardware test config: enables $(enables); $(fwlog | tail -n 5 | tr '\n' ' ')"
+fi
+if wait_for 15 sh -c "journalctl -t grasp-host --since '$since' -o cat --no-pager | grep -q \"robot 'systest-pi' connected\""; then
+  ok "the robot connected to the installed grasp-host with the installed key"
+else
+  fail "grasp-host never saw robot systest-pi: $(journalctl -t grasp-host -o cat --no-pager | tail -n 4 | tr '\n' ' ')"
+fi
+before=$(duties)
+task_out=$(grasp-host task "put the blue objects on the top shelf" --robot systest-pi 2>&1) || true
+n=15
+while [ "$n" -gt 0 ] && [ "$(max_diff_us "$before" "$(duties)")" -le 20 ]; do n=$((n - 1)); sleep 1; done
+after=$(duties)
+moved=$(max_diff_us "$before" "$after")
+if echo "$task_out" | grep -q "sent to robot 'systest-pi'" && [ "$moved" -gt 20 ] &&
+   fwlog | grep -q "task .* started"; then
+  ok "grasp-host task moved the arm: pulses $before-> $after(up to $moved us)"
+else
+  fail "task on the hardware config: '$task_out'; pulses moved $moved us; $(fwlog | tail -n 4 | tr '\n' ' ')"
+fi
+# The stop, watched at the outputs: the pulses ramp to the safe pose -- no change between two
+# polls larger than the slew limits allow in the time between them (the test config's fastest
+# channel, a wrist servo, moves at most 67 us per 20 ms tick) -- and only then go off. The last
+# poll with the outputs on may be a tick before the end of the move: within 67 us of the pose.
+systemctl stop --no-block grasp-fw.service
+prev=$(duties); last_on=$prev; worst=0; excess=""; polls=0
+t_prev=$(date +%s%N)
+while [ "$polls" -lt 2000 ] && [ "$(enables)" = 1111111 ]; do
+  cur=$(duties); t_now=$(date +%s%N)
+  d=$(max_diff_us "$prev" "$cur"); allowed=$(( ((t_now - t_prev) / 20000000 + 2) * 67 ))
+  [ "$d" -gt "$worst" ] && worst=$d
+  [ "$d" -gt "$allowed" ] && excess="$excess ${d}us>${allowed}us"
+  prev=$cur; last_on=$cur; t_prev=$t_now; polls=$((polls + 1)); sleep 0.02
+done
+wait_for 25 sh -c '! systemctl is-active --quiet grasp-fw.service' || true
+off=$(enables); stopped=$(duties)
+if [ "$off" = 0000000 ] && [ "$stopped" = "0 0 0 0 0 0 0 " ] && [ -z "$excess" ] &&
+   [ "$(max_diff_us "$(arm_part "$last_on")" "$(arm_part "$before")")" -le 67 ] && fwlog | grep -q "shutdown: safe pose reached"; then
+  ok "systemctl stop on sysfs PWM: ramped to the safe pose ($last_on) in $polls polls (largest change between polls $worst us), then pulses and outputs off"
+else
+  fail "stop on sysfs PWM: enables $off; steps over the slew limit:${excess:- none}; pulses after the stop $stopped; last pulses on $last_on, home $before"
+fi
+# Restart: the first pulses written are the last ones before the stop (the saved pose), not neutral.
+all_written() { for c in 0 1 2 3 4 5 6; do
+  [ "$(cat $PWM/pwmchip0/pwm$c/enable)" = 1 ] && [ "$(duty $c)" != 0 ] || return 1; done; }
+systemctl start --no-block grasp-fw.service
+first=""
+n=1000
+while [ "$n" -gt 0 ]; do
+  if all_written; then first=$(duties); break; fi
+  n=$((n - 1)); sleep 0.01
+done
+jump=$( [ -n "$first" ] && max_diff_us "$last_on" "$first" || echo 99999)
+if [ "$jump" -le 134 ]; then
+  ok "restart on sysfs PWM starts at the stopped pose (first pulses within $jump us of it)"
+else
+  fail "restart on sysfs PWM: first pulses '$first' vs the pose at the stop '$last_on' ($jump us)"
+fi
+systemctl stop grasp-fw.service
+cp "$D/fixtures/firmware-sim.json" /etc/grasp/firmware.json
+
+# 6. Purge removes the users, the state and the key.
 if DEBIAN_FRONTEND=noninteractive apt-get purge -y grasp-firmware grasp-host >"$D/purge.log" 2>&1; then
   left=""
   getent passwd grasp >/dev/null && left="$left user grasp,"

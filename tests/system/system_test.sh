@@ -78,6 +78,12 @@ IN="$R/var/tmp/grasp-system"
 mkdir -p "$IN/debs" "$IN/newer" "$R/src/deploy"
 cp "${DEBS[@]}" "$IN/debs/"
 cp -r "$HERE/fixtures" "$IN/fixtures"
+# The full run's inputs: recorded frames for the replay cameras, and a calibrated config for the
+# hardware backends (the sim's actuators and shelf homography, from grasp-bench).
+python3 "$HERE/make_frames.py" "$IN/fixtures/frames" || fail "make_frames.py"
+"$HOST_BUILD/bin/grasp-bench" sim-config --out "$RUN/sim-config.json" >/dev/null || fail "grasp-bench sim-config"
+python3 "$HERE/make_hw_config.py" "$RUN/sim-config.json" /run/grasp-pwm /srv/grasp-frames \
+  >"$IN/fixtures/firmware-hw.json" || fail "make_hw_config.py"
 # The upgrade deploy installs: the same packages repacked as a newer version.
 for d in "${DEBS[@]}"; do
   x="$RUN/repack"; rm -rf "$x"; dpkg-deb -R "$d" "$x"

@@ -11,6 +11,7 @@
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
+#include "gantry_axes.hpp"
 #include "grasp/session/json_reader.hpp"
 
 namespace grasp::calib {
@@ -158,12 +159,6 @@ Result<FitReport> fit_homography(std::span<const Correspondence> points, const F
   return report;
 }
 
-namespace {
-
-constexpr std::array<std::string_view, 3> kGantryAxes = {"gantry_x_m", "gantry_y_m", "gantry_z_m"};
-
-}  // namespace
-
 nlohmann::json to_json(const ShelfCalibration& c) {
   nlohmann::json h = nlohmann::json::array();
   for (int r = 0; r < 3; ++r) {
@@ -193,23 +188,7 @@ Result<ShelfCalibration> shelf_calibration_from_json(const nlohmann::json& j) {
       s.fail("shelf_to_gantry", "must be invertible, got a determinant of " + session::format_number(m.determinant()));
   }
   c.shelf_to_gantry = Homography(m);
-  if (const auto* a = s.array("plane_axes", 2, 2, "gantry axis names")) {
-    for (std::size_t i = 0; i < 2 && s.ok(); ++i) {
-      const auto& v = (*a)[i];
-      if (!v.is_string() || !session::Names(kGantryAxes).contains(v.get_ref<const std::string&>())) {
-        s.fail_at(s.path("plane_axes") + "[" + std::to_string(i) + "]",
-                  "must be one of " + session::Names(kGantryAxes).joined() + ", got " + session::show_json(v));
-      } else {
-        c.plane_axes[i] = v.get<std::string>();
-      }
-    }
-  }
-  s.choice("fixed_axis", c.fixed_axis, kGantryAxes);
-  if (s.ok() &&
-      (c.plane_axes[0] == c.plane_axes[1] || c.fixed_axis == c.plane_axes[0] || c.fixed_axis == c.plane_axes[1])) {
-    s.fail("plane_axes", "must be two distinct gantry axes, neither of them fixed_axis (" + c.fixed_axis +
-                             "), got [\"" + c.plane_axes[0] + "\", \"" + c.plane_axes[1] + "\"]");
-  }
+  detail::parse_gantry_axes(s, c.plane_axes, c.fixed_axis);
   s.number("fixed_m", -10.0, 10.0, c.fixed_m).number("rms_error_m", 0.0, 10.0, c.rms_error_m);
   s.integer("points", 0, 100000, c.points);
   if (auto st = s.status(); !st) return st.error();

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "gantry_axes.hpp"
 #include "grasp/session/json_reader.hpp"
 
 namespace grasp::calib {
@@ -15,26 +16,7 @@ namespace {
 using nlohmann::json;
 using session::format_number;
 
-constexpr std::array<std::string_view, 3> kGantryAxes = {"gantry_x_m", "gantry_y_m", "gantry_z_m"};
 constexpr double kAny = std::numeric_limits<double>::max();
-
-void parse_axes(session::JsonSection& s, std::array<std::string, 2>& plane_axes, std::string& fixed_axis) {
-  if (const json* a = s.array("plane_axes", 2, 2, "gantry axis names")) {
-    for (std::size_t i = 0; i < 2 && s.ok(); ++i) {
-      const json& v = (*a)[i];
-      if (!v.is_string() || !session::Names(kGantryAxes).contains(v.get_ref<const std::string&>())) {
-        s.fail_at(s.path("plane_axes") + "[" + std::to_string(i) + "]",
-                  "must be one of " + session::Names(kGantryAxes).joined() + ", got " + session::show_json(v));
-      } else {
-        plane_axes[i] = v.get<std::string>();
-      }
-    }
-  }
-  s.choice("fixed_axis", fixed_axis, kGantryAxes);
-  if (s.ok() && (plane_axes[0] == plane_axes[1] || fixed_axis == plane_axes[0] || fixed_axis == plane_axes[1])) {
-    s.fail("plane_axes", "must be two distinct gantry axes, neither of them fixed_axis (" + fixed_axis + ")");
-  }
-}
 
 void parse_markers(session::JsonSection& s, BoardLayout& b) {
   const json* m = s.array("markers", 1, 1024, "markers");
@@ -103,7 +85,7 @@ Result<BoardLayout> board_layout_from_json(const json& j) {
   BoardLayout b;
   session::JsonSection s(j, "board", {"dictionary", "marker_size_m", "plane_axes", "fixed_axis", "fixed_m", "markers"});
   s.choice("dictionary", b.dictionary, kArucoDictionaries).number("marker_size_m", 0.0, 1.0, b.marker_size_m);
-  parse_axes(s, b.plane_axes, b.fixed_axis);
+  detail::parse_gantry_axes(s, b.plane_axes, b.fixed_axis);
   s.required("fixed_m").number("fixed_m", -10.0, 10.0, b.fixed_m).required("markers");
   parse_markers(s, b);
   if (auto st = s.status(); !st) return st.error();

@@ -15,7 +15,7 @@ namespace {
 
 using nlohmann::json;
 
-std::string num(double v) {
+std::string fixed3(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3f", v);
   return buf;
@@ -107,13 +107,14 @@ std::string system_prompt(const WorkspaceLayout& l) {
   s += "You turn a person's instruction for a shelf-sorting robot into a goal state (JSON).\n\n";
   s += "WORKSPACE. Coordinates are normalized to the shelf camera image: x from 0 (left) to 1 (right), "
        "y from 0 (top) to 1 (bottom). The shelf unit spans x [" +
-       num(l.x_min) + ", " + num(l.x_max) + "]. Shelves, top to bottom:\n";
-  for (const auto& sh : l.shelves) s += "- " + sh.name + " shelf: y [" + num(sh.y_min) + ", " + num(sh.y_max) + "]\n";
+       fixed3(l.x_min) + ", " + fixed3(l.x_max) + "]. Shelves, top to bottom:\n";
+  for (const auto& sh : l.shelves)
+    s += "- " + sh.name + " shelf: y [" + fixed3(sh.y_min) + ", " + fixed3(sh.y_max) + "]\n";
   const Span left = column_span(l, Column::kLeft);
   const Span centre = column_span(l, Column::kCentre);
   const Span right = column_span(l, Column::kRight);
-  s += "Columns: left x [" + num(left.lo) + ", " + num(left.hi) + "], centre x [" + num(centre.lo) + ", " +
-       num(centre.hi) + "], right x [" + num(right.lo) + ", " + num(right.hi) + "].";
+  s += "Columns: left x [" + fixed3(left.lo) + ", " + fixed3(left.hi) + "], centre x [" + fixed3(centre.lo) + ", " +
+       fixed3(centre.hi) + "], right x [" + fixed3(right.lo) + ", " + fixed3(right.hi) + "].";
   s += l.exact_halves ? " Left and right are exact halves.\n" : " Left and right exclude the central column.\n";
   s += "\nOUTPUT. Reply with one JSON object following the schema: \"instruction\" (copy the user's text), "
        "\"workspace\" (copy the layout above; it is replaced by ours anyway) and \"groups\". Each group is one set of "
@@ -136,7 +137,7 @@ std::string system_prompt(const WorkspaceLayout& l) {
        "\"left half\"/\"right half\" exact halves.\n"
        "- A corner (\"top left\") is the left or right column of the top or bottom shelf.\n"
        "- Inset every box by " +
-       num(l.margin) +
+       fixed3(l.margin) +
        " on each side inside its cell; bounds are the cells without inset.\n"
        "- Every box must lie inside the shelf unit and its centre inside the group's bounds.\n"
        "- If the instruction cannot be turned into groups and places, refuse instead of guessing.\n";
