@@ -38,11 +38,32 @@ if [ -n "$ARM_BUILD" ]; then
   (cd "$ARM_BUILD" && cpack -G DEB >/dev/null) || fail "cpack in $ARM_BUILD"
   FW_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-firmware_*_arm64.deb | head -n1)
   check_deb "$FW_DEB" arm64 grasp-firmware grasp-fw grasp-fw.service firmware.json
+  QEMU=$(command -v qemu-aarch64-static || command -v qemu-aarch64 || true)
   X=$(mktemp -d)
   dpkg-deb -x "$FW_DEB" "$X"
   machine=$(elf_machine "$X/usr/bin/grasp-fw")
+  [ "$machine" = "b700" ] || { rm -rf "$X"; fail "grasp-fw in the firmware package is not an aarch64 ELF (e_machine $machine)"; }
+  deps=$(dpkg-deb -f "$FW_DEB" Depends)
+  for d in libcamera libturbojpeg adduser; do
+    grep -q "$d" <<<"$deps" || { rm -rf "$X"; fail "$(basename "$FW_DEB"): Depends lacks $d: $deps"; }
+  done
+  echo "ok: $(basename "$FW_DEB") Depends: $deps"
+  if [ -n "$QEMU" ]; then
+    # The packaged binary on its packaged config: --version, then check-config, which must refuse
+    # the shipped (uncalibrated) config by name, exit 2, and pass a sim-backend one, exit 0.
+    version=$(timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-fw" --version 2>&1) ||
+      { rm -rf "$X"; fail "arm64 grasp-fw --version under qemu: $version"; }
+    key=$(mktemp); printf '%064d\n' 0 | tr 0 7 >"$key"
+    rc=0; out=$(timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-fw" check-config "$X/etc/grasp/firmware.json" --psk-file "$key" 2>&1) || rc=$?
+    if [ "$rc" -ne 2 ] || ! grep -qi "calibrat" <<<"$out"; then
+      rm -rf "$X" "$key"; fail "arm64 grasp-fw check-config on the shipped config: exit $rc, want 2 naming the calibration: $out"
+    fi
+    rc=0; out=$(timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-fw" check-config "$SRC/tests/system/fixtures/firmware-sim.json" --psk-file "$key" 2>&1) || rc=$?
+    rm -f "$key"
+    [ "$rc" -eq 0 ] || { rm -rf "$X"; fail "arm64 grasp-fw check-config on a sim config: exit $rc: $out"; }
+    echo "ok: arm64 grasp-fw under qemu: $version; check-config refuses the shipped config (exit 2) and passes a sim one"
+  fi
   rm -rf "$X"
-  [ "$machine" = "b700" ] || fail "grasp-fw in the firmware package is not an aarch64 ELF (e_machine $machine)"
 
   # grasp-host for arm64 (embedded detector; the cross build has no libtorch).
   ARM_HOST_DEB=$(ls -t "$ARM_BUILD"/packages/grasp-host_*_arm64.deb 2>/dev/null | head -n1)
@@ -54,8 +75,14 @@ if [ -n "$ARM_BUILD" ]; then
   dpkg-deb -x "$ARM_HOST_DEB" "$X"
   machine=$(elf_machine "$X/usr/bin/grasp-host")
   [ "$machine" = "b700" ] || { rm -rf "$X"; fail "grasp-host in the arm64 host package is not an aarch64 ELF (e_machine $machine)"; }
-  QEMU=$(command -v qemu-aarch64-static || command -v qemu-aarch64 || true)
+  deps=$(dpkg-deb -f "$ARM_HOST_DEB" Depends)
+  grep -q libtorch <<<"$deps" && { rm -rf "$X"; fail "$(basename "$ARM_HOST_DEB") depends on libtorch: $deps"; }
+  echo "ok: $(basename "$ARM_HOST_DEB") Depends: $deps"
   if [ -n "$QEMU" ]; then
+    rc=0; out=$(GRASP_LINK_PSK=$(printf '%064d' 0 | tr 0 7) timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-host" \
+                check-config "$X/etc/grasp/host.json" 2>&1 >/dev/null) || rc=$?
+    [ "$rc" -eq 0 ] || { rm -rf "$X"; fail "arm64 grasp-host check-config on its shipped host.json: exit $rc: $out"; }
+    echo "ok: arm64 grasp-host check-config passes its shipped host.json under qemu"
     # -L /: the multiarch libraries dpkg installed (-L /usr/aarch64-linux-gnu hangs qemu 7.2 in pthread_create).
     version=$(timeout 60 "$QEMU" -L / "$X/usr/bin/grasp-host" --version 2>&1) || { rm -rf "$X"; fail "arm64 grasp-host --version under qemu: $version"; }
     grep -q "^grasp-host " <<<"$version" || { rm -rf "$X"; fail "arm64 grasp-host --version printed '$version'"; }
