@@ -29,6 +29,14 @@ if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CR
   set_tests_properties(sim_task_process_test PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
+# docs/CONFIG.md names every key both daemons' check-config prints, and no key that is gone.
+if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME config_doc_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/config_doc_test.sh $<TARGET_FILE:grasp-fw>
+                   $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-bench> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(config_doc_test PROPERTIES TIMEOUT 60 LABELS integration)
+endif()
+
 # Packaging (cpack, dpkg-deb contents, install/remove as root, systemd-analyze verify). Pass the
 # aarch64 build dir with -DGRASP_AARCH64_BUILD_DIR=... to check the firmware package too.
 if(TARGET grasp-host AND NOT CMAKE_CROSSCOMPILING)

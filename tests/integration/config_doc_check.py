@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""Every config key the daemons print is documented in docs/CONFIG.md, and every documented key exists.
+
+Usage: config_doc_check.py CONFIG.md --fw EFFECTIVE.json... --host EFFECTIVE.json...
+
+The EFFECTIVE files are what `grasp-fw check-config` and `grasp-host check-config` printed.
+They are flattened to dotted keys: objects join with ".", an array of objects becomes "key[]"
+followed by its elements' keys (the union over the elements), and any other array or value is
+a leaf ("servo.gpiod.lines", "control.fsm.search_stations").
+
+docs/CONFIG.md is read by its level-2 headings: one naming `firmware.json` holds grasp-fw's keys,
+one naming `host.json` grasp-host's. In those, a key table is a table whose header's first cell
+is "key"; the first cell of each row names one or more full dotted keys in backticks.
+`<camera>` and `<joint>` in a documented key stand for each camera and each joint.
+
+Both directions are checked: a printed key without a row (forward), and a row whose key the
+daemon no longer prints (reverse). Exit 0 when both hold, 1 with one line per problem.
+"""
+
+import argparse
+import json
+import re
+import sys
+
+PLACEHOLDERS = {
+    "<camera>": ["effector", "shelf"],
+    "<joint>": ["yaw_deg", "pitch_deg", "roll_deg", "gantry_x_m", "gantry_y_m", "gantry_z_m", "claw"],
+}
+
+# Printed keys that are not config keys, and config keys that are never printed, with why.
+NOT_KEYS = {
+    "host": {"link.psk": "check-config prints the key's length, not the key (set by link.psk_hex / link.psk_file)"},
+}
+NEVER_PRINTED = {
+    "fw": {"link.psk_hex": "a secret", "link.psk_file": "resolved into the key, which is never printed"},
+    "host": {"link.psk_hex": "a secret", "link.psk_file": "resolved into the key, which is never printed"},
+}
+
+
+def flatten(prefix, value, out):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            flatten(f"{prefix}.{k}" if prefix else k, v, out)
+    elif isinstance(value, list) and value and all(isinstance(e, dict) for e in value):
+        for e in value:
+            flatten(prefix + "[]", e, out)
+    else:
+        out.add(prefix)
+
+
+def expand(key):
+    for ph, names in PLACEHOLDERS.items():
+        if ph in key:
+            return [k for n in names for k in expand(key.replace(ph, n))]
+    return [key]
+
+
+def documented_keys(path):
+    """{"fw": {key: line}, "host": {key: line}} from the key tables of CONFIG.md."""
+    docs = {"fw": {}, "host": {}}
+    which = None
+    in_key_table = False
+    with open(path, encoding="utf-8") as f:
+        for lineno, line in enumerate(f, 1):
+            if line.startswith("## "):
+                which = "fw" if "firmware.json" in line else "host" if "host.json" in line else None
+                in_key_table = False
+                continue
+            if not line.startswith("|"):
+                in_key_table = False
+                continue
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if cells[0].lower() == "key":
+                in_key_table = True
+                continue
+            if not in_key_table or which is None or set(cells[0]) <= set("-: "):
+                continue
+            names = re.findall(r"`([^`]+)`", cells[0])
+            if not names:
+                print(f"{path}:{lineno}: a key table row without a `key`: {line.strip()}")
+                docs[which]["\0bad"] = lineno
+            for name in names:
+                for k in expand(name):
+                    docs[which][k] = lineno
+    return docs
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("config_md")
+    ap.add_argument("--fw", nargs="+", default=[])
+    ap.add_argument("--host", nargs="+", default=[])
+    a = ap.parse_args()
+
+    printed = {"fw": set(), "host": set()}
+    for which, files in (("fw", a.fw), ("host", a.host)):
+        for p in files:
+            with open(p, encoding="utf-8") as f:
+                flatten("", json.load(f), printed[which])
+        printed[which] -= set(NOT_KEYS.get(which, {}))
+
+    docs = documented_keys(a.config_md)
+    names = {"fw": "grasp-fw (firmware.json)", "host": "grasp-host (host.json)"}
+    problems = 0
+    for which in ("fw", "host"):
+        documented = docs[which]
+        if "\0bad" in documented:
+            problems += 1
+            del documented["\0bad"]
+        for k in sorted(printed[which] - set(documented)):
+            print(f"{a.config_md}: {names[which]} key `{k}` is not documented (add a row to its section's table)")
+            problems += 1
+        for k in sorted(set(documented) - printed[which] - set(NEVER_PRINTED.get(which, {}))):
+            print(f"{a.config_md}:{documented[k]}: {names[which]} key `{k}` is documented but "
+                  f"check-config does not print it (a stale row, or a misspelt key)")
+            problems += 1
+    if problems:
+        print(f"{problems} problem(s)")
+        return 1
+    print(f"ok: {len(printed['fw'])} grasp-fw keys and {len(printed['host'])} grasp-host keys documented")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
