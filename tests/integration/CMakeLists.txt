@@ -29,7 +29,7 @@ if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CR
   set_tests_properties(sim_task_process_test PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
-# docs/CONFIG.md names every key both daemons' check-config prints, and no key that is gone.
+# docs/CONFIG.md names every key both daemons' check-config prints (and their defaults), and no key that is gone.
 if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME config_doc_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/config_doc_test.sh $<TARGET_FILE:grasp-fw>

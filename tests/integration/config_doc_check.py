@@ -2,6 +2,7 @@
 """Every config key the daemons print is documented in docs/CONFIG.md, and every documented key exists.
 
 Usage: config_doc_check.py CONFIG.md --fw EFFECTIVE.json... --host EFFECTIVE.json...
+                            [--fw-defaults DEFAULTS.json] [--host-defaults DEFAULTS.json]
 
 The EFFECTIVE files are what `grasp-fw check-config` and `grasp-host check-config` printed.
 They are flattened to dotted keys: objects join with ".", an array of objects becomes "key[]"
@@ -14,7 +15,10 @@ is "key"; the first cell of each row names one or more full dotted keys in backt
 `<camera>` and `<joint>` in a documented key stand for each camera and each joint.
 
 Both directions are checked: a printed key without a row (forward), and a row whose key the
-daemon no longer prints (reverse). Exit 0 when both hold, 1 with one line per problem.
+daemon no longer prints (reverse). With --*-defaults (check-config's output for an empty
+config), a row whose "default" cell is exactly one JSON value in backticks must match the
+printed default (rows of array elements, `key[]...`, are skipped: the default list is not made of
+default elements). Exit 0 when all hold, 1 with one line per problem.
 """
 
 import argparse
@@ -38,6 +42,7 @@ NEVER_PRINTED = {
 
 
 def flatten(prefix, value, out):
+    """Adds {dotted key: value} to `out` (the first element's value for `key[]...`)."""
     if isinstance(value, dict):
         for k, v in value.items():
             flatten(f"{prefix}.{k}" if prefix else k, v, out)
@@ -45,7 +50,7 @@ def flatten(prefix, value, out):
         for e in value:
             flatten(prefix + "[]", e, out)
     else:
-        out.add(prefix)
+        out.setdefault(prefix, value)
 
 
 def expand(key):
@@ -56,10 +61,11 @@ def expand(key):
 
 
 def documented_keys(path):
-    """{"fw": {key: line}, "host": {key: line}} from the key tables of CONFIG.md."""
+    """{"fw": {key: (line, default cell)}, "host": ...} from the key tables of CONFIG.md."""
     docs = {"fw": {}, "host": {}}
     which = None
     in_key_table = False
+    default_col = None
     with open(path, encoding="utf-8") as f:
         for lineno, line in enumerate(f, 1):
             if line.startswith("## "):
@@ -72,17 +78,38 @@ def documented_keys(path):
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
             if cells[0].lower() == "key":
                 in_key_table = True
+                lower = [c.lower() for c in cells]
+                default_col = lower.index("default") if "default" in lower else None
                 continue
             if not in_key_table or which is None or set(cells[0]) <= set("-: "):
                 continue
             names = re.findall(r"`([^`]+)`", cells[0])
             if not names:
                 print(f"{path}:{lineno}: a key table row without a `key`: {line.strip()}")
-                docs[which]["\0bad"] = lineno
+                docs[which]["\0bad"] = (lineno, "")
+            default = cells[default_col] if default_col is not None and default_col < len(cells) else ""
             for name in names:
                 for k in expand(name):
-                    docs[which][k] = lineno
+                    docs[which][k] = (lineno, default)
     return docs
+
+
+CHECKED_DEFAULTS = []
+
+
+def check_default(key, cell, printed):
+    """A problem message, or None. Only a cell that is exactly one `JSON value` is checked."""
+    m = re.fullmatch(r"`([^`]+)`", cell)
+    if m is None or "[]" in key or key not in printed:
+        return None
+    CHECKED_DEFAULTS.append(key)
+    try:
+        documented = json.loads(m.group(1))
+    except json.JSONDecodeError:
+        return f"key `{key}`: default cell {cell} is not a JSON value"
+    if documented != printed[key] or isinstance(documented, bool) != isinstance(printed[key], bool):
+        return f"key `{key}`: documented default {m.group(1)}, check-config prints {json.dumps(printed[key])}"
+    return None
 
 
 def main():
@@ -90,14 +117,22 @@ def main():
     ap.add_argument("config_md")
     ap.add_argument("--fw", nargs="+", default=[])
     ap.add_argument("--host", nargs="+", default=[])
+    ap.add_argument("--fw-defaults")
+    ap.add_argument("--host-defaults")
     a = ap.parse_args()
 
-    printed = {"fw": set(), "host": set()}
+    printed = {"fw": {}, "host": {}}
     for which, files in (("fw", a.fw), ("host", a.host)):
         for p in files:
             with open(p, encoding="utf-8") as f:
                 flatten("", json.load(f), printed[which])
-        printed[which] -= set(NOT_KEYS.get(which, {}))
+        for k in NOT_KEYS.get(which, {}):
+            printed[which].pop(k, None)
+    defaults = {"fw": {}, "host": {}}
+    for which, p in (("fw", a.fw_defaults), ("host", a.host_defaults)):
+        if p:
+            with open(p, encoding="utf-8") as f:
+                flatten("", json.load(f), defaults[which])
 
     docs = documented_keys(a.config_md)
     names = {"fw": "grasp-fw (firmware.json)", "host": "grasp-host (host.json)"}
@@ -107,17 +142,23 @@ def main():
         if "\0bad" in documented:
             problems += 1
             del documented["\0bad"]
-        for k in sorted(printed[which] - set(documented)):
+        for k in sorted(set(printed[which]) - set(documented)):
             print(f"{a.config_md}: {names[which]} key `{k}` is not documented (add a row to its section's table)")
             problems += 1
-        for k in sorted(set(documented) - printed[which] - set(NEVER_PRINTED.get(which, {}))):
-            print(f"{a.config_md}:{documented[k]}: {names[which]} key `{k}` is documented but "
+        for k in sorted(set(documented) - set(printed[which]) - set(NEVER_PRINTED.get(which, {}))):
+            print(f"{a.config_md}:{documented[k][0]}: {names[which]} key `{k}` is documented but "
                   f"check-config does not print it (a stale row, or a misspelt key)")
             problems += 1
+        for k in sorted(documented):
+            line, cell = documented[k]
+            if (msg := check_default(k, cell, defaults[which])) is not None:
+                print(f"{a.config_md}:{line}: {names[which]} {msg}")
+                problems += 1
     if problems:
         print(f"{problems} problem(s)")
         return 1
-    print(f"ok: {len(printed['fw'])} grasp-fw keys and {len(printed['host'])} grasp-host keys documented")
+    print(f"ok: {len(printed['fw'])} grasp-fw keys and {len(printed['host'])} grasp-host keys documented, "
+          f"{len(CHECKED_DEFAULTS)} documented defaults match")
     return 0
 
 
