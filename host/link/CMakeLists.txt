@@ -6,7 +6,7 @@ add_library(grasp_host_link
   src/server.cpp
   src/session.cpp
   src/session_tx.cpp
-  src/worker.cpp
+  src/detector_service.cpp
 )
 add_library(grasp::host_link ALIAS grasp_host_link)
 target_include_directories(grasp_host_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -12,8 +12,8 @@
 //     firmware's RT loop POLLS the mailbox at its tick (ControlTick::read -> refresh()), nobody is
 //     woken. The bench thread is still woken to send the next frame, but that wake-up is not in
 //     the figure; woken_p50_us reports the trip up to it (the figure before 2026-12-13 21:00).
-//     GRASP_BENCH_IO_THREADS=N sets ServerConfig::io_threads (N > 1: inline inference) and
-//     inline_frac shows the share of frames that ran inline. The session negotiates
+//     Inference runs on the server's detector service (one worker, as the default config);
+//     mean_batch is the service's frames per detect_batch() call. The session negotiates
 //     ChaCha20-Poly1305 tags (PROTOCOL.md F16) as the daemons do; GRASP_BENCH_TAG=hmac makes
 //     the client not offer them, for the HMAC-SHA256 figure (counter poly1305 = 1 or 0).
 //   BM_RawTcpSameWork/W/H: the same trip without the link: blocking sockets, one thread each
@@ -132,7 +132,6 @@ std::unique_ptr<grasp::host_link::Server> start_bench_server(benchmark::State& s
   sc.bind_address = "127.0.0.1";
   sc.port = 0;
   sc.psk = kPsk;
-  if (const char* e = std::getenv("GRASP_BENCH_IO_THREADS")) sc.io_threads = std::strtoul(e, nullptr, 10);
   sc.jpeg_limits = bench_jpeg_limits();
   auto server =
       grasp::host_link::Server::create(sc, []() -> grasp::Result<std::unique_ptr<grasp::perception::Detector>> {
@@ -191,9 +190,8 @@ void report_round_trip(benchmark::State& state, const TripSamples& s, const gras
   state.counters["host_decode_p50_us"] = percentile(s.dec, 0.5);
   state.counters["host_inference_p50_us"] = percentile(s.inf, 0.5);
   state.counters["detections"] = static_cast<double>(s.detections);
-  // Share of frames whose inference ran on the I/O thread that read them (no worker hand-off).
-  state.counters["inline_frac"] =
-      ss.frames_processed ? static_cast<double>(ss.frames_inline) / ss.frames_processed : 0.0;
+  state.counters["mean_batch"] =
+      ss.detector_batches ? static_cast<double>(ss.detector_batch_frames) / ss.detector_batches : 0.0;
   state.counters["poly1305"] = poly1305 ? 1 : 0;
   const std::string key = std::to_string(w) + "x" + std::to_string(h);
   results()["trip_p50_" + key] = p50;

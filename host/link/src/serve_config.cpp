@@ -17,7 +17,7 @@ Status parse_link(const session::JsonSection& root, ServerConfig& c, PskSource& 
   session::JsonSection s = root.section(
       "link", {"bind", "port", "name", "psk_hex", "psk_file", "allow_unsigned", "max_sessions", "heartbeat_period_ms",
                "heartbeat_miss_limit", "handshake_timeout_ms", "frame_timeout_ms", "max_payload",
-               "max_errors_per_session", "max_image_width", "max_image_height", "io_threads"});
+               "max_errors_per_session", "max_image_width", "max_image_height", "io_threads", "detector_workers"});
   s.string("bind", 64, c.bind_address)
       .integer("port", 0, 65535, c.port)
       .string("name", 64, c.name)
@@ -33,7 +33,8 @@ Status parse_link(const session::JsonSection& root, ServerConfig& c, PskSource& 
       .integer("max_errors_per_session", 1, 1'000'000, c.max_errors_per_session)
       .integer("max_image_width", 16, 8192, c.jpeg_limits.max_width)
       .integer("max_image_height", 16, 8192, c.jpeg_limits.max_height)
-      .integer("io_threads", 1, 64, c.io_threads);
+      .integer("io_threads", 1, 64, c.io_threads)
+      .integer("detector_workers", 1, 64, c.detector_workers);
   if (!s.ok() || !root.has("link")) return s.status();
   c.jpeg_limits.max_pixels = static_cast<std::int64_t>(c.jpeg_limits.max_width) * c.jpeg_limits.max_height;
   c.jpeg_limits.max_bytes = c.max_payload;
@@ -98,7 +99,8 @@ nlohmann::json to_json(const ServeConfig& c) {
                          {"max_errors_per_session", s.max_errors_per_session},
                          {"max_image_width", s.jpeg_limits.max_width},
                          {"max_image_height", s.jpeg_limits.max_height},
-                         {"io_threads", s.io_threads}};
+                         {"io_threads", s.io_threads},
+                         {"detector_workers", s.detector_workers}};
   nlohmann::json j = {
       {"log_level", c.log_level},
       {"stats_interval_s", c.stats_interval_s},

@@ -1,5 +1,6 @@
 // grasp-host's link server: its lifetime (start/stop), the accept loop and the public API. One
-// connection is a Session (session.hpp), one robot's inference a Worker (worker.hpp).
+// connection is a Session (session.hpp); inference runs on the DetectorService
+// (detector_service.hpp) that all sessions share.
 #include "grasp/host_link/server.hpp"
 
 #include <spdlog/spdlog.h>
@@ -37,6 +38,9 @@ Status validate(const ServerConfig& cfg) {
   if (cfg.max_errors_per_session < 1) return bad("link.max_errors_per_session: must be >= 1");
   if (cfg.io_threads < 1 || cfg.io_threads > 64) {
     return bad("link.io_threads: must be in [1, 64], got " + std::to_string(cfg.io_threads));
+  }
+  if (cfg.detector_workers < 1 || cfg.detector_workers > 64) {
+    return bad("link.detector_workers: must be in [1, 64], got " + std::to_string(cfg.detector_workers));
   }
   return {};
 }
@@ -105,7 +109,14 @@ Result<std::unique_ptr<Server>> Server::create(ServerConfig config, DetectorFact
   if (auto s = validate(config); !s) return s.error();
   if (!detectors) return make_error(ErrorCode::kInvalidArgument, "server: a detector factory is required");
   auto impl = std::make_unique<Impl>(std::move(config));
-  impl->factory = std::move(detectors);
+  // The models load here, once, before anything is accepted (never on the network thread).
+  detail::DetectorService::Options opt;
+  opt.workers = impl->cfg.detector_workers;
+  opt.jpeg_limits = impl->cfg.jpeg_limits;
+  opt.similarity = impl->cfg.similarity;
+  auto service = detail::DetectorService::create(opt, detectors, impl->counters);
+  if (!service) return service.error();
+  impl->service = std::move(*service);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
 
@@ -134,6 +145,7 @@ Status Server::start() {
   d.bound_port.store(d.acceptor.local_endpoint().port());
   d.guard.emplace(d.io.get_executor());
   d.running.store(true);
+  d.service->start(d.observer);
   d.accept();
   for (std::size_t i = 0; i < d.cfg.io_threads; ++i) {
     d.threads.emplace_back([&d] {
@@ -148,8 +160,9 @@ Status Server::start() {
       }
     });
   }
-  spdlog::info("link: listening on {}:{} ({})", d.cfg.bind_address, d.bound_port.load(),
-               d.cfg.psk.empty() ? "UNSIGNED: development only" : "authenticated with the pre-shared key");
+  spdlog::info("link: listening on {}:{} ({}; detector {} x{}, batch <= {})", d.cfg.bind_address, d.bound_port.load(),
+               d.cfg.psk.empty() ? "UNSIGNED: development only" : "authenticated with the pre-shared key",
+               d.service->detector_name(), d.cfg.detector_workers, d.service->max_batch());
   return {};
 }
 
@@ -159,9 +172,9 @@ void Server::stop() noexcept {
   asio::post(d.net, [&d] { d.close_all(); });
   for (auto& t : d.threads) t.join();
   d.threads.clear();
-  // Workers finish their current frame and exit (their replies are dropped: the io is done).
-  std::unique_lock<std::mutex> lock(d.workers->mu);
-  d.workers->cv.wait_for(lock, std::chrono::seconds(30), [&] { return d.workers->live == 0; });
+  // Every session is closed: the workers finish the frames they hold (their replies go nowhere)
+  // and are joined, however long that takes, so no inference outlives the server's state.
+  d.service->stop();
 }
 
 std::uint16_t Server::port() const noexcept { return impl_->bound_port.load(); }

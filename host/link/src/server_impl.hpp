@@ -1,11 +1,11 @@
 #pragma once
-// Server::Impl (private to grasp_host_link): the server's lifetime, its accept loop and the
-// registry of sessions.
+// Server::Impl (private to grasp_host_link): the server's lifetime, its accept loop, the
+// registry of sessions and the detector service.
 //
-//   server.cpp      the public API, the accept loop, start/stop
-//   session.cpp     one connection: reading, the responder handshake, heartbeats, messages
-//   session_tx.cpp  one connection's writes (the network strand's queue, the worker's direct send)
-//   worker.cpp      one robot's inference runner
+//   server.cpp            the public API, the accept loop, start/stop
+//   session.cpp           one connection: reading, the responder handshake, heartbeats, messages
+//   session_tx.cpp        one connection's writes (the network strand's queue, a worker's direct send)
+//   detector_service.cpp  the inference pool every robot session shares
 
 #include <atomic>
 #include <cstdint>
@@ -19,30 +19,30 @@
 
 #include <boost/asio.hpp>
 
+#include "detector_service.hpp"
 #include "grasp/host_link/server.hpp"
 #include "server_counters.hpp"
-#include "worker.hpp"
 
 namespace grasp::host_link {
 
 struct Server::Impl {
-  explicit Impl(ServerConfig c) : cfg(std::move(c)), io(static_cast<int>(cfg.io_threads)) {
-    budget->limit = static_cast<int>(cfg.io_threads) - 1;
+  explicit Impl(ServerConfig c) : cfg(std::move(c)), io(static_cast<int>(cfg.io_threads)) {}
+  ~Impl() {
+    // Before any session state goes: no inference may still run when it does.
+    if (service) service->stop();
   }
   ServerConfig cfg;
-  DetectorFactory factory;
   // io_threads threads run `io`. All network state (sessions, sockets, timers, the maps below)
   // lives on one strand, `net`, so it is touched by one thread at a time exactly as with a single
-  // network thread; only inference (run_inline) runs off the strand.
+  // network thread; inference runs on the service's own threads.
   boost::asio::io_context io;
   boost::asio::strand<boost::asio::io_context::executor_type> net{boost::asio::make_strand(io)};
   std::optional<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> guard;
   boost::asio::ip::tcp::acceptor acceptor{net};  // accepted sockets (and so all their handlers) use the strand
   std::vector<std::thread> threads;
-  std::shared_ptr<detail::InlineBudget> budget = std::make_shared<detail::InlineBudget>();
   std::shared_ptr<detail::Counters> counters = std::make_shared<detail::Counters>();
-  std::shared_ptr<detail::WorkerRegistry> workers = std::make_shared<detail::WorkerRegistry>();
-  std::shared_ptr<ServerObserver> observer;  // set before start(), read-only afterwards
+  std::unique_ptr<detail::DetectorService> service;  // made in Server::create
+  std::shared_ptr<ServerObserver> observer;          // set before start(), read-only afterwards
   std::atomic<std::uint16_t> bound_port{0};
   std::atomic<bool> running{false};
 

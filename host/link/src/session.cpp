@@ -85,8 +85,8 @@ void Session::close(const std::string& why) {
     tx_.clear();
   }
   timer_.cancel();
-  if (worker_) worker_->shutdown();
-  worker_.reset();
+  if (slots_) srv_.service->close(*slots_);
+  slots_.reset();
   auto it = srv_.robots.find(robot_);
   if (it != srv_.robots.end() && it->second.lock().get() == this) srv_.robots.erase(it);
   srv_.connections.erase(id_);
@@ -102,7 +102,7 @@ void Session::close(const std::string& why) {
 void Session::send_task(const proto::TaskMsg& task) {
   if (!responder_.up() || closed_state_ || operator_) return;
   task_id_ = task.task_id;
-  if (worker_) worker_->set_goal(task.goal, task.task_id);
+  if (slots_) srv_.service->set_goal(*slots_, task.goal, task.task_id);
   c_->add(&ServerStats::tasks_sent);
   send_msg(task);
   spdlog::info("robot '{}': task {} sent: \"{}\" ({} groups)", robot_, task.task_id, task.goal.instruction,
@@ -115,10 +115,9 @@ SessionInfo Session::info() const {
   i.operator_connection = operator_;
   i.up = state() == State::kUp;
   i.frames_received = frames_received_;
-  if (worker_) {
-    i.frames_processed = worker_->processed.load();
-    i.frames_dropped = worker_->dropped.load();
-    i.frames_inline = worker_->inlined.load();
+  if (slots_) {
+    i.frames_processed = slots_->processed.load();
+    i.frames_dropped = slots_->dropped.load();
   }
   i.detections_sent = detections_sent_.load(std::memory_order_relaxed);
   i.errors = errors_.load(std::memory_order_relaxed);
@@ -264,29 +263,22 @@ void Session::on_confirmed(proto::RawMessage raw, std::uint64_t receive_us) {
   on_message(std::move(raw), receive_us);
 }
 
-// A robot's session came up: its worker, its registration under its name, its task.
+// A robot's session came up: its slots in the detector service, its registration under its
+// name, its task. The reply path holds the session weakly: a closed session's late reply is
+// dropped, and the last reference, if a worker holds it, is released on the network strand.
 bool Session::start_robot() {
-  auto det = srv_.factory();
-  auto jpeg = image::JpegDecoder::create(srv_.cfg.jpeg_limits);
-  if (!det || !jpeg) {
-    const Error e = !det ? det.error() : jpeg.error();
-    spdlog::error("robot '{}': cannot create its detector: {}", robot_, e.describe());
-    send_error_and_close(ErrorCode::kInternal, "host cannot create a detector: " + e.message);
-    return false;
-  }
-  auto w = std::make_shared<detail::Worker>();
-  w->detector = std::move(*det);
-  w->jpeg.emplace(std::move(*jpeg));
-  w->similarity = srv_.cfg.similarity;
-  w->counters = c_;
-  w->observer = srv_.observer;
-  w->robot = robot_;
-  worker_ = w;
-  start_worker();
+  std::weak_ptr<Session> weak = shared_from_this();
+  auto exec = srv_.net;
+  slots_ = srv_.service->open(robot_, [weak, exec](detail::Reply r, std::atomic<std::uint64_t>& last_send_us) {
+    auto s = weak.lock();
+    if (!s) return;
+    s->deliver_reply(std::move(r), last_send_us);
+    if (s.use_count() == 1) asio::post(exec, [s = std::move(s)] {});
+  });
   // One session per robot name: a reconnecting robot replaces its half-dead old session.
   if (auto old = srv_.robots[robot_].lock(); old && old.get() != this) old->close("replaced by a new connection");
   srv_.robots[robot_] = weak_from_this();
-  spdlog::info("robot '{}' connected from {} (detector: {}, {} tags)", robot_, peer_, w->detector->name(),
+  spdlog::info("robot '{}' connected from {} (detector: {}, {} tags)", robot_, peer_, srv_.service->detector_name(),
                srv_.cfg.psk.empty() ? std::string_view("no") : proto::to_string(tag_));
   if (auto it = srv_.robot_tasks.find(robot_); it != srv_.robot_tasks.end()) {
     send_task(it->second);
@@ -294,29 +286,6 @@ bool Session::start_robot() {
     send_task(*srv_.default_task);
   }
   return true;
-}
-
-// worker_'s reply path and its detached thread (counted in the server's WorkerRegistry).
-void Session::start_worker() {
-  std::weak_ptr<Session> weak = shared_from_this();
-  auto exec = srv_.net;
-  worker_->deliver = [weak, exec, wp = worker_.get()](detail::Reply r) {
-    auto s = weak.lock();
-    if (!s) return;
-    s->deliver_reply(std::move(r), wp->last_send_us);
-    // The network strand owns sessions: if this was the last reference, release it there.
-    if (s.use_count() == 1) asio::post(exec, [s = std::move(s)] {});
-  };
-  {
-    std::lock_guard<std::mutex> lock(srv_.workers->mu);
-    ++srv_.workers->live;
-  }
-  std::thread([w = worker_, reg = srv_.workers] {
-    w->run();
-    std::lock_guard<std::mutex> lock(reg->mu);
-    --reg->live;
-    reg->cv.notify_all();
-  }).detach();
 }
 
 void Session::on_message(proto::RawMessage raw, std::uint64_t receive_us) {
@@ -340,21 +309,8 @@ void Session::on_message(proto::RawMessage raw, std::uint64_t receive_us) {
 void Session::on_frame(proto::RawMessage raw, std::uint64_t receive_us) {
   ++frames_received_;
   c_->add(&ServerStats::frames_received);
-  detail::FrameJob job{raw.header.sequence, std::move(raw.payload), receive_us};
-  if (!worker_) return;
-  bool dropped = false;
-  const auto route = worker_->push(std::move(job), srv_.budget.get(), dropped);
-  if (dropped) {
-    worker_->dropped.fetch_add(1, std::memory_order_relaxed);
-    c_->add(&ServerStats::frames_dropped);
-  }
-  if (route == detail::Worker::Route::kHandOff) c_->add(&ServerStats::frames_handed_off);
-  if (route == detail::Worker::Route::kInline) {
-    // Leader/follower: this pool thread runs the inference itself, right after this handler
-    // returns and leaves the strand (defer = this thread's own queue, no wake-up); another pool
-    // thread carries on with the I/O meanwhile. Saves the wake-up of the worker thread.
-    asio::defer(srv_.io.get_executor(), [w = worker_, budget = srv_.budget] { w->run_inline(*budget); });
-  }
+  if (!slots_) return;
+  srv_.service->push(slots_, detail::FrameJob{raw.header.sequence, std::move(raw.payload), receive_us});
 }
 
 void Session::on_telemetry(const proto::TelemetryMsg& tm) {

@@ -1,12 +1,12 @@
 #pragma once
 // One connection of the server (private to grasp_host_link): a robot's or an operator's session.
 //
-// Network strand: everything but deliver_reply(), which the session's inference runner calls
-// (its worker thread or an inline pool thread). tx_mu_ keeps the runner's direct send and the
-// strand's writes from interleaving, and guards the encoder (its sequence numbers).
+// Network strand: everything but deliver_reply(), which the detector service's worker that
+// answered a frame calls. tx_mu_ keeps that direct send and the strand's writes from
+// interleaving, and guards the encoder (its sequence numbers).
 //
 // Lifecycle: start() -> the responder handshake (session::Responder: Hello -> HelloAck, then the
-// peer's key confirmation) -> up: frames to the worker, Telemetry to the observer, Tasks from an
+// peer's key confirmation) -> up: frames to the detector service, Telemetry to the observer, Tasks from an
 // operator to its robot -> close() (any error, timeout, peer close or server stop).
 
 #include <atomic>
@@ -37,7 +37,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void start();
   void close(const std::string& why);
   void send_task(const proto::TaskMsg& task);
-  // Runner thread: sends one reply (session_tx.cpp).
+  // A detector service worker: sends one reply (session_tx.cpp).
   void deliver_reply(detail::Reply reply, std::atomic<std::uint64_t>& last_send_us);
 
   [[nodiscard]] SessionInfo info() const;
@@ -56,7 +56,6 @@ class Session : public std::enable_shared_from_this<Session> {
   void refuse_handshake(ErrorCode code, const std::string& why);
   void on_confirmed(proto::RawMessage raw, std::uint64_t receive_us);
   bool start_robot();
-  void start_worker();
   void on_message(proto::RawMessage raw, std::uint64_t receive_us);
   void on_frame(proto::RawMessage raw, std::uint64_t receive_us);
   void on_telemetry(const proto::TelemetryMsg& tm);
@@ -92,12 +91,12 @@ class Session : public std::enable_shared_from_this<Session> {
   std::vector<std::uint8_t> rx_;
   std::mutex tx_mu_;  // guards encoder_, tx_, writing_, closed_ and writes to socket_
   std::deque<Out> tx_;
-  bool writing_ = false;  // an async_write (or a reserved rest of a worker's write) is in flight
-  bool closed_ = false;   // closed_state_, readable by the worker under tx_mu_
-  std::shared_ptr<detail::Worker> worker_;
+  bool writing_ = false;                       // an async_write (or a reserved rest of a worker's write) is in flight
+  bool closed_ = false;                        // closed_state_, readable by the worker under tx_mu_
+  std::shared_ptr<detail::RobotSlots> slots_;  // this robot's place in the detector service
   proto::TagAlgorithm tag_ = proto::TagAlgorithm::kHmacSha256;
   std::uint64_t frames_received_ = 0;
-  std::atomic<std::uint64_t> detections_sent_{0};  // the worker counts too
+  std::atomic<std::uint64_t> detections_sent_{0};  // counted by the service's workers
   std::atomic<std::uint64_t> errors_{0};
   std::uint32_t task_id_ = 0;
   std::string fsm_state_;

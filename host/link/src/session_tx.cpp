@@ -1,5 +1,5 @@
 // Session: one connection's writes. The network strand queues and writes everything but the
-// replies, which the session's inference runner sends itself when nothing else is in flight.
+// replies, which the detector service's worker sends itself when nothing else is in flight.
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -44,8 +44,8 @@ void Session::write_next_locked() {
       lock.unlock();
       return self->close("write: " + ec.message());
     }
-    if (self->tx_.front().measure_from_us >= 0 && self->worker_) {
-      self->worker_->last_send_us.store(
+    if (self->tx_.front().measure_from_us >= 0 && self->slots_) {
+      self->slots_->last_send_us.store(
           static_cast<std::uint64_t>(detail::now_us() - self->tx_.front().measure_from_us));
     }
     self->tx_.pop_front();
@@ -53,7 +53,7 @@ void Session::write_next_locked() {
   });
 }
 
-// Runner thread: the reply goes straight to the socket (non-blocking) when nothing else is being
+// A detector service worker: the reply goes straight to the socket (non-blocking) when nothing else is being
 // written, instead of through the network strand: one thread wake-up less per frame
 // (docs/PERFORMANCE.md). Anything the kernel does not take at once is queued for the strand,
 // which also writes everything else; tx_mu_ keeps the two from interleaving. The runner holds

@@ -28,6 +28,20 @@ std::vector<Detection> kept_in_order(std::vector<Detection>& detections, const s
 
 }  // namespace
 
+std::vector<Result<std::vector<Detection>>> Detector::detect_batch(
+    std::span<const image::RgbImage* const> images, std::span<const std::span<const std::string>> queries) {
+  std::vector<Result<std::vector<Detection>>> out;
+  out.reserve(images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    if (images.size() != queries.size() || images[i] == nullptr) {
+      out.emplace_back(make_error(ErrorCode::kInvalidArgument, "detect_batch: one image and one query list per frame"));
+    } else {
+      out.push_back(detect(*images[i], queries[i]));
+    }
+  }
+  return out;
+}
+
 void sort_by_logit(std::vector<Detection>& detections) {
   std::stable_sort(detections.begin(), detections.end(),
                    [](const Detection& a, const Detection& b) { return a.logit > b.logit; });

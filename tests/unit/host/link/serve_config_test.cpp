@@ -20,18 +20,24 @@ std::string error_of(const nlohmann::json& j) {
 }
 
 TEST(ServeConfig, EveryKeyReadAndDefaultsKept) {
-  auto r = parse_serve_config(
-      {{"log_level", "debug"},
-       {"link", {{"psk_hex", kHex}, {"port", 7800}, {"max_sessions", 4}, {"frame_timeout_ms", 500}, {"io_threads", 3}}},
-       {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
-       {"task", {{"instruction", "put the red cups on the top shelf"}}},
-       {"planner", nlohmann::json::object()}});
+  auto r = parse_serve_config({{"log_level", "debug"},
+                               {"link",
+                                {{"psk_hex", kHex},
+                                 {"port", 7800},
+                                 {"max_sessions", 4},
+                                 {"frame_timeout_ms", 500},
+                                 {"io_threads", 3},
+                                 {"detector_workers", 2}}},
+                               {"similarity", {{"tau", 0.3}, {"normalization", "max_over_matched_pairs"}}},
+                               {"task", {{"instruction", "put the red cups on the top shelf"}}},
+                               {"planner", nlohmann::json::object()}});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->log_level, "debug");
   EXPECT_EQ(r->server.port, 7800);
   EXPECT_EQ(r->server.max_sessions, 4u);
   EXPECT_EQ(r->server.frame_timeout_ms, 500);
   EXPECT_EQ(r->server.io_threads, 3u);
+  EXPECT_EQ(r->server.detector_workers, 2u);
   EXPECT_EQ(r->server.heartbeat.period_ms, 200);
   EXPECT_TRUE(r->server.psk.empty()) << "parsing reads no key; resolve_link_psk does";
   EXPECT_EQ(r->psk_source.hex, kHex);
@@ -81,6 +87,8 @@ TEST(ServeConfig, ErrorsNameTheKey) {
             "planner)");
   EXPECT_EQ(error_of({{"link", {{"max_sessions", 0}}}}), "link.max_sessions: must be in [1, 1024], got 0");
   EXPECT_EQ(error_of({{"link", {{"psk_hex", kHex}, {"io_threads", 0}}}}), "link.io_threads: must be in [1, 64], got 0");
+  EXPECT_EQ(error_of({{"link", {{"psk_hex", kHex}, {"detector_workers", 65}}}}),
+            "link.detector_workers: must be in [1, 64], got 65");
   EXPECT_EQ(error_of({{"log_level", "loud"}}),
             "log_level: must be one of trace, debug, info, warn, error, critical, off, got \"loud\"");
   EXPECT_EQ(error_of({{"detector", "yolo"}}), "detector: must be one of embedded, gdino, got \"yolo\"");

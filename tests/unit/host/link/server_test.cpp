@@ -221,29 +221,6 @@ TEST(LinkServer, AShelfFrameNeverDropsTheEffectorFrameWaitingForInference) {
   EXPECT_EQ(f.server->stats().frames_dropped, 0u);
 }
 
-// A server whose first `gated` sessions get a detector held by their own gate (in connection
-// order) and the rest an ungated one, so one robot can be "in slow inference" while others run.
-struct GatedFixture {
-  GatedFixture(const std::vector<std::shared_ptr<Gate>>& gates, std::size_t io_threads) {
-    ServerConfig cfg;
-    cfg.bind_address = "127.0.0.1";
-    cfg.port = 0;
-    cfg.psk = kPsk;
-    cfg.heartbeat = {100, 5};
-    cfg.handshake_timeout_ms = 1000;
-    cfg.io_threads = io_threads;
-    auto next = std::make_shared<std::atomic<std::size_t>>(0);
-    server = Server::create(cfg, [gates, next]() -> Result<std::unique_ptr<perception::Detector>> {
-               const std::size_t i = next->fetch_add(1);
-               auto gate = i < gates.size() ? gates[i] : nullptr;
-               return std::unique_ptr<perception::Detector>(std::make_unique<FakeDetector>(kTopShelf, gate));
-             }).value();
-    server->set_default_task(task_for("red objects"));
-    EXPECT_TRUE(server->start().ok());
-  }
-  std::unique_ptr<Server> server;
-};
-
 // Robot `r` sees `n` server heartbeats (answering each), i.e. the server's I/O for it is alive.
 bool heartbeats_flow(BlockingPeer& r, int n) {
   for (int i = 0; i < n; ++i) {
@@ -253,20 +230,23 @@ bool heartbeats_flow(BlockingPeer& r, int n) {
   return true;
 }
 
-TEST(LinkServer, InlineInferenceCountsDropsAndKeepsHeartbeatsFlowingWhileTheDetectorIsBlocked) {
+TEST(LinkServer, WithTwoIoThreadsDropsAreCountedAndHeartbeatsFlowWhileTheDetectorIsBlocked) {
   auto gate = std::make_shared<Gate>();
   gate->close();
-  GatedFixture f({gate}, /*io_threads=*/2);
+  ServerConfig cfg;
+  cfg.io_threads = 2;
+  Fixture f(gate, cfg);
+  f.server->set_default_task(task_for("red objects"));
   BlockingPeer robot;
   ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
   ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
   const auto jpeg = test_jpeg();
   const auto first = robot.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
-  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 1; }));  // frame 1 is in inference, inline
+  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 1; }));  // frame 1 is in inference
   std::uint32_t last = 0;
   for (int i = 0; i < 4; ++i) last = robot.send_frame(CameraId::kEffector, 2 + i, 64, 48, jpeg);
   ASSERT_TRUE(wait_until([&] { return f.server->stats().frames_received == 5; }));
-  // The pool thread running the blocked detector is not the one doing this session's I/O.
+  // Inference runs on the detector service, never on a network thread.
   EXPECT_TRUE(heartbeats_flow(robot, 3));
   EXPECT_EQ(f.server->stats().heartbeat_timeouts, 0u);
   gate->open();
@@ -278,62 +258,7 @@ TEST(LinkServer, InlineInferenceCountsDropsAndKeepsHeartbeatsFlowingWhileTheDete
   const auto s = f.server->stats();
   EXPECT_EQ(s.frames_dropped, 3u);
   EXPECT_EQ(s.frames_processed, 2u);
-  EXPECT_EQ(s.frames_inline, 2u);  // the inline runner also served the frame that came meanwhile
   EXPECT_FALSE(robot.recv_type(proto::MessageType::kDetections, 200));
-}
-
-TEST(LinkServer, WithTheInlineSlotTakenAnotherRobotIsServedByItsWorkerAndHeartbeatsFlow) {
-  auto gate_a = std::make_shared<Gate>();
-  auto gate_b = std::make_shared<Gate>();
-  gate_a->close();
-  gate_b->close();
-  GatedFixture f({gate_a, gate_b}, /*io_threads=*/2);
-  BlockingPeer a, b, c;
-  ASSERT_TRUE(a.connect(f.server->port(), kPsk) && a.handshake("pi-a"));
-  ASSERT_TRUE(a.recv_type(proto::MessageType::kTask));
-  ASSERT_TRUE(b.connect(f.server->port(), kPsk) && b.handshake("pi-b"));
-  ASSERT_TRUE(b.recv_type(proto::MessageType::kTask));
-  ASSERT_TRUE(c.connect(f.server->port(), kPsk) && c.handshake("pi-c"));
-  ASSERT_TRUE(c.recv_type(proto::MessageType::kTask));
-  const auto jpeg = test_jpeg();
-  a.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
-  ASSERT_TRUE(wait_until([&] { return gate_a->entered_count() == 1; }));  // a holds the one inline slot
-  b.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
-  ASSERT_TRUE(wait_until([&] { return gate_b->entered_count() == 1; }));  // b is in its worker thread
-  // Both of the pool's threads could be stuck in inference only if b had run inline too: the
-  // third robot is still answered and everyone's heartbeats still flow.
-  c.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
-  EXPECT_TRUE(c.recv_type(proto::MessageType::kDetections));
-  EXPECT_TRUE(heartbeats_flow(a, 2));
-  EXPECT_TRUE(heartbeats_flow(b, 2));
-  EXPECT_EQ(f.server->stats().frames_inline, 0u);  // a is still in inference; c went to its worker
-  gate_b->open();
-  EXPECT_TRUE(b.recv_type(proto::MessageType::kDetections));
-  gate_a->open();
-  EXPECT_TRUE(a.recv_type(proto::MessageType::kDetections));
-  const auto s = f.server->stats();
-  EXPECT_EQ(s.frames_processed, 3u);
-  EXPECT_EQ(s.frames_inline, 1u);  // a only: b and c were handed to their workers
-  EXPECT_EQ(s.frames_handed_off, 2u);
-  EXPECT_EQ(s.heartbeat_timeouts, 0u);
-}
-
-TEST(LinkServer, WithOneIoThreadEveryFrameIsHandedToTheSessionWorker) {
-  auto gate = std::make_shared<Gate>();
-  gate->close();
-  GatedFixture f({gate}, /*io_threads=*/1);
-  BlockingPeer robot;
-  ASSERT_TRUE(robot.connect(f.server->port(), kPsk) && robot.handshake("pi-1"));
-  ASSERT_TRUE(robot.recv_type(proto::MessageType::kTask));
-  const auto jpeg = test_jpeg();
-  robot.send_frame(CameraId::kEffector, 1, 64, 48, jpeg);
-  ASSERT_TRUE(wait_until([&] { return gate->entered_count() == 1; }));
-  EXPECT_TRUE(heartbeats_flow(robot, 2));  // the only I/O thread is not the one in inference
-  gate->open();
-  EXPECT_TRUE(robot.recv_type(proto::MessageType::kDetections));
-  EXPECT_EQ(f.server->stats().frames_processed, 1u);
-  EXPECT_EQ(f.server->stats().frames_inline, 0u);
-  EXPECT_EQ(f.server->stats().frames_handed_off, 1u);
 }
 
 TEST(LinkServer, CorruptJpegGetsAnErrorReplyAndTheSessionGoesOn) {

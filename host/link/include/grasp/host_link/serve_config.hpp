@@ -7,7 +7,8 @@
 //              "allow_unsigned": false, "max_sessions": 16, "heartbeat_period_ms": 200,
 //              "heartbeat_miss_limit": 3, "handshake_timeout_ms": 2000, "frame_timeout_ms": 2000,
 //              "max_payload": 4194304, "max_errors_per_session": 8,
-//              "max_image_width": 1920, "max_image_height": 1080},
+//              "max_image_width": 1920, "max_image_height": 1080, "io_threads": 1,
+//              "detector_workers": 1},
 //     "detector": "embedded" | "gdino",
 //     "gdino": {...},                           perception::gdino_config_from_json (when detector is gdino)
 //     "similarity": {"tau": 0.5, "normalization": "divide_by_two" | "max_over_matched_pairs"},

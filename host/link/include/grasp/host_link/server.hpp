@@ -1,31 +1,32 @@
 #pragma once
 // grasp-host's link server: many robots at once, one isolated session per connection.
 //
-// Lifecycle: create(config, detector_factory) -> start() (binds, listens, spawns the network
-// thread(s)) -> ... -> stop() (closes every session, joins every thread; also the destructor).
+// Lifecycle: create(config, detector_factory) (validates, and makes the detectors: models load
+// here, once) -> start() (binds, listens, spawns the network and inference threads) -> ... ->
+// stop() (closes every session, joins every thread; also the destructor).
 //
 // Threads: io_threads network threads (default 1) run one io_context. All socket I/O, framing,
 // authentication, heartbeats and timeouts of every session run serialized on one strand (as on a
-// single network thread). Each robot session has its own Detector (made by the factory), JPEG
-// decoder, latest-frame slots and worker thread, and one inference runner at a time. By default
-// the worker runs every frame. With io_threads > 1, when a pool thread completes a frame and the
-// session is idle, that thread runs decode + inference itself (leader/follower: no hand-off),
-// provided at most io_threads - 1 pool threads run inference, so one is always free for I/O;
-// otherwise the worker is woken. When inference is slower than the frame rate the newest frame wins
-// and the overwritten ones are counted as dropped, and a slow robot never delays another or any
-// heartbeat. Operator connections (Hello with role "host" and capability "operator") only carry
-// Tasks to a named robot.
+// single network thread). Inference runs on the detector service, detector_workers threads
+// shared by every robot, each with its own Detector (made by the factory in create()) and JPEG
+// decoder. Each robot session has one latest-wins slot per camera there; sessions with a waiting
+// frame are served round robin, and a backend whose max_batch() > 1 gets frames of several robots
+// of one size in one detect_batch(). When inference is slower than the frame rate the newest frame
+// wins and the overwritten ones are counted as dropped. The network strand never waits for
+// inference, so a slow or stalled detector never delays a heartbeat; with detector_workers > 1 it
+// delays only the frames it holds. Operator connections (Hello with role "host" and capability
+// "operator") only carry Tasks to a named robot.
 //
-// Per frame (the runner): decode the JPEG (bounded dimensions) -> detect with the session's current
-// queries (its task's group queries) -> for shelf frames, the goal similarity S against the
+// Per frame (a service worker): decode the JPEG (bounded dimensions) -> detect with the session's
+// current queries (its task's group queries) -> for shelf frames, the goal similarity S against the
 // session's goal -> Detections{frame_sequence, detections, S, timings}. A corrupt JPEG gets an
 // Error reply and the session goes on.
 //
 // Observer (optional, set before start()): sees every frame the server answered and every robot
-// Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on that
-// robot's inference runner (its worker thread or a pool thread) right after its reply was made
-// (before it is sent), on_telemetry on the network strand: an observer must be thread-safe and
-// quick, because it delays that robot's next frame. The JPEG bytes are only valid during the call.
+// Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on the
+// detector service's worker that answered the frame, right after its reply was made (before it is
+// sent), on_telemetry on the network strand: an observer must be thread-safe and quick, because it
+// delays that worker's next frames. The JPEG bytes are only valid during the call.
 //
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
@@ -64,12 +65,11 @@ struct ServerConfig {
   std::int64_t frame_timeout_ms = 2'000;  // a started frame must complete within this
   std::uint32_t max_payload = proto::kDefaultMaxPayload;
   int max_errors_per_session = 8;
-  // I/O pool size, [1, 64]. 1 (default): one network thread, every frame is handed to its
-  // session's worker thread. N > 1: up to N - 1 sessions at a time run inference inline on the
-  // pool thread that read their frame (no hand-off). Measured on a 2-vCPU VM, inline was slower:
-  // inference alternates between the pool threads and loses its CPU's caches (decode +45%,
-  // inference +70%), more than the ~40 us wake-up it saves (docs/PERFORMANCE.md).
+  // Network threads running the one strand, [1, 64]. They never run inference.
   std::size_t io_threads = 1;
+  // Inference threads of the detector service, [1, 64]; one Detector (one model copy) each, made
+  // by the factory in Server::create.
+  std::size_t detector_workers = 1;
   image::DecodeLimits jpeg_limits{1920, 1080, 1920ULL * 1080ULL, 4u << 20, false};
   perception::SimilarityConfig similarity;
 };
@@ -77,7 +77,8 @@ struct ServerConfig {
 // Names the offending key: "link.max_sessions: must be in [1, 1024], got 0".
 Status validate(const ServerConfig& cfg);
 
-// One Detector per robot session (Detectors are not thread-safe).
+// One Detector per detector service worker (Detectors are not thread-safe), called
+// detector_workers times by Server::create, never on the network thread.
 using DetectorFactory = std::function<Result<std::unique_ptr<perception::Detector>>()>;
 
 // One answered frame, as the observer sees it.
@@ -110,9 +111,11 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_inline = 0;      // of those, run on an I/O pool thread (no worker hand-off)
-  std::uint64_t frames_handed_off = 0;  // of those, woke the session's worker thread to run them
-  std::uint64_t frames_dropped = 0;     // overwritten in a session's latest-frame slot
+  std::uint64_t frames_handed_off = 0;      // frames that found a detector worker idle and woke it
+  std::uint64_t frames_dropped = 0;         // overwritten in a session's latest-frame slot
+  std::uint64_t detector_workers = 0;       // detector service threads running (a gauge)
+  std::uint64_t detector_batches = 0;       // detect_batch() calls (one per batch of frames of one size)
+  std::uint64_t detector_batch_frames = 0;  // frames in those calls: / detector_batches = mean batch
   std::uint64_t jpeg_errors = 0;
   std::uint64_t detector_errors = 0;
   std::uint64_t detections_sent = 0;
@@ -132,7 +135,6 @@ struct SessionInfo {
   bool up = false;
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_inline = 0;
   std::uint64_t frames_dropped = 0;
   std::uint64_t detections_sent = 0;
   std::uint64_t errors = 0;

@@ -15,6 +15,11 @@
 // Lifecycle: create (backend-specific static create()) -> detect() per frame -> destroy.
 // detect() is not thread-safe (backends reuse buffers between frames); use one detector per
 // thread. It is not meant for the firmware's real-time thread (it allocates).
+//
+// Batching: detect_batch() answers several frames, each with its own queries, in one call; its
+// i-th result equals detect(*images[i], queries[i]). The default loops over detect(); a backend
+// that gains from batching (one forward of B frames) overrides it and reports how many frames it
+// takes at once in max_batch(). Callers batch only frames of one size (width x height).
 
 #include <cstddef>
 #include <span>
@@ -37,6 +42,12 @@ class Detector {
 
   virtual Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) = 0;
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
+
+  // One result per image; images.size() == queries.size() (else every result is an error).
+  virtual std::vector<Result<std::vector<Detection>>> detect_batch(
+      std::span<const image::RgbImage* const> images, std::span<const std::span<const std::string>> queries);
+  // Frames detect_batch() gains from taking at once (>= 1).
+  [[nodiscard]] virtual std::size_t max_batch() const noexcept { return 1; }
 };
 
 // Greedy per-label non-maximum suppression: boxes are visited highest logit first, and a box is
