@@ -12,7 +12,7 @@ Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j) {
   session::JsonSection s(
       j, "gdino",
       {"model", "vocab", "device", "input_width", "input_height", "resize_short_side", "resize_max_side", "text_length",
-       "box_threshold", "text_threshold", "nms_iou", "max_detections", "dry_run_on_load"});
+       "box_threshold", "text_threshold", "nms_iou", "max_detections", "dry_run_on_load", "max_batch"});
   s.required("model").string("model", 4096, model, session::Empty::kRejected);
   s.required("vocab").string("vocab", 4096, vocab, session::Empty::kRejected);
   s.string("device", 32, c.device);
@@ -27,7 +27,8 @@ Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j) {
       .number("box_threshold", 0.0, 1.0, c.post.box_threshold)
       .number("text_threshold", 0.0, 1.0, c.post.text_threshold)
       .number("nms_iou", 0.0, 1.0, c.post.nms_iou)
-      .boolean("dry_run_on_load", c.dry_run_on_load);
+      .boolean("dry_run_on_load", c.dry_run_on_load)
+      .integer("max_batch", 1, kGdinoMaxBatch, c.max_batch);
   if (auto st = s.status(); !st) return st.error();
   c.model = model;
   c.vocab = vocab;

@@ -15,7 +15,8 @@ if(TARGET grasp_gdino)
                   RESULT_VARIABLE _py_torch OUTPUT_QUIET ERROR_QUIET)
   if(_py_torch EQUAL 0)
     set(_tiny_dir ${CMAKE_CURRENT_BINARY_DIR}/tiny_gdino)
-    set(_tiny_outputs ${_tiny_dir}/tiny_gdino.pt ${_tiny_dir}/tiny_gdino_missing_input.pt
+    set(_tiny_outputs ${_tiny_dir}/tiny_gdino.pt ${_tiny_dir}/tiny_gdino_batch1.pt
+                      ${_tiny_dir}/tiny_gdino_missing_input.pt
                       ${_tiny_dir}/tiny_gdino_wrong_outputs.pt ${_tiny_dir}/vocab.txt ${_tiny_dir}/vocab_no_cls.txt)
     add_custom_command(OUTPUT ${_tiny_outputs}
       COMMAND ${GRASP_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_gdino.py --out-dir ${_tiny_dir}

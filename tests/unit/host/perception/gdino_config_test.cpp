@@ -16,11 +16,12 @@ std::string error_of(const char* text) {
 
 TEST(GdinoConfig, ParsesAndValidatesKeys) {
   auto c = gdino_config_from_json(nlohmann::json::parse(
-      R"({"model":"m.pt","vocab":"v.txt","device":"cuda","box_threshold":0.4,"text_length":64})"));
+      R"({"model":"m.pt","vocab":"v.txt","device":"cuda","box_threshold":0.4,"text_length":64,"max_batch":4})"));
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->device, "cuda");
   EXPECT_DOUBLE_EQ(c->post.box_threshold, 0.4);
   EXPECT_EQ(c->text_length, 64U);
+  EXPECT_EQ(c->max_batch, 4U);
   EXPECT_EQ(c->model, "m.pt");
   EXPECT_EQ(c->vocab, "v.txt");
 }
@@ -46,7 +47,7 @@ TEST(GdinoConfig, RejectionsNameTheKey) {
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","devcie":"cpu"})"),
             "gdino.devcie: unknown key (allowed: model, vocab, device, input_width, input_height, "
             "resize_short_side, resize_max_side, text_length, box_threshold, text_threshold, nms_iou, "
-            "max_detections, dry_run_on_load)");
+            "max_detections, dry_run_on_load, max_batch)");
   EXPECT_EQ(error_of(R"({"vocab":"v.txt"})"), "gdino.model: required");
   EXPECT_EQ(error_of(R"({"model":"","vocab":"v.txt"})"), "gdino.model: must not be empty");
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","device":"tpu"})"),
@@ -55,6 +56,8 @@ TEST(GdinoConfig, RejectionsNameTheKey) {
             "gdino.text_length: must be in [0, 256], got 257");
   EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","dry_run_on_load":"yes"})"),
             "gdino.dry_run_on_load: must be true or false, got \"yes\"");
+  EXPECT_EQ(error_of(R"({"model":"m.pt","vocab":"v.txt","max_batch":0})"),
+            "gdino.max_batch: must be in [1, 64], got 0");
   EXPECT_EQ(error_of("[]"), "gdino: must be an object, got []");
 }
 

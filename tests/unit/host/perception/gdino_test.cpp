@@ -249,3 +249,81 @@ TEST_F(Gdino, TooManyQueriesForTheTextLengthIsAnError) {
 
 }  // namespace
 }  // namespace grasp::perception
+
+namespace grasp::perception {
+namespace {
+
+GdinoConfig batch_config(std::size_t max_batch) {
+  auto c = tiny_config();
+  c.text_length = 32;
+  c.max_batch = max_batch;
+  return c;
+}
+
+TEST(GdinoBatch, ABatchAnswersEachFrameAsDetectDoesAlone) {
+  auto batched = GdinoDetector::create(batch_config(3)).value();
+  auto single = GdinoDetector::create(batch_config(1)).value();
+  EXPECT_EQ(batched->max_batch(), 3u);
+  EXPECT_EQ(single->max_batch(), 1u);
+  // Different sizes, colours and queries per frame; 5 frames = a batch of 3 and one of 2.
+  const std::vector<image::RgbImage> imgs = {solid(64, 48, 200, 10, 10), solid(48, 64, 10, 10, 200),
+                                             solid(80, 40, 0, 0, 0), solid(64, 48, 90, 90, 90),
+                                             solid(32, 32, 250, 250, 0)};
+  const std::vector<std::vector<std::string>> qs = {{"dim cube", "bright ball"},
+                                                    {"bright ball"},
+                                                    {"faint things", "dim cube", "red cube"},
+                                                    {"bright cube"},
+                                                    {"dim ball"}};
+  std::vector<const image::RgbImage*> ptrs;
+  std::vector<std::span<const std::string>> spans;
+  for (std::size_t i = 0; i < imgs.size(); ++i) {
+    ptrs.push_back(&imgs[i]);
+    spans.emplace_back(qs[i]);
+  }
+  const auto got = batched->detect_batch(ptrs, spans);
+  ASSERT_EQ(got.size(), imgs.size());
+  for (std::size_t i = 0; i < imgs.size(); ++i) {
+    auto alone = single->detect(imgs[i], qs[i]);
+    ASSERT_TRUE(alone.ok()) << alone.error().message;
+    ASSERT_TRUE(got[i].ok()) << got[i].error().message;
+    EXPECT_FALSE(got[i]->empty()) << "frame " << i;
+    EXPECT_EQ(*got[i], *alone) << "frame " << i;
+  }
+}
+
+TEST(GdinoBatch, AFrameThatCannotBePreparedFailsAloneInItsBatch) {
+  auto batched = GdinoDetector::create(batch_config(4)).value();
+  const auto good = solid(64, 48, 200, 10, 10);
+  const image::RgbImage invalid;
+  const std::vector<std::string> q = {"bright ball"};
+  const std::vector<const image::RgbImage*> ptrs = {&good, &invalid, &good};
+  const std::vector<std::span<const std::string>> spans(3, std::span<const std::string>(q));
+  const auto got = batched->detect_batch(ptrs, spans);
+  ASSERT_EQ(got.size(), 3u);
+  ASSERT_TRUE(got[0].ok() && got[2].ok());
+  EXPECT_FALSE(got[1].ok());
+  EXPECT_EQ(*got[0], *batched->detect(good, q));
+  EXPECT_EQ(*got[2], *got[0]);
+}
+
+TEST(GdinoBatch, AModelWithoutABatchDimensionIsANamedErrorWhenBatchingIsAsked) {
+  auto c = batch_config(2);
+  c.model = kDir / "tiny_gdino_batch1.pt";
+  auto d = GdinoDetector::create(c);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("gdino.max_batch"), std::string::npos) << d.error().message;
+  EXPECT_NE(d.error().message.find("does not take a batch of 2"), std::string::npos) << d.error().message;
+  c.max_batch = 1;
+  EXPECT_TRUE(GdinoDetector::create(c).ok());
+}
+
+TEST(GdinoBatch, BatchingNeedsAFixedTextLength) {
+  auto c = batch_config(2);
+  c.text_length = 0;
+  auto d = GdinoDetector::create(c);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("gdino.max_batch: batching needs a fixed gdino.text_length"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace grasp::perception

@@ -13,9 +13,13 @@
 //     position_ids    [1,L] int64     token_type_ids  [1,L] int64 (zeros)
 //     text_token_mask [1,L,L] bool    (see gdino_text.hpp for how they are built)
 //   -> (logits [1,900,256], boxes [1,900,4])  (a tuple, or a dict with pred_logits/pred_boxes)
+// An export with a batch dimension takes B frames at once (every input's first dimension B,
+// outputs [B,900,256] and [B,900,4]); max_batch > 1 uses it (detect_batch), with every caption
+// padded to the fixed text_length.
 //
 // Lifecycle: create() (loads vocab + model, checks the forward schema and, unless disabled,
-// runs one dry forward to check the output shapes) -> detect() per frame -> destroy.
+// runs one dry forward to check the output shapes, and one of max_batch frames when batching)
+// -> detect() / detect_batch() per frame(s) -> destroy.
 
 #include <filesystem>
 #include <memory>
@@ -40,12 +44,15 @@ struct GdinoConfig {
   std::size_t text_length = 0;  // 0: L = caption tokens; else pad to this fixed L
   PostprocessOptions post;      // thresholds 0.35 / 0.25, NMS off
   bool dry_run_on_load = true;  // one forward at create() to check output shapes
+  std::size_t max_batch = 1;    // frames per forward in detect_batch(); > 1 needs text_length > 0
 };
+
+inline constexpr std::size_t kGdinoMaxBatch = 64;
 
 // Parses the "gdino" object of the host config; errors name the key and the allowed range.
 // Keys: model, vocab (strings, required), device, input_width, input_height, resize_short_side,
 // resize_max_side, text_length, box_threshold, text_threshold, nms_iou, max_detections,
-// dry_run_on_load.
+// dry_run_on_load, max_batch.
 Result<GdinoConfig> gdino_config_from_json(const nlohmann::json& j);
 
 class GdinoDetector final : public Detector {
@@ -55,8 +62,13 @@ class GdinoDetector final : public Detector {
 
   Result<std::vector<Detection>> detect(const image::RgbImage& image, std::span<const std::string> queries) override;
   [[nodiscard]] std::string_view name() const noexcept override { return "gdino"; }
+  // One forward per max_batch frames (each with its own queries); results equal detect()'s.
+  std::vector<Result<std::vector<Detection>>> detect_batch(
+      std::span<const image::RgbImage* const> images, std::span<const std::span<const std::string>> queries) override;
+  [[nodiscard]] std::size_t max_batch() const noexcept override;
 
-  // Timing of the last detect(), for benchmarks and the host's per-frame timings.
+  // Timing of the last detect() (of a detect_batch(): its sums), for benchmarks and the host's
+  // per-frame timings.
   struct Timings {
     double preprocess_us = 0, forward_us = 0, postprocess_us = 0;
   };
