@@ -2,6 +2,7 @@
 // detector_service.hpp for the scheduling rules).
 #include "detector_service.hpp"
 
+#include <algorithm>
 #include <span>
 #include <unordered_set>
 
@@ -23,7 +24,7 @@ struct DetectorService::Taken {
   std::vector<std::string> queries;
   std::vector<perception::LabeledBox> boxes;
   std::optional<proto::FrameView> frame;
-  std::int64_t t0_us = 0, decoded_us = 0, inferred_us = 0;
+  std::int64_t t0_us = 0, decoded_us = 0;
   std::optional<Reply> reply;  // set early on a parse/decode/detector error
   std::vector<Detection> detections;
 };
@@ -66,8 +67,9 @@ Result<std::unique_ptr<DetectorService>> DetectorService::create(const Options& 
 
 DetectorService::~DetectorService() { stop(); }
 
+// Returns once every worker waits for frames, so the first frame finds them ready.
 void DetectorService::start(std::shared_ptr<ServerObserver> observer) {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::unique_lock<std::mutex> lock(mu_);
   if (started_ || stop_) return;
   started_ = true;
   observer_ = std::move(observer);
@@ -75,6 +77,7 @@ void DetectorService::start(std::shared_ptr<ServerObserver> observer) {
     counters_->add(&ServerStats::detector_workers);
     w->thread = std::thread([this, wp = w.get()] { run(*wp); });
   }
+  ready_cv_.wait(lock, [&] { return idle_ == workers_.size(); });
 }
 
 void DetectorService::stop() noexcept {
@@ -166,7 +169,7 @@ void DetectorService::run(Worker& w) {
     batch.clear();
     {
       std::unique_lock<std::mutex> lock(mu_);
-      ++idle_;
+      if (++idle_ == workers_.size()) ready_cv_.notify_all();
       cv_.wait(lock, [&] { return stop_ || !ready_.empty(); });
       --idle_;
       if (stop_) return;
@@ -254,7 +257,6 @@ void DetectorService::serve(Worker& w, std::vector<Taken>& batch) {
       continue;
     }
     t.decoded_us = now_us();
-    t.inferred_us = t.decoded_us;
     if (t.queries.empty()) continue;
     const std::uint64_t key = static_cast<std::uint64_t>(w.images[i].width) << 32 | w.images[i].height;
     auto g = std::find_if(groups.begin(), groups.end(), [&](const auto& e) { return e.first == key; });
@@ -273,12 +275,10 @@ void DetectorService::detect_group(Worker& w, std::vector<Taken>& batch, const s
     queries.emplace_back(batch[i].queries);
   }
   auto results = w.detector->detect_batch(images, queries);
-  const std::int64_t t = now_us();
   counters_->add(&ServerStats::detector_batches);
   counters_->add(&ServerStats::detector_batch_frames, group.size());
   for (std::size_t k = 0; k < group.size(); ++k) {
     Taken& e = batch[group[k]];
-    e.inferred_us = t;
     if (k >= results.size() || !results[k]) {
       counters_->add(&ServerStats::detector_errors);
       const std::string why = k < results.size() ? results[k].error().message : "no result";
@@ -305,6 +305,7 @@ void DetectorService::finish(Taken& t) {
     }
     msg.timings.receive_us = t.job.receive_us;
     msg.timings.decode_us = static_cast<std::uint64_t>(t.decoded_us - t.t0_us);
+    // From this frame's decode to now: a batched frame waits for the whole batch.
     msg.timings.inference_us = static_cast<std::uint64_t>(now_us() - t.decoded_us);
     // A reply cannot carry its own send time: this is the previous reply's (encode + write).
     msg.timings.send_us = r.last_send_us.load(std::memory_order_relaxed);

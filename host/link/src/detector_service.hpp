@@ -128,7 +128,8 @@ class DetectorService {
   std::shared_ptr<ServerObserver> observer_;
   std::vector<std::unique_ptr<Worker>> workers_;
   std::mutex mu_;
-  std::condition_variable cv_;
+  std::condition_variable cv_;                     // a session became ready, or stop
+  std::condition_variable ready_cv_;               // every worker is idle (start() waits for it)
   std::deque<std::shared_ptr<RobotSlots>> ready_;  // sessions with a waiting frame and none in flight
   std::size_t idle_ = 0;                           // workers waiting for a frame
   bool stop_ = false;
