@@ -12,3 +12,4 @@ target_compile_definitions(proto_corpus_replay_test PRIVATE GRASP_FUZZ_CORPUS_DI
 add_subdirectory(session)
 add_subdirectory(image)
 add_subdirectory(log)
+add_subdirectory(mcap)
