@@ -16,7 +16,7 @@ add_library(grasp_fw_app
 )
 add_library(grasp::fw_app ALIAS grasp_fw_app)
 target_include_directories(grasp_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_fw_app PUBLIC grasp::hal grasp::control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
+target_link_libraries(grasp_fw_app PUBLIC grasp::hal grasp::mcap grasp::control nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
                       Threads::Threads PRIVATE grasp::systemd)
 if(TARGET grasp_hal_gpiod)
   target_link_libraries(grasp_fw_app PRIVATE grasp::hal_gpiod)

@@ -11,11 +11,12 @@ add_library(grasp_hal
   src/pca9685.cpp
   src/sysfs_pwm.cpp
   src/replay_camera.cpp
+  src/mcap_frame_source.cpp
   src/camera_selection.cpp
 )
 add_library(grasp::hal ALIAS grasp_hal)
 target_include_directories(grasp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grasp_hal PUBLIC grasp::proto grasp::image Threads::Threads PRIVATE spdlog::spdlog)
+target_link_libraries(grasp_hal PUBLIC grasp::proto grasp::image Threads::Threads PRIVATE grasp::mcap spdlog::spdlog)
 
 if(TARGET grasp::gpiod)
   add_library(grasp_hal_gpiod src/gpiod_servo.cpp)

@@ -6,7 +6,9 @@ add_library(grasp_host_cli STATIC
   cmd_detect.cpp
   cmd_plan.cpp
   cmd_serve.cpp
+  cmd_replay.cpp
   cmd_task.cpp
+  detector_factory.cpp
   serve_args.cpp)
 add_library(grasp::host_cli ALIAS grasp_host_cli)
 target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -19,7 +21,7 @@ if(TARGET grasp_gdino)
   target_link_libraries(grasp_host_cli PUBLIC grasp::gdino)
 endif()
 # serve and task: the link server and the operator client.
-target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report grasp::log spdlog::spdlog)
+target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report grasp::host_record grasp::log spdlog::spdlog)
 
 add_executable(grasp-host main.cpp)
 target_link_libraries(grasp-host PRIVATE grasp::host_cli)

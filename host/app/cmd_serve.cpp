@@ -1,6 +1,7 @@
 // grasp-host serve [--config FILE] [--task "<instruction>"] ...: the robot link server.
-// Runs until SIGINT/SIGTERM (exit 0), or with --exit-after-task until the robot reports DONE. Exit 2: bad config/flags;
-// exit 1: cannot start (port in use, detector cannot load, the --task instruction does not plan).
+// --record DIR writes every robot session to an MCAP file (host/record). Runs until SIGINT/SIGTERM
+// (exit 0), or with --exit-after-task until the robot reports DONE. Exit 2: bad config/flags; exit 1:
+// cannot start (port in use, detector cannot load, the --task instruction does not plan).
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -16,11 +17,12 @@
 #include <boost/asio.hpp>
 
 #include "commands.hpp"
+#include "detector_factory.hpp"
+#include "grasp/host_link/observer_fanout.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/host_record/session_recorder.hpp"
 #include "grasp/host_report/task_recorder.hpp"
-#include "grasp/perception/embedded_detector.hpp"
-#include "grasp/perception/gdino.hpp"
 #include "grasp/planner/planner.hpp"
 #include "grasp/session/psk.hpp"
 #include "serve_args.hpp"
@@ -29,36 +31,6 @@ namespace grasp::host {
 namespace {
 
 namespace hl = grasp::host_link;
-
-hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& model_override) {
-  if (cfg.detector == "embedded") {
-    return []() -> Result<std::unique_ptr<perception::Detector>> {
-      auto d = perception::EmbeddedDetector::create();
-      if (!d) return d.error();
-      return std::unique_ptr<perception::Detector>(std::move(d).value());
-    };
-  }
-#ifdef GRASP_HAVE_TORCH
-  nlohmann::json gj = cfg.gdino.is_object() ? cfg.gdino : nlohmann::json::object();
-  if (!model_override.empty()) gj["model"] = model_override;
-  auto gcfg = perception::gdino_config_from_json(gj);
-  if (!gcfg) {
-    const Error& e = gcfg.error();
-    return [e]() -> Result<std::unique_ptr<perception::Detector>> { return e; };
-  }
-  return [g = *gcfg]() -> Result<std::unique_ptr<perception::Detector>> {
-    auto d = perception::GdinoDetector::create(g);
-    if (!d) return d.error();
-    return std::unique_ptr<perception::Detector>(std::move(d).value());
-  };
-#else
-  (void)model_override;
-  return []() -> Result<std::unique_ptr<perception::Detector>> {
-    return make_error(ErrorCode::kUnsupported,
-                      "detector \"gdino\": this grasp-host was built without libtorch; use \"embedded\"");
-  };
-#endif
-}
 
 // The "planner" section comes from the serve config already read (wrapped, so its errors are
 // named "planner.<key>"); a config without one plans on the default workspace.
@@ -187,8 +159,21 @@ int run_serve(const ServeArgs& a) {
                   .count());
         },
         cfg.server.similarity);
-    (*server)->set_observer(recorder);
   }
+  std::shared_ptr<host_record::SessionRecorder> sessions_recorder;
+  if (!a.record_dir.empty()) {
+    auto r = host_record::SessionRecorder::create({a.record_dir});
+    if (!r) {
+      std::cerr << "grasp-host serve: --record: " << r.error().message << '\n';
+      return kExitError;
+    }
+    sessions_recorder = std::move(*r);
+    spdlog::info("record: every robot session to {}/<robot>-<UTC time>.mcap", a.record_dir);
+  }
+  auto observers = std::make_shared<hl::ObserverFanout>();
+  observers->add(recorder);
+  observers->add(sessions_recorder);
+  if (!observers->empty()) (*server)->set_observer(observers);
   if (task) (*server)->set_default_task(*task);
   if (auto s = (*server)->start(); !s) {
     std::cerr << "grasp-host serve: " << s.error().message << '\n';
@@ -215,6 +200,16 @@ int run_serve(const ServeArgs& a) {
   else
     spdlog::info("task finished: shutting down (--exit-after-task)");
   (*server)->stop();
+  const auto st = (*server)->stats();
+  spdlog::info("link: {} frames received, {} processed, {} dropped, {} telemetry, {} tasks sent", st.frames_received,
+               st.frames_processed, st.frames_dropped, st.telemetry_received, st.tasks_sent);
+  if (sessions_recorder) {
+    sessions_recorder->stop();  // finalises the files of the sessions stop() just closed
+    const auto r = sessions_recorder->stats();
+    spdlog::info(
+        "record: {} files ({} finalised), {} frames, {} telemetry, {} tasks, {} dropped, {} lost, {} write errors",
+        r.files_opened, r.files_closed, r.frames, r.telemetry, r.tasks, r.dropped, r.lost, r.write_errors);
+  }
   if (recorder) watch.write_report();
   return kExitOk;
 }
@@ -241,6 +236,8 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option(
       "--report", args->report_dir,
       "with --task: write the task report (goal.png, contact_sheet.png, final_shelf.png, metrics.json) here");
+  sub->add_option("--record", args->record_dir,
+                  "record every robot session to DIR/<robot>-<UTC time>.mcap (frames, detections, telemetry, tasks)");
   sub->add_flag("--exit-after-task", args->exit_after_task, "with --task: exit (0) once the robot reports DONE");
   sub->add_option("--progress", args->progress_period_s, "with --task: log the task's progress every this many seconds")
       ->check(CLI::Range(0.0, 3600.0));

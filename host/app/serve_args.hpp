@@ -27,6 +27,7 @@ struct ServeArgs {
   std::string port_file;  // write the bound port here (useful with --port 0)
   bool allow_unsigned = false;
   std::string report_dir;  // write the --task report here when the task ends (or at shutdown)
+  std::string record_dir;  // record every robot session here as MCAP
   bool exit_after_task = false;
   double progress_period_s = 0.0;  // > 0: log the task's progress this often
 };

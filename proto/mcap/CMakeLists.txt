@@ -4,6 +4,7 @@ add_library(grasp_mcap
   src/writer.cpp
   src/reader.cpp
   src/file.cpp
+  src/foxglove.cpp
 )
 add_library(grasp::mcap ALIAS grasp_mcap)
 target_include_directories(grasp_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

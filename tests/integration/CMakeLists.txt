@@ -43,3 +43,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deploy_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${CMAKE_SOURCE_DIR})
   set_tests_properties(deploy_test PROPERTIES TIMEOUT 60 LABELS integration)
 endif()
+
+# grasp-host serve --record over a sim session, read back with @mcap/core under node.
+if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME mcap_record_process_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mcap_record_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>
+                   $<TARGET_FILE:grasp-bench> ${CMAKE_BINARY_DIR})
+  set_tests_properties(mcap_record_process_test PROPERTIES TIMEOUT 300 LABELS integration)
+endif()

@@ -4,7 +4,7 @@ if(GRASP_BUILD_FIRMWARE)
   list(APPEND _dirs firmware/control firmware/calib firmware/hal firmware/sim firmware/link firmware/app)
 endif()
 if(GRASP_BUILD_HOST)
-  list(APPEND _dirs host/perception host/planner host/render host/link host/report host/app)
+  list(APPEND _dirs host/perception host/planner host/render host/link host/report host/record host/app)
 endif()
 if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE AND NOT CMAKE_CROSSCOMPILING)  # experiments/ is native only
   list(APPEND _dirs experiments)

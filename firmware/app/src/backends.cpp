@@ -3,6 +3,7 @@
 #include "grasp/hal/pca9685.hpp"
 #include "grasp/hal/replay_camera.hpp"
 #include "grasp/hal/sysfs_pwm.hpp"
+#include "grasp/mcap/foxglove.hpp"
 #if GRASP_HAVE_GPIOD
 #include "grasp/hal/gpiod_servo.hpp"
 #endif
@@ -64,13 +65,14 @@ hal::LibcameraOptions libcamera_options(const CameraSettings& s, CameraId id) {
 }
 #endif
 
-Result<std::unique_ptr<hal::Camera>> make_other_camera(const CameraSettings& s, hal::Clock& clock) {
+Result<std::unique_ptr<hal::Camera>> make_other_camera(const CameraSettings& s, hal::Clock& clock, CameraId id) {
   switch (s.backend) {
     case CameraBackend::kLibcamera:
       return make_error(ErrorCode::kUnsupported, "camera backend libcamera: this grasp-fw was built without libcamera");
     case CameraBackend::kReplay: {
       hal::ReplayOptions o;
       o.folder = s.replay_dir;
+      o.mcap_topic = mcap::image_topic(id);  // a recording holds both cameras' frames
       auto r = hal::ReplayCamera::create(clock, o);
       if (!r) return r.error();
       return std::unique_ptr<hal::Camera>(std::move(*r));
@@ -94,7 +96,7 @@ Result<std::unique_ptr<hal::Camera>> make_hardware_camera(const CameraSettings& 
     return hal::create_libcamera_camera(o);
   }
 #endif
-  return make_other_camera(s, clock);
+  return make_other_camera(s, clock, CameraId::kEffector);
 }
 
 std::vector<OpenedCamera> open_hardware_cameras(const FwConfig& fw, hal::Clock& clock) {
@@ -114,7 +116,7 @@ std::vector<OpenedCamera> open_hardware_cameras(const FwConfig& fw, hal::Clock& 
       continue;
     }
 #endif
-    auto cam = make_other_camera(*s, clock);
+    auto cam = make_other_camera(*s, clock, id);
     if (!cam) {
       // The backends name themselves "camera: "; here the name says which camera it is.
       std::string_view what = cam.error().message;

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <limits>
 
+#include "grasp/image/decode.hpp"
 #include "grasp/image/file.hpp"
+#include "mcap_frame_source.hpp"
 
 namespace grasp::hal {
 
@@ -15,6 +17,7 @@ struct ReplayCamera::Impl {
   Clock* clock = nullptr;
   ReplayOptions options;
   std::vector<fs::path> files;
+  std::unique_ptr<detail::McapFrameSource> mcap;  // instead of files, for an .mcap recording
   CameraConfig config;
   bool configured = false;
   bool running = false;
@@ -24,6 +27,11 @@ struct ReplayCamera::Impl {
   std::uint64_t sequence = 0;
   std::vector<std::uint8_t> pixels;  // reused: the frame handed out
   image::RgbImage decoded;           // reused: the file's pixels
+
+  [[nodiscard]] std::size_t frames() const { return mcap ? mcap->frames() : files.size(); }
+  // Frame `index` of the replay (modulo its length) from either source, and its name for errors.
+  Status load(std::size_t index, image::RgbImage& out);
+  [[nodiscard]] std::string frame_name(std::size_t index) const;
 };
 
 namespace {
@@ -86,8 +94,32 @@ void rgb_to_i420(const image::RgbImage& src, std::uint8_t* y, std::uint8_t* u, s
 
 }  // namespace
 
+Status ReplayCamera::Impl::load(std::size_t index, image::RgbImage& out) {
+  if (!mcap) return decode_frame_file(files[index % files.size()], options.max_pixels, out);
+  auto jpeg = mcap->jpeg(index);
+  if (!jpeg) return jpeg.error();
+  if (auto st = image::decode_image(*jpeg, replay_limits(options.max_pixels), out); !st) {
+    return make_error(st.error().code, "camera: " + frame_name(index) + ": " + st.error().message);
+  }
+  return {};
+}
+
+std::string ReplayCamera::Impl::frame_name(std::size_t index) const {
+  if (!mcap) return files[index % files.size()].string();
+  return options.folder.string() + " frame " + std::to_string(index % mcap->frames());
+}
+
 Result<std::unique_ptr<ReplayCamera>> ReplayCamera::create(Clock& clock, ReplayOptions options) {
   std::error_code ec;
+  if (options.folder.extension() == ".mcap" && fs::is_regular_file(options.folder, ec)) {
+    auto src = detail::McapFrameSource::open(options.folder, options.mcap_topic);
+    if (!src) return src.error();
+    auto impl = std::make_unique<Impl>();
+    impl->clock = &clock;
+    impl->mcap = std::move(*src);
+    impl->options = std::move(options);
+    return std::unique_ptr<ReplayCamera>(new ReplayCamera(std::move(impl)));
+  }
   if (!fs::is_directory(options.folder, ec)) {
     return make_error(ErrorCode::kNotFound, "camera: replay folder " + options.folder.string() + " not found");
   }
@@ -111,7 +143,7 @@ Result<std::unique_ptr<ReplayCamera>> ReplayCamera::create(Clock& clock, ReplayO
 ReplayCamera::ReplayCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 ReplayCamera::~ReplayCamera() = default;
 
-std::size_t ReplayCamera::frame_files() const noexcept { return impl_->files.size(); }
+std::size_t ReplayCamera::frame_files() const noexcept { return impl_->frames(); }
 
 Result<CameraConfig> ReplayCamera::configure(const CameraConfig& requested) {
   if (impl_->running) return make_error(ErrorCode::kInvalidArgument, "camera: configure() while running; stop() first");
@@ -119,7 +151,7 @@ Result<CameraConfig> ReplayCamera::configure(const CameraConfig& requested) {
     return make_error(ErrorCode::kInvalidArgument, "camera: fps must be in (0, 1000]");
   }
   image::RgbImage& first = impl_->decoded;
-  if (auto st = decode_frame_file(impl_->files.front(), impl_->options.max_pixels, first); !st) return st.error();
+  if (auto st = impl_->load(0, first); !st) return st.error();
   impl_->config = requested;
   impl_->config.width = first.width;
   impl_->config.height = first.height;
@@ -143,9 +175,9 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
   Impl& m = *impl_;
   if (!m.running) return make_error(ErrorCode::kInvalidArgument, "camera: next_frame() while stopped");
   if (m.held) return make_error(ErrorCode::kInvalidArgument, "camera: replay holds one frame; release() it first");
-  if (!m.options.loop && m.sequence >= m.files.size()) {
+  if (!m.options.loop && m.sequence >= m.frames()) {
     return make_error(ErrorCode::kNotFound,
-                      "camera: replay reached the last of " + std::to_string(m.files.size()) + " frames");
+                      "camera: replay reached the last of " + std::to_string(m.frames()) + " frames");
   }
   const std::int64_t due = m.start_us + static_cast<std::int64_t>(m.sequence) * m.period_us;
   const std::int64_t now = m.clock->now_us();
@@ -154,13 +186,12 @@ Result<FrameView> ReplayCamera::next_frame(std::int64_t timeout_us) {
     return make_error(ErrorCode::kTimeout, "camera: no replay frame within the timeout");
   }
   m.clock->sleep_until_us(due);
-  const fs::path& file = m.files[m.sequence % m.files.size()];
-  if (auto st = decode_frame_file(file, m.options.max_pixels, m.decoded); !st) return st.error();
+  if (auto st = m.load(m.sequence, m.decoded); !st) return st.error();
   const image::RgbImage& img = m.decoded;
   if (img.width != m.config.width || img.height != m.config.height) {
-    return make_error(ErrorCode::kInvalidArgument, "camera: " + file.string() + " is " + std::to_string(img.width) +
-                                                       "x" + std::to_string(img.height) + ", the replay is " +
-                                                       std::to_string(m.config.width) + "x" +
+    return make_error(ErrorCode::kInvalidArgument, "camera: " + m.frame_name(m.sequence) + " is " +
+                                                       std::to_string(img.width) + "x" + std::to_string(img.height) +
+                                                       ", the replay is " + std::to_string(m.config.width) + "x" +
                                                        std::to_string(m.config.height));
   }
   FrameView f;

@@ -94,6 +94,7 @@ void Session::close(const std::string& why) {
   c_->add(&ServerStats::sessions_closed);
   if (was_up) {
     spdlog::info("{} '{}' ({}) disconnected: {}", operator_ ? "operator" : "robot", robot_, peer_, why);
+    if (!operator_ && srv_.observer) srv_.observer->on_session_down(robot_, why);
   } else {
     spdlog::debug("connection {} closed: {}", peer_, why);
   }
@@ -105,6 +106,7 @@ void Session::send_task(const proto::TaskMsg& task) {
   if (worker_) worker_->set_goal(task.goal, task.task_id);
   c_->add(&ServerStats::tasks_sent);
   send_msg(task);
+  if (srv_.observer) srv_.observer->on_task(robot_, task);
   spdlog::info("robot '{}': task {} sent: \"{}\" ({} groups)", robot_, task.task_id, task.goal.instruction,
                task.goal.groups.size());
 }
@@ -286,6 +288,7 @@ bool Session::start_robot() {
   // One session per robot name: a reconnecting robot replaces its half-dead old session.
   if (auto old = srv_.robots[robot_].lock(); old && old.get() != this) old->close("replaced by a new connection");
   srv_.robots[robot_] = weak_from_this();
+  if (srv_.observer) srv_.observer->on_session_up(robot_);
   spdlog::info("robot '{}' connected from {} (detector: {}, {} tags)", robot_, peer_, w->detector->name(),
                srv_.cfg.psk.empty() ? std::string_view("no") : proto::to_string(tag_));
   if (auto it = srv_.robot_tasks.find(robot_); it != srv_.robot_tasks.end()) {

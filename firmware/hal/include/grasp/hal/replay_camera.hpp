@@ -1,5 +1,6 @@
 #pragma once
-// Replay camera: plays a folder of JPEG/PNG frames (sorted by file name) in a loop, paced by the
+// Replay camera: plays a folder of JPEG/PNG frames (sorted by file name), or the frames of one
+// camera in an MCAP recording (grasp-host serve --record: a path ending in .mcap), in a loop, paced by the
 // Clock at the configured fps. Frames are decoded on demand (grasp::image: libjpeg-turbo, libpng)
 // into one reused buffer, and converted to the requested format (RGB, BGR or I420). configure() reports
 // the size of the first image; images of other sizes are rejected when reached (kInvalidArgument).
@@ -15,9 +16,10 @@
 namespace grasp::hal {
 
 struct ReplayOptions {
-  std::filesystem::path folder;
-  bool loop = true;                        // otherwise next_frame gives kNotFound after the last
-  std::uint32_t max_pixels = 4096 * 4096;  // refuse larger images before allocating
+  std::filesystem::path folder;                // a folder of frames, or an .mcap file
+  std::string mcap_topic = "/effector/image";  // the image topic played from an .mcap file
+  bool loop = true;                            // otherwise next_frame gives kNotFound after the last
+  std::uint32_t max_pixels = 4096 * 4096;      // refuse larger images before allocating
 };
 
 class ReplayCamera final : public Camera {

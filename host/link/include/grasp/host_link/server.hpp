@@ -24,8 +24,9 @@
 // Observer (optional, set before start()): sees every frame the server answered and every robot
 // Telemetry, for recording a task report (grasp-host serve --report). on_frame runs on that
 // robot's inference runner (its worker thread or a pool thread) right after its reply was made
-// (before it is sent), on_telemetry on the network strand: an observer must be thread-safe and
-// quick, because it delays that robot's next frame. The JPEG bytes are only valid during the call.
+// (before it is sent), on_telemetry, on_session_up/down and on_task on the network strand: an
+// observer must be thread-safe and quick, because it delays that robot's next frame (or every
+// robot's I/O). The JPEG bytes are only valid during the call.
 //
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
@@ -93,6 +94,17 @@ class ServerObserver {
   virtual ~ServerObserver() = default;
   virtual void on_frame(const FrameRecord& record) noexcept = 0;
   virtual void on_telemetry(const std::string& robot, const proto::TelemetryMsg& telemetry) noexcept = 0;
+  // A robot's session came up (its handshake completed) / went down (`why`). Network strand.
+  virtual void on_session_up(const std::string& robot) noexcept { (void)robot; }
+  virtual void on_session_down(const std::string& robot, const std::string& why) noexcept {
+    (void)robot;
+    (void)why;
+  }
+  // A task was sent to a robot (network strand).
+  virtual void on_task(const std::string& robot, const proto::TaskMsg& task) noexcept {
+    (void)robot;
+    (void)task;
+  }
 };
 
 struct ServerStats {
