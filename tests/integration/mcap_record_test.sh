@@ -3,7 +3,8 @@
 # with node): one file for the session; the 9 channels with their schemas; the counts from the
 # summary, from the indexes and from a CRC-checked stream read equal each other and what was
 # sent (the recorder's and the link's counters in the host log); a truncated copy still gives its
-# complete chunks. @mcap/core is installed into BUILD/node on first use (npm registry).
+# complete chunks; grasp-host replay finds the recorded detections again, and grasp-fw's replay
+# camera opens the file. @mcap/core is installed into BUILD/node on first use (npm registry).
 # usage: mcap_record_test.sh GRASP_HOST GRASP_FW GRASP_BENCH BUILD_DIR
 set -u
 HOST_BIN=$1
@@ -87,4 +88,29 @@ n_cut = sum(c["counts"].values())
 assert 0 < n_cut < sum(counts.values()), (n_cut, counts)
 print("recorded %d frames, %d telemetry; the truncated copy gives %d of %d messages" % (frames, telemetry, n_cut, sum(counts.values())))
 PY
-echo "mcap recording read by @mcap/core: OK"
+# Replay: the same (deterministic) embedded detector on the recorded frames finds exactly what was recorded.
+"$HOST_BIN" replay "$FILE" --png "$T/png" > "$T/replay.log" 2>&1 || fail "grasp-host replay exited $?"
+python3 - "$T/read.json" "$T/replay.log" <<'PY' || fail "replay summary"
+import json, re, sys
+counts = json.load(open(sys.argv[1]))["indexed"]["summary_counts"]
+log = open(sys.argv[2]).read()
+m = re.search(r"summary: (\d+) frames \((\d+) effector, (\d+) shelf\), (\d+) the same; detections recorded (\d+), "
+              r"replayed (\d+): (\d+) matched, (\d+) missing, (\d+) extra", log)
+assert m, log[-2000:]
+frames, eff, shelf, same, rec, rep, matched, missing, extra = map(int, m.groups())
+assert eff == counts["/effector/image"] and shelf == counts.get("/shelf/image", 0), (m.groups(), counts)
+assert frames == same == eff + shelf, m.groups()
+assert rec == rep == matched > 0 and missing == extra == 0, m.groups()
+assert len(re.findall(r"^frame \d+ (effector|shelf) t=", log, re.M)) == frames
+PY
+# The firmware's replay camera opens the recording, each camera on its own topic.
+python3 - "$T/fw.json" "$FILE" "$T/fw_replay.json" <<'PY' || fail "fw replay config"
+import json, sys
+c = json.load(open(sys.argv[1]))
+for cam in c["cameras"].values(): cam["replay_dir"] = sys.argv[2]
+json.dump(c, open(sys.argv[3], "w"))
+PY
+"$FW_BIN" probe "$T/fw_replay.json" --backend replay --psk-file "$T/psk" > "$T/probe.log" 2>&1
+grep -q "camera effector: ok, replay .*\.mcap, 640x480" "$T/probe.log" || fail "grasp-fw probe --backend replay: $(cat "$T/probe.log")"
+grep -q "camera shelf: ok, replay .*\.mcap" "$T/probe.log" || fail "grasp-fw probe --backend replay (shelf)"
+echo "mcap recording read by @mcap/core, replayed, and played by the replay camera: OK"
