@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 
+#include "grasp/host_record/recording_reader.hpp"
 #include "grasp/host_record/session_recorder.hpp"
 #include "grasp/mcap/file.hpp"
 #include "grasp/mcap/foxglove.hpp"
@@ -125,6 +126,42 @@ TEST(SessionRecorder, RecordsASessionToOneFileWithEveryTopic) {
   EXPECT_EQ(s.tasks, 1u);
   EXPECT_EQ(s.files_closed, 1u);
   EXPECT_EQ(s.dropped, 0u);
+}
+
+TEST(RecordingReader, GivesEachFrameWithItsRecordedDetectionsAndTheTask) {
+  Fixture fx("reader");
+  auto rec = SessionRecorder::create({fx.dir}, fx.clock());
+  ASSERT_TRUE(rec);
+  (*rec)->on_session_up("arm");
+  proto::TaskMsg task;
+  task.task_id = 7;
+  task.goal.instruction = "Put the blue cup on the top shelf";
+  task.goal.workspace = default_workspace();
+  (*rec)->on_task("arm", task);
+  send_frame(**rec, "arm", CameraId::kEffector, 1'000, 11);
+  send_frame(**rec, "arm", CameraId::kShelf, 2'000, 12);
+  (*rec)->stop();
+  auto reader = RecordingReader::open((*rec)->recordings().at(0).path);
+  ASSERT_TRUE(reader) << reader.error().describe();
+  std::vector<RecordedFrame> frames;
+  for (;;) {
+    auto f = (*reader)->next();
+    ASSERT_TRUE(f) << f.error().describe();
+    if (!*f) break;
+    frames.push_back(std::move(**f));
+  }
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].camera, CameraId::kEffector);
+  EXPECT_EQ(frames[0].capture_time_us, 1'000u);
+  EXPECT_EQ(frames[0].jpeg, kJpeg);
+  EXPECT_EQ(frames[0].recorded.frame_sequence, 11u);
+  ASSERT_EQ(frames[0].recorded.detections.size(), 1u);
+  EXPECT_EQ(frames[0].recorded.detections[0].label, "blue cup");
+  EXPECT_EQ(frames[1].camera, CameraId::kShelf);
+  ASSERT_TRUE((*reader)->task().has_value());
+  EXPECT_EQ((*reader)->task()->task_id, 7u);
+  EXPECT_EQ((*reader)->task()->goal, task.goal);
+  EXPECT_FALSE((*reader)->truncated());
 }
 
 TEST(SessionRecorder, EverySessionGetsItsOwnFileEvenWithinOneSecond) {
