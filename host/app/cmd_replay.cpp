@@ -69,62 +69,40 @@ Status write_comparison_png(const std::string& path, const image::RgbImage& rgb,
   return render::write_png(bgr, path);
 }
 
-int run_replay(const ReplayArgs& a) {
+// The host config (--config, else /etc/grasp/host.json when it exists) with the detector flags.
+Result<host_link::ServeConfig> replay_config(const ReplayArgs& a) {
   host_link::ServeConfig cfg;
   if (const std::string path = effective_config_path(a.config_path); !path.empty()) {
     auto c = host_link::load_serve_config(path);
-    if (!c) {
-      std::cerr << "grasp-host replay: " << c.error().message << '\n';
-      return kExitUsage;
-    }
+    if (!c) return c.error();
     cfg = std::move(*c);
   }
   if (!a.detector.empty()) cfg.detector = a.detector;
   if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
-  auto detector = make_factory(cfg, a.model)();
-  if (!detector) {
-    std::cerr << "grasp-host replay: detector: " << detector.error().message << '\n';
-    return kExitError;
-  }
-  auto reader = hr::RecordingReader::open(a.file);
-  if (!reader) {
-    std::cerr << "grasp-host replay: " << reader.error().message << '\n';
-    return kExitError;
-  }
-  image::DecodeLimits limits = cfg.server.jpeg_limits;
-  auto jpeg = image::JpegDecoder::create(limits);
-  if (!jpeg) {
-    std::cerr << "grasp-host replay: " << jpeg.error().message << '\n';
-    return kExitError;
-  }
-  if (!a.png_dir.empty()) std::filesystem::create_directories(a.png_dir);
-  std::printf("replay %s: detector %s, match = same label and IoU >= %.2f\n", a.file.c_str(),
-              std::string((*detector)->name()).c_str(), a.min_iou);
+  return cfg;
+}
+
+struct Replay {
+  const ReplayArgs& a;
+  perception::Detector& detector;
+  image::JpegDecoder& jpeg;
   hr::ComparisonTotals totals;
   std::size_t per_camera[2] = {0, 0};
   std::optional<std::uint64_t> t0_us;
   int pngs = 0;
   image::RgbImage rgb;
-  for (;;) {
-    auto next = (*reader)->next();
-    if (!next) {
-      std::cerr << "grasp-host replay: " << a.file << ": " << next.error().message << '\n';
-      return kExitError;
-    }
-    if (!*next) break;
-    const hr::RecordedFrame& f = **next;
+
+  // One recorded frame: detect, compare, print, draw. Errors are the detector's.
+  Status frame(const hr::RecordedFrame& f, const std::optional<proto::TaskMsg>& task) {
     if (!t0_us) t0_us = f.capture_time_us;
-    if (auto s = jpeg->decode(f.jpeg, rgb); !s) {
+    if (auto s = jpeg.decode(f.jpeg, rgb); !s) {
       std::cerr << "grasp-host replay: frame " << f.recorded.frame_sequence << ": " << s.error().message << '\n';
-      continue;
+      return {};
     }
     std::vector<Detection> now;
-    if (const auto q = task_queries((*reader)->task()); !q.empty()) {
-      auto d = (*detector)->detect(rgb, q);
-      if (!d) {
-        std::cerr << "grasp-host replay: detector: " << d.error().message << '\n';
-        return kExitError;
-      }
+    if (const auto q = task_queries(task); !q.empty()) {
+      auto d = detector.detect(rgb, q);
+      if (!d) return make_error(d.error().code, "detector: " + d.error().message);
       now = std::move(*d);
     }
     const auto c = hr::compare_detections(f.recorded.detections, now, a.min_iou);
@@ -137,22 +115,58 @@ int run_replay(const ReplayArgs& a) {
                   static_cast<double>(f.capture_time_us - *t0_us) / 1e6, f.recorded.detections.size(), now.size(),
                   c.matched.size(), c.missing.size(), c.extra.size());
     if (!a.quiet) std::printf("%s\n", line);
-    if (!a.png_dir.empty() && !c.same() && pngs < a.png_max) {
-      const std::string path = a.png_dir + "/frame_" + std::to_string(f.recorded.frame_sequence) + "_" +
-                               std::string(to_string(f.camera)) + ".png";
-      if (auto s = write_comparison_png(path, rgb, f, now, c, line); !s) {
-        std::cerr << "grasp-host replay: " << s.error().message << '\n';
-      } else {
-        ++pngs;
-      }
+    if (a.png_dir.empty() || c.same() || pngs >= a.png_max) return {};
+    const std::string path = a.png_dir + "/frame_" + std::to_string(f.recorded.frame_sequence) + "_" +
+                             std::string(to_string(f.camera)) + ".png";
+    if (auto s = write_comparison_png(path, rgb, f, now, c, line); !s) {
+      std::cerr << "grasp-host replay: " << s.error().message << '\n';
+    } else {
+      ++pngs;
+    }
+    return {};
+  }
+};
+
+int run_replay(const ReplayArgs& a) {
+  auto cfg = replay_config(a);
+  if (!cfg) {
+    std::cerr << "grasp-host replay: " << cfg.error().message << '\n';
+    return kExitUsage;
+  }
+  auto detector = make_factory(*cfg, a.model)();
+  if (!detector) {
+    std::cerr << "grasp-host replay: detector: " << detector.error().message << '\n';
+    return kExitError;
+  }
+  auto reader = hr::RecordingReader::open(a.file);
+  auto jpeg = image::JpegDecoder::create(cfg->server.jpeg_limits);
+  if (!reader || !jpeg) {
+    std::cerr << "grasp-host replay: " << (!reader ? reader.error().message : jpeg.error().message) << '\n';
+    return kExitError;
+  }
+  if (!a.png_dir.empty()) std::filesystem::create_directories(a.png_dir);
+  std::printf("replay %s: detector %s, match = same label and IoU >= %.2f\n", a.file.c_str(),
+              std::string((*detector)->name()).c_str(), a.min_iou);
+  Replay r{a, **detector, *jpeg};
+  for (;;) {
+    auto next = (*reader)->next();
+    if (!next) {
+      std::cerr << "grasp-host replay: " << a.file << ": " << next.error().message << '\n';
+      return kExitError;
+    }
+    if (!*next) break;
+    if (auto s = r.frame(**next, (*reader)->task()); !s) {
+      std::cerr << "grasp-host replay: " << s.error().message << '\n';
+      return kExitError;
     }
   }
+  const auto& t = r.totals;
   std::printf(
       "summary: %zu frames (%zu effector, %zu shelf), %zu the same; detections recorded %zu, replayed %zu: %zu "
       "matched, %zu missing, %zu extra%s\n",
-      totals.frames, per_camera[0], per_camera[1], totals.same_frames, totals.recorded, totals.replayed, totals.matched,
-      totals.missing, totals.extra, (*reader)->truncated() ? " (the recording is truncated)" : "");
-  if (!a.png_dir.empty()) std::printf("%d pictures of the frames that differ in %s\n", pngs, a.png_dir.c_str());
+      t.frames, r.per_camera[0], r.per_camera[1], t.same_frames, t.recorded, t.replayed, t.matched, t.missing, t.extra,
+      (*reader)->truncated() ? " (the recording is truncated)" : "");
+  if (!a.png_dir.empty()) std::printf("%d pictures of the frames that differ in %s\n", r.pngs, a.png_dir.c_str());
   return kExitOk;
 }
 
