@@ -17,6 +17,21 @@ It writes into --out-dir:
     gdino.json         the matching "gdino" config block for grasp-host
 Then: grasp-host detect photo.jpg --query "pink bottle" --model models/gdino/groundingdino.pt
 
+TRITON / KSERVE. With --triton-repo REPO it also writes a Triton model repository for the
+pytorch_libtorch backend (REPO/<model-name>/1/model.pt and REPO/<model-name>/config.pbtxt: the
+seven inputs by their forward() names, outputs logits__0 and boxes__1 as the backend names a
+TorchScript's outputs, data types, dims, max_batch_size and dynamic_batching) that grasp-host's
+"kserve" detector talks to. Start Triton on it with
+    tritonserver --model-repository=REPO
+(not tested by the GRASP authors: Triton does not install where GRASP is built; the tests run a
+KServe v2 twin, tests/support/kserve_twin.py, on this same repository layout). --torchscript FILE
+packages an existing export (e.g. groundingdino.pt) into a repository without the upstream code:
+    python tools/export_groundingdino.py --torchscript models/gdino/groundingdino.pt \
+        --triton-repo models/triton --width 1333 --height 800 --text-length 64
+The default --max-batch-size 1 suits a trace made with a batch of 1 (shapes are baked in); the
+dynamic batcher then still queues the robots' requests. A larger value needs a model whose batch
+dimension is free.
+
 WHICH REVISION. Written against IDEA-Research/GroundingDINO main (v0.1.0-alpha2 era code):
 the GroundingDINO class whose forward(samples, targets=None, **kw) tokenizes captions itself,
 with members bert (BertModelWarper), feat_map, backbone, input_proj, transformer, bbox_embed,
@@ -64,9 +79,14 @@ import torch
 
 def parse_args():
     ap = argparse.ArgumentParser(description="Export GroundingDINO to TorchScript for grasp-host")
-    ap.add_argument("--config", required=True, help="GroundingDINO config .py (e.g. GroundingDINO_SwinT_OGC.py)")
-    ap.add_argument("--checkpoint", required=True, help="weights .pth (e.g. groundingdino_swint_ogc.pth)")
-    ap.add_argument("--out-dir", required=True)
+    ap.add_argument("--config", help="GroundingDINO config .py (e.g. GroundingDINO_SwinT_OGC.py)")
+    ap.add_argument("--checkpoint", help="weights .pth (e.g. groundingdino_swint_ogc.pth)")
+    ap.add_argument("--out-dir", help="where groundingdino.pt, vocab.txt and gdino.json go")
+    ap.add_argument("--torchscript", help="package this existing TorchScript export (needs --triton-repo; "
+                                          "no --config/--checkpoint)")
+    ap.add_argument("--triton-repo", help="also write a Triton model repository here")
+    ap.add_argument("--model-name", default="groundingdino", help="the model's name in the Triton repository")
+    ap.add_argument("--max-batch-size", type=int, default=1, help="config.pbtxt max_batch_size (0: no batching)")
     ap.add_argument("--width", type=int, default=1333, help="canvas width (C++ gdino.input_width)")
     ap.add_argument("--height", type=int, default=800, help="canvas height (C++ gdino.input_height)")
     ap.add_argument("--text-length", type=int, default=64,
@@ -74,7 +94,56 @@ def parse_args():
     ap.add_argument("--device", default="cpu", help="cpu or cuda: trace on the device you will run on")
     ap.add_argument("--caption", default="pink bottle . blue objects . metal things .",
                     help="caption used for the example inputs and the eager-vs-traced check")
-    return ap.parse_args()
+    a = ap.parse_args()
+    if a.torchscript and not a.triton_repo:
+        ap.error("--torchscript needs --triton-repo")
+    if not a.torchscript and not (a.config and a.checkpoint and a.out_dir):
+        ap.error("--config, --checkpoint and --out-dir are required (or --torchscript with --triton-repo)")
+    if a.max_batch_size < 0:
+        ap.error("--max-batch-size must be >= 0")
+    return a
+
+
+def io_spec(width, height, text_length):
+    """(name, data type, dims with a batch of 1) of the export's inputs and outputs, forward() order."""
+    L = text_length
+    inputs = [("img", "TYPE_FP32", [1, 3, height, width]), ("img_mask", "TYPE_BOOL", [1, height, width]),
+              ("input_ids", "TYPE_INT64", [1, L]), ("attention_mask", "TYPE_BOOL", [1, L]),
+              ("position_ids", "TYPE_INT64", [1, L]), ("token_type_ids", "TYPE_INT64", [1, L]),
+              ("text_token_mask", "TYPE_BOOL", [1, L, L])]
+    # The PyTorch backend names a TorchScript's outputs <name>__<index> (tuple position).
+    outputs = [("logits__0", "TYPE_FP32", [1, 900, 256]), ("boxes__1", "TYPE_FP32", [1, 900, 4])]
+    return inputs, outputs
+
+
+def triton_config(model_name, width, height, text_length, max_batch_size):
+    """config.pbtxt for the pytorch_libtorch backend. With max_batch_size > 0 the dims leave out
+    the batch dimension, which Triton adds (and the v2 metadata shows as -1)."""
+    inputs, outputs = io_spec(width, height, text_length)
+
+    def block(kind, tensors):
+        rows = []
+        for name, dtype, dims in tensors:
+            d = dims[1:] if max_batch_size > 0 else dims
+            rows.append(f'  {{\n    name: "{name}"\n    data_type: {dtype}\n    dims: [ {", ".join(map(str, d))} ]\n  }}')
+        return f"{kind} [\n" + ",\n".join(rows) + "\n]\n"
+
+    text = f'name: "{model_name}"\nplatform: "pytorch_libtorch"\nmax_batch_size: {max_batch_size}\n'
+    text += block("input", inputs) + block("output", outputs)
+    if max_batch_size > 0:
+        text += "dynamic_batching {\n  max_queue_delay_microseconds: 2000\n}\n"
+    return text
+
+
+def write_triton_repo(repo, model_name, torchscript_path, width, height, text_length, max_batch_size):
+    version_dir = os.path.join(repo, model_name, "1")
+    os.makedirs(version_dir, exist_ok=True)
+    shutil.copy(torchscript_path, os.path.join(version_dir, "model.pt"))
+    config_path = os.path.join(repo, model_name, "config.pbtxt")
+    with open(config_path, "w", encoding="utf-8") as f:
+        f.write(triton_config(model_name, width, height, text_length, max_batch_size))
+    print(f"wrote the Triton model repository {repo}/{model_name} (config.pbtxt, 1/model.pt); "
+          f"start it with: tritonserver --model-repository={repo}")
 
 
 def load_model(config_path, checkpoint_path, device):
@@ -177,6 +246,10 @@ def main():
     a = parse_args()
     if not 1 <= a.text_length <= 256:
         sys.exit("--text-length must be in [1, 256]")
+    if a.torchscript:
+        write_triton_repo(a.triton_repo, a.model_name, a.torchscript, a.width, a.height, a.text_length,
+                          a.max_batch_size)
+        return
     os.makedirs(a.out_dir, exist_ok=True)
     device = torch.device(a.device)
     force_pytorch_deformable_attention()
@@ -232,6 +305,8 @@ def main():
                              "resize_short_side": 800, "resize_max_side": 1333, "text_length": a.text_length,
                              "box_threshold": 0.35, "text_threshold": 0.25}}, f, indent=2)
     print(f"wrote {model_path}, {vocab_path} and gdino.json")
+    if a.triton_repo:
+        write_triton_repo(a.triton_repo, a.model_name, model_path, a.width, a.height, a.text_length, a.max_batch_size)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 # grasp_perception: detectors (embedded colour detector, GroundingDINO text side and
 # post-processing), goal similarity, scene-state JSON. No Torch. Images and JPEG decoding are
 # grasp::image (proto/image).
+# grasp_kserve (kserve/): the KServe v2 detector's network edge (libcurl).
 # grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found.
 
 
@@ -11,6 +12,8 @@ add_library(grasp_perception
   src/gdino_config.cpp
   src/gdino_image.cpp
   src/gdino_text.cpp
+  src/kserve_gdino.cpp
+  src/kserve_protocol.cpp
   src/scene_state.cpp
   src/similarity.cpp
   src/tokenizer.cpp
@@ -20,6 +23,8 @@ target_include_directories(grasp_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(grasp_perception
   PUBLIC grasp::proto grasp::image nlohmann_json::nlohmann_json
   PRIVATE grasp::proto_session grasp::opencv spdlog::spdlog)
+
+add_subdirectory(kserve)
 
 if(Torch_FOUND OR TORCH_FOUND)
   add_library(grasp_gdino src/gdino.cpp)

@@ -3,7 +3,7 @@ include(GraspOpenCV)
 
 grasp_add_test(perception_test
   SOURCES similarity_test.cpp tokenizer_test.cpp gdino_text_test.cpp gdino_config_test.cpp
-          scene_state_test.cpp embedded_detector_test.cpp gdino_image_test.cpp
+          scene_state_test.cpp embedded_detector_test.cpp gdino_image_test.cpp kserve_protocol_test.cpp
   LIBS grasp::perception grasp::opencv)
 target_include_directories(perception_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
