@@ -7,17 +7,19 @@ add_library(grasp_host_cli STATIC
   cmd_plan.cpp
   cmd_serve.cpp
   cmd_task.cpp
+  detector_setup.cpp
   serve_args.cpp)
 add_library(grasp::host_cli ALIAS grasp_host_cli)
 target_include_directories(grasp_host_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(grasp_host_cli PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(grasp_host_cli PUBLIC CLI11::CLI11 grasp::proto Threads::Threads)
 target_link_libraries(grasp_host_cli PUBLIC grasp::planner grasp::render)  # plan
-# detect: grasp_gdino carries GRASP_HAVE_TORCH=1 to this target when built.
-target_link_libraries(grasp_host_cli PUBLIC grasp::perception grasp::render grasp::opencv)
-if(TARGET grasp_gdino)
-  target_link_libraries(grasp_host_cli PUBLIC grasp::gdino)
-endif()
+# detect and serve: the embedded and kserve detectors are linked in; gdino (libtorch) is the plugin
+# libgrasp_gdino.so, dlopen()ed at run time (detector_setup.cpp), so the binary never links Torch.
+target_link_libraries(grasp_host_cli PUBLIC grasp::perception grasp::kserve grasp::render grasp::opencv
+                                     PRIVATE ${CMAKE_DL_LIBS})
+# The installed plugin's directory (the package's /usr/lib/grasp), after <exe>/../lib/grasp.
+target_compile_definitions(grasp_host_cli PRIVATE GRASP_PLUGIN_LIBDIR="/usr/lib/grasp")
 # serve and task: the link server and the operator client.
 target_link_libraries(grasp_host_cli PUBLIC grasp::host_link grasp::host_report grasp::log spdlog::spdlog)
 

@@ -14,7 +14,9 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "detector_setup.hpp"
 #include "grasp/perception/gdino.hpp"
+#include "grasp/perception/kserve_gdino.hpp"
 #include "grasp/planner/planner.hpp"
 #include "serve_args.hpp"
 
@@ -38,6 +40,17 @@ std::vector<std::string> deeper_checks(const hl::ServeConfig& cfg) {
     } else {
       if (!readable(g->model)) errors.push_back("gdino.model: cannot read \"" + g->model.string() + "\"");
       if (!readable(g->vocab)) errors.push_back("gdino.vocab: cannot read \"" + g->vocab.string() + "\"");
+    }
+    if (auto plugin = find_gdino_plugin(); !plugin) errors.push_back(plugin.error().message);
+  }
+  if (cfg.detector == "kserve") {
+    auto k = perception::kserve_config_from_json(cfg.kserve.is_object() ? cfg.kserve : nlohmann::json::object());
+    if (!k) {
+      errors.push_back(k.error().message);
+    } else {
+      if (!readable(k->vocab)) errors.push_back("kserve.vocab: cannot read \"" + k->vocab.string() + "\"");
+      if (!k->token_file.empty() && !readable(k->token_file))
+        errors.push_back("kserve.token_file: cannot read \"" + k->token_file + "\"");
     }
   }
   planner::PlannerConfig pc;

@@ -1,5 +1,7 @@
-// grasp-host detect IMAGE --query Q [--query ...] [--detector embedded|gdino --model FILE
-//                        --vocab FILE --device cpu|cuda --gdino-config FILE] [--json] [--png OUT]
+// grasp-host detect IMAGE --query Q [--query ...] [--detector embedded|gdino|kserve]
+//                        [gdino: --model FILE --vocab FILE --device cpu|cuda --gdino-config FILE]
+//                        [kserve: --url URL --vocab FILE --kserve-model NAME --kserve-version V
+//                                 --timeout-ms MS --token-file FILE] [--json] [--png OUT]
 // Runs one detector on one image. With --json, stdout is exactly
 // {"detections":[{"label":...,"box":[cx,cy,w,h],"logit":...}]} and nothing else; warnings and
 // errors go to stderr.
@@ -14,17 +16,14 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
+#include "detector_setup.hpp"
 #include "grasp/image/jpeg.hpp"
-#include "grasp/perception/embedded_detector.hpp"
 #include "grasp/perception/scene_state.hpp"
 #include "grasp/render/render.hpp"
 #include "grasp/render/report.hpp"
-#ifdef GRASP_HAVE_TORCH
-#include <nlohmann/json.hpp>
-
-#include "grasp/perception/gdino.hpp"
-#endif
 
 namespace grasp::host {
 namespace {
@@ -34,7 +33,7 @@ namespace gp = grasp::perception;
 struct DetectArgs {
   std::string image;
   std::vector<std::string> queries;
-  std::string detector;  // "", "embedded" or "gdino"
+  std::string detector;  // "", "embedded", "gdino" or "kserve"
   std::string model;
   std::string vocab;
   std::string device;  // empty: from gdino.json, else cpu
@@ -42,6 +41,11 @@ struct DetectArgs {
   std::optional<double> box_threshold;   // unset: gdino.json's, else 0.35
   std::optional<double> text_threshold;  // unset: gdino.json's, else 0.25
   std::optional<double> nms_iou;
+  std::string url;  // kserve
+  std::string kserve_model = "groundingdino";
+  std::string kserve_version;
+  int timeout_ms = 5000;
+  std::string token_file;
   bool json = false;
   std::string png;
 };
@@ -83,16 +87,7 @@ Status write_annotated(const image::RgbImage& img, const std::vector<Detection>&
   return render::write_png(bgr, path);
 }
 
-Result<std::unique_ptr<gp::Detector>> make_detector(const DetectArgs& a) {
-  const std::string kind = a.detector.empty() ? (a.model.empty() ? "embedded" : "gdino") : a.detector;
-  if (kind == "embedded") {
-    gp::EmbeddedDetectorConfig cfg;
-    cfg.on_warning = [](std::string_view msg) { std::cerr << "warning: " << msg << '\n'; };
-    auto d = gp::EmbeddedDetector::create(cfg);
-    if (!d) return d.error();
-    return std::unique_ptr<gp::Detector>(std::move(d).value());
-  }
-#ifdef GRASP_HAVE_TORCH
+Result<gp::GdinoConfig> gdino_from_args(const DetectArgs& a) {
   if (a.model.empty()) return make_error(ErrorCode::kInvalidArgument, "--detector gdino needs --model FILE");
   gp::GdinoConfig cfg;
   // The export writes gdino.json (fixed input size and text length) next to the model.
@@ -121,22 +116,51 @@ Result<std::unique_ptr<gp::Detector>> make_detector(const DetectArgs& a) {
   if (a.text_threshold) cfg.post.text_threshold = *a.text_threshold;
   if (a.nms_iou) cfg.post.nms_iou = *a.nms_iou;
   cfg.dry_run_on_load = false;  // one image: the real forward checks the output shapes anyway
-  auto d = gp::GdinoDetector::create(cfg);
-  if (!d) return d.error();
-  return std::unique_ptr<gp::Detector>(std::move(d).value());
-#else
-  return make_error(ErrorCode::kUnsupported,
-                    "--detector gdino: this grasp-host was built without libtorch (GRASP_WITH_TORCH=OFF or Torch "
-                    "not found); use --detector embedded");
-#endif
+  return cfg;
+}
+
+// The flags as a "kserve" section, so they are checked by the same parser as the config's.
+Result<gp::KserveConfig> kserve_from_args(const DetectArgs& a) {
+  if (a.url.empty()) return make_error(ErrorCode::kInvalidArgument, "--detector kserve needs --url URL");
+  if (a.vocab.empty()) return make_error(ErrorCode::kInvalidArgument, "--detector kserve needs --vocab FILE");
+  nlohmann::json j = {{"url", a.url}, {"vocab", a.vocab}, {"model", a.kserve_model}, {"timeout_ms", a.timeout_ms}};
+  if (!a.kserve_version.empty()) j["version"] = a.kserve_version;
+  if (!a.token_file.empty()) j["token_file"] = a.token_file;
+  if (a.box_threshold) j["box_threshold"] = *a.box_threshold;
+  if (a.text_threshold) j["text_threshold"] = *a.text_threshold;
+  if (a.nms_iou) j["nms_iou"] = *a.nms_iou;
+  return gp::kserve_config_from_json(j);
+}
+
+Result<DetectorSpec> spec_from_args(const DetectArgs& a) {
+  DetectorSpec spec;
+  spec.kind = a.detector.empty() ? (a.model.empty() ? "embedded" : "gdino") : a.detector;
+  spec.on_warning = [](std::string_view msg) { std::cerr << "warning: " << msg << '\n'; };
+  if (spec.kind == "gdino") {
+    auto g = gdino_from_args(a);
+    if (!g) return g.error();
+    spec.gdino = std::move(*g);
+  } else if (spec.kind == "kserve") {
+    auto k = kserve_from_args(a);
+    if (!k) return k.error();
+    spec.kserve = std::move(*k);
+  }
+  return spec;
 }
 
 int run_detect(const DetectArgs& a) {
-  auto det = make_detector(a);
+  auto spec = spec_from_args(a);
+  if (!spec) {
+    std::cerr << "grasp-host detect: " << spec.error().message << '\n';
+    return kExitUsage;
+  }
+  auto det = make_detector(*spec);
   if (!det) {
     std::cerr << "grasp-host detect: " << det.error().message << '\n';
-    return det.error().code == ErrorCode::kInvalidArgument || det.error().code == ErrorCode::kUnsupported ? kExitUsage
-                                                                                                          : kExitError;
+    // A server that answers badly is a runtime failure, not a usage error.
+    const bool usage = !gp::kserve::failure_of(det.error()) && (det.error().code == ErrorCode::kInvalidArgument ||
+                                                                 det.error().code == ErrorCode::kUnsupported);
+    return usage ? kExitUsage : kExitError;
   }
   auto img = load_image(a.image);
   if (!img) {
@@ -174,10 +198,16 @@ CommandRunner add_detect_command(CLI::App& app) {
   auto* sub = app.add_subcommand("detect", "Detect the queried objects in one image (JPEG, PNG, ...)");
   sub->add_option("image", args->image, "Image file")->required();
   sub->add_option("-q,--query", args->queries, "A query phrase, e.g. \"pink bottle\" (repeatable)")->required();
-  sub->add_option("--detector", args->detector, "embedded (default without --model) or gdino")
-      ->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--detector", args->detector, "embedded (default without --model), gdino or kserve")
+      ->check(CLI::IsMember({"embedded", "gdino", "kserve"}));
   sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
-  sub->add_option("--vocab", args->vocab, "bert-base-uncased vocab.txt (default: next to the model)");
+  sub->add_option("--vocab", args->vocab, "bert-base-uncased vocab.txt (gdino default: next to the model)");
+  sub->add_option("--url", args->url, "kserve: the KServe v2 / Triton server, e.g. http://127.0.0.1:8000");
+  sub->add_option("--kserve-model", args->kserve_model, "kserve: the model's name on the server (groundingdino)");
+  sub->add_option("--kserve-version", args->kserve_version, "kserve: the model version (default: the server's)");
+  sub->add_option("--timeout-ms", args->timeout_ms, "kserve: per-request timeout")->check(CLI::Range(1, 600000));
+  sub->add_option("--token-file", args->token_file,
+                  "kserve: file holding the bearer token (or env GRASP_KSERVE_TOKEN)");
   sub->add_option("--device", args->device, "cpu or cuda (default: gdino.json's, else cpu)")
       ->check(CLI::IsMember({"cpu", "cuda"}));
   sub->add_option("--gdino-config", args->gdino_json,

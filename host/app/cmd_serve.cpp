@@ -16,11 +16,10 @@
 #include <boost/asio.hpp>
 
 #include "commands.hpp"
+#include "detector_setup.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_link/server.hpp"
 #include "grasp/host_report/task_recorder.hpp"
-#include "grasp/perception/embedded_detector.hpp"
-#include "grasp/perception/gdino.hpp"
 #include "grasp/planner/planner.hpp"
 #include "grasp/session/psk.hpp"
 #include "serve_args.hpp"
@@ -29,36 +28,6 @@ namespace grasp::host {
 namespace {
 
 namespace hl = grasp::host_link;
-
-hl::DetectorFactory make_factory(const hl::ServeConfig& cfg, const std::string& model_override) {
-  if (cfg.detector == "embedded") {
-    return []() -> Result<std::unique_ptr<perception::Detector>> {
-      auto d = perception::EmbeddedDetector::create();
-      if (!d) return d.error();
-      return std::unique_ptr<perception::Detector>(std::move(d).value());
-    };
-  }
-#ifdef GRASP_HAVE_TORCH
-  nlohmann::json gj = cfg.gdino.is_object() ? cfg.gdino : nlohmann::json::object();
-  if (!model_override.empty()) gj["model"] = model_override;
-  auto gcfg = perception::gdino_config_from_json(gj);
-  if (!gcfg) {
-    const Error& e = gcfg.error();
-    return [e]() -> Result<std::unique_ptr<perception::Detector>> { return e; };
-  }
-  return [g = *gcfg]() -> Result<std::unique_ptr<perception::Detector>> {
-    auto d = perception::GdinoDetector::create(g);
-    if (!d) return d.error();
-    return std::unique_ptr<perception::Detector>(std::move(d).value());
-  };
-#else
-  (void)model_override;
-  return []() -> Result<std::unique_ptr<perception::Detector>> {
-    return make_error(ErrorCode::kUnsupported,
-                      "detector \"gdino\": this grasp-host was built without libtorch; use \"embedded\"");
-  };
-#endif
-}
 
 // The "planner" section comes from the serve config already read (wrapped, so its errors are
 // named "planner.<key>"); a config without one plans on the default workspace.
@@ -150,7 +119,12 @@ struct TaskWatch {
 int run_serve(const ServeArgs& a) {
   hl::ServeConfig cfg;
   if (auto rc = load_effective_config(a, "serve", cfg)) return *rc;
-  auto factory = make_factory(cfg, a.model);
+  auto spec = detector_spec_from_config(cfg, a.model);
+  if (!spec) {
+    std::cerr << "grasp-host serve: " << cfg.detector << ": " << spec.error().message << '\n';
+    return kExitUsage;
+  }
+  auto factory = detector_factory(std::move(*spec));
   // Load one detector now so a broken model is a start-up error, not a per-robot surprise.
   if (auto probe = factory(); !probe) {
     std::cerr << "grasp-host serve: detector: " << probe.error().message << '\n';
@@ -232,8 +206,8 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option("--task", args->task, "plan this instruction and send it to every robot that connects");
   sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")
       ->check(CLI::IsMember({"rules", "llm"}));
-  sub->add_option("--detector", args->detector, "embedded (default) or gdino")
-      ->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--detector", args->detector, "embedded (default), gdino or kserve (its settings: the config)")
+      ->check(CLI::IsMember({"embedded", "gdino", "kserve"}));
   sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
   sub->add_option("--log-level", args->log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));

@@ -2,7 +2,8 @@
 # post-processing), goal similarity, scene-state JSON. No Torch. Images and JPEG decoding are
 # grasp::image (proto/image).
 # grasp_kserve (kserve/): the KServe v2 detector's network edge (libcurl).
-# grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found.
+# grasp_gdino: the libtorch GroundingDINO backend, built only when Torch is found, and the plugin
+# libgrasp_gdino.so made of it (grasp_gdino_plugin).
 
 
 add_library(grasp_perception
@@ -35,7 +36,16 @@ if(Torch_FOUND OR TORCH_FOUND)
   target_compile_options(grasp_gdino PRIVATE -Wno-pedantic -Wno-unused-parameter)
   # Consumers (the CLI, tests) compile their GroundingDINO paths on this definition.
   target_compile_definitions(grasp_gdino INTERFACE GRASP_HAVE_TORCH=1)
-  message(STATUS "GroundingDINO backend: libtorch ${Torch_VERSION} (grasp_gdino)")
+  # The plugin grasp-host dlopen()s (package grasp-host-gdino): only grasp_gdino_plugin() is
+  # exported; the static libraries inside stay private to it. It lands in build/lib/grasp, where
+  # a grasp-host in build/bin (and a test in build/tests) looks first: <exe>/../lib/grasp.
+  add_library(grasp_gdino_plugin MODULE src/gdino_plugin.cpp)
+  target_link_libraries(grasp_gdino_plugin PRIVATE grasp::gdino)
+  target_compile_definitions(grasp_gdino_plugin PRIVATE GRASP_VERSION="${PROJECT_VERSION}")
+  target_link_options(grasp_gdino_plugin PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  set_target_properties(grasp_gdino_plugin PROPERTIES OUTPUT_NAME grasp_gdino PREFIX lib
+    CXX_VISIBILITY_PRESET hidden LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/grasp)
+  message(STATUS "GroundingDINO backend: libtorch ${Torch_VERSION} (grasp_gdino, plugin libgrasp_gdino.so)")
 else()
   message(STATUS "GroundingDINO backend: off (Torch not found or GRASP_WITH_TORCH=OFF)")
 endif()

@@ -52,11 +52,12 @@ bool is_log_level(const std::string& n) noexcept {
 Result<ServeConfig> parse_serve_config(const nlohmann::json& j) {
   ServeConfig c;
   session::JsonSection s(
-      j, "", {"log_level", "stats_interval_s", "link", "detector", "gdino", "similarity", "task", "planner"});
+      j, "", {"log_level", "stats_interval_s", "link", "detector", "gdino", "kserve", "similarity", "task", "planner"});
   s.choice("log_level", c.log_level, kLogLevels).integer("stats_interval_s", 0, 86'400, c.stats_interval_s);
   if (auto st = parse_link(s, c.server, c.psk_source); !st) return st.error();
-  s.choice("detector", c.detector, {"embedded", "gdino"});
+  s.choice("detector", c.detector, {"embedded", "gdino", "kserve"});
   if (const auto* g = s.get("gdino")) c.gdino = *g;
+  if (const auto* k = s.get("kserve")) c.kserve = *k;
   if (const auto* p = s.get("planner")) c.planner = *p;
   s.section("similarity", {"tau", "normalization"})
       .number("tau", 0.0, 1.0, c.server.similarity.tau)
@@ -112,6 +113,10 @@ nlohmann::json to_json(const ServeConfig& c) {
       {"task",
        {{"instruction", c.task_instruction}, {"planner", c.task_planner}, {"fallback_rules", c.task_fallback_rules}}}};
   if (!c.gdino.is_null()) j["gdino"] = c.gdino;
+  if (!c.kserve.is_null()) {
+    j["kserve"] = c.kserve;
+    if (j["kserve"].contains("token")) j["kserve"]["token"] = "(set)";  // printed configs never show secrets
+  }
   if (!c.planner.is_null()) j["planner"] = c.planner;
   return j;
 }

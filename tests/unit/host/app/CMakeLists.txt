@@ -8,3 +8,8 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_compile_definitions(host_app_test PRIVATE GRASP_HOST_BIN="$<TARGET_FILE:grasp-host>")
   add_dependencies(host_app_test grasp-host)
 endif()
+# The gdino verbs load the plugin from build/lib/grasp (<test dir>/../lib/grasp).
+if(TARGET grasp_gdino_plugin)
+  add_dependencies(host_app_test grasp_gdino_plugin)
+  target_compile_definitions(host_app_test PRIVATE GRASP_HAVE_GDINO_PLUGIN=1)
+endif()

@@ -56,6 +56,38 @@ TEST_F(CheckConfig, ABadKeyIsNamedWithTheFile) {
   EXPECT_NE(r.err.find(cfg + ": link.max_sessions: must be in [1, 1024], got 0"), std::string::npos) << r.err;
 }
 
+TEST_F(CheckConfig, TheKserveSectionIsValidatedWithItsFiles) {
+  const auto cfg = write("host.json", {{"link", {{"psk_hex", kHex}}},
+                                       {"detector", "kserve"},
+                                       {"kserve",
+                                        {{"url", "http://127.0.0.1:8000"},
+                                         {"model", "groundingdino"},
+                                         {"vocab", "/nonexistent/vocab.txt"},
+                                         {"token_file", "/nonexistent/token"}}}});
+  auto r = run_grasp_host({"check-config", cfg});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("kserve.vocab: cannot read \"/nonexistent/vocab.txt\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("kserve.token_file: cannot read \"/nonexistent/token\""), std::string::npos) << r.err;
+  const std::string vocab = (dir_.path() / "vocab.txt").string();
+  touch(vocab, "[PAD]\n");
+  const auto ok = write("ok.json", {{"link", {{"psk_hex", kHex}}},
+                                    {"detector", "kserve"},
+                                    {"kserve", {{"url", "http://127.0.0.1:8000"}, {"vocab", vocab}, {"token", "t"}}}});
+  r = run_grasp_host({"check-config", ok});
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["kserve"]["token"], "(set)");  // never printed
+}
+
+TEST_F(CheckConfig, AKserveTokenInClearTextToARemoteHostIsRefused) {
+  const auto cfg = write("host.json", {{"link", {{"psk_hex", kHex}}},
+                                       {"detector", "kserve"},
+                                       {"kserve", {{"url", "http://gpu.lab:8000"}, {"vocab", "/v"}, {"token", "t"}}}});
+  const auto r = run_grasp_host({"check-config", cfg});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("kserve.token: refusing to send the bearer token in clear text to gpu.lab"), std::string::npos)
+      << r.err;
+}
+
 TEST_F(CheckConfig, MissingDetectorFilesAreNamed) {
   const auto cfg =
       write("host.json", {{"link", {{"psk_hex", kHex}}},

@@ -18,7 +18,8 @@ TEST(GraspHostCli, VersionPrintsTheProgramNameAndExitsZero) {
 TEST(GraspHostCli, HelpListsEveryVerbAndExitsZero) {
   const auto r = run_grasp_host({"--help"});
   EXPECT_EQ(r.exit_code, kExitOk);
-  for (const char* verb : {"check-config", "detect", "plan", "serve", "task"}) EXPECT_NE(r.out.find(verb), std::string::npos) << verb;
+  for (const char* verb : {"check-config", "detect", "plan", "serve", "task"})
+    EXPECT_NE(r.out.find(verb), std::string::npos) << verb;
 }
 
 TEST(GraspHostCli, NoVerbIsAUsageError) {

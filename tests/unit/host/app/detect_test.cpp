@@ -2,6 +2,7 @@
 // found where the object was drawn, the annotated PNG, and the errors for bad input.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +18,7 @@ namespace {
 
 using grasp::testing::run_grasp_host;
 using grasp::testing::TempDir;
+using grasp::testing::touch;
 
 constexpr int kWidth = 320;
 constexpr int kHeight = 240;
@@ -138,7 +140,45 @@ TEST_F(Detect, GdinoWithoutAModelOrWithoutLibtorchIsAUsageError) {
   EXPECT_NE(r.err.find("grasp-host detect: --detector gdino"), std::string::npos) << r.err;
 }
 
-#ifdef GRASP_HAVE_TORCH
+// The plugin is looked for only in $GRASP_PLUGIN_DIR when that is set.
+TEST_F(Detect, AMissingGdinoPluginNamesThePackageToInstall) {
+  const auto img = write_scene(dir_.path() / "scene.png");
+  ::setenv("GRASP_PLUGIN_DIR", dir_.path().c_str(), 1);
+  const auto r = run_grasp_host(
+      {"detect", img.string(), "-q", "red block", "--model", (dir_.path() / "model.pt").string(), "--vocab", "v"});
+  ::unsetenv("GRASP_PLUGIN_DIR");
+  EXPECT_EQ(r.exit_code, kExitError);
+  EXPECT_NE(r.err.find("libgrasp_gdino.so is not installed (looked in " + dir_.path().string() + ")"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("apt install grasp-host-gdino"), std::string::npos) << r.err;
+}
+
+TEST_F(Detect, KserveNeedsAUrlAndAVocab) {
+  const auto img = write_scene(dir_.path() / "scene.png");
+  auto r = run_grasp_host({"detect", img.string(), "-q", "red block", "--detector", "kserve"});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("--detector kserve needs --url URL"), std::string::npos) << r.err;
+  r = run_grasp_host({"detect", img.string(), "-q", "red block", "--detector", "kserve", "--url", "ftp://x"});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("--detector kserve needs --vocab FILE"), std::string::npos) << r.err;
+  touch((dir_.path() / "vocab.txt").string(), "[PAD]\n[UNK]\n[CLS]\n[SEP]\n.\n");
+  r = run_grasp_host({"detect", img.string(), "-q", "red block", "--detector", "kserve", "--url", "ftp://x", "--vocab",
+                      (dir_.path() / "vocab.txt").string()});
+  EXPECT_EQ(r.exit_code, kExitUsage);
+  EXPECT_NE(r.err.find("kserve.url: must start with http:// or https://"), std::string::npos) << r.err;
+}
+
+TEST_F(Detect, KserveWithNoServerIsANamedRuntimeError) {
+  const auto img = write_scene(dir_.path() / "scene.png");
+  touch((dir_.path() / "vocab.txt").string(), "[PAD]\n[UNK]\n[CLS]\n[SEP]\n.\nred\nblock\n");
+  const auto r = run_grasp_host({"detect", img.string(), "-q", "red block", "--detector", "kserve", "--url",
+                                 "http://127.0.0.1:1", "--vocab", (dir_.path() / "vocab.txt").string()});
+  EXPECT_EQ(r.exit_code, kExitError);
+  EXPECT_NE(r.err.find("grasp-host detect: kserve server down: "), std::string::npos) << r.err;
+}
+
+#ifdef GRASP_HAVE_GDINO_PLUGIN
 TEST_F(Detect, AMissingGdinoModelIsReportedNotTheVocabBesideIt) {
   const auto img = write_scene(dir_.path() / "scene.png");
   const auto r =

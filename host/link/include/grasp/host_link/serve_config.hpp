@@ -8,8 +8,9 @@
 //              "heartbeat_miss_limit": 3, "handshake_timeout_ms": 2000, "frame_timeout_ms": 2000,
 //              "max_payload": 4194304, "max_errors_per_session": 8,
 //              "max_image_width": 1920, "max_image_height": 1080},
-//     "detector": "embedded" | "gdino",
+//     "detector": "embedded" | "gdino" | "kserve",
 //     "gdino": {...},                           perception::gdino_config_from_json (when detector is gdino)
+//     "kserve": {...},                          perception::kserve_config_from_json (when detector is kserve)
 //     "similarity": {"tau": 0.5, "normalization": "divide_by_two" | "max_over_matched_pairs"},
 //     "task": {"instruction": "", "planner": "rules" | "llm", "fallback_rules": true},
 //     "planner": {...}                          planner::planner_config_from_json
@@ -42,6 +43,7 @@ struct ServeConfig {
   std::int64_t stats_interval_s = 30;
   std::string detector = "embedded";
   nlohmann::json gdino;    // null unless present; parsed by the perception library
+  nlohmann::json kserve;   // null unless present; parsed by the perception library
   nlohmann::json planner;  // null unless present; planner::planner_config_from_json
   std::string task_instruction;
   std::string task_planner = "rules";
