@@ -2,7 +2,9 @@
 #   grasp-firmware  (grasp-fw, systemd unit, /etc/grasp/firmware.json)  -- arm64 by the aarch64 preset,
 #                   amd64 by the host preset (an x86 mini-PC with UVC cameras; the installed-system test)
 #   grasp-host      (grasp-host, systemd unit, /etc/grasp/host.json)     -- amd64 by the host preset,
-#                   arm64 by the aarch64 preset (embedded detector only: no libtorch for arm64 here)
+#                   arm64 by the aarch64 preset; embedded and kserve detectors, no libtorch dependency
+#   grasp-host-gdino (/usr/lib/grasp/libgrasp_gdino.so, the libtorch GroundingDINO plugin grasp-host
+#                   dlopen()s for "detector": "gdino")                   -- amd64, when Torch is found
 include(GNUInstallDirs)
 
 set(_components "")
@@ -19,6 +21,10 @@ if(TARGET grasp-host)
   install(FILES config/host.json DESTINATION /etc/grasp COMPONENT host)
   install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/../grasp-host COMPONENT host)
   list(APPEND _components host)
+endif()
+if(TARGET grasp-host AND TARGET grasp_gdino_plugin)
+  install(TARGETS grasp_gdino_plugin LIBRARY DESTINATION lib/grasp COMPONENT gdino)
+  list(APPEND _components gdino)
 endif()
 if(NOT _components)
   return()
@@ -46,11 +52,16 @@ set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME grasp-firmware)
 # postinst/postrm create and remove the grasp system user (adduser/deluser); shlibdeps adds the rest.
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_DEPENDS "adduser")
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME grasp-host)
+set(CPACK_DEBIAN_GDINO_PACKAGE_NAME grasp-host-gdino)
+# shlibdeps adds libtorch and the rest; the plugin only runs inside the grasp-host of its version.
+set(CPACK_DEBIAN_GDINO_PACKAGE_DEPENDS "grasp-host (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_GDINO_PACKAGE_SECTION misc)
+set(CPACK_COMPONENT_GDINO_DESCRIPTION "GRASP host GroundingDINO detector on libtorch (plugin of grasp-host, \"detector\": \"gdino\")")
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
 set(CPACK_COMPONENT_FIRMWARE_DESCRIPTION "GRASP firmware daemon for the Raspberry Pi 4B arm (real-time control loop, camera streaming)")
-if(TARGET grasp_gdino)
-  set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (GroundingDINO perception, goal planner, robot link server)")
+if(TARGET grasp_gdino_plugin)
+  set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (embedded colour detector, GroundingDINO on a KServe v2 / Triton server, goal planner, robot link server; in-process GroundingDINO on libtorch: grasp-host-gdino)")
 else()
   # Debian's libtorch-dev is not Multi-Arch co-installable, so the cross build has no GroundingDINO.
   set(CPACK_COMPONENT_HOST_DESCRIPTION "GRASP host daemon (embedded colour detector, goal planner, robot link server; built without the GroundingDINO/libtorch backend)")

@@ -3,7 +3,8 @@
 #  - builds the DEB packages with cpack in the given build dirs (the aarch64 one gives
 #    grasp-firmware and grasp-host for arm64; its binaries must be aarch64 ELFs, and the arm64
 #    grasp-host must print --version under qemu-aarch64 -L /);
-#  - checks their contents (dpkg-deb -c) and control fields (dpkg-deb -f);
+#  - checks their contents (dpkg-deb -c) and control fields (dpkg-deb -f): grasp-host must not
+#    depend on libtorch, grasp-host-gdino (built with Torch) must, and must hold the plugin;
 #  - installs the grasp-host package (dpkg -i), runs grasp-host --version, removes it
 #    (only as root, since it changes the system; otherwise says so and checks the rest);
 #  - runs systemd-analyze verify on the units when systemd-analyze exists.
@@ -31,6 +32,22 @@ check_deb() {  # check_deb DEB ARCH PACKAGE BIN UNIT CONF
 HOST_ARCH=$(dpkg --print-architecture)
 HOST_DEB=$(ls -t "$HOST_BUILD"/packages/grasp-host_*_"$HOST_ARCH".deb | head -n1)
 check_deb "$HOST_DEB" "$HOST_ARCH" grasp-host grasp-host grasp-host.service host.json
+! dpkg-deb -f "$HOST_DEB" Depends | grep -q libtorch || fail "$(basename "$HOST_DEB") depends on libtorch"
+echo "ok: $(basename "$HOST_DEB") does not depend on libtorch"
+GDINO_DEB=$(ls -t "$HOST_BUILD"/packages/grasp-host-gdino_*_"$HOST_ARCH".deb 2>/dev/null | head -n1 || true)
+if [ -n "$GDINO_DEB" ]; then
+  dpkg-deb -c "$GDINO_DEB" | grep -q "./usr/lib/grasp/libgrasp_gdino.so$" || fail "$(basename "$GDINO_DEB") lacks /usr/lib/grasp/libgrasp_gdino.so"
+  [ "$(dpkg-deb -f "$GDINO_DEB" Package)" = grasp-host-gdino ] || fail "$(basename "$GDINO_DEB"): Package is not grasp-host-gdino"
+  deps=$(dpkg-deb -f "$GDINO_DEB" Depends)
+  grep -q libtorch <<<"$deps" || fail "$(basename "$GDINO_DEB") does not depend on libtorch: $deps"
+  grep -q "grasp-host (= $(dpkg-deb -f "$HOST_DEB" Version))" <<<"$deps" ||
+    fail "$(basename "$GDINO_DEB") does not depend on the grasp-host of its version: $deps"
+  echo "ok: $(basename "$GDINO_DEB") has the plugin and depends on libtorch and grasp-host"
+elif grep -q "^GRASP_WITH_TORCH:STRING=ON" "$HOST_BUILD/CMakeCache.txt" 2>/dev/null; then
+  fail "no grasp-host-gdino_*_$HOST_ARCH.deb although the build has Torch"
+else
+  echo "note: no grasp-host-gdino package (this build has no Torch)"
+fi
 
 elf_machine() { od -An -tx1 -j18 -N2 "$1" | tr -d ' '; }  # ELF e_machine, little-endian: b700 = AArch64
 
@@ -86,9 +103,20 @@ if [ "$(id -u)" -eq 0 ]; then
     echo "note: grasp-host is installed on this machine already; install/remove check not run"
   else
     had_psk=0; [ -e /etc/grasp/psk ] && had_psk=1
-    undo() { dpkg -P grasp-host >/dev/null 2>&1; [ "$had_psk" -eq 1 ] || rm -f /etc/grasp/psk; rmdir /etc/grasp 2>/dev/null || true; }
+    undo() { dpkg -P grasp-host-gdino >/dev/null 2>&1; dpkg -P grasp-host >/dev/null 2>&1; [ "$had_psk" -eq 1 ] || rm -f /etc/grasp/psk; rmdir /etc/grasp 2>/dev/null || true; }
     dpkg -i "$HOST_DEB" >/dev/null || { undo; fail "dpkg -i $(basename "$HOST_DEB")"; }
     /usr/bin/grasp-host --version | grep -q "^grasp-host " || { undo; fail "installed grasp-host --version"; }
+    # Without grasp-host-gdino, asking for gdino names the package to install.
+    out=$(/usr/bin/grasp-host detect /dev/null -q x --model /nonexistent.pt 2>&1 || true)
+    grep -q "apt install grasp-host-gdino" <<<"$out" || { undo; fail "gdino without the plugin package said: $out"; }
+    if [ -n "$GDINO_DEB" ]; then
+      dpkg -i "$GDINO_DEB" >/dev/null || { undo; fail "dpkg -i $(basename "$GDINO_DEB")"; }
+      out=$(/usr/bin/grasp-host detect /dev/null -q x --model /nonexistent.pt 2>&1 || true)
+      dpkg -P grasp-host-gdino >/dev/null 2>&1
+      grep -q "GroundingDINO model /nonexistent.pt: no such file" <<<"$out" ||
+        { undo; fail "with grasp-host-gdino installed, gdino said: $out"; }
+      echo "ok: grasp-host-gdino installs and grasp-host loads its plugin"
+    fi
     [ -s /etc/grasp/psk ] || { undo; fail "postinst did not create /etc/grasp/psk"; }
     [ -f /etc/grasp/host.json ] || { undo; fail "no /etc/grasp/host.json after install"; }
     undo

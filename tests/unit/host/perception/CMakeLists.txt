@@ -31,7 +31,15 @@ if(_py_torch EQUAL 0 AND NOT CMAKE_CROSSCOMPILING)
             --max-batch-size 4
     DEPENDS ${_export} ${_tiny_dir}/tiny_gdino.pt
     COMMENT "Writing the tiny model's Triton repository")
-  add_custom_target(perception_tiny_gdino DEPENDS ${_tiny_outputs} ${_triton_outputs})
+  # The default export canvas (1333x800) for bench_perception_kserve.
+  set(_triton_bench ${_tiny_dir}/triton_bench/tiny_gdino/config.pbtxt)
+  add_custom_command(OUTPUT ${_triton_bench}
+    COMMAND ${GRASP_SYSTEM_PYTHON} ${_export} --torchscript ${_tiny_dir}/tiny_gdino.pt
+            --triton-repo ${_tiny_dir}/triton_bench --model-name tiny_gdino --width 1333 --height 800
+            --text-length 16
+    DEPENDS ${_export} ${_tiny_dir}/tiny_gdino.pt
+    COMMENT "Writing the tiny model's Triton repository at the default canvas (bench)")
+  add_custom_target(perception_tiny_gdino DEPENDS ${_tiny_outputs} ${_triton_outputs} ${_triton_bench})
   set(GRASP_TINY_GDINO_DIR ${_tiny_dir} CACHE INTERNAL "tiny GroundingDINO fixtures (bench uses them too)")
   set(GRASP_KSERVE_TWIN ${PROJECT_SOURCE_DIR}/tests/support/kserve_twin.py CACHE INTERNAL "the KServe v2 twin")
   if(TARGET grasp_gdino)
