@@ -44,9 +44,18 @@ void BM_InProcessGdino(benchmark::State& state) {
     return;
   }
   const auto img = frame();
-  for (auto _ : state) benchmark::DoNotOptimize((*det)->detect(img, kQueries));
-  state.counters["frame_ms"] = benchmark::Counter(static_cast<double>(state.iterations()) / 1000.0,
-                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  double pre = 0, fwd = 0, post = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize((*det)->detect(img, kQueries));
+    const auto& t = (*det)->last_timings();
+    pre += t.preprocess_us;
+    fwd += t.forward_us;
+    post += t.postprocess_us;
+  }
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["pre_us"] = pre / n;
+  state.counters["forward_us"] = fwd / n;
+  state.counters["post_us"] = post / n;
 }
 BENCHMARK(BM_InProcessGdino)->Unit(benchmark::kMillisecond)->UseRealTime();
 

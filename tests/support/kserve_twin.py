@@ -2,6 +2,7 @@
 """A small KServe v2 (Open Inference Protocol) server: the simulated twin of Triton for the tests.
 
     /usr/bin/python3 kserve_twin.py --model-repository REPO --port-file F [--port 0] [--token T]
+                                    [--tls-cert CERT.pem --tls-key KEY.pem]   (https)
 
 It serves a Triton model repository as tools/export_groundingdino.py writes it
 (REPO/<model>/config.pbtxt + REPO/<model>/1/model.pt, platform pytorch_libtorch) by running the
@@ -29,6 +30,7 @@ import argparse
 import json
 import os
 import re
+import ssl
 import sys
 import threading
 import time
@@ -356,16 +358,22 @@ def main():
     ap.add_argument("--port", type=int, default=0)
     ap.add_argument("--port-file", required=True)
     ap.add_argument("--token", default="")
+    ap.add_argument("--tls-cert", help="serve https with this certificate (PEM)")
+    ap.add_argument("--tls-key", help="the certificate's private key (PEM)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     Handler.twin = Twin(args.model_repository, args.token)
     server = ThreadingHTTPServer(("127.0.0.1", args.port), Handler)
     server.daemon_threads = True
+    if args.tls_cert:
+        ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+        ctx.load_cert_chain(args.tls_cert, args.tls_key)
+        server.socket = ctx.wrap_socket(server.socket, server_side=True)
     tmp = args.port_file + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(f"{server.server_address[1]}\n")
     os.replace(tmp, args.port_file)
-    print(f"kserve twin on 127.0.0.1:{server.server_address[1]} serving {sorted(Handler.twin.models)}", flush=True)
+    print(f"kserve twin ({'https' if args.tls_cert else 'http'}) on 127.0.0.1:{server.server_address[1]} serving {sorted(Handler.twin.models)}", flush=True)
     try:
         server.serve_forever()
     except KeyboardInterrupt:

@@ -1,7 +1,6 @@
 #include "grasp/kserve/kserve_detector.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <thread>

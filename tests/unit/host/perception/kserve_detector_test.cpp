@@ -373,6 +373,39 @@ TEST_F(Kserve, RequestsInFlightNeverExceedMaxInFlightAcrossDetectors) {
   EXPECT_LE(InFlightLimiter::process().peak(), 4);  // earlier tests ran with the default of 4
 }
 
+// https with the configured CA bundle; the same server without it is not trusted (server down).
+TEST(KserveTls, HttpsWorksWithTheConfiguredCaFileAndAnUnknownCaIsRefused) {
+  grasp::testing::TempDir dir;
+  const auto cert = dir.path() / "cert.pem";
+  const auto key = dir.path() / "key.pem";
+  const auto made = grasp::testing::run_process(
+      {"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key.string(), "-out",
+       cert.string(), "-days", "1", "-subj", "/CN=localhost", "-addext", "subjectAltName=DNS:localhost,IP:127.0.0.1"},
+      dir.path() / "openssl.log", 60000);
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const auto port_file = dir.path() / "port";
+  grasp::testing::ChildProcess twin(
+      {GRASP_SYSTEM_PYTHON, GRASP_KSERVE_TWIN, "--model-repository", (kTinyDir / "triton").string(), "--port-file",
+       port_file.string(), "--tls-cert", cert.string(), "--tls-key", key.string()},
+      dir.path() / "twin.log");
+  ASSERT_TRUE(grasp::testing::wait_until([&] { return std::filesystem::exists(port_file); }, 60000)) << twin.log();
+  int port = 0;
+  std::ifstream(port_file) >> port;
+  gp::KserveConfig c;
+  c.url = "https://localhost:" + std::to_string(port);
+  c.model = "tiny_gdino";
+  c.vocab = kTinyDir / "vocab.txt";
+  c.token = "over-tls";  // allowed: https
+  c.ca_file = cert.string();
+  auto d = KserveDetector::create(c);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_TRUE((*d)->detect(solid(64, 48, 0, 0, 0), std::vector<std::string>{"bright ball"}).ok());
+  c.ca_file = (dir.path() / "missing-ca.pem").string();
+  auto untrusted = KserveDetector::create(c);
+  ASSERT_FALSE(untrusted.ok());
+  EXPECT_EQ(failure_of(untrusted.error()), Failure::kServerDown) << untrusted.error().message;
+}
+
 TEST(KserveLimiter, AcquireWaitsForAFreeSlotAndTimesOut) {
   InFlightLimiter l(1);
   ASSERT_TRUE(l.acquire(std::chrono::milliseconds(0)));
