@@ -77,13 +77,13 @@ TEST(ServeConfig, PskFlagErrorsNameTheFlag) {
 
 TEST(ServeConfig, ErrorsNameTheKey) {
   EXPECT_EQ(error_of({{"lnk", 1}}),
-            "lnk: unknown key (allowed: log_level, stats_interval_s, link, detector, gdino, similarity, task, "
-            "planner)");
+            "lnk: unknown key (allowed: log_level, stats_interval_s, link, detector, gdino, kserve, similarity, "
+            "task, planner)");
   EXPECT_EQ(error_of({{"link", {{"max_sessions", 0}}}}), "link.max_sessions: must be in [1, 1024], got 0");
   EXPECT_EQ(error_of({{"link", {{"psk_hex", kHex}, {"io_threads", 0}}}}), "link.io_threads: must be in [1, 64], got 0");
   EXPECT_EQ(error_of({{"log_level", "loud"}}),
             "log_level: must be one of trace, debug, info, warn, error, critical, off, got \"loud\"");
-  EXPECT_EQ(error_of({{"detector", "yolo"}}), "detector: must be one of embedded, gdino, got \"yolo\"");
+  EXPECT_EQ(error_of({{"detector", "yolo"}}), "detector: must be one of embedded, gdino, kserve, got \"yolo\"");
   EXPECT_EQ(error_of({{"task", {{"planner", "oracle"}}}}), "task.planner: must be one of rules, llm, got \"oracle\"");
   EXPECT_EQ(error_of({{"similarity", {{"tau", 3}}}}), "similarity.tau: must be in [0, 1], got 3");
   EXPECT_EQ(error_of({{"similarity", {{"normalization", "max"}}}}),
