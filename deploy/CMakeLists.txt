@@ -56,7 +56,7 @@ set(CPACK_DEBIAN_GDINO_PACKAGE_NAME grasp-host-gdino)
 # shlibdeps adds libtorch and the rest; the plugin only runs inside the grasp-host of its version.
 set(CPACK_DEBIAN_GDINO_PACKAGE_DEPENDS "grasp-host (= ${PROJECT_VERSION})")
 set(CPACK_DEBIAN_GDINO_PACKAGE_SECTION misc)
-set(CPACK_COMPONENT_GDINO_DESCRIPTION "GRASP host GroundingDINO detector on libtorch (plugin of grasp-host, \"detector\": \"gdino\")")
+set(CPACK_COMPONENT_GDINO_DESCRIPTION "GRASP host GroundingDINO detector on libtorch (the plugin grasp-host loads for detector gdino)")
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_HOST_PACKAGE_SECTION misc)
 set(CPACK_COMPONENT_FIRMWARE_DESCRIPTION "GRASP firmware daemon for the Raspberry Pi 4B arm (real-time control loop, camera streaming)")

@@ -158,8 +158,8 @@ int run_detect(const DetectArgs& a) {
   if (!det) {
     std::cerr << "grasp-host detect: " << det.error().message << '\n';
     // A server that answers badly is a runtime failure, not a usage error.
-    const bool usage = !gp::kserve::failure_of(det.error()) && (det.error().code == ErrorCode::kInvalidArgument ||
-                                                                 det.error().code == ErrorCode::kUnsupported);
+    const bool usage = !gp::kserve::failure_of(det.error()) &&
+                       (det.error().code == ErrorCode::kInvalidArgument || det.error().code == ErrorCode::kUnsupported);
     return usage ? kExitUsage : kExitError;
   }
   auto img = load_image(a.image);
