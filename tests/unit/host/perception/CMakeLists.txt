@@ -51,7 +51,13 @@ if(_py_torch EQUAL 0 AND NOT CMAKE_CROSSCOMPILING)
   if(TARGET grasp_gdino)
     list(APPEND _kserve_libs grasp::gdino)  # the in-process result to compare with
   endif()
-  grasp_add_test(perception_kserve_test SOURCES kserve_detector_test.cpp LIBS ${_kserve_libs})
+  # One ctest for the whole binary, not one per case: every process starts the twin (python3 +
+  # torch import, seconds), so per-case processes would cost minutes.
+  add_executable(perception_kserve_test kserve_detector_test.cpp)
+  target_link_libraries(perception_kserve_test PRIVATE ${_kserve_libs} GTest::gtest GTest::gtest_main Threads::Threads)
+  set_target_properties(perception_kserve_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME perception_kserve_test COMMAND perception_kserve_test --gtest_brief=1)
+  set_tests_properties(perception_kserve_test PROPERTIES LABELS unit TIMEOUT 300)
   target_compile_definitions(perception_kserve_test PRIVATE GRASP_TINY_GDINO_DIR="${_tiny_dir}"
     GRASP_SYSTEM_PYTHON="${GRASP_SYSTEM_PYTHON}" GRASP_KSERVE_TWIN="${GRASP_KSERVE_TWIN}")
   add_dependencies(perception_kserve_test perception_tiny_gdino)
