@@ -23,7 +23,7 @@ Test hooks (not part of the protocol; never authenticated):
     POST /twin/control {"fail_503": N, "delay_ms": D, "health_ready": bool, "model_ready": bool,
                         "malformed": bool, "wrong_output_shape": bool, "json_outputs": bool,
                         "metadata_img_channels": C}   -- any subset; "reset": true restores defaults
-    GET  /twin/stats   {"infer_requests", "max_concurrent", "last_authorization", "rejections"}
+    GET  /twin/stats   {"infer_requests", "concurrent", "max_concurrent", "last_authorization", "rejections"}
 Triton itself does not install on the GRASP build machine; this server stands in for it.
 """
 import argparse
@@ -143,8 +143,10 @@ class Twin:
     def reset(self):
         self.state = {"fail_503": 0, "delay_ms": 0, "health_ready": True, "model_ready": True, "malformed": False,
                       "wrong_output_shape": False, "json_outputs": False, "metadata_img_channels": None}
-        self.stats = {"infer_requests": 0, "max_concurrent": 0, "last_authorization": None, "rejections": []}
-        self.concurrent = 0
+        # The requests being served now stay counted: a test's reset must not forget a slow one.
+        self.concurrent = getattr(self, "concurrent", 0)
+        self.stats = {"infer_requests": 0, "max_concurrent": self.concurrent, "last_authorization": None,
+                      "rejections": []}
 
 
 class ProtocolError(Exception):
@@ -222,9 +224,18 @@ class Handler(BaseHTTPRequestHandler):
     def log_message(self, fmt, *args):  # quiet: the test log holds only what matters
         pass
 
+    def leave(self):
+        """Stops counting this infer request as in flight: before its reply is written, since the
+        client may send its next request as soon as it has read the reply."""
+        if getattr(self, "in_flight", False):
+            self.in_flight = False
+            with self.twin.lock:
+                self.twin.concurrent -= 1
+
     def reply(self, status, body=b"", content_type="application/json", extra=None):
         if isinstance(body, (dict, list)):
             body = json.dumps(body).encode()
+        self.leave()
         self.send_response(status)
         self.send_header("Content-Type", content_type)
         self.send_header("Content-Length", str(len(body)))
@@ -259,7 +270,7 @@ class Handler(BaseHTTPRequestHandler):
     def do_GET(self):
         if self.path == "/twin/stats":
             with self.twin.lock:
-                return self.reply(200, self.twin.stats)
+                return self.reply(200, dict(self.twin.stats, concurrent=self.twin.concurrent))
         if not self.authorized():
             return None
         state = self.twin.state
@@ -295,6 +306,7 @@ class Handler(BaseHTTPRequestHandler):
             self.twin.stats["infer_requests"] += 1
             self.twin.concurrent += 1
             self.twin.stats["max_concurrent"] = max(self.twin.stats["max_concurrent"], self.twin.concurrent)
+            self.in_flight = True
             state = dict(self.twin.state)
             busy = state["fail_503"] > 0
             if busy:
@@ -306,8 +318,7 @@ class Handler(BaseHTTPRequestHandler):
                 return self.reply(503, {"error": "busy"})
             return self.infer(model, body, state)
         finally:
-            with self.twin.lock:
-                self.twin.concurrent -= 1
+            self.leave()
 
     def infer(self, model, body, state):
         hlen = self.headers.get("Inference-Header-Content-Length")

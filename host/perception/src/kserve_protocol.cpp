@@ -41,7 +41,7 @@ std::optional<std::size_t> element_count(std::span<const std::int64_t> shape) {
   return n;
 }
 
-Error malformed(std::string detail) { return make_failure(Failure::kMalformedBody, std::move(detail)); }
+Error malformed(const std::string& detail) { return make_failure(Failure::kMalformedBody, detail); }
 
 Result<std::vector<std::int64_t>> read_shape(const json& t, const std::string& where) {
   const auto it = t.find("shape");
@@ -140,7 +140,7 @@ std::string_view failure_name(Failure f) noexcept {
   return "error";
 }
 
-Error make_failure(Failure f, std::string detail) {
+Error make_failure(Failure f, const std::string& detail) {
   ErrorCode code = ErrorCode::kInvalidArgument;
   switch (f) {
     case Failure::kServerDown:

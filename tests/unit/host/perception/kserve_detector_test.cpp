@@ -66,7 +66,11 @@ class Kserve : public ::testing::Test {
     delete twin_;
     delete dir_;
   }
-  void SetUp() override { control({{"reset", true}}); }
+  // A request an earlier test gave up on (the timeout test) may still be sleeping in the twin.
+  void SetUp() override {
+    ASSERT_TRUE(grasp::testing::wait_until([] { return stats().value("concurrent", -1) == 0; }, 10000));
+    control({{"reset", true}});
+  }
 
   static void control(const json& update) {
     const std::string body = update.dump();

@@ -47,7 +47,7 @@ enum class Failure {
 std::string_view failure_name(Failure f) noexcept;  // "server down", ...
 // Error{code, "kserve <name>: <detail>"}; the code is the closest ErrorCode (kIo, kUnsupported,
 // kTimeout, kBadJson, kInvalidArgument).
-Error make_failure(Failure f, std::string detail);
+Error make_failure(Failure f, const std::string& detail);
 // The failure an error names, if it is one of ours.
 std::optional<Failure> failure_of(const Error& e);
 
