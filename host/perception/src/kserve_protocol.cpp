@@ -147,8 +147,6 @@ Error make_failure(Failure f, const std::string& detail) {
       code = ErrorCode::kIo;
       break;
     case Failure::kModelNotReady:
-      code = ErrorCode::kUnsupported;
-      break;
     case Failure::kWrongShape:
       code = ErrorCode::kUnsupported;
       break;

@@ -364,6 +364,7 @@ TEST_F(Kserve, RequestsInFlightNeverExceedMaxInFlightAcrossDetectors) {
   control({{"delay_ms", 150}});
   std::atomic<int> ok{0};
   std::vector<std::thread> robots;
+  robots.reserve(dets.size());
   for (auto& d : dets) {
     robots.emplace_back([&ok, det = d.get()] {
       const auto img = solid(64, 48, 0, 0, 0);

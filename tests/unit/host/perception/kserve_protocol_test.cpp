@@ -200,8 +200,8 @@ TEST(KserveGdinoRequest, SendsTheSevenTensorsOfTheInProcessBackendPerFrame) {
   auto model = check_gdino_metadata(tiny_metadata(), KserveConfig{});
   ASSERT_TRUE(model.ok());
   GdinoImageInput f;
-  f.chw.assign(3 * 48 * 80, 0.25F);
-  f.mask.assign(48 * 80, 1);
+  f.chw.assign(std::size_t{3} * 48 * 80, 0.25F);
+  f.mask.assign(std::size_t{48} * 80, 1);
   const GdinoImageInput* frames[] = {&f, &f};
   auto r = encode_gdino_request(*model, *cap, frames, "id");
   ASSERT_TRUE(r.ok()) << r.error().message;
@@ -211,7 +211,8 @@ TEST(KserveGdinoRequest, SendsTheSevenTensorsOfTheInProcessBackendPerFrame) {
   EXPECT_EQ(h["inputs"][0]["shape"], json::array({2, 3, 48, 80}));
   EXPECT_EQ(h["inputs"][1]["datatype"], "BOOL");
   EXPECT_EQ(h["inputs"][6]["shape"], json::array({2, 16, 16}));
-  const std::size_t bytes = 2 * (3 * 48 * 80 * 4 + 48 * 80 + 16 * 8 * 3 + 16 + 256);
+  const std::size_t bytes =
+      std::size_t{2} * (std::size_t{3} * 48 * 80 * 4 + std::size_t{48} * 80 + std::size_t{16} * 8 * 3 + 16 + 256);
   EXPECT_EQ(r->body.size() - r->header_length, bytes);
 }
 
@@ -232,13 +233,14 @@ TEST(KserveGdinoOutputs, ReplyShapesOtherThanTheCaptionNeedsAreAWrongShape) {
   ASSERT_TRUE(model.ok());
   const auto tok = testing::small_tokenizer();
   auto cap = encode_caption(tok, std::vector<std::string>{"red cube"}, {});
-  std::vector<kserve::OutputTensor> outs = {{"logits__0", {1, 900, 256}, std::vector<float>(900 * 256, -20.0F)},
-                                            {"boxes__1", {1, 900, 3}, std::vector<float>(900 * 3, 0.5F)}};
+  std::vector<kserve::OutputTensor> outs = {
+      {"logits__0", {1, 900, 256}, std::vector<float>(std::size_t{900} * 256, -20.0F)},
+      {"boxes__1", {1, 900, 3}, std::vector<float>(std::size_t{900} * 3, 0.5F)}};
   const std::vector<std::string> q = {"red cube"};
   auto r = gdino_detections_from_outputs(*model, outs, 1, *cap, q, {});
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(kserve::failure_of(r.error()), Failure::kWrongShape) << r.error().message;
-  outs[1] = {"boxes__1", {1, 900, 4}, std::vector<float>(900 * 4, 0.5F)};
+  outs[1] = {"boxes__1", {1, 900, 4}, std::vector<float>(std::size_t{900} * 4, 0.5F)};
   r = gdino_detections_from_outputs(*model, outs, 1, *cap, q, {});
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_TRUE(r->front().empty());  // every logit at -20: nothing above box_threshold
