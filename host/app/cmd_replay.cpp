@@ -19,7 +19,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "commands.hpp"
-#include "detector_factory.hpp"
+#include "detector_setup.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_record/compare.hpp"
 #include "grasp/host_record/recording_reader.hpp"
@@ -133,7 +133,12 @@ int run_replay(const ReplayArgs& a) {
     std::cerr << "grasp-host replay: " << cfg.error().message << '\n';
     return kExitUsage;
   }
-  auto detector = make_factory(*cfg, a.model)();
+  auto spec = detector_spec_from_config(*cfg, a.model);
+  if (!spec) {
+    std::cerr << "grasp-host replay: " << spec.error().message << '\n';
+    return kExitUsage;
+  }
+  auto detector = make_detector(*spec);
   if (!detector) {
     std::cerr << "grasp-host replay: detector: " << detector.error().message << '\n';
     return kExitError;

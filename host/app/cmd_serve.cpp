@@ -17,7 +17,7 @@
 #include <boost/asio.hpp>
 
 #include "commands.hpp"
-#include "detector_factory.hpp"
+#include "detector_setup.hpp"
 #include "grasp/host_link/observer_fanout.hpp"
 #include "grasp/host_link/serve_config.hpp"
 #include "grasp/host_link/server.hpp"
@@ -122,7 +122,12 @@ struct TaskWatch {
 int run_serve(const ServeArgs& a) {
   hl::ServeConfig cfg;
   if (auto rc = load_effective_config(a, "serve", cfg)) return *rc;
-  auto factory = make_factory(cfg, a.model);
+  auto spec = detector_spec_from_config(cfg, a.model);
+  if (!spec) {
+    std::cerr << "grasp-host serve: " << cfg.detector << ": " << spec.error().message << '\n';
+    return kExitUsage;
+  }
+  auto factory = detector_factory(std::move(*spec));
   // Load one detector now so a broken model is a start-up error, not a per-robot surprise.
   if (auto probe = factory(); !probe) {
     std::cerr << "grasp-host serve: detector: " << probe.error().message << '\n';
@@ -227,8 +232,8 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option("--task", args->task, "plan this instruction and send it to every robot that connects");
   sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")
       ->check(CLI::IsMember({"rules", "llm"}));
-  sub->add_option("--detector", args->detector, "embedded (default) or gdino")
-      ->check(CLI::IsMember({"embedded", "gdino"}));
+  sub->add_option("--detector", args->detector, "embedded (default), gdino or kserve (its settings: the config)")
+      ->check(CLI::IsMember({"embedded", "gdino", "kserve"}));
   sub->add_option("--model", args->model, "GroundingDINO TorchScript file (implies --detector gdino)");
   sub->add_option("--log-level", args->log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));

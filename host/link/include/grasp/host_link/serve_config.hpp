@@ -9,8 +9,9 @@
 //              "max_payload": 4194304, "max_errors_per_session": 8,
 //              "max_image_width": 1920, "max_image_height": 1080, "io_threads": 1,
 //              "detector_workers": 1},
-//     "detector": "embedded" | "gdino",
+//     "detector": "embedded" | "gdino" | "kserve",
 //     "gdino": {...},                           perception::gdino_config_from_json (when detector is gdino)
+//     "kserve": {...},                          perception::kserve_config_from_json (when detector is kserve)
 //     "similarity": {"tau": 0.5, "normalization": "divide_by_two" | "max_over_matched_pairs"},
 //     "task": {"instruction": "", "planner": "rules" | "llm", "fallback_rules": true},
 //     "planner": {...}                          planner::planner_config_from_json
@@ -43,6 +44,7 @@ struct ServeConfig {
   std::int64_t stats_interval_s = 30;
   std::string detector = "embedded";
   nlohmann::json gdino;    // null unless present; parsed by the perception library
+  nlohmann::json kserve;   // null unless present; parsed by the perception library
   nlohmann::json planner;  // null unless present; planner::planner_config_from_json
   std::string task_instruction;
   std::string task_planner = "rules";
