@@ -8,6 +8,7 @@ add_library(grasp_proto
   src/hmac.cpp
   src/frame_tag.cpp
   src/messages.cpp
+  src/names.cpp
   src/detections_json.cpp
 )
 add_library(grasp::proto ALIAS grasp_proto)

@@ -294,7 +294,18 @@ Result<GoalState> goal_state_from_json(const nlohmann::json& j) {
     }
   }
   if (r.failed()) return r.error();
+  if (Status st = check_label_limits(g); !st) return st.error();
   return g;
+}
+
+Status check_label_limits(const GoalState& goal) {
+  for (std::size_t i = 0; i < goal.groups.size(); ++i) {
+    const std::size_t n = goal.groups[i].query.size();
+    if (n <= kMaxLabelLength) continue;
+    return make_error(ErrorCode::kTooLarge, "group " + std::to_string(i) + " query: " + std::to_string(n) +
+                                                " bytes, the wire allows " + std::to_string(kMaxLabelLength));
+  }
+  return {};
 }
 
 namespace {

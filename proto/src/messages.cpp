@@ -235,12 +235,14 @@ Status parse_handshake(const json& j, M& m) {
   if (m.protocol_version == 0) return invalid("protocol_version", "must be >= 1, got 0");
   GRASP_TRY(get_role(j, m.role));
   GRASP_TRY(get_string(j, "", "robot_name", 1, kMaxNameLength, m.robot_name));
+  GRASP_TRY(valid_robot_name(m.robot_name));
   const json* caps = nullptr;
   GRASP_TRY(get_array(j, "", "capabilities", kMaxCapabilities, caps));
   m.capabilities.clear();
   for (std::size_t i = 0; i < caps->size(); ++i) {
     std::string c;
     GRASP_TRY(check_string((*caps)[i], index("capabilities", i), 1, kMaxNameLength, c));
+    GRASP_TRY(valid_name(index("capabilities", i), c));
     m.capabilities.push_back(std::move(c));
   }
   GRASP_TRY(get_nonce(j, "nonce", m.nonce));
@@ -576,6 +578,7 @@ Result<TelemetryMsg> parse_telemetry(std::span<const std::uint8_t> payload) {
     const json& j = *parsed;
     TelemetryMsg m;
     GRASP_TRY(get_string(j, "", "fsm_state", 1, kMaxNameLength, m.fsm_state));
+    GRASP_TRY(valid_state_name(m.fsm_state));
     const json* jt = nullptr;
     GRASP_TRY(get_array(j, "", "joint_targets", kMaxJointTargets, jt));
     m.joint_targets.resize(jt->size());

@@ -81,6 +81,8 @@ void Server::Impl::refuse(tcp::socket& socket) {
 }
 
 Status Server::Impl::deliver_task(const std::string& robot, const proto::TaskMsg& task) {
+  // A query longer than the wire's label limit would make every answer unreadable on the robot.
+  if (Status st = check_label_limits(task.goal); !st) return st;
   auto it = robots.find(robot);
   auto s = it == robots.end() ? nullptr : it->second.lock();
   if (!s || s->state() != Session::State::kUp) {
@@ -167,6 +169,10 @@ void Server::stop() noexcept {
 std::uint16_t Server::port() const noexcept { return impl_->bound_port.load(); }
 
 void Server::set_default_task(proto::TaskMsg task) {
+  if (Status st = check_label_limits(task.goal); !st) {
+    spdlog::error("link: default task {} not set: {}", task.task_id, st.error().message);
+    return;
+  }
   auto d = impl_;
   asio::post(d->net, [d, task = std::move(task)] {
     d->default_task = task;

@@ -14,7 +14,12 @@ Result<GoalState> compile_instruction(std::string_view instruction, const Worksp
   if (auto st = rules::check_instruction_length(instruction); !st.ok()) return st.error();
   if (auto st = rules::check_layout(layout); !st.ok()) return st.error();
   const rules::ParsedInstruction parsed = rules::parse_instruction(instruction, {options.extra_categories});
-  return rules::lower_instruction(parsed, layout);
+  auto goal = rules::lower_instruction(parsed, layout);
+  // The words of a description come through as they were typed; the wire bounds the query they make.
+  if (goal.ok()) {
+    if (Status st = check_label_limits(*goal); !st) return st.error();
+  }
+  return goal;
 }
 
 const Vocabulary& vocabulary() {

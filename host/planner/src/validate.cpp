@@ -130,6 +130,7 @@ Status check_schema(const nlohmann::json& schema, const nlohmann::json& value) {
 
 Status validate_goal(const GoalState& goal, const WorkspaceLayout& layout) {
   if (goal.groups.empty()) return make_error(ErrorCode::kInvalidArgument, "groups: must name at least one group");
+  if (Status st = check_label_limits(goal); !st) return st;
   if (layout.shelves.empty()) return make_error(ErrorCode::kInvalidArgument, "workspace.shelves: no shelves");
   const double y_top = layout.shelves.front().y_min;
   const double y_bottom = layout.shelves.back().y_max;

@@ -96,6 +96,12 @@ inline constexpr std::size_t kMaxBoxesPerRegion = 16;
 inline constexpr std::size_t kMaxShelves = 16;
 inline constexpr std::size_t kMaxWordsPerList = 16;  // per attribute list and exclude
 
+// Every group's query fits the wire's label limit (kMaxLabelLength, scene.hpp): a query is the
+// label of its detections, and a longer one would make every Detections message that answers it
+// unreadable on the robot. goal_state_from_json checks this, and so do the planners and the host
+// before sending a Task. Error (kTooLarge): "group 2 query: 143 bytes, the wire allows 128".
+Status check_label_limits(const GoalState& goal);
+
 // Serialization. from_json validates types and ranges and rejects unknown fields; the
 // error names the field (e.g. "groups[1].region.boxes[0][2]: must be in [0,1], got 1.7").
 nlohmann::json to_json(const GoalState& goal);

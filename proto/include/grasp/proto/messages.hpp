@@ -23,11 +23,11 @@
 namespace grasp::proto {
 
 // ---- limits (enforced by the parsers; the encoders do not check) -----------------------
-inline constexpr std::size_t kMaxNameLength = 64;  // robot name, capability, fsm state
+inline constexpr std::size_t kMaxNameLength = 64;  // robot name, capability, fsm state, error code
 inline constexpr std::size_t kMaxCapabilities = 32;
 inline constexpr std::size_t kMinNonceHex = 16;  // nonce: lowercase hex, even length
 inline constexpr std::size_t kMaxNonceHex = 64;
-inline constexpr std::size_t kMaxLabelLength = 128;  // detection label, bytes
+using grasp::kMaxLabelLength;  // detection label, bytes (scene.hpp)
 inline constexpr std::size_t kMaxDetections = 256;
 inline constexpr std::size_t kMaxJointTargets = 32;
 inline constexpr std::size_t kMaxErrorMessage = 1024;
@@ -174,6 +174,19 @@ std::vector<std::uint8_t> encode_message(Encoder& encoder, const Message& m);
 // Frame a JPEG without copying it into an intermediate payload; `out` reused (see encode_into).
 Status encode_frame_into(Encoder& encoder, CameraId camera, std::uint64_t capture_time_us, std::uint16_t width,
                          std::uint16_t height, std::span<const std::uint8_t> jpeg, std::vector<std::uint8_t>& out);
+
+// ---- names ------------------------------------------------------------------------------
+// A robot name, capability or FSM state: 1..kMaxNameLength bytes of [A-Za-z0-9._-]. Peers'
+// names end up in logs, file names and the web view, so nothing else is allowed (a newline or an
+// ESC in a name would forge log lines or terminal output). The parsers check every Hello,
+// HelloAck and Telemetry with these; a firmware deriving its name (say, from the hostname)
+// checks it with valid_robot_name before using it.
+// Errors: kInvalidArgument, "robot_name: byte 3 is 0x0a, allowed are A-Z a-z 0-9 . _ -".
+[[nodiscard]] bool is_safe_name_char(char c) noexcept;
+Status valid_robot_name(std::string_view name);
+Status valid_state_name(std::string_view state);
+// The same rule for any other name field; `path` names it in the error ("capabilities[2]").
+Status valid_name(std::string_view path, std::string_view name);
 
 // ---- helpers ----------------------------------------------------------------------------
 std::string make_nonce();  // 16 random bytes (OpenSSL RAND_bytes) as 32 lowercase hex chars

@@ -2,6 +2,7 @@
 // Scene vocabulary shared by firmware and host: boxes and detections.
 // All box coordinates are normalized image coordinates in [0,1], (0,0) top-left.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -23,6 +24,12 @@ struct Box {
   [[nodiscard]] double area() const noexcept { return w * h; }
   friend bool operator==(const Box&, const Box&) = default;
 };
+
+// The wire's limit on a detection label, in bytes: the one limit every side checks against. A
+// label is a group's query (below), so a goal whose query is longer could never be answered:
+// goal_state_from_json, the planner and the host refuse such a query (check_label_limits, goal.hpp)
+// and the Detections parser refuses such a label.
+inline constexpr std::size_t kMaxLabelLength = 128;
 
 // One open-vocabulary detection. `label` is always one of the queries sent to the
 // detector (the paper relies on GroundingDINO being restrictable to the query set).
