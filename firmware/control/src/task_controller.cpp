@@ -94,7 +94,21 @@ TaskController::TaskController(const ControlConfig& cfg)
 }
 
 bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
-  if (state_ == TaskState::kFault || task.group_count == 0 || task.group_count > kMaxGroups) return false;
+  if (state_ == TaskState::kFault || !is_valid_task(task)) return false;
+  if (holds_object()) {
+    // Task switch: an object in (or closing in) the claw is first placed where the task it was
+    // picked for puts it; the new task begins after its release (finish_release). Switching now
+    // would send the arm to SEARCH, which opens the claw wherever the arm is.
+    pending_task_ = task;
+    switch_pending_ = true;
+    return true;
+  }
+  begin_task(task, now_us);
+  return true;
+}
+
+bool TaskController::is_valid_task(const Task& task) noexcept {
+  if (task.group_count == 0 || task.group_count > kMaxGroups) return false;
   for (std::uint32_t g = 0; g < task.group_count; ++g) {
     const GantryTarget& p = task.groups[g].place_target;
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m)) return false;
@@ -104,6 +118,16 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
       if (!std::isfinite(q.x_m) || !std::isfinite(q.y_m) || !std::isfinite(q.z_m)) return false;
     }
   }
+  return true;
+}
+
+bool TaskController::holds_object() const noexcept {
+  const TaskState s = state_ == TaskState::kHold ? resume_state_ : state_;
+  return carrying_ || s == TaskState::kGrasp;
+}
+
+void TaskController::begin_task(const Task& task, std::int64_t now_us) noexcept {
+  switch_pending_ = false;
   task_ = task;
   memory_.clear();
   acquired_us_ = -1;
@@ -123,7 +147,6 @@ bool TaskController::start(const Task& task, std::int64_t now_us) noexcept {
   last_frame_us_ = -1;  // a restarted (e.g. simulated) clock must not hide new frames
   history_count_ = 0;   // ... nor pose samples from the old one
   enter_search(now_us);
-  return true;
 }
 
 void TaskController::stop() noexcept {
@@ -134,6 +157,7 @@ void TaskController::stop() noexcept {
   has_target_ = false;
   carrying_ = false;
   hold_safe_ = false;
+  switch_pending_ = false;
   selector_.reset();
 }
 
@@ -176,6 +200,7 @@ void TaskController::latch_fault(FaultCode f, std::int64_t now_us) noexcept {
   has_target_ = false;
   carrying_ = false;
   hold_safe_ = false;
+  switch_pending_ = false;  // a task that was waiting for the carry does not start after a fault
   selector_.reset();
 }
 

@@ -38,7 +38,9 @@ void TaskController::on_lift(const TickInput& in, bool new_frame, TickOutput& ou
   target_ = arm_.clamp_to_limits(target_, commanded_);
   if (phase_ == 0) {
     if (!settled(reached(target_, {fsm_.approach_axis}), fsm_.settle_us, now)) return;
-    if (fsm_.verify_frames <= 0 || in.gripper != GripperState::kUnknown) {
+    // With a task switch pending, the detections answer the new task's queries: they cannot tell
+    // whether this object is held, and a wrong "missed" would open the claw up here.
+    if (fsm_.verify_frames <= 0 || in.gripper != GripperState::kUnknown || switch_pending_) {
       enter(TaskState::kPlace, now);
       return;
     }
@@ -131,7 +133,10 @@ void TaskController::finish_release(std::int64_t now_us, TickOutput& out) noexce
   missed_frames_ = 0;
   const bool advance = station_advance_pending_;
   station_advance_pending_ = false;
-  if (!any_unresolved()) {
+  if (switch_pending_) {
+    out.flags |= kFlagTaskSwitched;
+    begin_task(pending_task_, now_us);  // the claw is open and raised: the new task may begin
+  } else if (!any_unresolved()) {
     enter_done(now_us);
   } else if (advance) {
     station_exhausted(now_us, out);

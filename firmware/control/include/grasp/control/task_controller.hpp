@@ -124,6 +124,7 @@ enum TickFlag : std::uint32_t {
   kFlagStationReady = 1u << 16,       // SEARCH: the gantry has settled at the station
   kFlagObjectGivenUp = 1u << 17,      // an object was given up this tick (object memory)
   kFlagQuarterTurn = 1u << 18,        // APPROACH: a wide box started a 90 deg turn about the jaws
+  kFlagTaskSwitched = 1u << 19,       // a task that waited for the carry to finish began this tick
 };
 
 struct TickOutput {
@@ -155,6 +156,11 @@ class TaskController {
   // RT-safe. Begin `task` (from IDLE or DONE, or replacing a running task). Refused
   // (false) in FAULT, when group_count is 0 or > kMaxGroups, or when a place target is
   // non-finite. Place targets outside the gantry's limits are clamped to them.
+  // Task switch: while an object is in the claw (GRASP to RELEASE, also in HOLD) the task is
+  // accepted but waits: the object is first placed at the running task's place target, and
+  // the new task begins once the claw is open and raised again (kFlagTaskSwitched); the
+  // camera check after LIFT is skipped meanwhile. A later start() replaces the waiting task;
+  // stop() and FAULT drop it. switch_pending() tells.
   bool start(const Task& task, std::int64_t now_us) noexcept;
 
   // RT-safe. Abandon the task: IDLE, command the home pose. No effect in FAULT.
@@ -171,6 +177,8 @@ class TaskController {
   [[nodiscard]] const ArmModel& arm() const noexcept { return arm_; }
   [[nodiscard]] const FsmConfig& fsm_config() const noexcept { return fsm_; }
   [[nodiscard]] const JointVector& commanded() const noexcept { return commanded_; }
+  // A task given to start() waits for the carried object to be placed.
+  [[nodiscard]] bool switch_pending() const noexcept { return switch_pending_; }
 
  private:
   // The commanded yaw/pitch at one tick (the pose history, for latency compensation and the
@@ -188,6 +196,10 @@ class TaskController {
   };
 
   // Lifecycle and the tick (task_controller.cpp).
+  static bool is_valid_task(const Task& task) noexcept;
+  // An object is in the claw, or the claw is closing on one (GRASP), HOLD included.
+  [[nodiscard]] bool holds_object() const noexcept;
+  void begin_task(const Task& task, std::int64_t now_us) noexcept;
   void enter(TaskState s, std::int64_t now_us) noexcept;
   void enter_search(std::int64_t now_us) noexcept;
   void enter_done(std::int64_t now_us) noexcept;
@@ -292,6 +304,8 @@ class TaskController {
   std::uint32_t placed_total_ = 0;
   int active_group_ = -1;
   Task task_{};
+  Task pending_task_{};  // start() while holding an object: begins after its release
+  bool switch_pending_ = false;
   std::array<std::uint16_t, kMaxGroups> placed_{};
   GroupMask resolved_ = 0;
   JointVector commanded_ = JointVector::Zero();
