@@ -50,6 +50,8 @@ if(GRASP_BUILD_FIRMWARE)
 endif()
 if(GRASP_BUILD_HOST)
   add_subdirectory(host)
+elseif(GRASP_FUZZ)
+  add_subdirectory(host/planner)  # the LLM-reply harness needs the planner, not the whole host
 endif()
 if(GRASP_BUILD_HOST AND GRASP_BUILD_FIRMWARE AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(experiments)

@@ -64,6 +64,9 @@ if(GRASP_BUILD_FIRMWARE)
   endif()
 endif()
 
+if(GRASP_FUZZ AND NOT GRASP_BUILD_HOST)
+  find_package(CURL REQUIRED)  # host/planner alone, for fuzz_llm_reply
+endif()
 if(GRASP_BUILD_HOST)
   find_package(CURL REQUIRED)
   if(NOT TARGET CLI11::CLI11)

@@ -21,7 +21,10 @@ std::string num(double v) {
   return buf;
 }
 
-std::string excerpt(const std::string& s, std::size_t n = 200) { return s.size() <= n ? s : utf8_prefix(s, n) + "..."; }
+std::string excerpt(const std::string& s, std::size_t n = 200) {
+  const std::string head = utf8_excerpt(s, n);
+  return s.size() <= n ? head : head + "...";
+}
 
 // The host of an http(s) URL: "http://user@[::1]:8080/v1" -> "::1".
 std::string url_host(std::string_view url) {

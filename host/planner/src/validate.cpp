@@ -172,6 +172,56 @@ std::string utf8_prefix(std::string_view s, std::size_t max_bytes) {
   return std::string(s.substr(0, n));
 }
 
+namespace {
+
+// Length of the valid UTF-8 sequence at s[i], or 0 (overlong forms, surrogates and code points
+// above U+10FFFF are invalid, as nlohmann's parser and dumper see them).
+std::size_t utf8_sequence_at(std::string_view s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[i + k]); };
+  const unsigned char c = b(0);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size() || b(1) < lo || b(1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k) {
+    if ((b(k) & 0xC0u) != 0x80u) return 0;
+  }
+  return n;
+}
+
+}  // namespace
+
+std::string utf8_excerpt(std::string_view s, std::size_t max_bytes) {
+  std::string out;
+  out.reserve(std::min(s.size(), max_bytes));
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const std::size_t n = utf8_sequence_at(s, i);
+    const std::size_t take = n == 0 ? 1 : n;
+    if (out.size() + take > max_bytes) break;
+    if (n == 0) {
+      out += '?';
+    } else {
+      out.append(s.substr(i, n));
+    }
+    i += take;
+  }
+  return out;
+}
+
 std::size_t json_nesting_depth(std::string_view text) {
   std::size_t depth = 0;
   std::size_t deepest = 0;
@@ -210,7 +260,7 @@ Result<GoalState> goal_from_reply(std::string_view content, std::string_view ins
   }
   json j = json::parse(content.begin(), content.end(), nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) {
-    const std::string head = utf8_prefix(content, 80);
+    const std::string head = utf8_excerpt(content, 80);
     return make_error(ErrorCode::kBadJson,
                       "reply is not JSON: \"" + head + (head.size() < content.size() ? "...\"" : "\""));
   }

@@ -11,3 +11,8 @@ file(READ ${_set_file} GRASP_INSTRUCTION_SET_TEXT)
 configure_file(instructions_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/instructions_text.cpp @ONLY)
 grasp_add_test(planner_testset_test SOURCES testset_test.cpp ${CMAKE_CURRENT_BINARY_DIR}/instructions_text.cpp
                LIBS grasp::planner nlohmann_json::nlohmann_json)
+# The LLM-reply fuzz corpus, replayed through the harness's checks (tests/fuzz/llm_reply_harness.hpp).
+grasp_add_test(planner_llm_reply_corpus_test SOURCES llm_reply_corpus_test.cpp LIBS grasp::planner)
+target_include_directories(planner_llm_reply_corpus_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
+target_compile_definitions(planner_llm_reply_corpus_test PRIVATE
+  GRASP_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz/corpus")

@@ -106,6 +106,15 @@ TEST(Utf8Prefix, NeverCutsAMultiByteSequence) {
             "a\xF0\x9F\x98\x80");
 }
 
+TEST(Utf8Excerpt, ReplacesInvalidBytesAndNeverCutsACharacter) {
+  EXPECT_EQ(utf8_excerpt("abc", 10), "abc");
+  EXPECT_EQ(utf8_excerpt("ab\xC3\xA9", 3), "ab");      // é would not fit whole
+  EXPECT_EQ(utf8_excerpt("a\xFF\xFE" "b", 10), "a??b");   // bytes that start no character
+  EXPECT_EQ(utf8_excerpt("a\xC3", 10), "a?");          // a lead byte without its tail
+  EXPECT_EQ(utf8_excerpt("\xED\xA0\x80", 10), "???");  // a UTF-16 surrogate
+  EXPECT_EQ(utf8_excerpt("\xE4\xB8\xAD\xF0\x9F\x98\x80", 7), "\xE4\xB8\xAD\xF0\x9F\x98\x80");
+}
+
 TEST(JsonNestingDepth, CountsArraysAndObjectsButNotBracketsInStrings) {
   EXPECT_EQ(json_nesting_depth("{}"), 1u);
   EXPECT_EQ(json_nesting_depth(R"({"a": [[1], {"b": []}]})"), 4u);

@@ -21,6 +21,11 @@ inline constexpr std::size_t kMaxReplyDepth = 32;
 // excerpt in an error message (and in the repair prompt, which is JSON) stays valid UTF-8.
 std::string utf8_prefix(std::string_view s, std::size_t max_bytes);
 
+// An excerpt of text that came from outside, for an error message: at most max_bytes, never
+// cutting a character, and with every byte that is not part of a valid UTF-8 sequence replaced by
+// '?' (a reply or HTTP body may hold any bytes; the message is printed, logged and quoted as JSON).
+std::string utf8_excerpt(std::string_view s, std::size_t max_bytes);
+
 // How deep the arrays and objects of JSON text nest (strings skipped), without parsing it.
 std::size_t json_nesting_depth(std::string_view text);
 
