@@ -15,6 +15,18 @@ grasp_add_test(link_fsm_test
   SOURCES link_fsm_test.cpp
   LIBS grasp::host_link grasp::fw_daemon grasp::control grasp::perception grasp::test_support)
 
+# The fleet load and fault test: 16 emulated robots against grasp-host serve (a child process) with
+# injected faults (fleet_load_test.cpp). ctest runs 20 s of it (GRASP_FLEET_SECONDS; 60 by hand).
+if(TARGET grasp-host AND NOT CMAKE_CROSSCOMPILING)
+  add_executable(fleet_load_test fleet_load_test.cpp)
+  target_link_libraries(fleet_load_test PRIVATE grasp::test_fleet GTest::gtest GTest::gtest_main Threads::Threads)
+  set_target_properties(fleet_load_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(fleet_load_test PRIVATE GRASP_HOST_BINARY="$<TARGET_FILE:grasp-host>")
+  add_dependencies(fleet_load_test grasp-host)
+  add_test(NAME fleet_load_test COMMAND fleet_load_test)
+  set_tests_properties(fleet_load_test PROPERTIES TIMEOUT 120 LABELS integration ENVIRONMENT "GRASP_FLEET_SECONDS=20")
+endif()
+
 # The real executables as processes (native only: they run the binaries directly).
 if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME daemons_process_test

@@ -13,3 +13,9 @@ target_link_libraries(grasp_test_support PUBLIC grasp::proto grasp::proto_sessio
 if(GRASP_BUILD_TESTS)
   grasp_add_test(test_support_test SOURCES blocking_peer_test.cpp LIBS grasp::test_support)
 endif()
+
+# The fleet emulator (robots on threads, grasp-host serve as a child): tests/integration's load
+# and fault test and tests/bench's bench_fleet. Separate so grasp_test_support needs no JPEG codec.
+add_library(grasp_test_fleet STATIC src/fleet.cpp)
+add_library(grasp::test_fleet ALIAS grasp_test_fleet)
+target_link_libraries(grasp_test_fleet PUBLIC grasp::test_support PRIVATE grasp::image)

@@ -135,7 +135,7 @@ bool BlockingPeer::handshake(const std::string& name, bool as_operator, int time
 }
 
 bool BlockingPeer::send_bytes(const std::vector<std::uint8_t>& bytes) {
-  sent_.insert(sent_.end(), bytes.begin(), bytes.end());
+  if (record) sent_.insert(sent_.end(), bytes.begin(), bytes.end());
   return fd_ >= 0 && write_all(fd_, bytes.data(), bytes.size());
 }
 
@@ -164,7 +164,7 @@ std::optional<Result<proto::RawMessage>> BlockingPeer::recv(int timeout_ms) {
       eof_ = true;
       return std::nullopt;
     }
-    received_.insert(received_.end(), buf, buf + n);
+    if (record) received_.insert(received_.end(), buf, buf + n);
     decoder_.feed(buf, static_cast<std::size_t>(n));
   }
 }

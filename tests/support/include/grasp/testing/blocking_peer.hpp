@@ -78,6 +78,7 @@ class BlockingPeer {
   bool offer_poly1305 = false;               // initiator: list "tag.chacha20-poly1305" in the Hello
   bool accept_poly1305 = false;              // responder: take that offer when the Hello lists it
   std::string responder_name = "fake-host";  // the HelloAck's robot_name
+  bool record = true;                        // keep sent() / received(); off for long runs (memory)
 
   [[nodiscard]] proto::TagAlgorithm tag() const { return tag_; }                               // after a handshake
   [[nodiscard]] const std::vector<std::uint8_t>& session_key() const { return session_key_; }  // K

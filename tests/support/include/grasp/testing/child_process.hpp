@@ -25,6 +25,7 @@ class ChildProcess {
   // nullopt while it still runs.
   std::optional<int> wait(int timeout_ms);
   void signal(int sig);                   // no-op once the child has been reaped
+  [[nodiscard]] pid_t pid() const { return pid_; }  // for /proc/<pid>/... (-1: not started)
   [[nodiscard]] std::string log() const;  // what it wrote so far
 
  private:
