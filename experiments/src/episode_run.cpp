@@ -312,9 +312,20 @@ Result<RunEnd> run_loop(const EpisodeSpec& spec, Backends& b, FirmwareLoop& loop
   RunEnd end;
   end.limit_us = static_cast<std::int64_t>(spec.time_limit_s * 1e6);
   bool go_on = true;
+  bool retasked = spec.retask_in_state.empty();
   while (go_on && loop.now_us() < end.limit_us) {
     if (auto s = loop.tick(stepper); !s) return s.error();
     go_on = recorder.after_tick(loop.now_us());
+    if (!retasked && control::to_string(loop.state()) == spec.retask_in_state) {
+      retasked = true;
+      if (b.task.msg) {
+        proto::TaskMsg again = *b.task.msg;
+        ++again.task_id;
+        if (auto s = loop.start_task(again); !s) return s.error();
+      } else {
+        loop.start_task(b.task.task, b.task.queries);
+      }
+    }
   }
   end.now_us = loop.now_us();
   end.last_state = recorder.last_state();

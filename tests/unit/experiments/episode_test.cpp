@@ -33,6 +33,20 @@ TEST(EpisodeRunner, SeededEasyTrialCompletesWithAGraspAndLift) {
   EXPECT_LT(r->wall_s, r->total_s / 10.0);
 }
 
+TEST(EpisodeRunner, ANewTaskWhileLiftingDoesNotDropTheObject) {
+  // The task switch in the simulated world: the task arrives again, as a new one, the moment the
+  // arm starts lifting. The object stays in the claw and the lift completes (before, SEARCH
+  // opened the claw at once and the object fell).
+  EpisodeSpec s = easy_trial(1);
+  s.retask_in_state = "LIFT";
+  auto r = run_episode(s);
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_TRUE(r->grasped);
+  EXPECT_TRUE(r->lifted) << r->outcome;
+  EXPECT_TRUE(r->success) << r->outcome;
+  EXPECT_EQ(r->final_state, "PLACE");
+}
+
 TEST(EpisodeRunner, SameSeedGivesTheSameEpisode) {
   auto a = run_episode(easy_trial(4));
   auto b = run_episode(easy_trial(4));

@@ -100,6 +100,10 @@ struct EpisodeSpec {
   // Called with every effector frame the loop acts on (after the controller stepped on it);
   // the image is filled only when record_frames is set. For debugging and live views.
   std::function<void(const KeyFrame&)> on_frame;
+  // Tests of the task switch: when the FSM first enters this state ("LIFT"), the episode's task
+  // is given to the loop again as a new task (what an operator re-tasking, or a host resending
+  // after a reconnect, does). "" = never (every experiment: their figures do not re-task).
+  std::string retask_in_state;
 };
 
 struct EpisodeResult {
