@@ -55,6 +55,10 @@ int env_int(const char* name, int fallback) {
   return v != nullptr && *v != '\0' ? std::atoi(v) : fallback;
 }
 
+std::string log_tail(const std::string& log, std::size_t n) {
+  return log.size() <= n ? log : log.substr(log.size() - n);
+}
+
 std::string robot_name(int i) { return "fleet-" + std::string(i < 10 ? "0" : "") + std::to_string(i); }
 
 struct Window {
@@ -329,7 +333,9 @@ TEST(FleetLoad, SixteenRobotsKeepTheirServiceThroughEveryInjectedFault) {
   EXPECT_TRUE(loris.closed_by_host) << "the slow-loris peer was held " << loris.held_ms << " ms";
   EXPECT_LE(loris.held_ms, kSlowLorisLimitMs);
   // The stall robot itself is served (its frames are slow, not refused).
-  EXPECT_EQ(stall.sessions, 1u);
+  EXPECT_EQ(stall.sessions, 1u) << "stall robot: " << stall.connect_failures << " failed handshakes, dropped "
+                                << stall.dropped_by_host << " times; host log (warnings):\n"
+                                << log_tail(host.log(), 3000);
   // Memory bounded.
   EXPECT_LE(rss_peak, kMaxRssKib);
   if (rss_after_warmup > 0) {
