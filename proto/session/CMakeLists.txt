@@ -3,10 +3,12 @@
 # connection, atomic stats counters, the heartbeat watchdog, reconnect backoff, the strict JSON reader
 # and PSK loading. No sockets, no timers: times are inputs. Unit-tested in tests/unit/proto/session.
 add_library(grasp_proto_session
+  src/admission.cpp
   src/backoff.cpp
   src/codecs.cpp
   src/handshake.cpp
   src/initiator.cpp
+  src/keys.cpp
   src/json_reader.cpp
   src/psk.cpp
   src/responder.cpp

@@ -34,6 +34,8 @@ std::string_view to_string(ErrorCode code) noexcept {
       return "timeout";
     case ErrorCode::kUnsupported:
       return "unsupported";
+    case ErrorCode::kNameInUse:
+      return "name_in_use";
     case ErrorCode::kInternal:
       return "internal";
   }

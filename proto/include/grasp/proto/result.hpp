@@ -29,6 +29,7 @@ enum class ErrorCode : int {
   kIo,
   kTimeout,
   kUnsupported,
+  kNameInUse,  // a robot name that a live session already holds
   kInternal,
 };
 

@@ -55,9 +55,9 @@ struct Pair {
     i_end = End::handshake(1, icfg.psk);
     r_end = End::handshake(0, rcfg.psk);
   }
-  // Hello -> responder. The raw frame as the responder's decoder saw it.
-  Result<proto::RawMessage> send_hello(const std::string& nonce = "00112233445566778899aabbccddeeff") {
-    return deliver(*i_end, *r_end, initiator->begin(kT0_us, nonce));
+  // Hello -> responder: the frame's bytes, which the responder decodes and checks itself.
+  Result<std::vector<std::uint8_t>> send_hello(const std::string& nonce = "00112233445566778899aabbccddeeff") {
+    return proto::encode_message(i_end->codecs.encoder, initiator->begin(kT0_us, nonce));
   }
   // The whole exchange; ok: both sides switched to their session keys and the confirmation
   // authenticated.
@@ -67,6 +67,7 @@ struct Pair {
     if (!raw_hello) return raw_hello.error();
     auto accepted = responder->on_hello(*raw_hello, "ffeeddccbbaa99887766554433221100");
     if (!accepted) return accepted.error();
+    r_end = End::handshake(0, accepted->key);  // the HelloAck is signed with the key the Hello's name holds
     auto raw_ack = deliver(*r_end, *i_end, accepted->ack);
     if (!raw_ack) return raw_ack.error();
     auto ack_msg = proto::parse_message(*raw_ack);
@@ -126,10 +127,9 @@ TEST(HandshakeFsm, WrongPskFailsTheHelloAuthentication) {
   Pair p;
   p.rcfg.psk = std::vector<std::uint8_t>(32, 0x43);
   p.start();
-  auto raw = p.send_hello();
-  ASSERT_FALSE(raw);
-  EXPECT_EQ(raw.error().code, ErrorCode::kBadAuth);
-  p.responder->fail();
+  auto refused = p.responder->on_hello(*p.send_hello(), "ffeeddccbbaa99887766554433221100");
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::kBadAuth);
   EXPECT_EQ(p.responder->state(), Responder::State::kFailed);
 }
 
@@ -246,9 +246,8 @@ TEST(HandshakeFsm, ARobotHelloIsNotAnOperatorConnection) {
 TEST(HandshakeFsm, TheResponderRefusesAnythingButAHelloFirst) {
   Pair p;
   p.start();
-  auto raw = deliver(*p.i_end, *p.r_end, proto::HeartbeatMsg{1});
-  ASSERT_TRUE(raw);
-  auto refused = p.responder->on_hello(*raw, "ffeeddccbbaa99887766554433221100");
+  const auto bytes = proto::encode_message(p.i_end->codecs.encoder, proto::HeartbeatMsg{1});
+  auto refused = p.responder->on_hello(bytes, "ffeeddccbbaa99887766554433221100");
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("expected hello"), std::string::npos);
 }
@@ -258,9 +257,8 @@ TEST(HandshakeFsm, OtherProtocolVersionsAreRefusedBothWays) {
   p.start();
   proto::Hello hello = p.initiator->begin(kT0_us, "00112233445566778899aabbccddeeff");
   hello.protocol_version = proto::kProtocolVersion + 1;
-  auto raw = deliver(*p.i_end, *p.r_end, hello);
-  ASSERT_TRUE(raw);
-  auto refused = p.responder->on_hello(*raw, "ffeeddccbbaa99887766554433221100");
+  const auto bytes = proto::encode_message(p.i_end->codecs.encoder, hello);
+  auto refused = p.responder->on_hello(bytes, "ffeeddccbbaa99887766554433221100");
   ASSERT_FALSE(refused);
   EXPECT_EQ(refused.error().code, ErrorCode::kBadVersion);
 

@@ -36,6 +36,9 @@
 namespace grasp::session {
 
 inline constexpr std::size_t kSessionKeySize = 32;  // bytes, HMAC-SHA256 output
+// A Hello's payload is small (name, <= 32 capabilities, nonce): a responder buffers no more than
+// this from a peer it has not authenticated.
+inline constexpr std::uint32_t kMaxHelloPayload = 8192;
 // A Hello with role "host" and this capability opens an operator (control) connection; its
 // robot_name names the robot the operator's Tasks are for.
 inline constexpr std::string_view kCapabilityOperator = "operator";
