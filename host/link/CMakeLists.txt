@@ -5,6 +5,7 @@ add_library(grasp_host_link
   src/serve_config.cpp
   src/server.cpp
   src/session.cpp
+  src/session_handshake.cpp
   src/session_tx.cpp
   src/worker.cpp
 )

@@ -11,6 +11,7 @@
 
 #include <boost/asio.hpp>
 
+#include "grasp/session/admission.hpp"
 #include "grasp/session/handshake.hpp"
 #include "grasp/session/watchdog.hpp"
 #include "server_impl.hpp"
@@ -26,7 +27,13 @@ Status validate(const ServerConfig& cfg) {
   asio::ip::make_address(cfg.bind_address, ec);
   if (ec) return bad("link.bind: not an IP address: \"" + cfg.bind_address + "\"");
   if (cfg.name.empty() || cfg.name.size() > proto::kMaxNameLength) return bad("link.name: must be 1..64 characters");
-  if (auto s = session::validate_psk(cfg.psk, cfg.allow_unsigned); !s) return s;
+  if (cfg.keys.is_unsigned()) {
+    if (auto s = session::validate_psk(cfg.psk, cfg.allow_unsigned); !s) return s;
+  } else if (!cfg.psk.empty()) {
+    return bad(
+        "link.psk_hex: a shared key and per-robot keys (link.key_dir / link.master_key_file) exclude each other");
+  }
+  if (auto s = session::validate(session::AdmissionConfig{cfg.max_pending, cfg.max_pending_per_address}); !s) return s;
   if (cfg.max_sessions < 1 || cfg.max_sessions > 1024) {
     return bad("link.max_sessions: must be in [1, 1024], got " + std::to_string(cfg.max_sessions));
   }
@@ -47,6 +54,12 @@ std::string detail::describe(const tcp::socket& s) {
   return ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
 }
 
+std::string detail::address_of(const tcp::socket& s) {
+  boost::system::error_code ec;
+  auto ep = s.remote_endpoint(ec);
+  return ec ? std::string("?") : ep.address().to_string();
+}
+
 void Server::Impl::accept() {
   acceptor.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
     if (!acceptor.is_open()) return;
@@ -55,29 +68,31 @@ void Server::Impl::accept() {
       return accept();
     }
     counters->add(&ServerStats::connections_accepted);
-    if (connections.size() >= cfg.max_sessions) {
-      refuse(socket);
+    const std::uint64_t id = next_id++;
+    const std::string address = detail::address_of(socket);
+    const auto decision = admission.on_connect(id, address);
+    for (const std::uint64_t victim : decision.evict) {
+      auto it = connections.find(victim);
+      auto old = it == connections.end() ? nullptr : it->second.lock();
+      counters->add(&ServerStats::pending_evicted);
+      if (old) old->close("evicted: a newer connection needed its handshake slot (link.max_pending)");
+    }
+    if (!decision.admit) {
+      // No key is known before a Hello: close without an answer.
+      counters->add(&ServerStats::pending_refused);
+      spdlog::warn("refusing {}: {} connections in the handshake already (link.max_pending)", detail::describe(socket),
+                   admission.pending());
+      boost::system::error_code ignore;
+      socket.close(ignore);
       return accept();
     }
     counters->add(&ServerStats::active_connections);
-    const std::uint64_t id = next_id++;
+    counters->add(&ServerStats::pending_connections);
     auto s = std::make_shared<Session>(*this, std::move(socket), id);
     connections[id] = s;
     s->start();
     accept();
   });
-}
-
-// Over max_sessions: an Error under the PSK (the peer's Hello is never read), then close.
-void Server::Impl::refuse(tcp::socket& socket) {
-  counters->add(&ServerStats::connections_refused);
-  spdlog::warn("refusing {}: {} sessions already (link.max_sessions)", detail::describe(socket), connections.size());
-  auto enc = proto::Encoder::create({0, cfg.psk, 0, {}});
-  if (!enc) return;
-  auto bytes = proto::encode_message(*enc, proto::ErrorMsg{ErrorCode::kUnsupported, "server full"});
-  boost::system::error_code ignore;
-  socket.non_blocking(true, ignore);
-  asio::write(socket, asio::buffer(bytes), ignore);
 }
 
 Status Server::Impl::deliver_task(const std::string& robot, const proto::TaskMsg& task) {
@@ -149,7 +164,7 @@ Status Server::start() {
     });
   }
   spdlog::info("link: listening on {}:{} ({})", d.cfg.bind_address, d.bound_port.load(),
-               d.cfg.psk.empty() ? "UNSIGNED: development only" : "authenticated with the pre-shared key");
+               d.cfg.keys.is_unsigned() ? session::KeyRing::shared(d.cfg.psk).describe() : d.cfg.keys.describe());
   return {};
 }
 

@@ -3,7 +3,8 @@
 // registry of sessions.
 //
 //   server.cpp      the public API, the accept loop, start/stop
-//   session.cpp     one connection: reading, the responder handshake, heartbeats, messages
+//   session.cpp     one connection: reading, the handshake's flow, heartbeats, messages
+//   session_handshake.cpp  the Hello's key check, the namesake rule, the session cap, admission
 //   session_tx.cpp  one connection's writes (the network strand's queue, the worker's direct send)
 //   worker.cpp      one robot's inference runner
 
@@ -20,6 +21,7 @@
 #include <boost/asio.hpp>
 
 #include "grasp/host_link/server.hpp"
+#include "grasp/session/admission.hpp"
 #include "server_counters.hpp"
 #include "worker.hpp"
 
@@ -47,6 +49,8 @@ struct Server::Impl {
   std::atomic<bool> running{false};
 
   // Network-strand state.
+  session::Admission admission{session::AdmissionConfig{cfg.max_pending, cfg.max_pending_per_address}};
+  std::size_t authenticated = 0;  // sessions past a verified Hello (<= cfg.max_sessions)
   std::uint64_t next_id = 1;
   std::map<std::uint64_t, std::weak_ptr<Session>> connections;
   std::map<std::string, std::weak_ptr<Session>> robots;
@@ -54,7 +58,6 @@ struct Server::Impl {
   std::map<std::string, proto::TaskMsg> robot_tasks;
 
   void accept();
-  void refuse(boost::asio::ip::tcp::socket& socket);
   Status deliver_task(const std::string& robot, const proto::TaskMsg& task);
   void close_all();
 };
@@ -62,6 +65,8 @@ struct Server::Impl {
 namespace detail {
 // "address:port" of a connected socket, "?" when unknown.
 std::string describe(const boost::asio::ip::tcp::socket& s);
+// The peer's address without the port (admission counts per address), "?" when unknown.
+std::string address_of(const boost::asio::ip::tcp::socket& s);
 }  // namespace detail
 
 }  // namespace grasp::host_link

@@ -24,6 +24,7 @@ constexpr std::uint8_t kServerLinkId = 0;
 session::ResponderConfig responder_config(const ServerConfig& cfg) {
   session::ResponderConfig r;
   r.name = cfg.name;
+  r.keys = cfg.keys;
   r.psk = cfg.psk;
   r.timeout_ms = cfg.handshake_timeout_ms;
   return r;
@@ -63,7 +64,7 @@ Session::State Session::state() const noexcept {
 void Session::start() {
   boost::system::error_code ignore;
   socket_.set_option(tcp::no_delay(true), ignore);
-  auto codecs = session::handshake_codecs(kServerLinkId, srv_.cfg.psk, srv_.cfg.max_payload);
+  auto codecs = session::hello_codecs(kServerLinkId, responder_.error_key());
   if (!codecs) return close("codec setup failed");
   encoder_ = std::move(codecs->encoder);
   decoder_ = std::move(codecs->decoder);
@@ -90,6 +91,12 @@ void Session::close(const std::string& why) {
   auto it = srv_.robots.find(robot_);
   if (it != srv_.robots.end() && it->second.lock().get() == this) srv_.robots.erase(it);
   srv_.connections.erase(id_);
+  leave_pending();
+  if (authenticated_) {
+    authenticated_ = false;
+    --srv_.authenticated;
+    c_->sub(&ServerStats::authenticated_sessions);
+  }
   c_->sub(&ServerStats::active_connections);
   c_->add(&ServerStats::sessions_closed);
   if (was_up) {
@@ -169,6 +176,7 @@ void Session::read() {
 }
 
 void Session::on_bytes(std::size_t n) {
+  if (state() == State::kHandshake && !keep_hello_bytes(n)) return;
   const std::int64_t t = now_us();
   // Receive time of a frame: from the read that brought its first byte to the one that completed it.
   const std::int64_t frame_start = partial_since_us_ >= 0 ? partial_since_us_ : t;
@@ -215,7 +223,7 @@ void Session::on_decode_error(const Error& e) {
 void Session::handle(proto::RawMessage raw, std::uint64_t receive_us) {
   switch (state()) {
     case State::kHandshake:
-      return on_hello(raw);
+      return on_hello();
     case State::kConfirming:
       return on_confirmed(std::move(raw), receive_us);
     case State::kUp:
@@ -233,32 +241,14 @@ void Session::refuse_handshake(ErrorCode code, const std::string& why) {
   send_error_and_close(code, "handshake: " + why);
 }
 
-void Session::on_hello(const proto::RawMessage& raw) {
-  auto accepted = responder_.on_hello(raw);
-  if (!accepted) return refuse_handshake(accepted.error().code, accepted.error().message);
-  operator_ = accepted->operator_connection;
-  robot_ = accepted->hello.robot_name;
-  send_msg(accepted->ack);
-  tag_ = accepted->keys.tag;
-  auto codecs = session::session_codecs(kServerLinkId, accepted->keys, srv_.cfg.max_payload);
-  if (!codecs) return refuse_handshake(ErrorCode::kInternal, "session codec setup failed");
-  if (decoder_.buffered() != 0)
-    return refuse_handshake(ErrorCode::kInvalidArgument, "data sent before the handshake answer");
-  // The HelloAck still in tx_ was encoded with the PSK encoder: replacing the encoder now is fine.
-  {
-    std::lock_guard<std::mutex> lock(tx_mu_);
-    encoder_ = std::move(codecs->encoder);
-  }
-  decoder_ = std::move(codecs->decoder);
-}
-
 void Session::on_confirmed(proto::RawMessage raw, std::uint64_t receive_us) {
   responder_.on_confirmed();
+  leave_pending();
   c_->add(&ServerStats::sessions_up);
   watchdog_.start(now_us());
   if (operator_) {
     spdlog::info("operator connected from {} for robot '{}'", peer_, robot_);
-  } else if (!start_robot()) {
+  } else if (!name_free_on_up() || !start_robot()) {
     return;
   }
   on_message(std::move(raw), receive_us);
@@ -283,11 +273,11 @@ bool Session::start_robot() {
   w->robot = robot_;
   worker_ = w;
   start_worker();
-  // One session per robot name: a reconnecting robot replaces its half-dead old session.
+  // One session per robot name (name_free_on_up: an old one left is dead).
   if (auto old = srv_.robots[robot_].lock(); old && old.get() != this) old->close("replaced by a new connection");
   srv_.robots[robot_] = weak_from_this();
   spdlog::info("robot '{}' connected from {} (detector: {}, {} tags)", robot_, peer_, w->detector->name(),
-               srv_.cfg.psk.empty() ? std::string_view("no") : proto::to_string(tag_));
+               responder_.config().keys.is_unsigned() ? std::string_view("no") : proto::to_string(tag_));
   if (auto it = srv_.robot_tasks.find(robot_); it != srv_.robot_tasks.end()) {
     send_task(it->second);
   } else if (srv_.default_task) {

@@ -5,8 +5,9 @@
 // (its worker thread or an inline pool thread). tx_mu_ keeps the runner's direct send and the
 // strand's writes from interleaving, and guards the encoder (its sequence numbers).
 //
-// Lifecycle: start() -> the responder handshake (session::Responder: Hello -> HelloAck, then the
-// peer's key confirmation) -> up: frames to the worker, Telemetry to the observer, Tasks from an
+// Lifecycle: start() -> the responder handshake (session::Responder: Hello, checked under the key
+// its role and name hold -> the name and session-count rules -> HelloAck, then the peer's key
+// confirmation) -> up: frames to the worker, Telemetry to the observer, Tasks from an
 // operator to its robot -> close() (any error, timeout, peer close or server stop).
 
 #include <atomic>
@@ -43,8 +44,21 @@ class Session : public std::enable_shared_from_this<Session> {
   [[nodiscard]] SessionInfo info() const;
   [[nodiscard]] State state() const noexcept;
   [[nodiscard]] bool is_operator() const { return operator_; }
+  // Up, and its watchdog's limit has passed without a message: a namesake may take its name.
+  [[nodiscard]] bool declared_dead(std::int64_t now_us) const noexcept {
+    return responder_.up() && watchdog_.lost(now_us);
+  }
+  [[nodiscard]] const std::string& peer() const noexcept { return peer_; }
 
  private:
+  // session_handshake.cpp
+  void on_hello();
+  bool keep_hello_bytes(std::size_t n);
+  bool take_name(const session::Psk& key);
+  bool name_free_on_up();
+  void refuse_verified(const session::Psk& key, ErrorCode code, const std::string& why);
+  void leave_pending();
+
   // session.cpp
   void schedule_tick();
   void on_tick();
@@ -52,7 +66,6 @@ class Session : public std::enable_shared_from_this<Session> {
   void on_bytes(std::size_t n);
   void on_decode_error(const Error& e);
   void handle(proto::RawMessage raw, std::uint64_t receive_us);
-  void on_hello(const proto::RawMessage& raw);
   void refuse_handshake(ErrorCode code, const std::string& why);
   void on_confirmed(proto::RawMessage raw, std::uint64_t receive_us);
   bool start_robot();
@@ -90,7 +103,10 @@ class Session : public std::enable_shared_from_this<Session> {
   session::Watchdog watchdog_;
   std::int64_t partial_since_us_ = -1;
   std::vector<std::uint8_t> rx_;
-  std::mutex tx_mu_;  // guards encoder_, tx_, writing_, closed_ and writes to socket_
+  std::vector<std::uint8_t> hello_bytes_;  // every byte received before the Hello was handled
+  bool pending_ = true;                    // counted by the server's admission control
+  bool authenticated_ = false;             // counted against max_sessions
+  std::mutex tx_mu_;                       // guards encoder_, tx_, writing_, closed_ and writes to socket_
   std::deque<Out> tx_;
   bool writing_ = false;  // an async_write (or a reserved rest of a worker's write) is in flight
   bool closed_ = false;   // closed_state_, readable by the worker under tx_mu_

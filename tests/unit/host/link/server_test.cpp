@@ -401,12 +401,15 @@ TEST(LinkServer, OperatorTaskReachesTheNamedRobotAndAnUnknownRobotIsNotFound) {
   EXPECT_FALSE(f.server->send_task("nobody", task_for("x")).get().ok());
 }
 
-TEST(LinkServer, ReconnectingRobotReplacesItsOldSessionAndGetsItsTaskAgain) {
+TEST(LinkServer, ReconnectingRobotReplacesItsDeadOldSessionAndGetsItsTaskAgain) {
   Fixture f;
   BlockingPeer first;
   ASSERT_TRUE(first.connect(f.server->port(), kPsk) && first.handshake("pi-1"));
   ASSERT_TRUE(wait_until([&] { return f.server->stats().sessions_up == 1; }));
   ASSERT_TRUE(f.server->send_task("pi-1", task_for("red objects", 3)).get().ok());
+  // The old connection goes silent (a robot that lost its link): the name frees once the
+  // server's watchdog declares it dead.
+  ASSERT_TRUE(wait_until([&] { return f.server->stats().heartbeat_timeouts == 1; }));
   BlockingPeer second;
   ASSERT_TRUE(second.connect(f.server->port(), kPsk) && second.handshake("pi-1"));
   auto t = second.recv_type(proto::MessageType::kTask);

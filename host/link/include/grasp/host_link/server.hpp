@@ -27,6 +27,13 @@
 // (before it is sent), on_telemetry on the network strand: an observer must be thread-safe and
 // quick, because it delays that robot's next frame. The JPEG bytes are only valid during the call.
 //
+// Identity: every robot holds its own key and operators the operator key (cfg.keys); a Hello is
+// checked against the key its role and name hold. Names: a Hello claiming the name of a live
+// robot is refused with name_in_use ("robot name 'X' is already connected from ADDR"); it takes the
+// name over only once the old session's watchdog declared it dead (heartbeat.miss_limit periods
+// without a message). Admission: connections in the handshake are capped apart from sessions
+// (max_pending, max_pending_per_address; a new connection evicts the oldest unverified one).
+//
 // Faults, each counted in ServerStats: framing/auth/replay errors (a session is closed on any
 // error before its handshake completed, and after max_errors_per_session afterwards), a
 // handshake not completed within handshake_timeout_ms, a frame that started arriving but did not
@@ -46,6 +53,7 @@
 #include "grasp/perception/similarity.hpp"
 #include "grasp/proto/messages.hpp"
 #include "grasp/proto/result.hpp"
+#include "grasp/session/keys.hpp"
 #include "grasp/session/watchdog.hpp"
 
 namespace grasp::host_link {
@@ -56,12 +64,19 @@ struct ServerConfig {
   std::string bind_address = "0.0.0.0";
   std::uint16_t port = 7700;  // 0: an ephemeral port (tests); see Server::port()
   std::string name = "grasp-host";
-  std::vector<std::uint8_t> psk;  // >= proto::kMinPskSize bytes; empty only with allow_unsigned
+  // Who holds which key (per-robot keys + the operator key; session/keys.hpp). Left unsigned,
+  // `psk` is the one key of every robot and operator (the compatibility mode).
+  session::KeyRing keys;
+  std::vector<std::uint8_t> psk;  // >= proto::kMinPskSize bytes; with `keys` unsigned, empty only with allow_unsigned
   bool allow_unsigned = false;
-  std::size_t max_sessions = 16;  // connections beyond this are refused with an Error
+  std::size_t max_sessions = 16;  // authenticated sessions (robots + operators); beyond: refused with an Error
+  // Connections still in the handshake, capped apart from sessions (session/admission.hpp has the
+  // eviction rule and why a peer without a key cannot keep a robot out).
+  std::size_t max_pending = 32;
+  std::size_t max_pending_per_address = 4;
   session::HeartbeatConfig heartbeat;
-  std::int64_t handshake_timeout_ms = 2'000;
-  std::int64_t frame_timeout_ms = 2'000;  // a started frame must complete within this
+  std::int64_t handshake_timeout_ms = 500;  // accept -> session up; also the pending connections' deadline
+  std::int64_t frame_timeout_ms = 2'000;    // a started frame must complete within this
   std::uint32_t max_payload = proto::kDefaultMaxPayload;
   int max_errors_per_session = 8;
   // I/O pool size, [1, 64]. 1 (default): one network thread, every frame is handed to its
@@ -97,8 +112,14 @@ class ServerObserver {
 
 struct ServerStats {
   std::uint64_t connections_accepted = 0;
-  std::uint64_t connections_refused = 0;  // over max_sessions
-  std::uint64_t sessions_up = 0;          // handshakes completed (robots + operators)
+  std::uint64_t connections_refused = 0;     // a verified Hello over max_sessions
+  std::uint64_t pending_connections = 0;     // now in the handshake (gauge)
+  std::uint64_t pending_evicted = 0;         // unverified pending connections closed for a newer one
+  std::uint64_t pending_refused = 0;         // new connections refused: every pending one held a verified Hello
+  std::uint64_t authenticated_sessions = 0;  // now past a verified Hello (gauge; counts against max_sessions)
+  std::uint64_t names_in_use_refused = 0;    // a Hello claiming the name of a live robot
+  std::uint64_t dead_sessions_replaced = 0;  // a namesake took over after the old session's watchdog declared it dead
+  std::uint64_t sessions_up = 0;             // handshakes completed (robots + operators)
   std::uint64_t sessions_closed = 0;
   std::uint64_t active_connections = 0;
   std::uint64_t live_session_objects = 0;  // sessions not yet destroyed (memory bound check)
