@@ -4,6 +4,7 @@ add_library(grasp_host_cli STATIC
   cli.cpp
   cmd_check_config.cpp
   cmd_detect.cpp
+  cmd_keys.cpp
   cmd_plan.cpp
   cmd_serve.cpp
   cmd_task.cpp

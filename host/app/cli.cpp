@@ -41,6 +41,7 @@ int run_cli(int argc, const char* const* argv) {
   };
   add(&add_check_config_command);
   add(&add_detect_command);
+  add(&add_keys_command);
   add(&add_plan_command);
   add(&add_serve_command);
   add(&add_task_command);

@@ -80,7 +80,13 @@ CommandRunner add_check_config_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "check-config", "validate a grasp-host serve config (every section, as serve reads it) and print it");
   sub->add_option("file", args->config_path, "JSON config (default: /etc/grasp/host.json)");
-  sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  sub->add_option("--psk-file", args->psk_file,
+                  "one key shared by every robot (compatibility mode; or env GRASP_LINK_PSK)");
+  sub->add_option("--master-key-file", args->master_key_file,
+                  "per-robot keys: the master key they are derived from (grasp-host keys new)");
+  sub->add_option("--key-dir", args->key_dir, "per-robot keys: a directory of <robot>.key files");
+  sub->add_option("--operator-key-file", args->operator_key_file,
+                  "the operator key (with --key-dir; overrides the one derived from the master)");
   return [args] { return run_check_config(*args); };
 }
 

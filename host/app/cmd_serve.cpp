@@ -227,7 +227,13 @@ CommandRunner add_serve_command(CLI::App& app) {
   sub->add_option("--config", args->config_path, "host JSON config (default: /etc/grasp/host.json when it exists)");
   sub->add_option("--bind", args->bind, "listen address (default 0.0.0.0)");
   sub->add_option("--port", args->port, "listen port (default 7700; 0 picks a free one)")->check(CLI::Range(0, 65535));
-  sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  sub->add_option("--psk-file", args->psk_file,
+                  "one key shared by every robot (compatibility mode; or env GRASP_LINK_PSK)");
+  sub->add_option("--master-key-file", args->master_key_file,
+                  "per-robot keys: the master key they are derived from (grasp-host keys new)");
+  sub->add_option("--key-dir", args->key_dir, "per-robot keys: a directory of <robot>.key files");
+  sub->add_option("--operator-key-file", args->operator_key_file,
+                  "the operator key (with --key-dir; overrides the one derived from the master)");
   sub->add_flag("--allow-unsigned", args->allow_unsigned, "run without a key (development only)");
   sub->add_option("--task", args->task, "plan this instruction and send it to every robot that connects");
   sub->add_option("--planner", args->planner, "rules (default) or llm, for --task")

@@ -29,6 +29,8 @@ struct TaskArgs {
   int port = -1;
   std::string config_path;
   std::string psk_file;
+  std::string master_key_file;
+  std::string operator_key_file;
   std::string planner = "rules";
   int timeout_ms = 5000;
 };
@@ -49,14 +51,17 @@ int run_task(const TaskArgs& a) {
   o.port = a.port >= 0 ? static_cast<std::uint16_t>(a.port) : cfg.server.port;
   o.robot = a.robot;
   o.timeout_ms = a.timeout_ms;
-  auto psk = host_link::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
-  if (!psk) {
-    std::cerr << "grasp-host task: " << psk.error().message << '\n';
+  // An operator holds the operator key, never a robot's.
+  auto key = host_link::resolve_operator_key({a.psk_file, "", a.master_key_file, a.operator_key_file},
+                                             std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
+  if (!key) {
+    std::cerr << "grasp-host task: " << key.error().message << '\n';
     return kExitUsage;
   }
-  o.psk = std::move(*psk);
+  o.psk = std::move(*key);
   if (o.psk.empty() && !cfg.server.allow_unsigned) {
-    std::cerr << "grasp-host task: no pre-shared key (--psk-file, GRASP_LINK_PSK or link.psk_hex in --config)\n";
+    std::cerr << "grasp-host task: no operator key (--operator-key-file, --master-key-file, --psk-file, "
+                 "GRASP_LINK_PSK, or link.operator_key_file / master_key_file / psk_file in --config)\n";
     return kExitUsage;
   }
 
@@ -105,7 +110,10 @@ CommandRunner add_task_command(CLI::App& app) {
       ->check(CLI::Range(1, 65535));
   sub->add_option("--config", args->config_path,
                   "host JSON config (key, port, planner; default: /etc/grasp/host.json when it exists)");
-  sub->add_option("--psk-file", args->psk_file, "file holding the pre-shared key as hex (or env GRASP_LINK_PSK)");
+  sub->add_option("--operator-key-file", args->operator_key_file, "the operator key (grasp-host keys operator)");
+  sub->add_option("--master-key-file", args->master_key_file, "derive the operator key from this master key");
+  sub->add_option("--psk-file", args->psk_file,
+                  "one key shared by every robot (compatibility mode; or env GRASP_LINK_PSK)");
   sub->add_option("--planner", args->planner, "rules (default) or llm")->check(CLI::IsMember({"rules", "llm"}));
   sub->add_option("--timeout-ms", args->timeout_ms, "give up after this long (default 5000)")
       ->check(CLI::Range(1, 600000));

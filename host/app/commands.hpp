@@ -20,6 +20,7 @@ inline constexpr int kExitUsage = 2;
 
 CommandRunner add_check_config_command(CLI::App& app);
 CommandRunner add_detect_command(CLI::App& app);
+CommandRunner add_keys_command(CLI::App& app);
 CommandRunner add_plan_command(CLI::App& app);
 CommandRunner add_serve_command(CLI::App& app);
 CommandRunner add_task_command(CLI::App& app);

@@ -35,14 +35,16 @@ std::optional<int> load_effective_config(const ServeArgs& a, const std::string& 
   if (!a.bind.empty()) cfg.server.bind_address = a.bind;
   if (a.port >= 0) cfg.server.port = static_cast<std::uint16_t>(a.port);
   if (a.allow_unsigned) cfg.server.allow_unsigned = true;
-  // The key is read last, after every flag: the unit passes its credential with --psk-file, and
-  // the config's psk_file may be a file only root can read.
-  auto psk = hl::resolve_link_psk(a.psk_file, std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
-  if (!psk) {
-    std::cerr << who << psk.error().message << '\n';
+  // The keys are read last, after every flag: the unit passes its credential with a key flag,
+  // and the files the config names may be ones only root can read.
+  auto keys = hl::resolve_link_keys({a.psk_file, a.key_dir, a.master_key_file, a.operator_key_file},
+                                    std::getenv("GRASP_LINK_PSK"), cfg.psk_source);
+  if (!keys) {
+    std::cerr << who << keys.error().message << '\n';
     return kExitUsage;
   }
-  cfg.server.psk = std::move(*psk);
+  cfg.server.keys = std::move(keys->ring);
+  cfg.server.psk = std::move(keys->psk);
   if (!a.detector.empty()) cfg.detector = a.detector;
   if (!a.model.empty() && a.detector.empty()) cfg.detector = "gdino";
   if (!a.task.empty()) cfg.task_instruction = a.task;
@@ -52,7 +54,10 @@ std::optional<int> load_effective_config(const ServeArgs& a, const std::string& 
 
   if (auto s = hl::validate(cfg.server); !s) {
     std::cerr << who << s.error().message
-              << (cfg.server.psk.empty() ? " (generate one with: openssl rand -hex 32)" : "") << '\n';
+              << (cfg.server.psk.empty() && cfg.server.keys.is_unsigned()
+                      ? " (make a master key with: grasp-host keys new > /etc/grasp/master.key)"
+                      : "")
+              << '\n';
     return kExitUsage;
   }
   return std::nullopt;

@@ -19,6 +19,9 @@ struct ServeArgs {
   std::string bind;
   int port = -1;
   std::string psk_file;
+  std::string key_dir;
+  std::string master_key_file;
+  std::string operator_key_file;
   std::string task;
   std::string planner;
   std::string detector;
@@ -32,7 +35,7 @@ struct ServeArgs {
 };
 
 // The config file (--config, else kDefaultHostConfig when it exists) with the flags applied over
-// it, the link key resolved last (resolve_link_psk) and the link settings validated. On an error
+// it, the link keys resolved last (resolve_link_keys) and the link settings validated. On an error
 // prints "grasp-host VERB: <message>" to stderr and returns the exit code.
 std::optional<int> load_effective_config(const ServeArgs& a, const std::string& verb, host_link::ServeConfig& cfg);
 

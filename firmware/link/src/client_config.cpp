@@ -1,5 +1,9 @@
 #include "grasp/link/client_config.hpp"
 
+#include <unistd.h>
+
+#include <array>
+
 #include <nlohmann/json.hpp>
 
 #include "grasp/session/json_reader.hpp"
@@ -7,8 +11,31 @@
 
 namespace grasp::link {
 
+Result<std::string> robot_name_from_hostname(const std::string& hostname) {
+  std::string name;
+  for (const char ch : hostname) {
+    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' ||
+                    ch == '_' || ch == '-';
+    if (name.empty() && (ch == '.' || ch == '-')) continue;
+    name.push_back(ok ? ch : '-');
+    if (name.size() == proto::kMaxNameLength) break;
+  }
+  if (name.empty()) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "link.robot_name: \"auto\" needs a hostname, got \"" + hostname + "\" (set link.robot_name)");
+  }
+  return name;
+}
+
 Result<ClientConfig> parse_client_config(const nlohmann::json& j) {
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0) host[0] = '\0';
+  return parse_client_config(j, std::string(host.data()));
+}
+
+Result<ClientConfig> parse_client_config(const nlohmann::json& j, const std::string& hostname) {
   ClientConfig c;
+  c.robot_name = "auto";
   std::string psk_hex, psk_file;
   session::JsonSection s(
       j, "link",
@@ -32,6 +59,11 @@ Result<ClientConfig> parse_client_config(const nlohmann::json& j) {
       .number("multiplier", 1.0, 10.0, c.backoff.multiplier)
       .number("jitter", 0.0, 1.0, c.backoff.jitter);
   if (auto st = s.status(); !st) return st.error();
+  if (c.robot_name == "auto") {
+    auto name = robot_name_from_hostname(hostname);
+    if (!name) return name.error();
+    c.robot_name = std::move(*name);
+  }
   auto psk = session::resolve_psk("link", psk_hex, psk_file);
   if (!psk) return psk.error();
   c.psk = std::move(*psk);

@@ -106,6 +106,10 @@ struct Client::Impl {
   std::uint64_t task_generation = 0;
   std::int64_t started_us = 0;
   int thread_restarts_in_row = 0;  // reset when a session comes up
+  // The backoff restarts from initial_ms only once a session has stayed up for a whole watchdog
+  // limit: a session the host closes at once (a namesake refused after coming up, a host that
+  // keeps dropping us) then keeps the delay growing instead of reconnecting in a tight loop.
+  std::int64_t backoff_reset_at_us = -1;  // -1: no reset pending
 };
 
 }  // namespace grasp::link

@@ -76,6 +76,7 @@ void Client::Impl::schedule_retry() {
 }
 
 void Client::Impl::close_socket() {
+  backoff_reset_at_us = -1;
   tx.close();
   deadline.cancel();
   tick.cancel();
@@ -130,9 +131,9 @@ void Client::Impl::session_up(const session::Established& est) {
   decoder = std::move(codecs->decoder);
   deadline.cancel();
   state = State::kUp;
-  backoff.reset();
   thread_restarts_in_row = 0;
   const std::int64_t t = now();
+  backoff_reset_at_us = t + cfg.heartbeat.period_ms * 1000 * cfg.heartbeat.miss_limit;
   watchdog.start(t);
   last_rx_us.store(t, std::memory_order_relaxed);
   tx.go_up(std::move(codecs->encoder));
@@ -160,6 +161,10 @@ void Client::Impl::schedule_tick() {
 
 void Client::Impl::on_tick() {
   const std::int64_t t = now();
+  if (backoff_reset_at_us >= 0 && t >= backoff_reset_at_us) {
+    backoff.reset();
+    backoff_reset_at_us = -1;
+  }
   if (watchdog.lost(t)) {
     st.add(&ClientStats::heartbeat_timeouts);
     return drop("no message from the host for " + std::to_string((t - watchdog.last_rx_us()) / 1000) + " ms");

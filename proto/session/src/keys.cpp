@@ -4,6 +4,7 @@
 
 #include <openssl/evp.h>
 #include <openssl/kdf.h>
+#include <openssl/rand.h>
 
 #include "grasp/proto/frame.hpp"
 #include "grasp/proto/messages.hpp"
@@ -88,6 +89,12 @@ KeyRing KeyRing::from_master(Psk master) {
   return r;
 }
 
+KeyRing KeyRing::from_master(Psk master, Psk operator_key) {
+  KeyRing r = from_master(std::move(master));
+  r.operator_key_ = std::move(operator_key);
+  return r;
+}
+
 KeyRing KeyRing::from_directory(std::string dir, Psk operator_key) {
   KeyRing r;
   r.mode_ = Mode::kDirectory;
@@ -103,7 +110,9 @@ Result<Psk> KeyRing::key_for(KeyScope scope, std::string_view robot) const {
     case Mode::kShared:
       return key_;
     case Mode::kMaster:
-      return scope == KeyScope::kOperator ? derive_operator_key(key_) : derive_robot_key(key_, robot);
+      if (scope == KeyScope::kRobot) return derive_robot_key(key_, robot);
+      if (!operator_key_.empty()) return operator_key_;
+      return derive_operator_key(key_);
     case Mode::kDirectory:
       break;
   }
@@ -129,6 +138,14 @@ std::string KeyRing::describe() const {
       return "per-robot keys from " + dir_;
   }
   return "?";
+}
+
+Result<Psk> new_key() {
+  Psk key(kDerivedKeySize);
+  if (RAND_bytes(key.data(), static_cast<int>(key.size())) != 1) {
+    return make_error(ErrorCode::kInternal, "the random generator failed");
+  }
+  return key;
 }
 
 std::string key_hex(std::span<const std::uint8_t> key) {

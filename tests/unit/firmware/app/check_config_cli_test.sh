@@ -26,7 +26,7 @@ grep -q '"backend": "pca9685"' "$T/shipped.out" || fail "example: effective conf
 for args in "$SRC/firmware/app/example_config.json" "$SRC/deploy/config/firmware.json --backend sim"; do
   # shellcheck disable=SC2086
   check shipped 0 $args --psk-file "$T/psk"
-  grep -q '"robot_name": "grasp-pi"' "$T/shipped.out" || fail "$args: effective config lacks link.robot_name"
+  grep -q '"robot_name": "[A-Za-z0-9._-]\{1,64\}"' "$T/shipped.out" || fail "$args: effective config lacks link.robot_name"
   grep -qi 'psk_hex\|00112233' "$T/shipped.out" && fail "$args: effective config shows the key"
 done
 check uncalibrated 2 "$SRC/deploy/config/firmware.json" --psk-file "$T/psk"

@@ -5,6 +5,10 @@
 #include <array>
 #include <atomic>
 
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "grasp/link/client_config.hpp"
 #include "grasp/session/handshake.hpp"
 #include "grasp/testing/blocking_peer.hpp"
 #include "grasp/testing/test_task.hpp"
@@ -329,6 +333,62 @@ TEST(LinkClient, StopIsPromptEvenWhileConnecting) {
   ASSERT_TRUE(wait_until([&] { return client->stats().connect_failures >= 2; }));
   client->stop();
   EXPECT_FALSE(client->status().up);
+}
+
+}  // namespace
+}  // namespace grasp::link
+
+namespace grasp::link {
+namespace {
+
+// The host refuses the name each time, once in the handshake (the Error instead of the HelloAck)
+// and once right after the session came up: either way the next attempt waits longer, never
+// back at initial_ms (timers never fire early, so the lower bounds are exact).
+TEST(LinkClient, ANameRefusalKeepsTheBackoffGrowingEvenAfterTheSessionCameUp) {
+  BlockingPeer host(kPsk, Listen{});
+  auto cfg = test_config(host.port());
+  cfg.backoff = {40, 2'000, 2.0, 0.0};
+  auto client = Client::create(cfg).value();
+  client->start();
+  std::vector<std::chrono::steady_clock::time_point> accepted;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(host.accept());
+    accepted.push_back(std::chrono::steady_clock::now());
+    if (i % 2 == 0) {
+      ASSERT_TRUE(host.recv_type(proto::MessageType::kHello));
+      ASSERT_TRUE(host.send(proto::ErrorMsg{ErrorCode::kNameInUse, "robot name 'pi-test' is already connected"}));
+    } else {
+      ASSERT_TRUE(host.respond_handshake());
+      ASSERT_TRUE(wait_until([&] { return client->status().up; }));
+      ASSERT_TRUE(host.send(proto::ErrorMsg{ErrorCode::kNameInUse, "robot name 'pi-test' is already connected"}));
+    }
+    host.close();
+  }
+  client->stop();
+  const auto gap_ms = [&](int i) {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(accepted[i + 1] - accepted[i]).count();
+  };
+  EXPECT_GE(gap_ms(0), 40);
+  EXPECT_GE(gap_ms(1), 80);
+  EXPECT_GE(gap_ms(2), 160);  // reset after the session at i = 1 would give 40
+  EXPECT_EQ(client->stats().sessions, 2u);
+}
+
+TEST(LinkClientConfig, TheRobotNameDefaultsToTheHostnameMadeSafe) {
+  auto r = parse_client_config(nlohmann::json{{"psk_hex", std::string(64, 'a')}}, "pi-kitchen");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->robot_name, "pi-kitchen");
+  r = parse_client_config(nlohmann::json{{"robot_name", "auto"}, {"psk_hex", std::string(64, 'a')}}, "pi-2");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->robot_name, "pi-2");
+  r = parse_client_config(nlohmann::json{{"robot_name", "arm-1"}, {"psk_hex", std::string(64, 'a')}}, "pi-2");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->robot_name, "arm-1");
+  EXPECT_EQ(robot_name_from_hostname("..pi lab\n#1").value(), "pi-lab--1");
+  EXPECT_EQ(robot_name_from_hostname(std::string(100, 'x')).value().size(), 64u);
+  auto none = robot_name_from_hostname("");
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("link.robot_name"), std::string::npos);
 }
 
 }  // namespace

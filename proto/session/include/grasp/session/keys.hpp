@@ -63,6 +63,8 @@ class KeyRing {
   KeyRing() = default;  // unsigned
   static KeyRing shared(Psk psk);
   static KeyRing from_master(Psk master);
+  // Robot keys from the master, the operator key given (a separately held operator key).
+  static KeyRing from_master(Psk master, Psk operator_key);
   // operator_key empty: no operator sessions.
   static KeyRing from_directory(std::string dir, Psk operator_key);
 
@@ -75,9 +77,14 @@ class KeyRing {
 
  private:
   Mode mode_ = Mode::kUnsigned;
-  Psk key_;  // shared: the PSK; master: the master; directory: the operator key
+  Psk key_;           // shared: the PSK; master: the master; directory: the operator key
+  Psk operator_key_;  // master with an operator key of its own
   std::string dir_;
 };
+
+// A fresh random key of kDerivedKeySize bytes (OpenSSL's CSPRNG): a master, an operator or a
+// robot key for the key directory.
+Result<Psk> new_key();
 
 // The hex text of a key (64 digits + newline), as `grasp-host keys` writes it.
 std::string key_hex(std::span<const std::uint8_t> key);
