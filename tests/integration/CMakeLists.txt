@@ -20,6 +20,10 @@ if(TARGET grasp-host AND TARGET grasp-fw AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME daemons_process_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemons_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>)
   set_tests_properties(daemons_process_test PROPERTIES TIMEOUT 180 LABELS integration)
+  # Per-robot keys, the operator key and the namesake rule with the real daemons.
+  add_test(NAME keys_process_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/keys_test.sh $<TARGET_FILE:grasp-host> $<TARGET_FILE:grasp-fw>)
+  set_tests_properties(keys_process_test PROPERTIES TIMEOUT 120 LABELS integration)
 endif()
 # A short task to its end over loopback (./grasp demo's path), twice for determinism.
 if(TARGET grasp-host AND TARGET grasp-fw AND TARGET grasp-bench AND NOT CMAKE_CROSSCOMPILING)

@@ -32,7 +32,7 @@ bool Session::keep_hello_bytes(std::size_t n) {
   return true;
 }
 
-// A refusal after the Hello verified: signed with the key the peer proved it holds, so its
+// A refusal after the Hello verified: signed with the key that Hello was signed with, so its
 // client reads the named error instead of a bad tag.
 void Session::refuse_verified(const session::Psk& key, ErrorCode code, const std::string& why) {
   auto codecs = session::handshake_codecs(kServerLinkId, key, srv_.cfg.max_payload);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "grasp/host_link/operator_client.hpp"
 #include "grasp/testing/blocking_peer.hpp"
 #include "grasp/testing/fake_detector.hpp"
@@ -88,6 +90,41 @@ TEST(ServeConfig, ErrorsNameTheKey) {
   EXPECT_EQ(error_of({{"similarity", {{"tau", 3}}}}), "similarity.tau: must be in [0, 1], got 3");
   EXPECT_EQ(error_of({{"similarity", {{"normalization", "max"}}}}),
             "similarity.normalization: must be one of divide_by_two, max_over_matched_pairs, got \"max\"");
+}
+
+TEST(ServeConfig, PerRobotKeyModesAreReadAndExcludeEachOther) {
+  grasp::testing::TempDir dir;
+  const std::string master = (dir.path() / "master.key").string();
+  std::ofstream(master) << kHex << "\n";
+  auto r = parse_serve_config({{"link", {{"master_key_file", master}, {"max_pending", 8}, {"max_pending_per_address", 2}}}});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->server.max_pending, 8u);
+  EXPECT_EQ(r->server.max_pending_per_address, 2u);
+  auto keys = resolve_link_keys({}, nullptr, r->psk_source);
+  ASSERT_TRUE(keys) << keys.error().message;
+  EXPECT_EQ(keys->ring.mode(), session::KeyRing::Mode::kMaster);
+  EXPECT_TRUE(keys->psk.empty());
+  const auto master_bytes = session::psk_from_hex("t", kHex).value();
+  EXPECT_EQ(keys->ring.key_for(session::KeyScope::kRobot, "pi-1").value(),
+            session::derive_robot_key(master_bytes, "pi-1").value());
+  // The operator holds the derived operator key, never a robot's.
+  EXPECT_EQ(resolve_operator_key({}, nullptr, r->psk_source).value(),
+            session::derive_operator_key(master_bytes).value());
+  // A flag picks its mode and replaces the config's key settings.
+  auto shared = resolve_link_keys({master, "", "", ""}, nullptr, r->psk_source);
+  ASSERT_TRUE(shared);
+  EXPECT_TRUE(shared->ring.is_unsigned());
+  EXPECT_EQ(shared->psk.size(), 32u);
+  auto dir_mode = resolve_link_keys({"", dir.path().string(), "", master}, nullptr, {});
+  ASSERT_TRUE(dir_mode);
+  EXPECT_EQ(dir_mode->ring.mode(), session::KeyRing::Mode::kDirectory);
+  EXPECT_EQ(dir_mode->ring.key_for(session::KeyScope::kOperator, "x").value(), master_bytes);
+  EXPECT_FALSE(resolve_link_keys({master, "", master, ""}, nullptr, {}));
+  EXPECT_EQ(error_of({{"link", {{"psk_file", master}, {"master_key_file", master}}}}),
+            "link.master_key_file: set one of master_key_file, key_dir or psk_hex/psk_file");
+  EXPECT_EQ(error_of({{"link", {{"psk_file", master}, {"operator_key_file", master}}}}),
+            "link.operator_key_file: only with per-robot keys (key_dir or master_key_file)");
+  EXPECT_EQ(error_of({{"link", {{"max_pending", 0}}}}), "link.max_pending: must be in [1, 4096], got 0");
 }
 
 // A loopback server with a fake detector, for the operator-client tests.
