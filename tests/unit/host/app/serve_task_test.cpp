@@ -60,7 +60,7 @@ TEST_F(ServeTask, ServeWithoutAKeyIsAUsageErrorThatSaysHowToMakeOne) {
   const auto r = run_grasp_host({"serve", "--bind", "127.0.0.1", "--port", "0"});
   EXPECT_EQ(r.exit_code, kExitUsage);
   EXPECT_NE(r.err.find("grasp-host serve: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("openssl rand -hex 32"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("grasp-host keys new"), std::string::npos) << r.err;
 }
 
 TEST_F(ServeTask, ServeWithAnUnknownConfigKeyIsAUsageErrorNamingTheKey) {
@@ -96,7 +96,7 @@ TEST_F(ServeTask, ServeWithAnUnplannableTaskIsARuntimeError) {
 TEST_F(ServeTask, TaskWithoutAKeyIsAUsageError) {
   const auto r = run_grasp_host({"task", "put the blue objects on the top shelf", "--robot", "arm", "--port", "1"});
   EXPECT_EQ(r.exit_code, kExitUsage);
-  EXPECT_NE(r.err.find("grasp-host task: no pre-shared key"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("grasp-host task: no operator key"), std::string::npos) << r.err;
 }
 
 TEST_F(ServeTask, TaskWithAnUnreadableKeyFileIsAUsageError) {
