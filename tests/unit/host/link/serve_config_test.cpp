@@ -96,7 +96,8 @@ TEST(ServeConfig, PerRobotKeyModesAreReadAndExcludeEachOther) {
   grasp::testing::TempDir dir;
   const std::string master = (dir.path() / "master.key").string();
   std::ofstream(master) << kHex << "\n";
-  auto r = parse_serve_config({{"link", {{"master_key_file", master}, {"max_pending", 8}, {"max_pending_per_address", 2}}}});
+  auto r =
+      parse_serve_config({{"link", {{"master_key_file", master}, {"max_pending", 8}, {"max_pending_per_address", 2}}}});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->server.max_pending, 8u);
   EXPECT_EQ(r->server.max_pending_per_address, 2u);
