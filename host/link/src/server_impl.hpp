@@ -2,10 +2,11 @@
 // Server::Impl (private to grasp_host_link): the server's lifetime, its accept loop, the
 // registry of sessions and the detector service.
 //
-//   server.cpp            the public API, the accept loop, start/stop
-//   session.cpp           one connection: reading, the responder handshake, heartbeats, messages
-//   session_tx.cpp        one connection's writes (the network strand's queue, a worker's direct send)
-//   detector_service.cpp  the inference pool every robot session shares
+//   server.cpp             the public API, the accept loop, start/stop
+//   session.cpp            one connection: reading, the handshake's flow, heartbeats, messages
+//   session_handshake.cpp  the Hello's key check, the namesake rule, the session cap, admission
+//   session_tx.cpp         one connection's writes (the network strand's queue, a worker's direct send)
+//   detector_service.cpp   the inference pool every robot session shares
 
 #include <atomic>
 #include <cstdint>
@@ -21,6 +22,7 @@
 
 #include "detector_service.hpp"
 #include "grasp/host_link/server.hpp"
+#include "grasp/session/admission.hpp"
 #include "server_counters.hpp"
 
 namespace grasp::host_link {
@@ -47,6 +49,8 @@ struct Server::Impl {
   std::atomic<bool> running{false};
 
   // Network-strand state.
+  session::Admission admission{session::AdmissionConfig{cfg.max_pending, cfg.max_pending_per_address}};
+  std::size_t authenticated = 0;  // sessions past a verified Hello (<= cfg.max_sessions)
   std::uint64_t next_id = 1;
   std::map<std::uint64_t, std::weak_ptr<Session>> connections;
   std::map<std::string, std::weak_ptr<Session>> robots;
@@ -54,7 +58,6 @@ struct Server::Impl {
   std::map<std::string, proto::TaskMsg> robot_tasks;
 
   void accept();
-  void refuse(boost::asio::ip::tcp::socket& socket);
   Status deliver_task(const std::string& robot, const proto::TaskMsg& task);
   void close_all();
 };
@@ -62,6 +65,8 @@ struct Server::Impl {
 namespace detail {
 // "address:port" of a connected socket, "?" when unknown.
 std::string describe(const boost::asio::ip::tcp::socket& s);
+// The peer's address without the port (admission counts per address), "?" when unknown.
+std::string address_of(const boost::asio::ip::tcp::socket& s);
 }  // namespace detail
 
 }  // namespace grasp::host_link
