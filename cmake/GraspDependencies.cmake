@@ -5,7 +5,7 @@
 #   always:         Threads, PkgConfig, nlohmann_json, OpenSSL::Crypto, Eigen3::Eigen, spdlog, fmt,
 #                   Boost::headers (Asio), grasp::turbojpeg, grasp::png, ZLIB (optional: CRC-32),
 #                   grasp::systemd (libsystemd: the journal sink of both daemons, grasp-fw's sd_notify)
-#   firmware:       grasp::gpiod, grasp::libcamera (optional: their backends are built when found),
+#   firmware:       mujoco::mujoco (optional: the simulator's MuJoCo physics, GRASP_HAVE_MUJOCO), grasp::gpiod, grasp::libcamera (optional: their backends are built when found),
 #                   grasp::opencv_calib (optional: OpenCV calib3d + aruco for the shelf calibration)
 #   host:           CURL::libcurl, CLI11::CLI11, grasp::opencv (cmake/GraspOpenCV.cmake), Torch (per
 #                   GRASP_WITH_TORCH)
@@ -37,6 +37,26 @@ if(GRASP_BUILD_FIRMWARE)
     add_library(grasp::gpiod ALIAS PkgConfig::GRASP_GPIOD)
   else()
     message(STATUS "libgpiod not found: no gpiod soft-PWM servo backend")
+  endif()
+  # MuJoCo 2.2.2 (Debian 12: libmujoco-dev, amd64 and arm64, co-installable): the simulator's
+  # contact physics. Optional so a tree without it still builds the kinematic simulator.
+  find_package(mujoco QUIET)
+  if(TARGET mujoco::mujoco)
+    set(GRASP_HAVE_MUJOCO ON)
+    # Debian's mujoco config lists /usr/include/libqhull_r/, which only libqhull-dev installs and
+    # MuJoCo's public headers never include: keep the include directories that exist.
+    get_target_property(_grasp_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+    set(_grasp_mj_keep "")
+    foreach(_d IN LISTS _grasp_mj_inc)
+      if(EXISTS "${_d}")
+        list(APPEND _grasp_mj_keep "${_d}")
+      endif()
+    endforeach()
+    set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_grasp_mj_keep}")
+  else()
+    set(GRASP_HAVE_MUJOCO OFF)
+    message(STATUS "MuJoCo not found: the simulator has the kinematic engine only, no --physics mujoco "
+                   "(libmujoco-dev)")
   endif()
   pkg_check_modules(GRASP_LIBCAMERA IMPORTED_TARGET GLOBAL libcamera)
   if(GRASP_LIBCAMERA_FOUND)

@@ -1,5 +1,6 @@
 # grasp_sim: the simulated world (table, shelf, objects, arm, servo dynamics, cameras,
-# grasp model, scenarios, detector error injection) and its hal/ backends.
+# grasp model, scenarios, detector error injection, the kinematic and MuJoCo physics engines)
+# and its hal/ backends.
 # Pure C++ + Eigen: no OpenCV, so it cross-builds for aarch64 with the firmware. Frames are
 # grasp::image::RgbImage (proto/image; the renderer uses only the type, not the codecs).
 
@@ -12,7 +13,19 @@ add_library(grasp_sim
   src/world.cpp
   src/scenario.cpp
   src/detection_noise.cpp
+  src/physics.cpp
+  src/mjcf.cpp
+  src/engine/kinematic_engine.cpp
 )
+# The MuJoCo engine when MuJoCo was found (cmake/GraspDependencies.cmake); without it,
+# Physics::kMujoco is an error naming the package.
+if(GRASP_HAVE_MUJOCO)
+  target_sources(grasp_sim PRIVATE src/engine/mujoco_engine.cpp)
+  target_link_libraries(grasp_sim PRIVATE mujoco::mujoco)
+  target_compile_definitions(grasp_sim PUBLIC GRASP_HAVE_MUJOCO)
+else()
+  target_sources(grasp_sim PRIVATE src/engine/mujoco_unavailable.cpp)
+endif()
 add_library(grasp::sim ALIAS grasp_sim)
 target_include_directories(grasp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp_sim PUBLIC grasp::proto grasp::image Eigen3::Eigen Threads::Threads)

@@ -45,7 +45,10 @@ Pose claw_pose(const ArmGeometry& g, const JointState& q) {
 }
 
 Pose effector_camera_pose(const ArmGeometry& g, const JointState& q) {
-  const Pose claw = claw_pose(g, q);
+  return effector_camera_pose(g, claw_pose(g, q));
+}
+
+Pose effector_camera_pose(const ArmGeometry& g, const Pose& claw) {
   const double th = deg_to_rad(g.camera_tilt_deg);
   const double c = std::cos(th), s = std::sin(th);
   Eigen::Matrix3d cam_in_claw;  // columns: camera x, y, z in claw coordinates

@@ -5,19 +5,19 @@
 #include <cstring>
 #include <string>
 
+#include "engine/kinematic_engine.hpp"
+#include "engine/mujoco_engine.hpp"
 #include "grasp/sim/rng.hpp"
 
 namespace grasp::sim {
 
 namespace {
 
-constexpr std::size_t kMaxEvents = 4096;
 constexpr Rgb kShelfColour{226, 220, 206};
 constexpr Rgb kShelfBackColour{206, 198, 184};
 constexpr Rgb kFloorColour{110, 112, 118};
 constexpr Rgb kArmColour{70, 72, 78};
 constexpr Rgb kJawColour{40, 40, 44};
-constexpr double kFloorZ = -0.75;
 
 DrawItem scenery_box(double x0, double x1, double y0, double y1, double z0, double z1, Rgb c,
                      Texture t = Texture::kPlain) {
@@ -44,33 +44,6 @@ std::uint64_t bits(double d) noexcept {
 
 }  // namespace
 
-std::string_view to_string(Support s) noexcept {
-  switch (s) {
-    case Support::kTable:
-      return "table";
-    case Support::kShelf:
-      return "shelf";
-    case Support::kHeld:
-      return "held";
-    case Support::kFloor:
-      return "floor";
-  }
-  return "?";
-}
-
-Status ShelfGeometry::validate() const {
-  if (count < 1 || count > 8) return make_error(ErrorCode::kInvalidArgument, "shelf.count: must be in [1, 8]");
-  if (!(x_max_m > x_min_m + 0.1))
-    return make_error(ErrorCode::kInvalidArgument, "shelf.x_min_m/x_max_m: need at least 0.1 m width");
-  if (!(y_back_m > y_front_m + 0.05))
-    return make_error(ErrorCode::kInvalidArgument, "shelf.y_front_m/y_back_m: need at least 0.05 m depth");
-  if (!(spacing_m > board_thickness_m + 0.03))
-    return make_error(ErrorCode::kInvalidArgument, "shelf.spacing_m: must exceed board_thickness_m + 0.03 m");
-  if (!(board_thickness_m > 0.0))
-    return make_error(ErrorCode::kInvalidArgument, "shelf.board_thickness_m: must be > 0");
-  return {};
-}
-
 Status WorldConfig::validate() const {
   if (auto s = arm.validate(); !s) return make_error(ErrorCode::kInvalidArgument, "arm." + s.error().message);
   if (auto s = shelf.validate(); !s) return s;
@@ -87,6 +60,9 @@ Status WorldConfig::validate() const {
     return make_error(ErrorCode::kInvalidArgument, "max_substep_us: must be in [100, 100000]");
   if (!(lighting_variation >= 0.0 && lighting_variation <= 2.0))
     return make_error(ErrorCode::kInvalidArgument, "lighting_variation: must be in [0, 2]");
+  if (physics == Physics::kMujoco) {
+    if (auto s = mujoco.validate(); !s) return make_error(ErrorCode::kInvalidArgument, "mujoco." + s.error().message);
+  }
   return {};
 }
 
@@ -128,9 +104,9 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
     o.yaw_rad = deg_to_rad(p.yaw_deg);
     o.pose.t = {p.x_m, p.y_m, 0.0};
     o.pose.R = rot_z(o.yaw_rad);
-    w.objects_.push_back(o);
+    w.scene_.objects.push_back(o);
   }
-  if (w.objects_.size() >= DrawItem::kStaticId)
+  if (w.scene_.objects.size() >= DrawItem::kStaticId)
     return make_error(ErrorCode::kTooLarge, "scenario.objects: at most 65534 objects");
 
   // Static scenery: floor, table, shelf unit on a cabinet.
@@ -152,17 +128,21 @@ Result<World> World::create(const WorldConfig& cfg, const Scenario& scenario) {
   w.scenery_.push_back(
       scenery_box(s.x_min_m, s.x_max_m, s.y_back_m, s.y_back_m + t, s.bottom_z_m, s.roof_z(), kShelfBackColour));
   w.scenery_.push_back(scenery_box(-1.5, 2.1, -1.5, 1.3, kFloorZ - 0.02, kFloorZ, kFloorColour));
+  if (cfg.physics == Physics::kMujoco) {
+    auto engine = make_mujoco_engine(cfg, w.arm_, w.scene_);
+    if (!engine) return engine.error();
+    w.engine_ = std::move(*engine);
+  } else {
+    w.engine_ = std::make_unique<KinematicEngine>(cfg.arm.geometry, cfg.shelf);
+  }
   return w;
 }
 
-double World::jaw_opening_m() const noexcept {
-  const double open = cfg_.arm.geometry.opening_m(arm_.joints().claw);
-  return held_ ? std::max(open, held_width_m_) : open;
-}
+double World::jaw_opening_m() const noexcept { return engine_->jaw_opening_m(arm_, scene_); }
 
 std::optional<std::size_t> World::find(std::string_view name) const noexcept {
-  for (std::size_t i = 0; i < objects_.size(); ++i)
-    if (objects_[i].spec->name == name) return i;
+  for (std::size_t i = 0; i < scene_.objects.size(); ++i)
+    if (scene_.objects[i].spec->name == name) return i;
   return std::nullopt;
 }
 
@@ -172,7 +152,7 @@ void World::step(std::int64_t dt_us) noexcept {
   while (left > 0) {
     const std::int64_t h = std::min(left, cfg_.max_substep_us);
     substep(static_cast<double>(h) * 1e-6);
-    now_us_ += h;
+    scene_.now_us += h;
     left -= h;
   }
 }
@@ -180,143 +160,14 @@ void World::step(std::int64_t dt_us) noexcept {
 void World::substep(double dt_s) noexcept {
   const double prev_open = cfg_.arm.geometry.opening_m(arm_.joints().claw);
   arm_.step(dt_s);
-  const double open = cfg_.arm.geometry.opening_m(arm_.joints().claw);
-  update_grasp(prev_open, open);
-  if (held_) objects_[*held_].pose = claw() * held_relative_;
+  engine_->substep(arm_, prev_open, dt_s, scene_);
 }
 
-void World::update_grasp(double prev_open_m, double open_m) noexcept {
-  const ArmGeometry& g = cfg_.arm.geometry;
-  auto push_event = [this](const GraspEvent& e) {
-    if (events_.size() >= kMaxEvents) events_.erase(events_.begin());
-    events_.push_back(e);
-  };
-  if (held_) {
-    if (open_m > held_width_m_ + 0.002) release_held();
-    return;
-  }
-  if (open_m >= prev_open_m) {
-    closing_ = false;
-    return;
-  }
-  if (!closing_) {
-    closing_ = true;
-    closing_start_open_m_ = prev_open_m;
-  }
-  // The jaws touch an object when the gap shrinks through its width. Among the objects in
-  // reach, the nearest to the jaw midpoint decides (it is the one the jaws close on).
-  const Pose c = claw();
-  int best = -1;
-  double best_d = 1e9;
-  CaptureCheck best_check;
-  for (std::size_t i = 0; i < objects_.size(); ++i) {
-    const ObjectState& o = objects_[i];
-    if (o.support == Support::kHeld || o.support == Support::kFloor) continue;
-    const CaptureCheck chk = check_capture(g, c, *o.spec, o.pose, closing_start_open_m_);
-    const double d = chk.offset_m.norm();
-    if (d < best_d) {
-      best_d = d;
-      best = static_cast<int>(i);
-      best_check = chk;
-    }
-  }
-  if (best < 0) return;
-  const bool contact = best_check.width_m < prev_open_m && best_check.width_m >= open_m;
-  if (best_check.captured() && contact) {
-    held_ = static_cast<std::size_t>(best);
-    ObjectState& o = objects_[*held_];
-    held_relative_ = c.inverse() * o.pose;
-    held_width_m_ = best_check.width_m;
-    held_claw_yaw_deg_ = arm_.joints().yaw_deg;
-    o.support = Support::kHeld;
-    o.shelf = -1;
-    closing_ = false;
-    push_event(GraspEvent{GraspEvent::Kind::kCaptured, now_us_, best, best_check, Support::kHeld, -1});
-  } else if (open_m < g.min_grip_m && prev_open_m >= g.min_grip_m) {
-    // Closed on nothing holdable: report the nearest object's reason.
-    push_event(
-        GraspEvent{GraspEvent::Kind::kMissed, now_us_, best_d < 0.15 ? best : -1, best_check, Support::kTable, -1});
-  }
-}
-
-std::optional<int> World::shelf_at(const Eigen::Vector3d& p) const noexcept {
-  const ShelfGeometry& s = cfg_.shelf;
-  if (p.x() < s.x_min_m || p.x() > s.x_max_m || p.y() < s.y_front_m - 0.02 || p.y() > s.y_back_m) return std::nullopt;
-  for (int k = 0; k < s.count; ++k) {
-    const double lo = s.board_top_z(k);
-    const double hi = k == 0 ? s.roof_z() : s.board_top_z(k - 1) - s.board_thickness_m;
-    if (p.z() >= lo && p.z() < hi) return k;
-  }
-  return std::nullopt;
-}
-
-void World::release_held() noexcept {
-  if (!held_) return;
-  ObjectState& o = objects_[*held_];
-  const ShelfGeometry& s = cfg_.shelf;
-  const Pose c = claw();
-  const Eigen::Vector3d ext = o.spec->extents_m();
-  o.yaw_rad += deg_to_rad(arm_.joints().yaw_deg - held_claw_yaw_deg_);
-  const Eigen::Vector3d centre = o.pose.apply(o.spec->centre_m());
-  GraspEvent e{GraspEvent::Kind::kReleased, now_us_, static_cast<int>(*held_), {}, Support::kTable, -1};
-  const double half_x = 0.5 * std::max(ext.x(), ext.y());
-  if (auto k = shelf_at(centre)) {
-    // Drops onto that shelf's board at the claw's x (kept inside the side panels).
-    o.support = Support::kShelf;
-    o.shelf = *k;
-    o.pose.t = {std::clamp(c.t.x(), s.x_min_m + half_x, s.x_max_m - half_x),
-                std::clamp(centre.y(), s.y_front_m + 0.5 * ext.y(), s.y_back_m - 0.5 * ext.y()), s.board_top_z(*k)};
-  } else if (centre.x() >= 0.0 && centre.x() <= 0.60 && centre.y() >= 0.0 && centre.y() <= 0.40 && centre.z() > -0.01) {
-    o.support = Support::kTable;
-    o.shelf = -1;
-    o.pose.t = {centre.x(), centre.y(), 0.0};
-  } else {
-    o.support = Support::kFloor;
-    o.shelf = -1;
-    o.pose.t = {centre.x(), centre.y(), kFloorZ};
-  }
-  o.pose.R = rot_z(o.yaw_rad);
-  o.on_object = -1;
-  if (o.support == Support::kTable || o.support == Support::kShelf) {
-    // No interpenetration: rest on the highest top among the objects on the same surface whose
-    // footprint (axis-aligned box of the turned extents) overlaps this one's.
-    auto footprint = [](const ObjectState& x, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
-      const Eigen::Vector3d e = x.spec->extents_m();
-      const Eigen::Vector3d c = x.pose.apply(x.spec->centre_m());
-      const double cs = std::abs(std::cos(x.yaw_rad)), sn = std::abs(std::sin(x.yaw_rad));
-      const Eigen::Vector2d half(0.5 * (cs * e.x() + sn * e.y()), 0.5 * (sn * e.x() + cs * e.y()));
-      lo = c.head<2>() - half;
-      hi = c.head<2>() + half;
-    };
-    Eigen::Vector2d lo, hi;
-    footprint(o, lo, hi);
-    double top_z = o.pose.t.z();
-    for (std::size_t i = 0; i < objects_.size(); ++i) {
-      const ObjectState& b = objects_[i];
-      if (i == *held_ || b.support != o.support || b.shelf != o.shelf) continue;
-      Eigen::Vector2d blo, bhi;
-      footprint(b, blo, bhi);
-      if (blo.x() >= hi.x() || lo.x() >= bhi.x() || blo.y() >= hi.y() || lo.y() >= bhi.y()) continue;
-      const double t = b.pose.t.z() + b.spec->extents_m().z();
-      if (t > top_z) {
-        top_z = t;
-        o.on_object = static_cast<int>(i);
-      }
-    }
-    o.pose.t.z() = top_z;
-  }
-  e.support = o.support;
-  e.shelf = o.shelf;
-  e.on_object = o.on_object;
-  held_.reset();
-  closing_ = false;
-  if (events_.size() >= kMaxEvents) events_.erase(events_.begin());
-  events_.push_back(e);
-}
+std::optional<int> World::shelf_at(const Eigen::Vector3d& p) const noexcept { return cfg_.shelf.compartment_at(p); }
 
 CameraModel World::camera(CameraId id) const {
   if (id == CameraId::kEffector) {
-    const Pose p = effector_camera_pose(cfg_.arm.geometry, arm_.joints());
+    const Pose p = effector_camera_pose(cfg_.arm.geometry, claw());
     return CameraModel::from_hfov(p, cfg_.effector.width, cfg_.effector.height, cfg_.effector.hfov_deg);
   }
   const Pose p = CameraModel::look_at(cfg_.shelf_camera_eye_m, cfg_.shelf_camera_target_m);
@@ -327,8 +178,8 @@ void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
   // Nearest things first (objects, arm, then the big scenery quads), so the z-test rejects
   // hidden table and floor pixels before they are shaded.
   items.clear();
-  for (std::size_t i = 0; i < objects_.size(); ++i) {
-    const ObjectState& o = objects_[i];
+  for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+    const ObjectState& o = scene_.objects[i];
     for (const Part& part : o.spec->parts) {
       DrawItem d;
       d.primitive = part.primitive;
@@ -343,8 +194,7 @@ void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
   if (id == CameraId::kShelf) {
     // The claw as the shelf camera sees it: a wrist block and two jaws.
     const ArmGeometry& g = cfg_.arm.geometry;
-    const JointState q = arm_.joints();
-    const Pose c = claw_pose(g, q);
+    const Pose c = claw();
     const Pose pivot{c.R, c.t - c.R * Eigen::Vector3d(0, g.wrist_to_jaw_m, 0)};
     DrawItem wrist;
     wrist.pose = pivot * Pose{Eigen::Matrix3d::Identity(),
@@ -366,7 +216,7 @@ void World::draw_list(CameraId id, std::vector<DrawItem>& items) const {
 std::uint64_t World::frame_seed(CameraId id) const noexcept {
   std::uint64_t h = mix64(scenario_.seed, 0x4E4F495345ULL);  // "NOISE"
   h = mix64(h, static_cast<std::uint64_t>(id));
-  return mix64(h, static_cast<std::uint64_t>(now_us_));
+  return mix64(h, static_cast<std::uint64_t>(scene_.now_us));
 }
 
 RenderStats World::render(CameraId id, Renderer& renderer, image::RgbImage& out,
@@ -382,8 +232,8 @@ std::vector<std::pair<std::string, Box>> World::placed_boxes(Renderer& renderer)
   render(CameraId::kShelf, renderer, img, &gt);
   std::vector<std::pair<std::string, Box>> out;
   for (const GroundTruthBox& g : gt) {
-    if (g.id < objects_.size() && objects_[g.id].support == Support::kShelf && g.visible_px > 0)
-      out.emplace_back(objects_[g.id].spec->name, g.visible_box);
+    if (g.id < scene_.objects.size() && scene_.objects[g.id].support == Support::kShelf && g.visible_px > 0)
+      out.emplace_back(scene_.objects[g.id].spec->name, g.visible_box);
   }
   return out;
 }
@@ -421,31 +271,46 @@ WorkspaceLayout World::workspace_layout() const {
 
 void World::reset_arm(const JointState& q) noexcept {
   arm_.reset(q);
-  closing_ = false;
-  if (held_) objects_[*held_].pose = claw() * held_relative_;
+  engine_->reset_arm(arm_, scene_);
 }
 
 Status World::place_object(std::size_t index, double x_m, double y_m, double yaw_deg) {
-  if (index >= objects_.size())
+  if (index >= scene_.objects.size())
     return make_error(ErrorCode::kInvalidArgument, "place_object: index " + std::to_string(index) + " out of range");
-  if (held_ && *held_ == index) held_.reset();
-  ObjectState& o = objects_[index];
+  if (scene_.held && *scene_.held == index) scene_.held.reset();
+  ObjectState& o = scene_.objects[index];
   o.yaw_rad = deg_to_rad(yaw_deg);
   o.support = Support::kTable;
   o.shelf = -1;
   o.on_object = -1;
   o.pose.R = rot_z(o.yaw_rad);
   o.pose.t = {x_m, y_m, 0.0};
+  engine_->place_object(index, scene_);
+  return {};
+}
+
+Status World::place_object_at(std::size_t index, const Pose& pose) {
+  if (index >= scene_.objects.size())
+    return make_error(ErrorCode::kInvalidArgument, "place_object_at: index " + std::to_string(index) + " out of range");
+  if (scene_.held && *scene_.held == index) scene_.held.reset();
+  ObjectState& o = scene_.objects[index];
+  o.pose = pose;
+  o.yaw_rad = std::atan2(pose.R(1, 0), pose.R(0, 0));
+  o.on_object = -1;
+  const auto k = cfg_.shelf.compartment_at(pose.apply(o.spec->centre_m()));
+  o.support = k ? Support::kShelf : Support::kTable;
+  o.shelf = k ? *k : -1;
+  engine_->place_object(index, scene_);
   return {};
 }
 
 std::uint64_t World::state_hash() const noexcept {
-  std::uint64_t h = mix64(0, static_cast<std::uint64_t>(now_us_));
+  std::uint64_t h = mix64(0, static_cast<std::uint64_t>(scene_.now_us));
   for (std::size_t i = 0; i < arm_.channel_count(); ++i) {
     h = mix64(h, bits(arm_.servo(i).motor()));
     h = mix64(h, bits(arm_.servo(i).output()));
   }
-  for (const ObjectState& o : objects_) {
+  for (const ObjectState& o : scene_.objects) {
     for (int k = 0; k < 3; ++k) h = mix64(h, bits(o.pose.t[k]));
     for (int k = 0; k < 9; ++k) h = mix64(h, bits(o.pose.R.data()[k]));
     h = mix64(h, static_cast<std::uint64_t>(o.support));

@@ -11,3 +11,6 @@ grasp_add_test(sim_detection_noise_test SOURCES detection_noise_test.cpp LIBS gr
 if(TARGET grasp_sim_hal)
   grasp_add_test(sim_hal_test SOURCES sim_hal_test.cpp LIBS grasp::sim_hal)
 endif()
+if(GRASP_HAVE_MUJOCO)
+  grasp_add_test(sim_mujoco_test SOURCES mujoco_test.cpp LIBS grasp::sim)
+endif()

@@ -69,6 +69,8 @@ struct ArmGeometry {
 Pose claw_pose(const ArmGeometry& g, const JointState& q);
 // Pose of the effector camera (OpenCV axes) in the world.
 Pose effector_camera_pose(const ArmGeometry& g, const JointState& q);
+// The same from the claw frame's pose (an engine whose claw body lags the joints).
+Pose effector_camera_pose(const ArmGeometry& g, const Pose& claw);
 // Inverse of claw_pose for the gantry: the joint state that puts the jaw midpoint at
 // `jaw_midpoint_m` with the given wrist angles (scripted grasps, tests, calibration).
 JointState pose_for_claw(const ArmGeometry& g, const Eigen::Vector3d& jaw_midpoint_m, double yaw_deg, double pitch_deg,

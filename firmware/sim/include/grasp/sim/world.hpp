@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -25,26 +26,11 @@
 #include "grasp/sim/arm.hpp"
 #include "grasp/sim/grasp_model.hpp"
 #include "grasp/sim/objects.hpp"
+#include "grasp/sim/physics.hpp"
 #include "grasp/sim/render.hpp"
 #include "grasp/sim/scenario.hpp"
 
 namespace grasp::sim {
-
-struct ShelfGeometry {
-  int count = 3;
-  double x_min_m = 0.05, x_max_m = 0.55;
-  double y_front_m = 0.45, y_back_m = 0.65;
-  double bottom_z_m = 0.15;  // top surface of the bottom board
-  double spacing_m = 0.17;   // board to board
-  double board_thickness_m = 0.015;
-
-  // Top surface of shelf `index_from_top` (0 = top shelf).
-  [[nodiscard]] double board_top_z(int index_from_top) const noexcept {
-    return bottom_z_m + spacing_m * (count - 1 - index_from_top);
-  }
-  [[nodiscard]] double roof_z() const noexcept { return bottom_z_m + spacing_m * count; }
-  [[nodiscard]] Status validate() const;
-};
 
 struct CameraSpec {
   std::uint32_t width = 640;
@@ -65,36 +51,11 @@ struct WorldConfig {
   // experiments use a neutral one (experiments/); the default is the wood look.
   Rgb table_colour{176, 128, 80};
   Texture table_texture = Texture::kWoodGrain;
-  std::int64_t max_substep_us = 2000;  // physics substep
+  std::int64_t max_substep_us = 2000;     // physics substep
+  Physics physics = Physics::kKinematic;  // physics.hpp
+  MujocoParams mujoco;                    // Physics::kMujoco only
 
   [[nodiscard]] Status validate() const;
-};
-
-enum class Support : std::uint8_t { kTable, kShelf, kHeld, kFloor };
-std::string_view to_string(Support s) noexcept;
-
-struct ObjectState {
-  std::size_t catalogue_index = 0;
-  const ObjectSpec* spec = nullptr;
-  Pose pose;             // object frame -> world (origin: footprint centre, z up when resting)
-  double yaw_rad = 0.0;  // resting yaw
-  Support support = Support::kTable;
-  int shelf = -1;  // shelf index from the top when support == kShelf
-  // Released over other objects on that surface, it rests on the highest one under its
-  // footprint (index into objects(); -1 = directly on the table/shelf board). `support`
-  // stays the surface the stack stands on.
-  int on_object = -1;
-};
-
-struct GraspEvent {
-  enum class Kind : std::uint8_t { kCaptured, kMissed, kReleased };
-  Kind kind = Kind::kMissed;
-  std::int64_t time_us = 0;
-  int object = -1;                    // index into objects(), -1 = no object near the jaws
-  CaptureCheck check;                 // for kCaptured / kMissed: the nearest object's check
-  Support support = Support::kTable;  // for kReleased: where it landed
-  int shelf = -1;
-  int on_object = -1;  // for kReleased: the object it landed on, -1 = the surface
 };
 
 class World {
@@ -103,20 +64,24 @@ class World {
 
   // Advance time by dt_us (> 0), in substeps of at most max_substep_us.
   void step(std::int64_t dt_us) noexcept;
-  [[nodiscard]] std::int64_t now_us() const noexcept { return now_us_; }
+  [[nodiscard]] std::int64_t now_us() const noexcept { return scene_.now_us; }
 
   // Arm access: commands go to the actuators; joints() reads their output shafts.
   [[nodiscard]] SimArm& arm() noexcept { return arm_; }
   [[nodiscard]] const SimArm& arm() const noexcept { return arm_; }
   [[nodiscard]] JointState joints() const noexcept { return arm_.joints(); }
-  [[nodiscard]] Pose claw() const { return claw_pose(cfg_.arm.geometry, arm_.joints()); }
+  // The claw frame (jaw midpoint) as the engine has it: MuJoCo's claw body lags the servos.
+  [[nodiscard]] Pose claw() const { return engine_->claw(arm_); }
+  [[nodiscard]] Physics physics() const noexcept { return engine_->kind(); }
+  // Arm-scenery contacts so far (MuJoCo: the claw hit the table or the shelf; kinematic: 0).
+  [[nodiscard]] std::uint32_t arm_scenery_contacts() const noexcept { return engine_->arm_scenery_contacts(); }
   // Jaw gap now: the servo's opening, but never less than a held object's width.
   [[nodiscard]] double jaw_opening_m() const noexcept;
 
-  [[nodiscard]] std::span<const ObjectState> objects() const noexcept { return objects_; }
-  [[nodiscard]] std::optional<std::size_t> held_object() const noexcept { return held_; }
+  [[nodiscard]] std::span<const ObjectState> objects() const noexcept { return scene_.objects; }
+  [[nodiscard]] std::optional<std::size_t> held_object() const noexcept { return scene_.held; }
   [[nodiscard]] std::optional<std::size_t> find(std::string_view name) const noexcept;
-  [[nodiscard]] std::span<const GraspEvent> events() const noexcept { return events_; }
+  [[nodiscard]] std::span<const GraspEvent> events() const noexcept { return scene_.events; }
   [[nodiscard]] const Scenario& scenario() const noexcept { return scenario_; }
   [[nodiscard]] const WorldConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] const Lighting& lighting() const noexcept { return lighting_; }
@@ -144,29 +109,23 @@ class World {
   // Teleport (tests and scenario set-up): arm to a pose, or an object to a resting place.
   void reset_arm(const JointState& q) noexcept;
   Status place_object(std::size_t index, double x_m, double y_m, double yaw_deg);
+  // Teleport an object to any pose, at rest (tests: a drop). The kinematic engine leaves it
+  // hanging there; MuJoCo lets it fall.
+  Status place_object_at(std::size_t index, const Pose& pose);
 
   // Fingerprint of the dynamic state (time, actuators, object poses) for determinism checks.
   [[nodiscard]] std::uint64_t state_hash() const noexcept;
 
  private:
   void substep(double dt_s) noexcept;
-  void update_grasp(double prev_open_m, double open_m) noexcept;
-  void release_held() noexcept;
 
   WorldConfig cfg_;
   Scenario scenario_;
   SimArm arm_;
   Lighting lighting_;
-  std::vector<ObjectState> objects_;
+  SceneState scene_;
   std::vector<DrawItem> scenery_;
-  std::vector<GraspEvent> events_;
-  std::optional<std::size_t> held_;
-  Pose held_relative_;  // claw -> object while held
-  double held_width_m_ = 0.0;
-  double held_claw_yaw_deg_ = 0.0;
-  double closing_start_open_m_ = 0.0;
-  bool closing_ = false;
-  std::int64_t now_us_ = 0;
+  std::unique_ptr<PhysicsEngine> engine_;
 };
 
 }  // namespace grasp::sim
