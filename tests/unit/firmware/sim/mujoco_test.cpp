@@ -23,7 +23,7 @@ World mujoco_world(const Scenario& sc) {
   WorldConfig cfg;
   cfg.physics = Physics::kMujoco;
   auto w = World::create(cfg, sc);
-  EXPECT_TRUE(w.has_value()) << (w ? "" : w.error().describe());
+  EXPECT_TRUE(static_cast<bool>(w)) << (w ? "" : w.error().describe());
   return std::move(*w);
 }
 
@@ -59,7 +59,7 @@ TEST(MujocoWorld, DroppedObjectSettlesOnTheTable) {
   Pose high;
   high.R = rot_x(0.3) * rot_y(0.2);
   high.t = {0.30, 0.20, 0.15};
-  ASSERT_TRUE(w.place_object_at(0, high).has_value());
+  ASSERT_TRUE(static_cast<bool>(w.place_object_at(0, high)));
   run(w, w.arm().joints(), 2.0);
   const ObjectState& o = w.objects()[0];
   EXPECT_EQ(o.support, Support::kTable);
@@ -124,7 +124,7 @@ TEST(MujocoWorld, ObjectReleasedAboveTheShelfRestsOnTheBoard) {
   const ShelfGeometry& s = w.config().shelf;
   Pose above;
   above.t = {0.30, 0.55, s.board_top_z(1) + 0.04};
-  ASSERT_TRUE(w.place_object_at(0, above).has_value());
+  ASSERT_TRUE(static_cast<bool>(w.place_object_at(0, above)));
   run(w, w.arm().joints(), 1.5);
   const ObjectState& o = w.objects()[0];
   EXPECT_EQ(o.support, Support::kShelf);
@@ -174,7 +174,7 @@ TEST(MujocoWorld, ArmFollowsTheServosLikeTheKinematicWorldWithoutContact) {
   Scenario sc = one_object("brown block", 0.55, 0.05);  // out of the arm's way
   WorldConfig kcfg;
   auto kin = World::create(kcfg, sc);
-  ASSERT_TRUE(kin.has_value());
+  ASSERT_TRUE(static_cast<bool>(kin));
   World mj = mujoco_world(sc);
   JointState q = sc.arm_start;
   double worst_m = 0.0, worst_deg = 0.0;
