@@ -85,6 +85,7 @@ struct Common {
   std::string detector = "hybrid";
   bool jpeg = false;
   bool no_noise = false;
+  std::string physics = "kinematic";
 };
 
 Result<SuiteOptions> suite_options(const Common& c) {
@@ -100,6 +101,11 @@ Result<SuiteOptions> suite_options(const Common& c) {
   }
   o.detector.jpeg_roundtrip = c.jpeg;
   o.detector.noise = !c.no_noise;
+  auto physics = sim::parse_physics(c.physics);
+  if (!physics) return make_error(ErrorCode::kInvalidArgument, "--" + physics.error().message);
+  if (*physics == sim::Physics::kMujoco && !sim::mujoco_available())
+    return make_error(ErrorCode::kInvalidArgument, "--physics mujoco: this grasp-bench was built without MuJoCo");
+  o.physics = *physics;
   return o;
 }
 
@@ -150,7 +156,7 @@ int run_experiments(const std::string& which, const Common& c, const fs::path& o
   std::vector<EpisodeResult> t1, t2, so;
   std::string md = "# GRASP experiments (simulated)\n\n";
   md += "Latency profile `" + opts->latency.name + "`, detector `" + c.detector + "`" +
-        (c.jpeg ? " with JPEG round trip" : "") +
+        (c.jpeg ? " with JPEG round trip" : "") + (c.physics == "mujoco" ? ", MuJoCo physics" : "") +
         (c.no_noise ? ", no error injection" : ", error injection per level") + ", " + std::to_string(c.trials) +
         " trials per cell, seed " + std::to_string(c.seed) + ", " + std::to_string(opts->jobs) + " jobs, " +
         std::to_string(static_cast<int>(wall_s)) + " s wall.\n\n";
@@ -219,6 +225,7 @@ int run_episode_command(const EpisodeArgs& a, const Common& common) {
   spec.latency = so->latency;
   spec.detector = so->detector;
   spec.time_limit_s = a.time_limit_s;
+  spec.physics = so->physics;
   if (a.verbose) spec.on_progress = print_progress;
   auto r = run_episode(spec);
   if (!r) return fail(r.error().describe());
@@ -287,6 +294,9 @@ int run_demo_command(const std::string& demo_instruction, const std::string& dem
   auto lat = latency_profile(common.latency);
   if (!lat) return fail(lat.error().message);
   o.latency = *lat;
+  auto so = suite_options(common);
+  if (!so) return fail(so.error().message);
+  o.physics = so->physics;
   std::fprintf(stderr, "[demo] in-process lockstep run: \"%s\"\n", o.instruction.c_str());
   auto dir = run_demo(o, print_progress);
   if (!dir) return fail(dir.error().describe());
@@ -319,6 +329,7 @@ int main(int argc, char** argv) {
     sub->add_option("--detector", common.detector, "hybrid | embedded | oracle")->capture_default_str();
     sub->add_flag("--jpeg", common.jpeg, "JPEG-encode and decode every frame, as over the link");
     sub->add_flag("--no-noise", common.no_noise, "no detector error injection");
+    sub->add_option("--physics", common.physics, "the sim's physics: kinematic | mujoco")->capture_default_str();
   };
 
   auto* exp = app.add_subcommand("experiment", "run table1 | table2 | sorting | all");

@@ -111,6 +111,7 @@ Result<std::filesystem::path> run_demo(const DemoOptions& options,
   spec.instruction = options.instruction;
   spec.latency = options.latency;
   spec.time_limit_s = options.time_limit_s;
+  spec.physics = options.physics;
   spec.record_frames = true;
   spec.on_progress = progress;
   auto r = run_episode(spec);

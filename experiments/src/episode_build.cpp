@@ -160,12 +160,14 @@ Result<Backends> build_backends(const EpisodeSpec& spec, const PlaceCalibration*
   scenario->arm_start = search_start_pose();
   Backends b;
   b.world_config = experiment_world_config();
+  b.world_config.physics = spec.physics;
   auto world = sim::World::create(b.world_config, *scenario);
   if (!world) return world.error();
   auto task = spec.kind == EpisodeKind::kGraspLift ? grasp_lift_task(spec, *world, res)
                                                    : sort_task(spec, *world, b.world_config, calibration, res);
   if (!task) return task.error();
   b.task = std::move(*task);
+  if (b.task.target_index >= 0) b.target_start = world->objects()[static_cast<std::size_t>(b.task.target_index)].pose;
   if (debug_level() >= 2) print_scene(*world, b.task.target_index);
   b.world = std::make_shared<sim::SimWorld>(std::move(*world));
 

@@ -49,6 +49,7 @@ struct Backends {
   control::ControlConfig control;
   EpisodeTask task;
   std::vector<perception::LabeledBox> goal_boxes;  // sort: the goal's boxes, for S
+  sim::Pose target_start;                          // grasp-and-lift: the target's pose at the start
 };
 
 // Fills res's identity fields (target, query, goal, detector) on the way.
@@ -61,6 +62,7 @@ struct RunEnd {
   std::int64_t limit_us = 0;
   control::TaskState last_state = control::TaskState::kIdle;  // the last state the loop saw change to
   std::size_t grasp_event_mark = 0;                           // world events since the last GRASP entry
+  bool slipped = false;                                       // MuJoCo: let go of the target during the hold after LIFT
   std::vector<double> rtt_ms, infer_ms, host_ms;
 };
 Result<RunEnd> run_loop(const EpisodeSpec& spec, Backends& b, FirmwareLoop& loop, EpisodeResult& res);

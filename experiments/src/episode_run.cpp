@@ -211,6 +211,8 @@ class Recorder {
     if (out.state != last_state_ || target_label != prev_target_) progress(now_us, out);
     bool go_on = true;
     if (out.state != last_state_) go_on = on_state_change(now_us, out);
+    // The hold ends early when the FSM itself lets go (RELEASE at the place target).
+    if (hold_until_us_ >= 0) go_on = holding(out.state == TaskState::kRelease ? hold_until_us_ : now_us);
     if (out.state == TaskState::kDone || out.state == TaskState::kFault) go_on = false;
     prev_target_ = target_label;
     return go_on;
@@ -219,6 +221,7 @@ class Recorder {
   [[nodiscard]] std::uint64_t hash() const noexcept { return hash_; }
   [[nodiscard]] TaskState last_state() const noexcept { return last_state_; }
   [[nodiscard]] std::size_t grasp_event_mark() const noexcept { return grasp_event_mark_; }
+  [[nodiscard]] bool slipped() const noexcept { return slipped_; }
 
  private:
   void on_new_frame(std::int64_t now_us, const control::TickOutput& out) {
@@ -249,13 +252,43 @@ class Recorder {
       grasp_event_mark_ = b_.world->with([](const sim::World& w) { return w.events().size(); });
     }
     if (spec_.kind == EpisodeKind::kGraspLift && out.state == TaskState::kPlace) {
-      // LIFT completed: the trial's verdict.
+      // LIFT completed: the trial's verdict (MuJoCo: after the hold, holding()).
       const auto held = b_.world->with([](const sim::World& w) { return w.held_object(); });
       res_.lifted = held && static_cast<int>(*held) == b_.task.target_index;
-      go_on = false;
+      if (spec_.physics == sim::Physics::kMujoco && res_.lifted) {
+        hold_until_us_ = now_us + static_cast<std::int64_t>(spec_.hold_s * 1e6);
+      } else {
+        go_on = false;
+      }
     }
     last_state_ = out.state;
     return go_on;
+  }
+
+  // MuJoCo's hold after LIFT: the target must stay squeezed for hold_s and end up lift_min_m
+  // over where it rested. False when the verdict is in.
+  bool holding(std::int64_t now_us) {
+    const auto [held, z_m] = b_.world->with([this](const sim::World& w) {
+      const auto h = w.held_object();
+      const sim::ObjectState& o = w.objects()[static_cast<std::size_t>(b_.task.target_index)];
+      return std::pair{h && static_cast<int>(*h) == b_.task.target_index, o.pose.t.z()};
+    });
+    if (!held) {
+      if (debug_level() >= 1) {
+        b_.world->with([](const sim::World& w) {
+          const sim::Pose c = w.claw();
+          const sim::JointState q = w.joints();
+          std::fprintf(stderr, "hold lost: claw %.3f %.3f %.3f opening %.4f servo claw %.3f pitch %.1f yaw %.1f\n",
+                       c.t.x(), c.t.y(), c.t.z(), w.jaw_opening_m(), q.claw, q.pitch_deg, q.yaw_deg);
+        });
+      }
+      res_.lifted = false;
+      slipped_ = true;
+      return false;
+    }
+    if (now_us < hold_until_us_) return true;
+    res_.lifted = z_m - b_.target_start.t.z() >= spec_.lift_min_m;
+    return false;
   }
 
   void progress(std::int64_t now_us, const control::TickOutput& out) {
@@ -288,6 +321,8 @@ class Recorder {
   int last_target_object_ = -1;
   std::uint64_t hash_ = 0xCBF29CE484222325ULL;
   std::size_t grasp_event_mark_ = 0;
+  std::int64_t hold_until_us_ = -1;  // MuJoCo: the hold after LIFT ends here
+  bool slipped_ = false;
 };
 
 }  // namespace
@@ -319,6 +354,7 @@ Result<RunEnd> run_loop(const EpisodeSpec& spec, Backends& b, FirmwareLoop& loop
   end.now_us = loop.now_us();
   end.last_state = recorder.last_state();
   end.grasp_event_mark = recorder.grasp_event_mark();
+  end.slipped = recorder.slipped();
   res.total_s = seconds(end.now_us);
   res.final_state = std::string(control::to_string(loop.state()));
   res.trajectory_hash = recorder.hash();

@@ -23,6 +23,41 @@ std::string outcome_of(const EpisodeResult& res, const RunEnd& end, const std::o
   return "dropped";
 }
 
+// What happened to the target physically (MuJoCo), for the failure's label.
+struct Physical {
+  bool knocked_over = false;  // tipped past 45 degrees, or pushed 3 cm, and not held at the end
+  bool collided = false;      // the arm hit the table or the shelf
+};
+
+Physical physical_of(const Backends& b, const sim::World& w) {
+  Physical p;
+  const auto& o = w.objects()[static_cast<std::size_t>(b.task.target_index)];
+  const double up = o.pose.R.col(2).dot(b.target_start.R.col(2));
+  const Eigen::Vector3d moved = o.pose.t - b.target_start.t;
+  const bool held = w.held_object() && static_cast<int>(*w.held_object()) == b.task.target_index;
+  p.knocked_over = !held && (up < std::cos(sim::deg_to_rad(45.0)) || moved.head<2>().norm() > 0.03);
+  p.collided = w.arm_scenery_contacts() > 0;
+  return p;
+}
+
+// MuJoCo's labels name the physical cause; the kinematic ones stay those of the published runs.
+std::string physical_outcome(const EpisodeResult& res, const RunEnd& end, const Physical& p,
+                             const std::optional<sim::CaptureResult>& miss) {
+  const bool lift_done = end.last_state == TaskState::kPlace;
+  if (res.success) return "success";
+  if (res.grasped && (end.slipped || lift_done)) return "slipped";
+  if (!lift_done && res.first_detection_s < 0.0) return "no detection";
+  if (lift_done && !res.detected) return "wrong object";
+  if (p.knocked_over) return "knocked over";
+  if (p.collided) return "collided";
+  if (!lift_done && end.now_us >= end.limit_us) return "timeout";
+  if (!lift_done && !res.grasped && !miss) return "gave up";
+  if (!res.grasped) {
+    return "never closed on it (" + std::string(miss ? sim::to_string(*miss) : "no object near the jaws") + ")";
+  }
+  return "slipped";
+}
+
 void print_world_events(const sim::World& w) {
   for (const auto& e : w.events()) {
     std::fprintf(stderr, "event t=%.1f kind=%d object=%d support=%s shelf=%d\n", static_cast<double>(e.time_us) * 1e-6,
@@ -40,7 +75,10 @@ Status judge_grasp_lift(Backends& b, const RunEnd& end, EpisodeResult& res) {
   const int target = b.task.target_index;
   // Grasp events since the last GRASP entry tell captured vs why not.
   std::optional<sim::CaptureResult> miss;
+  Physical physical;
   b.world->with([&](const sim::World& w) {
+    if (w.physics() == sim::Physics::kMujoco) physical = physical_of(b, w);
+    if (debug_level() >= 1) print_world_events(w);
     const auto ev = w.events();
     for (std::size_t i = end.grasp_event_mark; i < ev.size(); ++i) {
       if (ev[i].kind == sim::GraspEvent::Kind::kCaptured && ev[i].object == target) res.grasped = true;
@@ -58,7 +96,8 @@ Status judge_grasp_lift(Backends& b, const RunEnd& end, EpisodeResult& res) {
   res.aligned =
       res.grasped || (miss && (*miss == sim::CaptureResult::kTooLarge || *miss == sim::CaptureResult::kTooThin));
   res.success = res.detected && res.grasped && res.lifted;
-  res.outcome = outcome_of(res, end, miss);
+  const bool mujoco = b.world->with([](const sim::World& w) { return w.physics() == sim::Physics::kMujoco; });
+  res.outcome = mujoco ? physical_outcome(res, end, physical, miss) : outcome_of(res, end, miss);
   return {};
 }
 

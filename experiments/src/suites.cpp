@@ -55,6 +55,7 @@ EpisodeSpec base_spec(const SuiteOptions& o) {
   EpisodeSpec s;
   s.latency = o.latency;
   s.detector = o.detector;
+  s.physics = o.physics;
   s.time_limit_s = o.time_limit_s;
   return s;
 }

@@ -1,10 +1,13 @@
-// Frames/s of the sim cameras and cost of a lockstep tick. Each render benchmark also
+// Frames/s of the sim cameras, cost of a lockstep tick, and simulated seconds per wall second of
+// one scripted episode on each physics engine. Each render benchmark also
 // reports x_fill: its time per frame divided by the time to fill the same RGB frame once
 // (a same-process baseline, so the ratio is comparable across machines and load). fps is
 // per CPU second (Google Benchmark's rate counters use CPU time).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -90,11 +93,60 @@ void BM_WorldStep20ms(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// One scripted grasp-and-place episode of a hard scene (approach the target, close, lift, carry
+// to the middle shelf, open, return), 20 ms ticks as the firmware loop steps the world, no
+// rendering: what the physics engine costs. sim_s_per_wall_s is simulated seconds per wall
+// second; sim_s_per_cpu_s the same per CPU second of this thread (the machine is shared).
+void episode_bench(benchmark::State& state, Physics physics) {
+  auto sc = generate_scenario(ScenarioSpec{Level::kHard, "yellow tape", {}, 7});
+  if (!sc) std::abort();
+  WorldConfig cfg;
+  cfg.physics = physics;
+  double sim_s = 0.0, cpu_s = 0.0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    const double c0 = cpu_now_s();
+    auto w = World::create(cfg, *sc);
+    if (!w) {
+      std::fprintf(stderr, "sim_bench: %s\n", w.error().describe().c_str());
+      std::abort();
+    }
+    const ObjectState& t = w->objects()[0];
+    const Eigen::Vector3d at = t.pose.apply(t.spec->centre_m());
+    const ArmGeometry& g = cfg.arm.geometry;
+    const std::array<JointState, 6> legs = {
+        pose_for_claw(g, at - Eigen::Vector3d(0, 0.10, -0.05), 0, 0, 0, 0),  // in front, above
+        pose_for_claw(g, at, 0, 0, 0, 0),                                    // around it
+        pose_for_claw(g, at, 0, 0, 0, 1),                                    // close
+        pose_for_claw(g, at + Eigen::Vector3d(0, 0, 0.10), 0, 0, 0, 1),      // lift
+        pose_for_claw(g, {0.30, 0.54, 0.38}, 0, 0, 0, 1),                    // to the middle shelf
+        pose_for_claw(g, {0.30, 0.54, 0.38}, 0, 0, 0, 0),                    // open
+    };
+    for (const JointState& q : legs) {
+      w->arm().command_joints(q);
+      for (int k = 0; k < 200; ++k) w->step(20'000);  // 4 s a leg
+    }
+    benchmark::DoNotOptimize(w->state_hash());
+    sim_s += static_cast<double>(w->now_us()) * 1e-6;
+    cpu_s += cpu_now_s() - c0;
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  state.counters["sim_s_per_wall_s"] = sim_s / wall_s;
+  state.counters["sim_s_per_cpu_s"] = sim_s / cpu_s;
+}
+
+void BM_EpisodeKinematic(benchmark::State& s) { episode_bench(s, Physics::kKinematic); }
+void BM_EpisodeMujoco(benchmark::State& s) { episode_bench(s, Physics::kMujoco); }
+
 BENCHMARK(BM_RenderEffector640x480Hard)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderEffector640x480Easy)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderShelf640x480)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderShelf1280x720)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WorldStep20ms)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EpisodeKinematic)->Unit(benchmark::kMillisecond)->Iterations(3);
+#ifdef GRASP_HAVE_MUJOCO
+BENCHMARK(BM_EpisodeMujoco)->Unit(benchmark::kMillisecond)->Iterations(3);
+#endif
 
 }  // namespace
 }  // namespace grasp::sim

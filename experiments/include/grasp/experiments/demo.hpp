@@ -21,6 +21,7 @@ struct DemoOptions {
   std::filesystem::path out_dir;  // empty: report/<UTC timestamp>/
   LatencyConfig latency = paper_latency();
   double time_limit_s = 1500.0;  // simulated; the same as the sorting suite
+  sim::Physics physics = sim::Physics::kKinematic;
 };
 
 // How the episode was run, recorded in metrics.json ("in-process lockstep runner", ...).

@@ -92,8 +92,16 @@ struct EpisodeSpec {
   Ablation ablation;
   LatencyConfig latency = paper_latency();
   SceneDetectorConfig detector;
-  bool noise_from_level = true;                      // detector.noise_params = DetectionNoiseParams::for_level(level)
-  double time_limit_s = 240.0;                       // simulated
+  bool noise_from_level = true;  // detector.noise_params = DetectionNoiseParams::for_level(level)
+  double time_limit_s = 240.0;   // simulated
+  // The world's physics (sim/physics.hpp). On MuJoCo a grasp-and-lift trial succeeds as the paper
+  // defines it: LIFT done, the target is up by lift_min_m over where it rested and stays squeezed
+  // by both fingers for hold_s more, or until the FSM opens the claw at its place target if that
+  // comes first (the arm carries on toward the shelf meanwhile). The kinematic
+  // engine's verdict stays "held when LIFT completes" (the published figures).
+  sim::Physics physics = sim::Physics::kKinematic;
+  double lift_min_m = 0.03;
+  double hold_s = 2.0;
   double shelf_period_s = 2.0;                       // shelf-camera frames (for S) every this many simulated seconds
   bool record_frames = false;                        // keep KeyFrames (demo)
   std::function<void(const Progress&)> on_progress;  // called on state/target changes
@@ -113,7 +121,8 @@ struct EpisodeResult {
   // outcome
   bool success = false;
   std::string outcome;    // success | no detection | wrong object | misaligned | grasp failed |
-                          // dropped | timeout | incomplete (sort)
+                          // dropped | timeout | incomplete (sort); on MuJoCo also slipped |
+                          // knocked over | collided | never closed on it (reason)
   bool detected = false;  // the controller's target was the right object when it grasped
   bool aligned = false;   // the target was inside the jaws' capture region when they closed
   bool grasped = false;   // the claw captured the target

@@ -28,6 +28,7 @@ struct SuiteOptions {
   double time_limit_s = 240.0;
   double sort_time_limit_s = 1500.0;
   bool table1_paper_system = true;  // Table I also runs ablation_paper_system() on the same seeds
+  sim::Physics physics = sim::Physics::kKinematic;
 };
 
 // Paper figures, for the tables.
