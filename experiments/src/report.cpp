@@ -156,8 +156,14 @@ std::string table1_markdown(const std::vector<EpisodeResult>& results) {
          "(logit 0.40 + 0.45 x visible fraction, look-alikes 0.2 lower) stand in for GroundingDINO.\n";
   }
   auto pct = [](int s, int n) { return n > 0 ? fmt(100.0 * s / n, 2) + "%" : std::string("-"); };
+  auto wilson = [](int s, int n) {
+    if (n <= 0) return std::string("-");
+    const Interval w = wilson_interval(s, n);
+    return fmt(100.0 * w.lo, 1) + "–" + fmt(100.0 * w.hi, 1) + "%";
+  };
   auto summary = [&](const std::map<std::string, Tally>& by_level, const char* overall) {
-    o << "\n| Difficulty | Paper | Ours, paper's system | Ours, full system |\n|---|---|---|---|\n";
+    o << "\n| Difficulty | Paper | Ours, paper's system | Ours, full system | 95 % Wilson, paper's system | "
+         "95 % Wilson, full system |\n|---|---|---|---|---|---|\n";
     Tally all;
     for (const char* lvl : {"easy", "medium", "hard"}) {
       const auto it = by_level.find(lvl);
@@ -166,11 +172,13 @@ std::string table1_markdown(const std::vector<EpisodeResult>& results) {
       all.paper += t.paper, all.paper_n += t.paper_n, all.sys += t.sys, all.sys_n += t.sys_n;
       all.full += t.full, all.full_n += t.full_n;
       o << "| " << lvl << " | " << pct(t.paper, t.paper_n) << " | " << (have_paper_system ? pct(t.sys, t.sys_n) : "-")
-        << " | " << pct(t.full, t.full_n) << " |\n";
+        << " | " << pct(t.full, t.full_n) << " | " << (have_paper_system ? wilson(t.sys, t.sys_n) : "-") << " | "
+        << wilson(t.full, t.full_n) << " |\n";
     }
     if (all.full_n > 0)
       o << "| " << overall << " | " << pct(all.paper, all.paper_n) << " | "
-        << (have_paper_system ? pct(all.sys, all.sys_n) : "-") << " | " << pct(all.full, all.full_n) << " |\n";
+        << (have_paper_system ? pct(all.sys, all.sys_n) : "-") << " | " << pct(all.full, all.full_n) << " | "
+        << (have_paper_system ? wilson(all.sys, all.sys_n) : "-") << " | " << wilson(all.full, all.full_n) << " |\n";
   };
   summary(level, "overall");
   if (any_oracle) {

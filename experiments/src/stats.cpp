@@ -23,4 +23,14 @@ double percentile(std::span<const double> v, double q) {
   return s[lo] * (1.0 - f) + s[hi] * f;
 }
 
+Interval wilson_interval(int successes, int n, double z) noexcept {
+  if (n <= 0) return {};
+  const double nn = static_cast<double>(n);
+  const double p = static_cast<double>(successes) / nn;
+  const double z2 = z * z;
+  const double centre = (p + z2 / (2.0 * nn)) / (1.0 + z2 / nn);
+  const double half = z / (1.0 + z2 / nn) * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn));
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
 }  // namespace grasp::experiments

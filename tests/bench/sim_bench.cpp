@@ -97,11 +97,12 @@ void BM_WorldStep20ms(benchmark::State& state) {
 // to the middle shelf, open, return), 20 ms ticks as the firmware loop steps the world, no
 // rendering: what the physics engine costs. sim_s_per_wall_s is simulated seconds per wall
 // second; sim_s_per_cpu_s the same per CPU second of this thread (the machine is shared).
-void episode_bench(benchmark::State& state, Physics physics) {
+void episode_bench(benchmark::State& state, Physics physics, double timestep_s = MujocoParams{}.timestep_s) {
   auto sc = generate_scenario(ScenarioSpec{Level::kHard, "yellow tape", {}, 7});
   if (!sc) std::abort();
   WorldConfig cfg;
   cfg.physics = physics;
+  cfg.mujoco.timestep_s = timestep_s;
   double sim_s = 0.0, cpu_s = 0.0;
   const auto wall0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
@@ -137,6 +138,7 @@ void episode_bench(benchmark::State& state, Physics physics) {
 
 void BM_EpisodeKinematic(benchmark::State& s) { episode_bench(s, Physics::kKinematic); }
 void BM_EpisodeMujoco(benchmark::State& s) { episode_bench(s, Physics::kMujoco); }
+void BM_EpisodeMujoco1ms(benchmark::State& s) { episode_bench(s, Physics::kMujoco, 0.001); }
 
 BENCHMARK(BM_RenderEffector640x480Hard)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderEffector640x480Easy)->Unit(benchmark::kMillisecond);
@@ -146,6 +148,7 @@ BENCHMARK(BM_WorldStep20ms)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EpisodeKinematic)->Unit(benchmark::kMillisecond)->Iterations(3);
 #ifdef GRASP_HAVE_MUJOCO
 BENCHMARK(BM_EpisodeMujoco)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_EpisodeMujoco1ms)->Unit(benchmark::kMillisecond)->Iterations(3);
 #endif
 
 }  // namespace

@@ -23,7 +23,14 @@ int make_world(const RunSection& run, DaemonBackends& b) {
     spdlog::error("sim: {}", scenario.error().describe());
     return kExitRuntime;
   }
-  auto w = sim::World::create(sim::WorldConfig{}, *scenario);
+  sim::WorldConfig cfg;
+  auto physics = sim::parse_physics(run.sim_physics);
+  if (!physics) {
+    spdlog::error("sim: run.sim_{}", physics.error().message);
+    return kExitRuntime;
+  }
+  cfg.physics = *physics;
+  auto w = sim::World::create(cfg, *scenario);
   if (!w) {
     spdlog::error("sim: {}", w.error().describe());
     return kExitRuntime;

@@ -27,7 +27,7 @@ Status parse_run_section(const nlohmann::json& j, RunSection& r) {
       j, "run",
       {"backend", "sim_seed", "telemetry_period_ms", "stats_interval_s", "log_level", "sim_realtime",
        "sim_reply_latency_ms", "sim_reply_timeout_ms", "exit_when_done", "state_dir", "pose_save_interval_ms",
-       "start_unknown_slew_fraction", "shutdown_margin_ms", "stop_timeout_ms", "loop_stall_ms"});
+       "start_unknown_slew_fraction", "shutdown_margin_ms", "stop_timeout_ms", "loop_stall_ms", "sim_physics"});
   s.string("backend", 16, r.backend)
       .integer("sim_seed", 0, INT64_MAX, r.sim_seed)
       .integer("telemetry_period_ms", 20, 60'000, r.telemetry_period_ms)
@@ -42,8 +42,13 @@ Status parse_run_section(const nlohmann::json& j, RunSection& r) {
       .number("start_unknown_slew_fraction", 0.01, 1.0, r.start_unknown_slew_fraction)
       .integer("shutdown_margin_ms", 0, 60'000, r.shutdown_margin_ms)
       .integer("stop_timeout_ms", 1'000, 3'600'000, r.stop_timeout_ms)
-      .integer("loop_stall_ms", 0, 60'000, r.loop_stall_ms);
-  return s.status();
+      .integer("loop_stall_ms", 0, 60'000, r.loop_stall_ms)
+      .string("sim_physics", 16, r.sim_physics);
+  if (auto st = s.status(); !st) return st;
+  if (r.sim_physics != "kinematic" && r.sim_physics != "mujoco")
+    return make_error(ErrorCode::kInvalidArgument,
+                      "run.sim_physics: '" + r.sim_physics + "' is not one of kinematic, mujoco");
+  return {};
 }
 
 // Rules across run and the arm: the worst shutdown must fit in the unit's stop timeout, and a
@@ -259,7 +264,8 @@ nlohmann::json to_json(const DaemonConfig& c) {
               {"start_unknown_slew_fraction", c.run.start_unknown_slew_fraction},
               {"shutdown_margin_ms", c.run.shutdown_margin_ms},
               {"stop_timeout_ms", c.run.stop_timeout_ms},
-              {"loop_stall_ms", c.run.loop_stall_ms}};
+              {"loop_stall_ms", c.run.loop_stall_ms},
+              {"sim_physics", c.run.sim_physics}};
   return j;
 }
 

@@ -93,7 +93,10 @@ void scenery_box(std::string& x, std::string_view name, double x0, double x1, do
 
 void add_scenery(std::string& x, const ShelfGeometry& s) {
   x += "    <geom name=\"floor\" type=\"plane\" pos=\"0.3 0.2 " + num(kFloorZ) + "\" size=\"3 3 0.1\"/>\n";
-  scenery_box(x, "table", 0.0, 0.60, 0.0, 0.40, -0.03, 0.0);
+  // A plane, not a box: MuJoCo collides planes with every primitive analytically, a box with
+  // cylinders and ellipsoids only through the general convex test (half the episode's time). The
+  // price: the top extends past the table's edges (nothing falls off it).
+  x += "    <geom name=\"table\" type=\"plane\" pos=\"0.3 0.2 0\" size=\"0.3 0.2 0.1\"/>\n";
   const double t = s.board_thickness_m;
   scenery_box(x, "cabinet", s.x_min_m, s.x_max_m, s.y_front_m, s.y_back_m, kFloorZ, s.bottom_z_m - t);
   for (int k = 0; k < s.count; ++k) {
@@ -202,7 +205,7 @@ std::string scene_mjcf(const WorldConfig& cfg, std::span<const ObjectState> obje
   x.reserve(16384);
   x += "<mujoco model=\"grasp\">\n  <compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n";
   x += "  <option timestep=\"" + num(p.timestep_s) + "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"" +
-       num(p.impratio) + "\" integrator=\"Euler\" solver=\"Newton\" iterations=\"50\" tolerance=\"1e-10\"/>\n";
+       num(p.impratio) + "\" integrator=\"Euler\" solver=\"Newton\" iterations=\"50\" tolerance=\"1e-8\"/>\n";
   x += "  <size nconmax=\"400\" njmax=\"1600\"/>\n";
   x += "  <default>\n    <geom condim=\"3\" friction=\"" + num(kPadFriction) +
        " 0.001 0.0001\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\"/>\n  </default>\n";

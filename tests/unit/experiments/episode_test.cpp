@@ -46,6 +46,27 @@ TEST(EpisodeRunner, SameSeedGivesTheSameEpisode) {
   EXPECT_NE(a->trajectory_hash, c->trajectory_hash);
 }
 
+#ifdef GRASP_HAVE_MUJOCO
+TEST(EpisodeRunner, EasyTrialRunsEndToEndOnMujocoAndRepeatsFromItsSeed) {
+  EpisodeSpec s = easy_trial(1001);
+  s.physics = sim::Physics::kMujoco;
+  auto a = run_episode(s);
+  ASSERT_TRUE(a.ok()) << a.error().describe();
+  // Lifted 3 cm and squeezed by both fingers through the hold after LIFT.
+  EXPECT_TRUE(a->success) << a->outcome;
+  EXPECT_TRUE(a->grasped);
+  EXPECT_TRUE(a->lifted);
+  EXPECT_TRUE(a->final_state == "PLACE" || a->final_state == "RELEASE") << a->final_state;
+  auto b = run_episode(s);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(a->trajectory_hash, b->trajectory_hash);
+  // Another engine, another trajectory from the same seed.
+  auto k = run_episode(easy_trial(1001));
+  ASSERT_TRUE(k.ok());
+  EXPECT_NE(a->trajectory_hash, k->trajectory_hash);
+}
+#endif
+
 TEST(EpisodeRunner, UnknownTargetIsAnErrorNamingIt) {
   EpisodeSpec s = easy_trial(1);
   s.target = "purple unicorn";

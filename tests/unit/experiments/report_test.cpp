@@ -1,4 +1,5 @@
 #include "grasp/experiments/report.hpp"
+#include "grasp/experiments/stats.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -88,6 +89,24 @@ TEST(Report, CsvHasAHeaderAndOneRowPerEpisode) {
 TEST(Report, ProgressBarFillsInProportion) {
   const std::string b = progress_bar(5, 10, "x", 10);
   EXPECT_EQ(b.substr(0, 13), "[#####.....] ");
+}
+
+}  // namespace
+}  // namespace grasp::experiments
+
+namespace grasp::experiments {
+namespace {
+
+TEST(WilsonInterval, MatchesTheTextbookValuesAndStaysInsideZeroToOne) {
+  const Interval nine = wilson_interval(9, 10);
+  EXPECT_NEAR(nine.lo, 0.5958, 1e-3);
+  EXPECT_NEAR(nine.hi, 0.9821, 1e-3);
+  const Interval none = wilson_interval(0, 10);
+  EXPECT_DOUBLE_EQ(none.lo, 0.0);
+  EXPECT_NEAR(none.hi, 0.2775, 1e-3);
+  const Interval all = wilson_interval(30, 30);
+  EXPECT_NEAR(all.lo, 0.8865, 1e-3);
+  EXPECT_DOUBLE_EQ(all.hi, 1.0);
 }
 
 }  // namespace

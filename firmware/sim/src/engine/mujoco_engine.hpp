@@ -15,8 +15,8 @@
 // Solver settings, and why: elliptic friction cones with impratio 10 (MuJoCo's advice for
 // grasping: pyramidal cones and impratio 1 let held objects creep out of the jaws); condim 4 on
 // the fingers (torsional friction, so a long object held off its centre does not swing about the
-// jaw axis); a 1 ms step (contacts of objects of a few grams, solref 0.01 s >= 2 steps); the
-// Newton solver, 50 iterations.
+// jaw axis); a 2 ms step, one per world substep (solref 0.01 s spans 5 steps, stable for objects
+// of 2 g; 1 ms cost twice as much and the tests pass on both); the Newton solver, 50 iterations.
 
 #include <memory>
 

@@ -161,7 +161,9 @@ TEST_F(DaemonConfigTest, UnknownKeysAreNamedInEverySection) {
             "run.backnd: unknown key (allowed: backend, sim_seed, telemetry_period_ms, stats_interval_s, log_level, "
             "sim_realtime, sim_reply_latency_ms, sim_reply_timeout_ms, exit_when_done, state_dir, "
             "pose_save_interval_ms, start_unknown_slew_fraction, shutdown_margin_ms, stop_timeout_ms, "
-            "loop_stall_ms)\n");
+            "loop_stall_ms, sim_physics)\n");
+  EXPECT_EQ(joined(parse(json{{"run", {{"sim_physics", "bullet"}}}}).errors),
+            "run.sim_physics: 'bullet' is not one of kinematic, mujoco\n");
   json calib = kCalibration;
   calib["scale"] = 2;
   EXPECT_EQ(joined(parse(json{{"calibration", calib}}).errors),

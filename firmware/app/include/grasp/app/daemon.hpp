@@ -34,7 +34,8 @@
 //                   "sim_realtime": false, "sim_reply_latency_ms": 100, "sim_reply_timeout_ms": 2000,
 //                   "exit_when_done": false, "state_dir": "", "pose_save_interval_ms": 2000,
 //                   "start_unknown_slew_fraction": 0.25, "shutdown_margin_ms": 1000,
-//                   "stop_timeout_ms": 20000, "loop_stall_ms": 500}
+//                   "stop_timeout_ms": 20000, "loop_stall_ms": 500, "sim_physics": "kinematic"}
+//   run.sim_physics: the sim world's physics engine, "kinematic" or "mujoco" (firmware/sim/physics.hpp).
 //   run.state_dir "" = $STATE_DIRECTORY, else /var/lib/grasp; with --backend sim no pose file is
 //   used unless run.state_dir is set (a simulated world starts fresh every run).
 //
@@ -98,6 +99,7 @@ struct RunSection {
   std::string state_dir;                       // "" = $STATE_DIRECTORY, else /var/lib/grasp (pose_store.hpp)
   std::int64_t pose_save_interval_ms = 2'000;  // save the commanded pose this often while it changes
   double start_unknown_slew_fraction = 0.25;   // start ramp from neutral: this fraction of the slew limits
+  std::string sim_physics = "kinematic";       // sim backend: "kinematic" | "mujoco"
   std::int64_t shutdown_margin_ms = 1'000;     // added to the slew-limited move to the safe pose
   std::int64_t stop_timeout_ms = 20'000;       // the unit's TimeoutStopSec: the budget must fit in it
   std::int64_t loop_stall_ms = 500;            // a loop without a tick for this long: outputs off; 0 = off

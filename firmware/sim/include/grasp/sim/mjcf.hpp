@@ -4,7 +4,8 @@
 // build without it can still print the model.
 //
 // What the model holds (world frame and units of world.hpp):
-//   scenery   the table top (60 x 40 cm, 3 cm thick), the shelf unit (cabinet, boards, roof, side
+//   scenery   the table top (a plane at z = 0: it extends past the table's edges), the shelf unit (cabinet, boards,
+//   roof, side
 //             panels, back) and the floor plane, all static geoms of the world body;
 //   objects   one free body per object, one geom per catalogue Part (box, cylinder, ellipsoid), so
 //             the compounds (screwdriver, scissors, letters, wrench, spoon) have their shapes; the

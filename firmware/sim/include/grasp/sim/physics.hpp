@@ -33,7 +33,7 @@ bool mujoco_available() noexcept;
 
 // MuJoCo's settings (ignored by the kinematic engine). Why these values: mujoco_engine.hpp.
 struct MujocoParams {
-  double timestep_s = 0.001;      // MuJoCo step; the world's substeps are cut into steps of this
+  double timestep_s = 0.002;      // MuJoCo step (one per world substep of 2 ms)
   double grip_force_n = 12.0;     // per finger: a hobby-servo claw squeezes ~10-15 N
   double impratio = 10.0;         // friction-to-normal impedance ratio (less slip in grasps)
   double settle_s = 0.3;          // objects settle this long at creation (not world time)
