@@ -40,7 +40,15 @@ if(GRASP_BUILD_FIRMWARE)
   endif()
   # MuJoCo 2.2.2 (Debian 12: libmujoco-dev, amd64 and arm64, co-installable): the simulator's
   # contact physics. Optional so a tree without it still builds the kinematic simulator.
+  # Its config calls find_dependency(OpenGL) for MuJoCo's renderer, which we never use and libmujoco
+  # does not link; without OpenGL (the arm64 cross build) a stand-in answers that one lookup.
+  find_package(OpenGL QUIET)
+  set(_grasp_module_path "${CMAKE_MODULE_PATH}")
+  if(NOT OpenGL_FOUND)
+    list(PREPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_LIST_DIR}/mujoco_shim")
+  endif()
   find_package(mujoco QUIET)
+  set(CMAKE_MODULE_PATH "${_grasp_module_path}")
   if(TARGET mujoco::mujoco)
     set(GRASP_HAVE_MUJOCO ON)
     # Debian's mujoco config lists /usr/include/libqhull_r/, which only libqhull-dev installs and
