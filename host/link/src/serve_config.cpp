@@ -132,6 +132,10 @@ nlohmann::json to_json(const ServeConfig& c) {
       {"name", s.name},
       {"psk", std::to_string(s.psk.size()) + " bytes"},
       {"keys", s.keys.is_unsigned() ? session::KeyRing::shared(s.psk).describe() : s.keys.describe()},
+      // The key files as configured (paths, never their contents), so check-config shows them.
+      {"master_key_file", c.psk_source.master_key_file},
+      {"key_dir", c.psk_source.key_dir},
+      {"operator_key_file", c.psk_source.operator_key_file},
       {"allow_unsigned", s.allow_unsigned},
       {"max_sessions", s.max_sessions},
       {"max_pending", s.max_pending},
