@@ -241,6 +241,8 @@ prev=$(duties); last_on=$prev; worst=0; excess=""; polls=0
 t_prev=$(date +%s%N)
 while [ "$polls" -lt 2000 ] && [ "$(enables)" = 1111111 ]; do
   cur=$(duties); t_now=$(date +%s%N)
+  # Switching off writes duty 0 to each channel, then enable 0: a poll that sees a 0 is that step.
+  case " $cur" in *" 0 "*) break ;; esac
   d=$(max_diff_us "$prev" "$cur"); allowed=$(( ((t_now - t_prev) / 20000000 + 2) * 67 ))
   [ "$d" -gt "$worst" ] && worst=$d
   [ "$d" -gt "$allowed" ] && excess="$excess ${d}us>${allowed}us"
