@@ -19,7 +19,6 @@ using detail::now_us;
 namespace {
 
 constexpr std::size_t kReadChunk = std::size_t{64} * 1024;
-constexpr std::uint8_t kServerLinkId = 0;
 
 session::ResponderConfig responder_config(const ServerConfig& cfg) {
   session::ResponderConfig r;

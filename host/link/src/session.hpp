@@ -28,6 +28,9 @@
 
 namespace grasp::host_link {
 
+// The server side's link id in every frame it sends (session.cpp and session_handshake.cpp).
+inline constexpr std::uint8_t kServerLinkId = 0;
+
 class Session : public std::enable_shared_from_this<Session> {
  public:
   enum class State { kHandshake, kConfirming, kUp, kClosed };

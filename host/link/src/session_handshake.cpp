@@ -9,10 +9,6 @@
 namespace grasp::host_link {
 using detail::now_us;
 
-namespace {
-constexpr std::uint8_t kServerLinkId = 0;
-}  // namespace
-
 void Session::leave_pending() {
   if (!pending_) return;
   pending_ = false;
