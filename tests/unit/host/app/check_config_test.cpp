@@ -97,7 +97,10 @@ TEST_F(CheckConfig, MissingDetectorFilesAreNamed) {
   EXPECT_EQ(r.exit_code, kExitUsage);
   EXPECT_NE(r.err.find("gdino.model: cannot read \"/nonexistent/model.pt\""), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("gdino.vocab: cannot read \"/nonexistent/vocab.txt\""), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("2 error(s)"), std::string::npos) << r.err;
+  // Where the gdino plugin is not built (the cross build has no libtorch) its absence is a third
+  // error, named with the package to install.
+  const bool no_plugin = r.err.find("apt install grasp-host-gdino") != std::string::npos;
+  EXPECT_NE(r.err.find(no_plugin ? "3 error(s)" : "2 error(s)"), std::string::npos) << r.err;
 }
 
 TEST_F(CheckConfig, ATaskInstructionThatDoesNotPlanIsAnError) {
