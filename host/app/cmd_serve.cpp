@@ -206,8 +206,10 @@ int run_serve(const ServeArgs& a) {
     spdlog::info("task finished: shutting down (--exit-after-task)");
   (*server)->stop();
   const auto st = (*server)->stats();
-  spdlog::info("link: {} frames received, {} processed, {} dropped, {} telemetry, {} tasks sent", st.frames_received,
-               st.frames_processed, st.frames_dropped, st.telemetry_received, st.tasks_sent);
+  spdlog::info(
+      "link: {} frames received, {} processed ({} after their session closed), {} dropped, {} telemetry, "
+      "{} tasks sent",
+      st.frames_received, st.frames_processed, st.frames_late, st.frames_dropped, st.telemetry_received, st.tasks_sent);
   if (sessions_recorder) {
     sessions_recorder->stop();  // finalises the files of the sessions stop() just closed
     const auto r = sessions_recorder->stats();

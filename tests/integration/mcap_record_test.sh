@@ -69,9 +69,11 @@ m = re.search(r"record: robot '[^']+': wrote (\S+): (\d+) frames, (\d+) telemetr
 assert m, "no 'record: ... wrote' line in the host log"
 assert os.path.basename(m.group(1)) == os.path.basename(sys.argv[4]), m.group(1)
 frames, telemetry, tasks = int(m.group(2)), int(m.group(3)), int(m.group(4))
-link = re.search(r"link: (\d+) frames received, (\d+) processed, (\d+) dropped, (\d+) telemetry, (\d+) tasks sent", log)
+link = re.search(r"link: (\d+) frames received, (\d+) processed \((\d+) after their session closed\), (\d+) dropped, (\d+) telemetry, (\d+) tasks sent", log)
 assert link, "no 'link: ...' counters line in the host log"
-processed, link_telemetry, tasks_sent = int(link.group(2)), int(link.group(4)), int(link.group(5))
+# A frame whose inference ends after its session closed gets no reply and is not recorded.
+processed = int(link.group(2)) - int(link.group(3))
+link_telemetry, tasks_sent = int(link.group(5)), int(link.group(6))
 rec = re.search(r"record: (\d+) files \((\d+) finalised\), (\d+) frames, (\d+) telemetry, (\d+) tasks, (\d+) dropped, (\d+) lost, (\d+) write errors", log)
 assert rec and rec.group(1) == rec.group(2) == "1" and rec.group(6) == rec.group(7) == rec.group(8) == "0", rec and rec.groups()
 images = counts.get("/effector/image", 0) + counts.get("/shelf/image", 0)

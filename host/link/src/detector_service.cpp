@@ -309,7 +309,16 @@ void DetectorService::finish(Taken& t) {
     msg.timings.inference_us = static_cast<std::uint64_t>(now_us() - t.decoded_us);
     // A reply cannot carry its own send time: this is the previous reply's (encode + write).
     msg.timings.send_us = r.last_send_us.load(std::memory_order_relaxed);
-    if (observer_) observer_->on_frame(FrameRecord{r.robot, t.task_id, *t.frame, msg});
+    {
+      // Under the lock close() takes: a frame of a session that has closed (its reply would go
+      // nowhere) never reaches the observer, so the observer's session-down is the last it hears of
+      // that session (a recorder would otherwise open a new file for the late frame).
+      std::lock_guard<std::mutex> lock(mu_);
+      if (r.closed)
+        counters_->add(&ServerStats::frames_late);
+      else if (observer_)
+        observer_->on_frame(FrameRecord{r.robot, t.task_id, *t.frame, msg});
+    }
     t.reply = std::move(msg);
   }
   // Counted before the reply leaves: whoever sees the reply sees the count.

@@ -144,10 +144,11 @@ struct ServerStats {
   std::array<std::uint64_t, 32> errors_by_code{};
   std::uint64_t frames_received = 0;
   std::uint64_t frames_processed = 0;
-  std::uint64_t frames_handed_off = 0;      // frames that found a detector worker idle and woke it
-  std::uint64_t frames_dropped = 0;         // overwritten in a session's latest-frame slot
-  std::uint64_t detector_workers = 0;       // detector service threads running (a gauge)
-  std::uint64_t detector_batches = 0;       // detect_batch() calls (one per batch of frames of one size)
+  std::uint64_t frames_handed_off = 0;  // frames that found a detector worker idle and woke it
+  std::uint64_t frames_dropped = 0;     // overwritten in a session's latest-frame slot
+  std::uint64_t frames_late = 0;        // of frames_processed, done after their session closed (no reply, not observed)
+  std::uint64_t detector_workers = 0;   // detector service threads running (a gauge)
+  std::uint64_t detector_batches = 0;   // detect_batch() calls (one per batch of frames of one size)
   std::uint64_t detector_batch_frames = 0;  // frames in those calls: / detector_batches = mean batch
   std::uint64_t jpeg_errors = 0;
   std::uint64_t detector_errors = 0;
