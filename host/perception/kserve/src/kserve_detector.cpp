@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 namespace grasp::kserve {
@@ -207,6 +208,42 @@ std::size_t KserveDetector::max_frames_per_request() const noexcept {
 }
 
 const gp::KserveGdinoModel& KserveDetector::served_model() const noexcept { return impl_->model; }
+
+std::vector<Result<std::vector<Detection>>> KserveDetector::detect_batch(
+    std::span<const image::RgbImage* const> images, std::span<const std::span<const std::string>> queries) {
+  if (images.size() != queries.size()) return Detector::detect_batch(images, queries);  // its named errors
+  const auto same = [](std::span<const std::string> x, std::span<const std::string> y) {
+    return std::equal(x.begin(), x.end(), y.begin(), y.end());
+  };
+  const std::size_t n = images.size();
+  const std::size_t fixed = impl_->model.batch > 0 ? static_cast<std::size_t>(impl_->model.batch) : 0;
+  std::vector<std::optional<Result<std::vector<Detection>>>> got(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (got[i]) continue;
+    std::vector<std::size_t> group = {i};
+    for (std::size_t j = i + 1; j < n && group.size() < max_frames_per_request(); ++j) {
+      if (!got[j] && same(queries[i], queries[j]) && std::find(group.begin(), group.end(), j) == group.end())
+        group.push_back(j);
+    }
+    if (group.size() == 1 || (fixed != 0 && group.size() != fixed)) {
+      for (std::size_t g : group) got[g] = detect(*images[g], queries[g]);
+      continue;
+    }
+    std::vector<const image::RgbImage*> frames;
+    for (std::size_t g : group) frames.push_back(images[g]);
+    auto r = detect_frames(frames, queries[i]);
+    for (std::size_t k = 0; k < group.size(); ++k) {
+      if (r.ok())
+        got[group[k]] = std::move((*r)[k]);
+      else
+        got[group[k]] = r.error();
+    }
+  }
+  std::vector<Result<std::vector<Detection>>> out;
+  out.reserve(n);
+  for (auto& g : got) out.push_back(std::move(*g));
+  return out;
+}
 
 Result<std::vector<Detection>> KserveDetector::detect(const image::RgbImage& image,
                                                       std::span<const std::string> queries) {

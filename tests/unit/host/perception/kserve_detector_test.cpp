@@ -200,6 +200,28 @@ TEST_F(Kserve, ABatchOfFramesInOneRequestEqualsOneRequestPerFrame) {
   EXPECT_NE((*batch)[0].front().box.cy, (*batch)[1].front().box.cy);  // the frames really differ
 }
 
+TEST_F(Kserve, TheServicesBatchSendsFramesWithTheSameQueriesInOneRequest) {
+  auto d = create();
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_GT((*d)->max_batch(), 1U);
+  const std::vector<std::string> q1 = {"bright ball"}, q2 = {"green block"};
+  const auto a = solid(640, 480, 255, 10, 128);
+  const auto b = solid(640, 480, 0, 90, 0);
+  const auto c = solid(640, 480, 20, 200, 40);
+  const image::RgbImage* frames[] = {&a, &b, &c};
+  const std::span<const std::string> queries[] = {q1, q2, q1};  // a and c share theirs
+  const int before = stats()["infer_requests"];
+  auto batch = (*d)->detect_batch(frames, queries);
+  EXPECT_EQ(stats()["infer_requests"].get<int>(), before + 2);  // {a, c} and {b}
+  ASSERT_EQ(batch.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    ASSERT_TRUE(batch[i].ok()) << batch[i].error().message;
+    auto one = (*d)->detect(*frames[i], queries[i]);
+    ASSERT_TRUE(one.ok()) << one.error().message;
+    expect_same(*batch[i], *one);
+  }
+}
+
 TEST_F(Kserve, JsonOutputsGiveTheSameDetectionsAsBinaryOnes) {
   auto d = create();
   ASSERT_TRUE(d.ok()) << d.error().message;

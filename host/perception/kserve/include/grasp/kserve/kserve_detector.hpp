@@ -98,6 +98,12 @@ class KserveDetector final : public perception::Detector {
   // declare a variable batch or exactly frames.size().
   Result<std::vector<std::vector<Detection>>> detect_frames(std::span<const image::RgbImage* const> images,
                                                             std::span<const std::string> queries);
+  // The detector service's batch (frames of several robots): frames that share their queries go in
+  // one request each (the batch dimension), up to max_batch(); a model with a fixed batch takes
+  // only groups of exactly that size, other frames go one per request.
+  std::vector<Result<std::vector<Detection>>> detect_batch(
+      std::span<const image::RgbImage* const> images, std::span<const std::span<const std::string>> queries) override;
+  [[nodiscard]] std::size_t max_batch() const noexcept override { return max_frames_per_request(); }
   [[nodiscard]] std::string_view name() const noexcept override { return "kserve"; }
   // The largest batch one request may carry (the declared batch, or 8 when it is variable).
   [[nodiscard]] std::size_t max_frames_per_request() const noexcept;
