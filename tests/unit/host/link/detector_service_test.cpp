@@ -12,6 +12,7 @@
 #include "grasp/testing/blocking_peer.hpp"
 #include "grasp/testing/fake_detector.hpp"
 #include "grasp/testing/wait.hpp"
+#include "link_test_helpers.hpp"
 
 namespace grasp::host_link {
 namespace {
@@ -20,29 +21,11 @@ using grasp::testing::BlockingPeer;
 using grasp::testing::Gate;
 using grasp::testing::wait_until;
 
-const std::vector<std::uint8_t> kPsk(32, 0x33);
 constexpr Box kBox{0.5, 0.5, 0.2, 0.2};
 
-std::vector<std::uint8_t> test_jpeg(int w = 64, int h = 48) {
-  image::RgbImage img;
-  img.resize(w, h);
-  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 7);
-  return image::encode_jpeg(img, 80).value();
-}
-
-proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {
-  proto::TaskMsg t;
-  t.task_id = id;
-  t.goal.instruction = "put the " + query + " on the top shelf";
-  t.goal.workspace = default_workspace();
-  Group g;
-  g.query = query;
-  g.region.name = "top shelf";
-  g.region.boxes = {Box{0.5, 0.17, 0.8, 0.3}};
-  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  t.goal.groups.push_back(g);
-  return t;
-}
+using test::kPsk;
+using test::task_for;
+using test::test_jpeg;
 
 std::vector<Detection> one_per_query(std::span<const std::string> queries) {
   std::vector<Detection> out;

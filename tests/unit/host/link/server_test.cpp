@@ -1,4 +1,5 @@
 #include "grasp/host_link/server.hpp"
+#include "link_test_helpers.hpp"
 
 #include <algorithm>
 #include <mutex>
@@ -18,29 +19,10 @@ using grasp::testing::FakeDetector;
 using grasp::testing::Gate;
 using grasp::testing::wait_until;
 
-const std::vector<std::uint8_t> kPsk(32, 0x33);
-constexpr Box kTopShelf{0.5, 0.17, 0.8, 0.3};
-
-std::vector<std::uint8_t> test_jpeg(int w = 64, int h = 48) {
-  image::RgbImage img;
-  img.resize(w, h);
-  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<std::uint8_t>(i * 7);
-  return image::encode_jpeg(img, 80).value();
-}
-
-proto::TaskMsg task_for(const std::string& query, std::uint32_t id = 1) {
-  proto::TaskMsg t;
-  t.task_id = id;
-  t.goal.instruction = "put the " + query + " on the top shelf";
-  t.goal.workspace = default_workspace();
-  Group g;
-  g.query = query;
-  g.region.name = "top shelf";
-  g.region.boxes = {kTopShelf};
-  g.region.bounds = Bounds{0.1, 0.9, 0.02, 0.32};
-  t.goal.groups.push_back(g);
-  return t;
-}
+using test::kPsk;
+using test::kTopShelf;
+using test::task_for;
+using test::test_jpeg;
 
 struct Fixture {
   explicit Fixture(const std::shared_ptr<Gate>& gate = nullptr, ServerConfig cfg = {},

@@ -248,7 +248,7 @@ TEST(McapWriter, WritesAfterAnErrorFailWithTheFirstError) {
 
 TEST(McapFileSink, DevFullGivesANoSpaceErrorNamingTheFile) {
   auto sink = FileSink::create("/dev/full");
-  if (!sink) GTEST_SKIP() << sink.error().describe();
+  ASSERT_TRUE(sink.ok()) << sink.error().describe();  // /dev/full exists on every Linux
   auto w = Writer::open(std::move(*sink), {"", "t", 1024});
   Status st = w ? Status() : Status(w.error());
   if (w) {
