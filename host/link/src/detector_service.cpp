@@ -152,6 +152,10 @@ bool DetectorService::push(const std::shared_ptr<RobotSlots>& r, FrameJob job) {
 }
 
 void DetectorService::close(RobotSlots& r) {
+  {
+    std::lock_guard<std::mutex> observe(r.observer_mu);
+    r.observed_closed = true;
+  }
   std::lock_guard<std::mutex> lock(mu_);
   r.closed = true;
   r.slots[0].reset();
@@ -310,11 +314,11 @@ void DetectorService::finish(Taken& t) {
     // A reply cannot carry its own send time: this is the previous reply's (encode + write).
     msg.timings.send_us = r.last_send_us.load(std::memory_order_relaxed);
     {
-      // Under the lock close() takes: a frame of a session that has closed (its reply would go
-      // nowhere) never reaches the observer, so the observer's session-down is the last it hears of
-      // that session (a recorder would otherwise open a new file for the late frame).
-      std::lock_guard<std::mutex> lock(mu_);
-      if (r.closed)
+      // A frame of a session that has closed (its reply would go nowhere) never reaches the
+      // observer, so its session-down is the last it hears of that session (a recorder would
+      // otherwise open a new file for the late frame).
+      std::lock_guard<std::mutex> lock(r.observer_mu);
+      if (r.observed_closed)
         counters_->add(&ServerStats::frames_late);
       else if (observer_)
         observer_->on_frame(FrameRecord{r.robot, t.task_id, *t.frame, msg});

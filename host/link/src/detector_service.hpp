@@ -75,6 +75,12 @@ class RobotSlots {
   bool queued = false;     // in the service's ready queue
   bool closed = false;
   std::vector<std::uint8_t> spare;  // recycled payload buffer
+  // This robot's own lock for the observer: a finished frame is shown only while the session is
+  // open (observed_closed false), and close() sets it under the same lock, so the observer's
+  // session-down is the last it hears of the session without one robot's observer call holding
+  // the service's lock that every worker and push() take.
+  std::mutex observer_mu;
+  bool observed_closed = false;
   std::shared_ptr<const GoalState> goal;
   std::uint32_t task_id = 0;
   std::vector<std::string> queries;
